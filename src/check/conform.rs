@@ -1,0 +1,376 @@
+//! Checks values against the built-in table: argument binding, types, units, ranges.
+
+use super::builtins::{self, Builtin, Category, Dflt, Param, Ty};
+use super::value::{CallVal, Dim, Val, ValKind};
+use crate::diag::{Code, Diagnostic, did_you_mean};
+use crate::source::Span;
+use std::collections::BTreeMap;
+
+/// Bound arguments of a call or fields of a block, defaults filled in.
+pub type Args = BTreeMap<String, Val>;
+
+/// What the conformance checks need to know about the rest of the program.
+pub struct Scope<'a> {
+    pub tasks: &'a [String],
+    pub constraints: &'a [String],
+    pub objects: &'a [String],
+    pub lets: Vec<&'a str>,
+    /// Dimension of each joint (length or angle); `None` when any unit is accepted.
+    pub joint_dims: Option<Vec<Dim>>,
+    pub dof: Option<usize>,
+}
+
+pub struct Conform<'a> {
+    pub scope: Scope<'a>,
+    pub diags: Vec<Diagnostic>,
+}
+
+impl Conform<'_> {
+    fn err(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    /// Binds a call's arguments to a built-in's parameters.
+    pub fn bind_call(&mut self, b: &Builtin, call: &CallVal, call_span: Span) -> Option<Args> {
+        if b.variadic {
+            // `joints(a, b, c)`: the call itself is the value; elements checked by the user.
+            if let Some((Some((_, s)), _)) = call.args.iter().find(|(n, _)| n.is_some()) {
+                self.err(
+                    Diagnostic::new(Code::UnknownArgument, *s, format!("`{}` takes only positional values", b.name))
+                        .label("named argument"),
+                );
+                return None;
+            }
+            return Some(Args::new());
+        }
+        let pairs: Vec<(Option<(String, Span)>, Val)> = call.args.clone();
+        self.bind(b.name, b.params, &pairs, call_span, "argument")
+    }
+
+    /// Binds `(name?, value)` pairs to parameters: positional first, then named.
+    pub fn bind(
+        &mut self,
+        owner: &str,
+        params: &[Param],
+        pairs: &[(Option<(String, Span)>, Val)],
+        span: Span,
+        what: &str,
+    ) -> Option<Args> {
+        let mut out = Args::new();
+        let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
+        let mut ok = true;
+        let mut positional = 0;
+        for (name, val) in pairs {
+            let (param, at) = match name {
+                None => {
+                    let Some(p) = params.get(positional) else {
+                        self.err(
+                            Diagnostic::new(
+                                Code::TooManyArguments,
+                                val.span,
+                                format!("`{owner}` takes {} {what}{}", params.len(), if params.len() == 1 { "" } else { "s" }),
+                            )
+                            .label("extra value")
+                            .help(signature(owner, params)),
+                        );
+                        ok = false;
+                        continue;
+                    };
+                    positional += 1;
+                    (p, val.span)
+                }
+                Some((n, s)) => match params.iter().find(|p| p.name == n) {
+                    Some(p) => (p, *s),
+                    None => {
+                        let hint = did_you_mean(n, params.iter().map(|p| p.name))
+                            .map(|c| format!("did you mean `{c}`?"))
+                            .unwrap_or_else(|| signature(owner, params));
+                        self.err(
+                            Diagnostic::new(Code::UnknownArgument, *s, format!("`{owner}` has no {what} `{n}`"))
+                                .label(format!("unknown {what}"))
+                                .help(hint),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                },
+            };
+            if let Some(first) = seen.get(param.name) {
+                self.err(
+                    Diagnostic::new(Code::RepeatedArgument, at, format!("{what} `{}` given twice", param.name))
+                        .label("again here")
+                        .note(*first, "first given here")
+                        .help("keep one of them"),
+                );
+                ok = false;
+                continue;
+            }
+            seen.insert(param.name, at);
+            if self.value(val, &param.ty, param.range, &out) {
+                out.insert(param.name.to_string(), val.clone());
+            } else {
+                ok = false;
+            }
+        }
+        for p in params {
+            if out.contains_key(p.name) || seen.contains_key(p.name) {
+                continue;
+            }
+            match p.default {
+                Dflt::Required => {
+                    self.err(
+                        Diagnostic::new(Code::MissingArgument, span, format!("`{owner}` needs the {what} `{}`", p.name))
+                            .label(format!("`{}` missing", p.name))
+                            .help(signature(owner, params)),
+                    );
+                    ok = false;
+                }
+                Dflt::Num(v) => {
+                    let d = match p.ty {
+                        Ty::Quantity(d) => d,
+                        _ => Dim::NONE,
+                    };
+                    out.insert(p.name.into(), Val { kind: ValKind::Num(v, d), span });
+                }
+                Dflt::Word(w) => {
+                    out.insert(p.name.into(), Val { kind: ValKind::Name(w.into()), span });
+                }
+                Dflt::Optional => {}
+            }
+        }
+        ok.then_some(out)
+    }
+
+    /// Checks one value against a type and range. `sibling` holds the arguments bound so far.
+    pub fn value(&mut self, v: &Val, ty: &Ty, range: Option<(f64, f64, bool)>, sibling: &Args) -> bool {
+        match *ty {
+            Ty::Quantity(d) => self.quantity(v, d, range),
+            Ty::Count | Ty::Index => {
+                if !self.quantity(v, Dim::NONE, range) {
+                    return false;
+                }
+                let x = v.num().unwrap_or(0.0);
+                let lo = if *ty == Ty::Count { 0.0 } else { 1.0 };
+                if x.fract() != 0.0 || x < lo {
+                    let what = if *ty == Ty::Count { "a whole number ≥ 0" } else { "an index (1, 2, …)" };
+                    self.err(
+                        Diagnostic::new(Code::OutOfRange, v.span, format!("expected {what}, found {x}"))
+                            .label("not allowed here"),
+                    );
+                    return false;
+                }
+                true
+            }
+            Ty::Word(words) => self.word(v, words),
+            Ty::Words(words) => match &v.kind {
+                ValKind::List(items) => items.iter().all(|i| self.word(i, words)),
+                _ => self.word(v, words),
+            },
+            Ty::Point3 => self.vector(v, Some(3), |_| Some(Dim::LENGTH)),
+            Ty::Numbers => self.vector(v, None, |_| None),
+            Ty::Matrix => match &v.kind {
+                ValKind::List(rows) if !rows.is_empty() => {
+                    let n = rows[0].elements().map(|e| e.len()).unwrap_or(0);
+                    rows.iter().all(|r| self.vector(r, Some(n), |_| None))
+                }
+                _ => self.wrong_type(v, "a list of rows, like [[1, 0], [0, 1]]"),
+            },
+            Ty::Joints => {
+                let dims = self.scope.joint_dims.clone();
+                let n = self.scope.dof;
+                self.vector(v, n, |i| dims.as_ref().and_then(|d| d.get(i).copied()))
+            }
+            Ty::JointPath => match &v.kind {
+                ValKind::List(items) if !items.is_empty() => {
+                    items.iter().all(|i| self.value(i, &Ty::Joints, None, sibling))
+                }
+                _ => self.wrong_type(v, "a list of joint vectors"),
+            },
+            Ty::JointValue => {
+                let j = sibling.get("j").and_then(Val::num).map(|x| x as usize);
+                let dim = match (&self.scope.joint_dims, j) {
+                    (Some(d), Some(j)) if j >= 1 && j <= d.len() => Some(d[j - 1]),
+                    _ => None,
+                };
+                match dim {
+                    Some(d) => self.quantity(v, d, None),
+                    None => match v.kind {
+                        ValKind::Num(..) => true,
+                        _ => self.wrong_type(v, "a joint value"),
+                    },
+                }
+            }
+            Ty::Task => self.reference(v, "task", self.scope.tasks, Code::UnknownTask),
+            Ty::Constraint => self.reference(v, "constraint", self.scope.constraints, Code::UnknownConstraint),
+            Ty::Object => self.reference(v, "object", self.scope.objects, Code::UnknownObject),
+            Ty::Call(cat) => self.call(v, cat).is_some(),
+        }
+    }
+
+    /// Checks that a value is a call (or a bare name) of a built-in of `cat`; returns it bound.
+    pub fn call(&mut self, v: &Val, cat: Category) -> Option<(&'static Builtin, Args)> {
+        let call = match &v.kind {
+            ValKind::Call(c) => c.clone(),
+            ValKind::Name(n) => CallVal { name: n.clone(), name_span: v.span, args: vec![] },
+            _ => {
+                self.wrong_type(v, &format!("a {}", cat.word()));
+                return None;
+            }
+        };
+        let Some(b) = builtins::find(cat, &call.name) else {
+            let hint = did_you_mean(&call.name, builtins::names(cat))
+                .map(|c| format!("did you mean `{c}`?"))
+                .unwrap_or_else(|| format!("known: {}", builtins::names(cat).collect::<Vec<_>>().join(", ")));
+            self.err(
+                Diagnostic::new(Code::UnknownKind, call.name_span, format!("unknown {} `{}`", cat.word(), call.name))
+                    .label("not a built-in")
+                    .help(hint),
+            );
+            return None;
+        };
+        let args = self.bind_call(b, &call, v.span)?;
+        if b.variadic && cat == Category::Pose {
+            // joints(...): check it as a joint vector.
+            if !self.value(v, &Ty::Joints, None, &Args::new()) {
+                return None;
+            }
+        }
+        Some((b, args))
+    }
+
+    fn reference(&mut self, v: &Val, what: &str, known: &[String], code: Code) -> bool {
+        let Some(name) = v.name() else {
+            return self.wrong_type(v, &format!("the name of a {what}"));
+        };
+        if known.iter().any(|k| k == name) {
+            return true;
+        }
+        let hint = did_you_mean(name, known.iter().map(String::as_str))
+            .map(|c| format!("did you mean `{c}`?"))
+            .unwrap_or_else(|| format!("declare it with `{what} {name} = ...`"));
+        self.err(
+            Diagnostic::new(code, v.span, format!("unknown {what} `{name}`"))
+                .label("not declared")
+                .help(hint),
+        );
+        false
+    }
+
+    fn word(&mut self, v: &Val, words: &[&str]) -> bool {
+        match v.name() {
+            Some(n) if words.contains(&n) => true,
+            Some(n) => {
+                let hint = did_you_mean(n, words.iter().copied())
+                    .map(|c| format!("did you mean `{c}`?"))
+                    .unwrap_or_else(|| format!("one of: {}", words.join(", ")));
+                self.err(
+                    Diagnostic::new(Code::UnknownKind, v.span, format!("unknown choice `{n}`"))
+                        .label("not one of the choices")
+                        .help(hint),
+                );
+                false
+            }
+            None => self.wrong_type(v, &format!("one of: {}", words.join(", "))),
+        }
+    }
+
+    fn vector(&mut self, v: &Val, len: Option<usize>, dim: impl Fn(usize) -> Option<Dim>) -> bool {
+        let Some(items) = v.elements() else {
+            return self.wrong_type(v, "a vector like [a, b, c]");
+        };
+        if let Some(n) = len {
+            if items.len() != n {
+                self.err(
+                    Diagnostic::new(
+                        Code::WrongLength,
+                        v.span,
+                        format!("expected {n} values, found {}", items.len()),
+                    )
+                    .label(format!("{} values", items.len()))
+                    .help(format!("give exactly {n} values")),
+                );
+                return false;
+            }
+        }
+        let mut ok = true;
+        for (i, item) in items.iter().enumerate() {
+            ok &= match dim(i) {
+                Some(d) => self.quantity(item, d, None),
+                None => match item.kind {
+                    ValKind::Num(..) => true,
+                    _ => self.wrong_type(item, "a number"),
+                },
+            };
+        }
+        ok
+    }
+
+    fn quantity(&mut self, v: &Val, want: Dim, range: Option<(f64, f64, bool)>) -> bool {
+        let (x, d) = match &v.kind {
+            ValKind::Num(x, d) => (*x, *d),
+            ValKind::Name(n) => {
+                let hint = did_you_mean(n, self.scope.lets.iter().copied())
+                    .map(|c| format!("did you mean `{c}`?"))
+                    .unwrap_or_else(|| format!("declare it with `let {n} = ...`"));
+                self.err(
+                    Diagnostic::new(Code::UnknownName, v.span, format!("unknown constant `{n}`"))
+                        .label("not declared")
+                        .help(hint),
+                );
+                return false;
+            }
+            _ => return self.wrong_type(v, &want.describe()),
+        };
+        if !d.is_none() && d != want {
+            self.err(
+                Diagnostic::new(
+                    Code::WrongUnit,
+                    v.span,
+                    format!("expected {}, found {}", want.describe(), d.describe()),
+                )
+                .label(format!("this is {}", d.describe()))
+                .help(format!("write it in {}", want.units_hint())),
+            );
+            return false;
+        }
+        if let Some((lo, hi, strict)) = range {
+            let below = if strict { x <= lo } else { x < lo };
+            if below || x > hi {
+                let code = if strict && lo == 0.0 && hi.is_infinite() { Code::NotPositive } else { Code::OutOfRange };
+                let want = if code == Code::NotPositive {
+                    "must be greater than 0".to_string()
+                } else if hi.is_infinite() {
+                    format!("must be at least {lo}")
+                } else {
+                    format!("must lie in [{lo}, {hi}]")
+                };
+                self.err(
+                    Diagnostic::new(code, v.span, format!("value {x} out of range: {want}"))
+                        .label("out of range"),
+                );
+                return false;
+            }
+        }
+        true
+    }
+
+    fn wrong_type(&mut self, v: &Val, want: &str) -> bool {
+        self.err(
+            Diagnostic::new(Code::WrongType, v.span, format!("expected {want}, found {}", v.kind_word()))
+                .label(format!("{} here", v.kind_word())),
+        );
+        false
+    }
+}
+
+/// `name(a, b: default)` for help lines.
+pub fn signature(owner: &str, params: &[Param]) -> String {
+    let ps: Vec<String> = params
+        .iter()
+        .map(|p| match p.default {
+            Dflt::Required => p.name.to_string(),
+            _ => format!("{}?", p.name),
+        })
+        .collect();
+    format!("expected `{owner}({})`", ps.join(", "))
+}

@@ -1,0 +1,16 @@
+//! Static checking: imports, names, units, arguments, the stack — all errors at once.
+
+pub mod builtins;
+mod build;
+mod conform;
+mod eval;
+mod lints;
+pub mod loader;
+pub mod program;
+mod rules;
+pub mod value;
+
+pub use build::build;
+pub use conform::Args;
+pub use loader::{FsLoader, Loader, load};
+pub use program::*;

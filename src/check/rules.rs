@@ -1,0 +1,365 @@
+//! The stack, `protect`, the scenario timeline and `expect`: the rules between declarations.
+
+use super::builtins::{self, Category, Ty};
+use super::conform::{Args, Conform};
+use super::eval::Env;
+use super::program::*;
+use super::value::Dim;
+use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
+use crate::source::Span;
+use crate::syntax::ast::*;
+use crate::syntax::pretty;
+
+fn unknown_task(name: &Ident, tasks: &[String]) -> Diagnostic {
+    let hint = did_you_mean(&name.name, tasks.iter().map(String::as_str))
+        .map(|c| format!("did you mean `{c}`?"))
+        .unwrap_or_else(|| format!("declare it with `task {} = ...`", name.name));
+    Diagnostic::new(Code::UnknownTask, name.span, format!("unknown task `{}`", name.name))
+        .label("not declared")
+        .help(hint)
+}
+
+pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &[String], diags: &mut Diagnostics) {
+    let has_variant = p.variant.is_some();
+    let mut stack: Option<&Stack> = None;
+    let mut protects: Vec<&Protect> = vec![];
+    for (li, layer) in layers.iter().enumerate() {
+        let is_variant = has_variant && li == layers.len() - 1;
+        let mut variant_protect = false;
+        for i in *layer {
+            match i {
+                Item::Stack(s) => {
+                    if let (Some(prev), false) = (stack, is_variant) {
+                        diags.push(
+                            Diagnostic::new(Code::NoStack, s.span, "a second `stack`")
+                                .label("second stack")
+                                .note(prev.span, "first stack")
+                                .help("a script has one initial stack; use a `scenario` or a `variant` to change it"),
+                        );
+                    } else {
+                        stack = Some(s);
+                    }
+                }
+                Item::Protect(pr) => {
+                    if is_variant && !variant_protect {
+                        protects.clear();
+                        variant_protect = true;
+                    }
+                    protects.push(pr);
+                }
+                _ => {}
+            }
+        }
+    }
+    match stack {
+        // A library file declares tasks without a stack; `run` asks for one.
+        None => {}
+        Some(s) => {
+            let mut seen: Vec<&Ident> = vec![];
+            for t in &s.tasks {
+                if !tasks.contains(&t.name) {
+                    diags.push(unknown_task(t, tasks));
+                    continue;
+                }
+                if let Some(prev) = seen.iter().find(|x| x.name == t.name) {
+                    diags.push(
+                        Diagnostic::new(Code::DuplicateInStack, t.span, format!("task `{}` is twice in the stack", t.name))
+                            .label("again here")
+                            .note(prev.span, "first here")
+                            .help("a task has one priority: keep one of them"),
+                    );
+                    continue;
+                }
+                seen.push(t);
+                p.stack.push((t.name.clone(), t.span));
+            }
+        }
+    }
+    for pr in protects {
+        for t in &pr.tasks {
+            if !tasks.contains(&t.name) {
+                diags.push(unknown_task(t, tasks));
+            } else if !p.stack.iter().any(|(n, _)| *n == t.name) {
+                diags.push(
+                    Diagnostic::new(Code::ProtectNotInStack, t.span, format!("`{}` is protected but not in the stack", t.name))
+                        .label("not in the stack")
+                        .help("protect keeps a task in the stack: add it to `stack [...]` or drop the protect"),
+                );
+            } else if !p.protect.iter().any(|(n, _)| *n == t.name) {
+                p.protect.push((t.name.clone(), t.span));
+            }
+        }
+    }
+}
+
+pub fn scenario(p: &mut Program, layers: &[&[Item]], env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) {
+    for layer in layers {
+        for i in *layer {
+            let Item::Scenario(s) = i else { continue };
+            let mut last: Option<(f64, Span)> = None;
+            for t in &s.entries {
+                let Some(time) = env.eval(&t.time) else { continue };
+                if !cf.value(&time, &Ty::Quantity(Dim::TIME), None, &Args::new()) {
+                    continue;
+                }
+                let at = time.num().unwrap_or(0.0);
+                if at < 0.0 {
+                    diags.push(
+                        Diagnostic::new(Code::NegativeTime, t.time.span, format!("scenario time {at} s is before the start"))
+                            .label("negative time")
+                            .help("times count from the start of the run, at 0 s"),
+                    );
+                    continue;
+                }
+                if let Some((prev, ps)) = last {
+                    if at < prev {
+                        diags.push(
+                            Diagnostic::new(Code::TimeOrder, t.time.span, format!("scenario time {at} s comes after {prev} s"))
+                                .label("earlier than the entry above")
+                                .note(ps, "previous entry")
+                                .help("write the entries of a scenario in time order"),
+                        );
+                        continue;
+                    }
+                }
+                last = Some((at, t.time.span));
+                if let Some(action) = action(p, &t.action, env, cf) {
+                    p.scenario.push(TimedDecl { time: at, action, span: t.span });
+                }
+            }
+        }
+    }
+    p.scenario.sort_by(|a, b| a.time.total_cmp(&b.time));
+}
+
+fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<ActionDecl> {
+    let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
+    let task = |cf: &mut Conform, t: &Ident| -> Option<String> {
+        if tasks.contains(&t.name) {
+            Some(t.name.clone())
+        } else {
+            cf.diags.push(unknown_task(t, &tasks));
+            None
+        }
+    };
+    match a {
+        Action::Push(t) => task(cf, t).map(ActionDecl::Push),
+        Action::Remove(t) => task(cf, t).map(ActionDecl::Remove),
+        Action::Swap(a, b) => {
+            let (a, b) = (task(cf, a), task(cf, b));
+            Some(ActionDecl::Swap(a?, b?))
+        }
+        Action::Set { target, field, value } => {
+            let kind = if tasks.contains(&target.name) {
+                DeclKind::Task
+            } else if p.constraints.iter().any(|c| c.name == target.name) {
+                DeclKind::Constraint
+            } else {
+                let all: Vec<&str> = p.tasks.iter().chain(&p.constraints).map(|d| d.name.as_str()).collect();
+                let hint = did_you_mean(&target.name, all)
+                    .map(|c| format!("did you mean `{c}`?"))
+                    .unwrap_or_else(|| "`set` changes a task's gain or tol, or a constraint's weight or threshold".into());
+                cf.diags.push(
+                    Diagnostic::new(Code::UnknownName, target.span, format!("no task or constraint `{}`", target.name))
+                        .label("not declared")
+                        .help(hint),
+                );
+                return None;
+            };
+            let params = builtins::modifiers(kind);
+            let Some(param) = params.iter().find(|q| q.name == field.name) else {
+                let names: Vec<&str> = params.iter().map(|q| q.name).collect();
+                cf.diags.push(
+                    Diagnostic::new(Code::UnknownArgument, field.span, format!("a {} has no setting `{}`", kind.word(), field.name))
+                        .label("unknown setting")
+                        .help(format!("settable: {}", names.join(", "))),
+                );
+                return None;
+            };
+            let v = env.eval(value)?;
+            cf.value(&v, &param.ty, param.range, &Args::new())
+                .then(|| ActionDecl::Set(target.name.clone(), field.name.clone(), v.num().unwrap_or(0.0)))
+        }
+        Action::Move { object, to, over } => {
+            if !p.objects.iter().any(|o| o.name == object.name) {
+                let hint = did_you_mean(&object.name, p.objects.iter().map(|o| o.name.as_str()))
+                    .map(|c| format!("did you mean `{c}`?"))
+                    .unwrap_or_else(|| format!("declare it with `object {} = cuboid(...)`", object.name));
+                cf.diags.push(
+                    Diagnostic::new(Code::UnknownObject, object.span, format!("unknown object `{}`", object.name))
+                        .label("not declared")
+                        .help(hint),
+                );
+                return None;
+            }
+            let to_v = env.eval(to)?;
+            if !cf.value(&to_v, &Ty::Point3, None, &Args::new()) {
+                return None;
+            }
+            let xyz = to_v.numbers().unwrap_or_default();
+            let dur = match over {
+                Some(e) => {
+                    let v = env.eval(e)?;
+                    if !cf.value(&v, &Ty::Quantity(Dim::TIME), Some((0.0, f64::INFINITY, false)), &Args::new()) {
+                        return None;
+                    }
+                    v.num().unwrap_or(0.0)
+                }
+                None => 0.0,
+            };
+            Some(ActionDecl::Move(object.name.clone(), [xyz[0], xyz[1], xyz[2]], dur))
+        }
+    }
+}
+
+pub fn expects(p: &mut Program, layers: &[&[Item]], has_variant: bool, env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) {
+    let split = if has_variant { layers.len() - 1 } else { layers.len() };
+    let variant_has = has_variant && layers[split].iter().any(|i| matches!(i, Item::Expect(_)));
+    let chosen: Vec<&[Item]> = if variant_has { vec![layers[split]] } else { layers[..split].to_vec() };
+    for layer in chosen {
+        for i in layer {
+            let Item::Expect(e) = i else { continue };
+            if let Some(pred) = predicate(p, &e.predicate, env, cf, diags) {
+                let not = if e.negated { "not " } else { "" };
+                p.expects.push(ExpectDecl {
+                    negated: e.negated,
+                    pred,
+                    text: format!("{not}{}", pretty::predicate(&e.predicate)),
+                    span: e.span,
+                });
+            }
+        }
+    }
+}
+
+fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) -> Option<PredDecl> {
+    let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
+    let bind = |cf: &mut Conform, env: &mut Env, b: &builtins::Builtin, c: &Call| -> Option<Args> {
+        let v = env.eval(&Expr { kind: ExprKind::Call(c.clone()), span: c.span })?;
+        match &v.kind {
+            super::value::ValKind::Call(cv) => cf.bind_call(b, cv, c.span),
+            _ => Some(Args::new()),
+        }
+    };
+    let name_of = |a: &Args, k: &str| a.get(k).and_then(|v| v.name()).map(str::to_string);
+    match pred {
+        Predicate::Bare(c) => {
+            let Some(b) = builtins::find(Category::Outcome, &c.name.name) else {
+                let is_event = builtins::find(Category::Event, &c.name.name).is_some();
+                let help = if is_event {
+                    format!("events are expected with `expect event {}`", pretty::call(c))
+                } else {
+                    did_you_mean(&c.name.name, builtins::names(Category::Outcome).chain(builtins::names(Category::Measure)))
+                        .map(|s| format!("did you mean `{s}`?"))
+                        .unwrap_or_else(|| format!("outcomes: {}", builtins::names(Category::Outcome).collect::<Vec<_>>().join(", ")))
+                };
+                diags.push(
+                    Diagnostic::new(Code::UnknownExpectation, c.name.span, format!("unknown expectation `{}`", c.name.name))
+                        .label("not an expectation")
+                        .help(help),
+                );
+                return None;
+            };
+            let args = bind(cf, env, b, c)?;
+            Some(match b.name {
+                "converged" => PredDecl::Converged,
+                "budget_exhausted" => PredDecl::BudgetExhausted,
+                "all_in_stack" => PredDecl::AllInStack,
+                _ => PredDecl::Failed(name_of(&args, "reason")),
+            })
+        }
+        Predicate::Event(c, cmp) => {
+            let Some(b) = builtins::find(Category::Event, &c.name.name) else {
+                let hint = did_you_mean(&c.name.name, builtins::names(Category::Event))
+                    .map(|s| format!("did you mean `{s}`?"))
+                    .unwrap_or_else(|| format!("events: {}", builtins::EVENT_KINDS.join(", ")));
+                diags.push(
+                    Diagnostic::new(Code::UnknownEvent, c.name.span, format!("unknown event kind `{}`", c.name.name))
+                        .label("not an event")
+                        .help(hint),
+                );
+                return None;
+            };
+            let args = bind(cf, env, b, c)?;
+            let count = match cmp {
+                Some((op, e)) => {
+                    let v = env.eval(e)?;
+                    if !cf.value(&v, &Ty::Count, None, &Args::new()) {
+                        return None;
+                    }
+                    Some((*op, v.num().unwrap_or(0.0)))
+                }
+                None => None,
+            };
+            Some(PredDecl::Event { kind: b.name.to_string(), task: name_of(&args, "task"), by: name_of(&args, "by"), count })
+        }
+        Predicate::Never(c) => {
+            if p.constraints.iter().any(|x| x.name == c.name) {
+                Some(PredDecl::Never(c.name.clone()))
+            } else {
+                let hint = did_you_mean(&c.name, p.constraints.iter().map(|x| x.name.as_str()))
+                    .map(|s| format!("did you mean `{s}`?"))
+                    .unwrap_or_else(|| format!("declare it with `constraint {} = ...`", c.name));
+                diags.push(
+                    Diagnostic::new(Code::UnknownConstraint, c.span, format!("unknown constraint `{}`", c.name))
+                        .label("not declared")
+                        .help(hint),
+                );
+                None
+            }
+        }
+        Predicate::FinalStack(names) => {
+            let mut ok = true;
+            for n in names {
+                if !tasks.contains(&n.name) {
+                    diags.push(unknown_task(n, &tasks));
+                    ok = false;
+                }
+            }
+            ok.then(|| PredDecl::FinalStack(names.iter().map(|n| n.name.clone()).collect()))
+        }
+        Predicate::Compare(c, op, e) => {
+            let Some(b) = builtins::find(Category::Measure, &c.name.name) else {
+                let hint = did_you_mean(&c.name.name, builtins::names(Category::Measure))
+                    .map(|s| format!("did you mean `{s}`?"))
+                    .unwrap_or_else(|| format!("measures: {}", builtins::names(Category::Measure).collect::<Vec<_>>().join(", ")));
+                diags.push(
+                    Diagnostic::new(Code::UnknownExpectation, c.name.span, format!("unknown measure `{}`", c.name.name))
+                        .label("not a measure")
+                        .help(hint),
+                );
+                return None;
+            };
+            let args = bind(cf, env, b, c)?;
+            let v = env.eval(e)?;
+            let arg = args.values().next().map(|a| match a.num() {
+                Some(x) => MeasureArg::Index(x as usize),
+                None => MeasureArg::Name(a.name().unwrap_or_default().to_string()),
+            });
+            let want = match (b.name, &arg, &cf.scope.joint_dims) {
+                ("travel" | "final_joint", Some(MeasureArg::Index(j)), Some(dims)) => {
+                    if *j > dims.len() {
+                        diags.push(
+                            Diagnostic::new(Code::OutOfRange, c.span, format!("joint {j} does not exist: the robot has {} joints", dims.len()))
+                                .label("no such joint"),
+                        );
+                        return None;
+                    }
+                    dims[*j - 1]
+                }
+                ("travel" | "final_joint", ..) => {
+                    // Any unit on a generic robot: accept the number as written.
+                    match &v.kind {
+                        super::value::ValKind::Num(_, d) => *d,
+                        _ => Dim::NONE,
+                    }
+                }
+                _ => Dim::NONE,
+            };
+            if !cf.value(&v, &Ty::Quantity(want), None, &Args::new()) {
+                return None;
+            }
+            Some(PredDecl::Measure { measure: b.name.to_string(), arg, op: *op, value: v.num().unwrap_or(0.0) })
+        }
+    }
+}

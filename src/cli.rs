@@ -1,0 +1,127 @@
+//! The command line: `taskseq check | fmt | run`, exit codes and output formats.
+
+use crate::diag::{self, RenderOptions};
+use crate::session::Session;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::io::Write;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "taskseq", version, about = "Script stack-of-tasks robot controllers")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    /// Colour diagnostics (auto: when stderr is a terminal and NO_COLOR is unset).
+    #[arg(long, global = true, value_enum, default_value_t = Color::Auto)]
+    pub color: Color,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Color {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Format {
+    Text,
+    Json,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Parse and check scripts; print every diagnostic.
+    Check {
+        #[arg(required = true)]
+        files: Vec<String>,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+    /// Print the canonical formatting of a script.
+    Fmt {
+        file: String,
+        /// Rewrite the file in place (through a temporary file and a rename).
+        #[arg(long)]
+        write: bool,
+    },
+}
+
+pub fn main_with(cli: Cli) -> ExitCode {
+    let color = match cli.color {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => {
+            use std::io::IsTerminal;
+            std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
+        }
+    };
+    let opts = RenderOptions { color, width: 100 };
+    match cli.command {
+        Command::Check { files, format } => check(&files, format, opts),
+        Command::Fmt { file, write } => fmt(&file, write, opts),
+    }
+}
+
+fn read_error(path: &str, e: &std::io::Error) -> ExitCode {
+    eprintln!("error: cannot read `{path}`: {e}");
+    ExitCode::from(2)
+}
+
+fn check(files: &[String], format: Format, opts: RenderOptions) -> ExitCode {
+    let mut any_error = false;
+    let mut json = vec![];
+    for path in files {
+        let mut s = Session::new();
+        if let Err(e) = s.load_path(path) {
+            return read_error(path, &e);
+        }
+        let diags = s.check_all();
+        any_error |= diags.has_errors();
+        match format {
+            Format::Text => eprint!("{}", diag::render_all(&s.map, &diags, opts)),
+            Format::Json => json.extend(diags.0.iter().map(|d| diag::to_json(&s.map, d))),
+        }
+    }
+    if format == Format::Json {
+        let out = serde_json::to_string_pretty(&json).unwrap_or_else(|_| "[]".into());
+        println!("{out}");
+    }
+    ExitCode::from(u8::from(any_error))
+}
+
+fn fmt(path: &str, write: bool, opts: RenderOptions) -> ExitCode {
+    let mut s = Session::new();
+    if let Err(e) = s.load_path(path) {
+        return read_error(path, &e);
+    }
+    match s.format() {
+        Err(d) => {
+            eprint!("{}", diag::render(&s.map, &d, opts));
+            ExitCode::from(1)
+        }
+        Ok(text) if write => match write_atomic(path, &text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: cannot write `{path}`: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Ok(text) => {
+            let _ = std::io::stdout().write_all(text.as_bytes());
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+/// Writes `text` to a temporary file beside `path`, then renames it over `path`.
+pub fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
+    let p = std::path::Path::new(path);
+    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.taskseq-tmp-{}", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, p).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}

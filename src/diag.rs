@@ -1,0 +1,396 @@
+//! Diagnostics as data: stable codes, spans, help lines; rendered rustc-style or as JSON.
+
+use crate::source::{SourceMap, Span};
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// How bad a diagnostic is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+macro_rules! codes {
+    ($($variant:ident = $code:literal, $slug:literal, $doc:literal;)*) => {
+        /// Every diagnostic code taskseq can emit. Codes are stable: never renumber one.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum Code { $(#[doc = $doc] $variant,)* }
+
+        impl Code {
+            /// All codes, in numeric order (the golden corpus has a case for each).
+            pub const ALL: &'static [Code] = &[$(Code::$variant,)*];
+
+            /// The short code shown in brackets, e.g. `E0102`.
+            pub fn as_str(self) -> &'static str {
+                match self { $(Code::$variant => $code,)* }
+            }
+
+            /// The long name, e.g. `taskseq::check::unknown_task`.
+            pub fn slug(self) -> &'static str {
+                match self { $(Code::$variant => $slug,)* }
+            }
+
+            pub fn describe(self) -> &'static str {
+                match self { $(Code::$variant => $doc,)* }
+            }
+        }
+    };
+}
+
+codes! {
+    Syntax = "E0001", "taskseq::parse::syntax", "the text does not parse";
+    TooDeep = "E0002", "taskseq::parse::too_deep", "nesting too deep or input too long";
+    UnknownName = "E0101", "taskseq::check::unknown_name", "a name that is not declared";
+    UnknownTask = "E0102", "taskseq::check::unknown_task", "a task that is not declared";
+    UnknownConstraint = "E0103", "taskseq::check::unknown_constraint", "a constraint that is not declared";
+    UnknownObject = "E0104", "taskseq::check::unknown_object", "a scene object that is not declared";
+    DuplicateName = "E0105", "taskseq::check::duplicate_name", "a name declared twice";
+    UnknownKind = "E0106", "taskseq::check::unknown_kind", "an unknown built-in (feature, constraint, shape, strategy, setting)";
+    UnknownArgument = "E0107", "taskseq::check::unknown_argument", "an argument or field the built-in does not take";
+    MissingArgument = "E0108", "taskseq::check::missing_argument", "a required argument is missing";
+    RepeatedArgument = "E0109", "taskseq::check::repeated_argument", "an argument or field given twice";
+    TooManyArguments = "E0110", "taskseq::check::too_many_arguments", "more positional arguments than parameters";
+    WrongType = "E0111", "taskseq::check::wrong_type", "a value of the wrong kind (number, list, name)";
+    LetCycle = "E0112", "taskseq::check::let_cycle", "constants that depend on each other in a circle";
+    WrongUnit = "E0201", "taskseq::check::wrong_unit", "a quantity in the wrong unit";
+    NotPositive = "E0202", "taskseq::check::not_positive", "a gain, weight, period or budget that must be > 0";
+    OutOfRange = "E0203", "taskseq::check::out_of_range", "a value outside its allowed range";
+    WrongLength = "E0204", "taskseq::check::wrong_length", "a vector of the wrong length";
+    BadArithmetic = "E0205", "taskseq::check::bad_arithmetic", "arithmetic that has no finite value";
+    DuplicateInStack = "E0301", "taskseq::check::duplicate_in_stack", "a task twice in the stack";
+    ProtectNotInStack = "E0302", "taskseq::check::protect_not_in_stack", "protect of a task that is not in the stack";
+    NoStack = "E0303", "taskseq::check::no_stack", "tasks declared but no stack, or two stacks";
+    ImportNotFound = "E0401", "taskseq::check::import_not_found", "an import that names no file";
+    ImportCycle = "E0402", "taskseq::check::import_cycle", "files that import each other";
+    NegativeTime = "E0501", "taskseq::check::negative_time", "a scenario time below zero";
+    TimeOrder = "E0502", "taskseq::check::time_order", "scenario times out of order";
+    UnknownEvent = "E0601", "taskseq::check::unknown_event", "an expectation of an unknown event kind";
+    UnknownExpectation = "E0602", "taskseq::check::unknown_expectation", "an unknown expectation or measure";
+    UnknownVariant = "E0701", "taskseq::check::unknown_variant", "a variant that is not declared";
+    NotInVariant = "E0702", "taskseq::check::not_in_variant", "a declaration a variant may not override";
+    DuplicateSection = "E0703", "taskseq::check::duplicate_section", "a settings block given twice in one file";
+    Unavailable = "E0801", "taskseq::check::unavailable", "a built-in not available on this robot";
+    BadOverride = "E0802", "taskseq::check::bad_override", "a --set that names no constant or does not parse";
+    TransitionSlow = "W0001", "taskseq::check::transition_slow", "transition gain not above a task gain";
+    StackOverDof = "W0002", "taskseq::check::stack_over_dof", "more stack rows than the robot has DOF";
+    TaskUnused = "W0003", "taskseq::check::task_unused", "a task declared in no stack";
+    ConstraintInert = "W0004", "taskseq::check::constraint_inert", "a constraint no controller can act on";
+    UnusedLet = "W0005", "taskseq::check::unused_let", "a constant nothing uses";
+}
+
+impl Code {
+    pub fn severity(self) -> Severity {
+        if self.as_str().starts_with('W') {
+            Severity::Warning
+        } else {
+            Severity::Error
+        }
+    }
+}
+
+/// A secondary place a diagnostic points at (`declared here`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Note {
+    pub span: Span,
+    pub label: String,
+}
+
+/// One diagnostic: a code, where, what is wrong, and the fix where it is known.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub code: Code,
+    pub span: Span,
+    pub message: String,
+    pub label: String,
+    pub help: Option<String>,
+    pub notes: Vec<Note>,
+}
+
+impl Diagnostic {
+    pub fn new(code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            code,
+            span,
+            message: message.into(),
+            label: String::new(),
+            help: None,
+            notes: Vec::new(),
+        }
+    }
+
+    pub fn label(mut self, label: impl Into<String>) -> Self {
+        self.label = label.into();
+        self
+    }
+
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    pub fn maybe_help(mut self, help: Option<String>) -> Self {
+        self.help = help;
+        self
+    }
+
+    pub fn note(mut self, span: Span, label: impl Into<String>) -> Self {
+        self.notes.push(Note {
+            span,
+            label: label.into(),
+        });
+        self
+    }
+
+    pub fn severity(&self) -> Severity {
+        self.code.severity()
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.severity() == Severity::Error
+    }
+}
+
+/// All diagnostics of one check, in source order, errors and warnings mixed.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics(pub Vec<Diagnostic>);
+
+impl Diagnostics {
+    pub fn push(&mut self, d: Diagnostic) {
+        self.0.push(d);
+    }
+
+    pub fn has_errors(&self) -> bool {
+        self.0.iter().any(Diagnostic::is_error)
+    }
+
+    pub fn errors(&self) -> usize {
+        self.0.iter().filter(|d| d.is_error()).count()
+    }
+
+    pub fn warnings(&self) -> usize {
+        self.0.len() - self.errors()
+    }
+
+    /// Sort by file and position, drop exact repeats (a variant re-checks the base).
+    pub fn normalize(&mut self) {
+        self.0.sort_by(|a, b| {
+            (a.span.file, a.span.start, a.code).cmp(&(b.span.file, b.span.start, b.code))
+        });
+        self.0
+            .dedup_by(|a, b| a.code == b.code && a.span == b.span && a.message == b.message);
+    }
+
+    pub fn extend(&mut self, other: Diagnostics) {
+        self.0.extend(other.0);
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Rendering
+
+struct MietteView<'a> {
+    diag: &'a Diagnostic,
+    source: miette::NamedSource<String>,
+}
+
+impl std::fmt::Debug for MietteView<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.diag.message)
+    }
+}
+
+impl std::fmt::Display for MietteView<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}[{}]: {}", severity_word(self.diag), self.diag.code.as_str(), self.diag.message)
+    }
+}
+
+impl std::error::Error for MietteView<'_> {}
+
+impl miette::Diagnostic for MietteView<'_> {
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(match self.diag.severity() {
+            Severity::Error => miette::Severity::Error,
+            Severity::Warning => miette::Severity::Warning,
+        })
+    }
+
+    fn help<'b>(&'b self) -> Option<Box<dyn std::fmt::Display + 'b>> {
+        self.diag
+            .help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        Some(&self.source)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        let main = &self.diag;
+        let mut labels = vec![miette::LabeledSpan::new_primary_with_span(
+            (!main.label.is_empty()).then(|| main.label.clone()),
+            (main.span.start as usize, main.span.len()),
+        )];
+        for n in &main.notes {
+            if n.span.file == main.span.file {
+                labels.push(miette::LabeledSpan::new_with_span(
+                    Some(n.label.clone()),
+                    (n.span.start as usize, n.span.len()),
+                ));
+            }
+        }
+        Some(Box::new(labels.into_iter()))
+    }
+}
+
+/// How to draw diagnostics as text.
+#[derive(Clone, Copy, Debug)]
+pub struct RenderOptions {
+    pub color: bool,
+    pub width: usize,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            color: false,
+            width: 100,
+        }
+    }
+}
+
+/// Renders one diagnostic like rustc does: code, message, the source line, the label, help.
+pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
+    let (name, text) = match map.get(d.span.file) {
+        Some(f) => (f.name.clone(), f.text.clone()),
+        None => ("<unknown>".to_string(), String::new()),
+    };
+    let view = MietteView {
+        diag: d,
+        source: miette::NamedSource::new(name, text),
+    };
+    let mut theme = if opts.color {
+        miette::GraphicalTheme::unicode()
+    } else {
+        miette::GraphicalTheme::unicode_nocolor()
+    };
+    // The severity word leads the message (`error[E0102]: …`), as in rustc.
+    theme.characters.error = String::new();
+    theme.characters.warning = String::new();
+    let handler = miette::GraphicalReportHandler::new_themed(theme)
+        .with_width(opts.width)
+        .with_links(false);
+    let mut out = String::new();
+    if handler.render_report(&mut out, &view).is_err() {
+        out = format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message);
+    }
+    // The header line starts with the (empty) severity icon's indent: drop it.
+    let trimmed = out.trim_start_matches(' ').len();
+    out.drain(..out.len() - trimmed);
+    // Notes in other files (an import's declaration) are listed after the snippet.
+    for n in &d.notes {
+        if n.span.file != d.span.file {
+            let _ = writeln!(out, "  note: {} at {}", n.label, map.locate(n.span));
+        }
+    }
+    out
+}
+
+fn severity_word(d: &Diagnostic) -> &'static str {
+    match d.severity() {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+    }
+}
+
+/// Renders every diagnostic and a closing count line.
+pub fn render_all(map: &SourceMap, diags: &Diagnostics, opts: RenderOptions) -> String {
+    let mut out = String::new();
+    for d in &diags.0 {
+        out.push_str(&render(map, d, opts));
+        out.push('\n');
+    }
+    let (e, w) = (diags.errors(), diags.warnings());
+    if e + w > 0 {
+        let _ = writeln!(out, "{}", summary(e, w));
+    }
+    out
+}
+
+pub fn summary(errors: usize, warnings: usize) -> String {
+    let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
+    match (errors, warnings) {
+        (0, w) => plural(w, "warning"),
+        (e, 0) => plural(e, "error"),
+        (e, w) => format!("{}, {}", plural(e, "error"), plural(w, "warning")),
+    }
+}
+
+/// The JSON form for editors: one object per diagnostic.
+#[derive(Serialize)]
+pub struct JsonDiagnostic {
+    pub code: &'static str,
+    pub name: &'static str,
+    pub severity: Severity,
+    pub message: String,
+    pub file: String,
+    pub line: usize,
+    pub column: usize,
+    pub span: JsonSpan,
+    pub label: String,
+    pub help: Option<String>,
+}
+
+#[derive(Serialize)]
+pub struct JsonSpan {
+    pub start: u32,
+    pub end: u32,
+}
+
+pub fn to_json(map: &SourceMap, d: &Diagnostic) -> JsonDiagnostic {
+    let loc = map.locate(d.span);
+    JsonDiagnostic {
+        code: d.code.as_str(),
+        name: d.code.slug(),
+        severity: d.severity(),
+        message: d.message.clone(),
+        file: loc.file,
+        line: loc.line,
+        column: loc.column,
+        span: JsonSpan {
+            start: d.span.start,
+            end: d.span.end,
+        },
+        label: d.label.clone(),
+        help: d.help.clone(),
+    }
+}
+
+/// Edit distance for did-you-mean suggestions.
+pub fn levenshtein(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// The closest candidate within a small edit distance, if any.
+pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let lower = name.to_lowercase();
+    candidates
+        .into_iter()
+        .map(|c| (levenshtein(&lower, &c.to_lowercase()), c))
+        .filter(|(d, c)| *d <= (c.len().max(name.len()) / 3).max(1) && *d > 0 || c.to_lowercase() == lower && c != &name)
+        .min_by_key(|(d, c)| (*d, c.to_string()))
+        .map(|(_, c)| c)
+}

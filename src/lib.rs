@@ -1,0 +1,17 @@
+//! taskseq: a task-scripting language for stack-of-tasks robot control.
+//!
+//! ```text
+//!  source ──parse──▶ AST ──check──▶ Program ──compile──▶ Plan ──run──▶ Outcome + trace
+//!  (syntax)          (syntax::ast)  (check)              (compile)     (runtime ◀── sim)
+//! ```
+//!
+//! The CLI, the tests and (later) the REPL all drive the same [`session::Session`].
+#![forbid(unsafe_code)]
+
+pub mod check;
+pub mod diag;
+pub mod source;
+pub mod stdlib;
+pub mod syntax;
+pub mod cli;
+pub mod session;

@@ -1,0 +1,126 @@
+//! The one session API behind the CLI, the tests and the REPL: load, check, compile, run.
+
+use crate::check::{self, FsLoader, Loader, Program};
+use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::source::{SourceId, SourceMap, Span};
+use crate::syntax::{self, ast::File};
+
+/// Everything loaded for one script: its sources and their parsed files.
+pub struct Session {
+    pub map: SourceMap,
+    loader: Box<dyn Loader>,
+    root: Option<SourceId>,
+    files: Vec<File>,
+    load_diags: Diagnostics,
+}
+
+impl Default for Session {
+    fn default() -> Self {
+        Session::new()
+    }
+}
+
+impl Session {
+    pub fn new() -> Session {
+        Session::with_loader(Box::new(FsLoader))
+    }
+
+    pub fn with_loader(loader: Box<dyn Loader>) -> Session {
+        Session {
+            map: SourceMap::new(),
+            loader,
+            root: None,
+            files: vec![],
+            load_diags: Diagnostics::default(),
+        }
+    }
+
+    /// Reads a script from disk. An unreadable file is an I/O error, not a diagnostic.
+    pub fn load_path(&mut self, path: &str) -> std::io::Result<()> {
+        let text = self.loader.read(std::path::Path::new(path))?;
+        self.load_text(path, &text);
+        Ok(())
+    }
+
+    /// Loads a script from text, as if it were the file `name`.
+    pub fn load_text(&mut self, name: &str, text: &str) {
+        let id = self.map.add(name, text);
+        let (files, diags) = check::load(&mut self.map, self.loader.as_ref(), id);
+        self.root = Some(id);
+        self.files = files;
+        self.load_diags = diags;
+    }
+
+    pub fn root(&self) -> Option<SourceId> {
+        self.root
+    }
+
+    /// The parsed root file, when it parsed.
+    pub fn root_file(&self) -> Option<&File> {
+        self.files.last().filter(|f| Some(f.source) == self.root)
+    }
+
+    /// Checks the base script, or one variant, with `--set NAME=VALUE` overrides.
+    pub fn program(&mut self, variant: Option<&str>, overrides: &[(String, String)]) -> (Option<Program>, Diagnostics) {
+        let mut diags = self.load_diags.clone();
+        if diags.has_errors() {
+            diags.normalize();
+            return (None, diags);
+        }
+        let mut parsed = vec![];
+        for (name, text) in overrides {
+            let id = self.map.add(format!("--set {name}"), text.clone());
+            match syntax::parse_expr(id, text) {
+                Ok(e) => parsed.push((name.clone(), e)),
+                Err(d) => diags.push(
+                    Diagnostic::new(Code::BadOverride, d.span, format!("--set {name}: {}", d.message))
+                        .label(d.label)
+                        .help("write --set NAME=VALUE with a value of the language, e.g. --set lambda=0.8"),
+                ),
+            }
+        }
+        if diags.has_errors() {
+            return (None, diags);
+        }
+        let (p, d) = check::build(&self.files, variant, &parsed);
+        diags.extend(d);
+        diags.normalize();
+        (p, diags)
+    }
+
+    /// Checks the base script and every variant; all diagnostics, each once.
+    pub fn check_all(&mut self) -> Diagnostics {
+        let (p, mut diags) = self.program(None, &[]);
+        let variants = match &p {
+            Some(p) => p.variants.clone(),
+            None => self.declared_variants(),
+        };
+        if !self.load_diags.has_errors() {
+            for v in variants {
+                let (_, d) = check::build(&self.files, Some(&v), &[]);
+                diags.extend(d);
+            }
+        }
+        diags.normalize();
+        diags
+    }
+
+    fn declared_variants(&self) -> Vec<String> {
+        self.files
+            .iter()
+            .flat_map(|f| f.items.iter())
+            .filter_map(|i| match i {
+                crate::syntax::ast::Item::Variant(v) => Some(v.name.name.clone()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The canonical formatting of the root file, or the syntax error that prevents it.
+    pub fn format(&self) -> Result<String, Diagnostic> {
+        let root = self.root.ok_or_else(|| Diagnostic::new(Code::Syntax, Span::default(), "nothing loaded"))?;
+        let text = self.map.get(root).map(|f| f.text.clone()).unwrap_or_default();
+        let file = syntax::parse_file(root, &text)?;
+        Ok(syntax::pretty::format_file(&file, &text))
+    }
+}

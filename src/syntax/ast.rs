@@ -1,0 +1,306 @@
+//! The syntax tree of one script file: what was written, with spans, nothing resolved.
+
+use crate::source::{SourceId, Span};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct File {
+    pub source: SourceId,
+    pub items: Vec<Item>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Item {
+    Import(Import),
+    Let(Let),
+    Decl(Decl),
+    Stack(Stack),
+    Protect(Protect),
+    Section(Section),
+    Scenario(Scenario),
+    Expect(Expect),
+    Variant(Variant),
+}
+
+impl Item {
+    pub fn span(&self) -> Span {
+        match self {
+            Item::Import(i) => i.span,
+            Item::Let(l) => l.span,
+            Item::Decl(d) => d.span,
+            Item::Stack(s) => s.span,
+            Item::Protect(p) => p.span,
+            Item::Section(s) => s.span,
+            Item::Scenario(s) => s.span,
+            Item::Expect(e) => e.span,
+            Item::Variant(v) => v.span,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ImportPath {
+    /// `import std.NAME`
+    Std(String),
+    /// `import "path.task"`, relative to the importing file's folder.
+    Relative(String),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Import {
+    pub path: ImportPath,
+    pub path_span: Span,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Let {
+    pub name: Ident,
+    pub value: Expr,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum DeclKind {
+    Task,
+    Constraint,
+    Object,
+}
+
+impl DeclKind {
+    pub fn word(self) -> &'static str {
+        match self {
+            DeclKind::Task => "task",
+            DeclKind::Constraint => "constraint",
+            DeclKind::Object => "object",
+        }
+    }
+}
+
+/// `task|constraint|object NAME = call modifiers`
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decl {
+    pub kind: DeclKind,
+    pub name: Ident,
+    pub call: Call,
+    pub modifiers: Vec<Modifier>,
+    pub span: Span,
+}
+
+/// `gain EXPR`, `tol EXPR`, `weight EXPR`, `threshold EXPR`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Modifier {
+    pub keyword: Ident,
+    pub value: Expr,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stack {
+    pub tasks: Vec<Ident>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Protect {
+    pub tasks: Vec<Ident>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Section {
+    pub keyword: Ident,
+    /// `robot gantry { … }`: the model name.
+    pub model: Option<Ident>,
+    pub body: SectionBody,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum SectionBody {
+    Off(Span),
+    Fields(Vec<Field>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    pub key: Ident,
+    pub value: Expr,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    pub entries: Vec<Timed>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Timed {
+    pub time: Expr,
+    pub action: Action,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    Push(Ident),
+    Remove(Ident),
+    Swap(Ident, Ident),
+    Set {
+        target: Ident,
+        field: Ident,
+        value: Expr,
+    },
+    Move {
+        object: Ident,
+        to: Expr,
+        over: Option<Expr>,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expect {
+    pub negated: bool,
+    pub predicate: Predicate,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+    /// `~=`: equal within 5 %.
+    Approx,
+}
+
+impl CmpOp {
+    pub fn symbol(self) -> &'static str {
+        match self {
+            CmpOp::Lt => "<",
+            CmpOp::Le => "<=",
+            CmpOp::Gt => ">",
+            CmpOp::Ge => ">=",
+            CmpOp::Eq => "==",
+            CmpOp::Ne => "!=",
+            CmpOp::Approx => "~=",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Predicate {
+    /// `converged`, `failed(joint_limit)`, `all_in_stack` …
+    Bare(Call),
+    /// `event remove(eR, by: occ) >= 2`
+    Event(Call, Option<(CmpOp, Expr)>),
+    /// `never violated limits`
+    Never(Ident),
+    /// `final_stack [eG, eZ]`
+    FinalStack(Vec<Ident>),
+    /// `error(eZ) < 1e-3`
+    Compare(Call, CmpOp, Expr),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    pub name: Ident,
+    pub items: Vec<Item>,
+    pub span: Span,
+}
+
+/// A call: `centroid()`, `joint_limits(rho: 0.1)`. A bare name in call position
+/// (`expect converged`) is a call with no arguments and `parens: false`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Call {
+    pub name: Ident,
+    pub args: Vec<Arg>,
+    pub parens: bool,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arg {
+    pub name: Option<Ident>,
+    pub value: Expr,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    M,
+    Cm,
+    Mm,
+    Deg,
+    Rad,
+    S,
+    Ms,
+    Px,
+}
+
+impl Unit {
+    pub fn parse(s: &str) -> Option<Unit> {
+        Some(match s {
+            "m" => Unit::M,
+            "cm" => Unit::Cm,
+            "mm" => Unit::Mm,
+            "deg" => Unit::Deg,
+            "rad" => Unit::Rad,
+            "s" => Unit::S,
+            "ms" => Unit::Ms,
+            "px" => Unit::Px,
+            _ => return None,
+        })
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Unit::M => "m",
+            Unit::Cm => "cm",
+            Unit::Mm => "mm",
+            Unit::Deg => "deg",
+            Unit::Rad => "rad",
+            Unit::S => "s",
+            Unit::Ms => "ms",
+            Unit::Px => "px",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExprKind {
+    /// The number as written (for `fmt`) and its value.
+    Number {
+        text: String,
+        value: f64,
+        unit: Option<Unit>,
+    },
+    Name(String),
+    Str(String),
+    List(Vec<Expr>),
+    Call(Call),
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+    /// `( expr )`, kept so that `fmt` prints what the user wrote.
+    Paren(Box<Expr>),
+}

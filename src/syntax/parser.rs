@@ -1,0 +1,506 @@
+//! Text → AST. The only file that sees pest: rules are turned into `ast` nodes here.
+
+use super::ast::*;
+use crate::diag::{Code, Diagnostic};
+use crate::source::{SourceId, Span};
+use pest::Parser as _;
+use pest::iterators::Pair;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/taskseq.pest"]
+struct Grammar;
+
+/// The deepest bracket nesting accepted; deeper input is refused before pest sees it.
+pub const MAX_DEPTH: usize = 64;
+/// The longest input accepted, in bytes.
+pub const MAX_LEN: usize = 1 << 20;
+
+/// Parses one file. On failure the single syntax diagnostic says where and what was expected.
+pub fn parse_file(source: SourceId, text: &str) -> Result<File, Diagnostic> {
+    bounds(source, text)?;
+    let mut pairs = Grammar::parse(Rule::file, text).map_err(|e| syntax_error(source, text, e))?;
+    let file = pairs.next().ok_or_else(|| internal(source))?;
+    let cx = Cx { source };
+    let items = file
+        .into_inner()
+        .filter(|p| p.as_rule() != Rule::EOI)
+        .map(|p| cx.item(p))
+        .collect();
+    Ok(File { source, items })
+}
+
+/// Parses a lone expression (`--set NAME=VALUE`, the REPL).
+pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
+    bounds(source, text)?;
+    let mut pairs =
+        Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
+    let top = pairs.next().ok_or_else(|| internal(source))?;
+    let expr = top.into_inner().next().ok_or_else(|| internal(source))?;
+    Ok(Cx { source }.expr(expr))
+}
+
+fn internal(source: SourceId) -> Diagnostic {
+    Diagnostic::new(Code::Syntax, Span::new(source, 0, 0), "the parser produced no tree")
+}
+
+/// Rejects input that would make the recursive-descent parser run too deep or too long.
+fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
+    if text.len() > MAX_LEN {
+        return Err(Diagnostic::new(
+            Code::TooDeep,
+            Span::new(source, 0, 0),
+            format!("input is {} bytes, more than the {} accepted", text.len(), MAX_LEN),
+        )
+        .help("split the script into files joined with `import`"));
+    }
+    let (mut depth, mut in_string, mut in_comment) = (0usize, false, false);
+    let bytes = text.as_bytes();
+    for (i, &b) in bytes.iter().enumerate() {
+        if in_comment {
+            in_comment = b != b'\n';
+            continue;
+        }
+        match b {
+            b'"' => in_string = !in_string,
+            b'\n' => in_string = false,
+            b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => in_comment = true,
+            b'(' | b'[' | b'{' if !in_string => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Err(Diagnostic::new(
+                        Code::TooDeep,
+                        Span::new(source, i, i + 1),
+                        format!("brackets nested more than {MAX_DEPTH} deep"),
+                    )
+                    .label("too deep")
+                    .help("name the inner part with a `let`"));
+                }
+            }
+            b')' | b']' | b'}' if !in_string => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Diagnostic {
+    let (start, end) = match e.location {
+        pest::error::InputLocation::Pos(p) => (p, p),
+        pest::error::InputLocation::Span((s, e)) => (s, e),
+    };
+    let start = start.min(text.len());
+    // Point at the offending token (up to the next space), or at the end.
+    let tok_end = text[start..]
+        .char_indices()
+        .find(|(_, c)| c.is_whitespace() || "()[]{},:".contains(*c))
+        .map(|(i, c)| if i == 0 { c.len_utf8() } else { i })
+        .unwrap_or(text.len() - start);
+    let end = end.max(start + tok_end).min(text.len());
+    let found = &text[start..end];
+    let expected = match &e.variant {
+        pest::error::ErrorVariant::ParsingError { positives, .. } => {
+            let mut names: Vec<&str> = positives.iter().filter_map(|r| rule_name(*r)).collect();
+            names.sort();
+            names.dedup();
+            names
+        }
+        pest::error::ErrorVariant::CustomError { .. } => vec![],
+    };
+    let what = if found.is_empty() {
+        "end of input".to_string()
+    } else {
+        format!("`{found}`")
+    };
+    let msg = format!("unexpected {what}");
+    let label = if expected.is_empty() {
+        "not understood here".to_string()
+    } else {
+        format!("expected {}", join_or(&expected))
+    };
+    let d = Diagnostic::new(Code::Syntax, Span::new(source, start, end), msg).label(label);
+    match hint(found) {
+        Some(h) => d.help(h),
+        None => d,
+    }
+}
+
+fn hint(found: &str) -> Option<String> {
+    match found {
+        "=" => Some("fields inside `{ }` are written `name: value`".into()),
+        ";" => Some("no semicolons are needed: one declaration per line".into()),
+        "}" => Some("a `{` block ends here, but something before it is unfinished".into()),
+        _ => None,
+    }
+}
+
+fn join_or(names: &[&str]) -> String {
+    match names {
+        [] => String::new(),
+        [a] => (*a).to_string(),
+        _ => format!(
+            "{} or {}",
+            names[..names.len() - 1].join(", "),
+            names[names.len() - 1]
+        ),
+    }
+}
+
+fn rule_name(r: Rule) -> Option<&'static str> {
+    Some(match r {
+        Rule::ident | Rule::ident_raw => "a name",
+        Rule::expr | Rule::term | Rule::factor | Rule::quantity | Rule::number => "a value",
+        Rule::call => "a call like `name(...)`",
+        Rule::modifier | Rule::modifier_kw => "`gain`, `tol`, `weight` or `threshold`",
+        Rule::field => "a field `name: value`",
+        Rule::block => "`{`",
+        Rule::off => "`off`",
+        Rule::timed | Rule::kw_at => "`at TIME: ACTION`",
+        Rule::push_action
+        | Rule::remove_action
+        | Rule::swap_action
+        | Rule::set_action
+        | Rule::move_action => "an action (push, remove, swap, set, move)",
+        Rule::import_path | Rule::std_path | Rule::string => "`std.NAME` or a \"path\"",
+        Rule::cmp_op => "a comparison (<, <=, >, >=, ==, ~=)",
+        Rule::add_op | Rule::mul_op => "an operator",
+        Rule::unit => "a unit",
+        Rule::arg => "an argument",
+        Rule::list => "a list `[...]`",
+        Rule::EOI => "end of input",
+        Rule::kw_let
+        | Rule::kw_import
+        | Rule::kw_task
+        | Rule::kw_constraint
+        | Rule::kw_object
+        | Rule::kw_stack
+        | Rule::kw_protect
+        | Rule::kw_scenario
+        | Rule::kw_expect
+        | Rule::kw_variant
+        | Rule::section_kw => "a declaration",
+        Rule::event_pred
+        | Rule::never_pred
+        | Rule::stack_pred
+        | Rule::cmp_pred
+        | Rule::bare_pred
+        | Rule::not_kw => "an expectation",
+        _ => return None,
+    })
+}
+
+struct Cx {
+    source: SourceId,
+}
+
+impl Cx {
+    fn span(&self, p: &Pair<Rule>) -> Span {
+        let s = p.as_span();
+        Span::new(self.source, s.start(), s.end())
+    }
+
+    fn ident(&self, p: Pair<Rule>) -> Ident {
+        Ident {
+            name: p.as_str().to_string(),
+            span: self.span(&p),
+        }
+    }
+
+    fn item(&self, p: Pair<Rule>) -> Item {
+        let span = self.span(&p);
+        match p.as_rule() {
+            Rule::import => {
+                let path = p.into_inner().nth(1).and_then(|x| x.into_inner().next());
+                let (path, path_span) = match path {
+                    Some(x) if x.as_rule() == Rule::std_path => (
+                        ImportPath::Std(x.as_str().trim_start_matches("std.").to_string()),
+                        self.span(&x),
+                    ),
+                    Some(x) => (
+                        ImportPath::Relative(x.as_str().trim_matches('"').to_string()),
+                        self.span(&x),
+                    ),
+                    None => (ImportPath::Relative(String::new()), span),
+                };
+                Item::Import(Import {
+                    path,
+                    path_span,
+                    span,
+                })
+            }
+            Rule::let_decl => {
+                let mut it = p.into_inner().skip(1);
+                let name = self.ident(it.next().expect("grammar: let name"));
+                let value = self.expr(it.next().expect("grammar: let value"));
+                Item::Let(Let { name, value, span })
+            }
+            Rule::task_decl | Rule::constraint_decl | Rule::object_decl => {
+                let kind = match p.as_rule() {
+                    Rule::task_decl => DeclKind::Task,
+                    Rule::constraint_decl => DeclKind::Constraint,
+                    _ => DeclKind::Object,
+                };
+                let mut it = p.into_inner().skip(1);
+                let name = self.ident(it.next().expect("grammar: decl name"));
+                let call = self.call(it.next().expect("grammar: decl call"));
+                let modifiers = it
+                    .map(|m| {
+                        let mut mi = m.into_inner();
+                        let keyword = self.ident(mi.next().expect("grammar: modifier kw"));
+                        let value = self.expr(mi.next().expect("grammar: modifier value"));
+                        Modifier { keyword, value }
+                    })
+                    .collect();
+                Item::Decl(Decl {
+                    kind,
+                    name,
+                    call,
+                    modifiers,
+                    span,
+                })
+            }
+            Rule::stack_decl => Item::Stack(Stack {
+                tasks: p.into_inner().skip(1).map(|x| self.ident(x)).collect(),
+                span,
+            }),
+            Rule::protect_decl => Item::Protect(Protect {
+                tasks: p.into_inner().skip(1).map(|x| self.ident(x)).collect(),
+                span,
+            }),
+            Rule::section => {
+                let mut it = p.into_inner();
+                let keyword = self.ident(it.next().expect("grammar: section kw"));
+                let mut model = None;
+                let mut body = SectionBody::Fields(vec![]);
+                for x in it {
+                    match x.as_rule() {
+                        Rule::ident => model = Some(self.ident(x)),
+                        Rule::off => body = SectionBody::Off(self.span(&x)),
+                        _ => {
+                            body = SectionBody::Fields(
+                                x.into_inner()
+                                    .map(|f| {
+                                        let mut fi = f.into_inner();
+                                        let key = self.ident(fi.next().expect("grammar: key"));
+                                        let value = self.expr(fi.next().expect("grammar: value"));
+                                        Field { key, value }
+                                    })
+                                    .collect(),
+                            )
+                        }
+                    }
+                }
+                Item::Section(Section {
+                    keyword,
+                    model,
+                    body,
+                    span,
+                })
+            }
+            Rule::scenario => Item::Scenario(Scenario {
+                entries: p.into_inner().skip(1).map(|t| self.timed(t)).collect(),
+                span,
+            }),
+            Rule::expect_decl => {
+                let mut negated = false;
+                let mut predicate = None;
+                for x in p.into_inner().skip(1) {
+                    match x.as_rule() {
+                        Rule::not_kw => negated = true,
+                        _ => predicate = Some(self.predicate(x)),
+                    }
+                }
+                Item::Expect(Expect {
+                    negated,
+                    predicate: predicate.expect("grammar: expect predicate"),
+                    span,
+                })
+            }
+            Rule::variant => {
+                let mut it = p.into_inner().skip(1);
+                let name = self.ident(it.next().expect("grammar: variant name"));
+                Item::Variant(Variant {
+                    name,
+                    items: it.map(|x| self.item(x)).collect(),
+                    span,
+                })
+            }
+            r => unreachable!("grammar: unexpected item rule {r:?}"),
+        }
+    }
+
+    fn timed(&self, p: Pair<Rule>) -> Timed {
+        let span = self.span(&p);
+        let mut it = p.into_inner().skip(1);
+        let time = self.expr(it.next().expect("grammar: time"));
+        let a = it.next().expect("grammar: action");
+        let rule = a.as_rule();
+        let mut ai = a.into_inner();
+        let action = match rule {
+            Rule::push_action => Action::Push(self.ident(ai.next().expect("grammar"))),
+            Rule::remove_action => Action::Remove(self.ident(ai.next().expect("grammar"))),
+            Rule::swap_action => {
+                let a = self.ident(ai.next().expect("grammar"));
+                Action::Swap(a, self.ident(ai.next().expect("grammar")))
+            }
+            Rule::set_action => {
+                let target = self.ident(ai.next().expect("grammar"));
+                let field = self.ident(ai.next().expect("grammar"));
+                let value = self.expr(ai.next().expect("grammar"));
+                Action::Set {
+                    target,
+                    field,
+                    value,
+                }
+            }
+            _ => {
+                let object = self.ident(ai.next().expect("grammar"));
+                let to = self.expr(ai.next().expect("grammar"));
+                let over = ai.next().map(|x| self.expr(x));
+                Action::Move { object, to, over }
+            }
+        };
+        Timed { time, action, span }
+    }
+
+    fn predicate(&self, p: Pair<Rule>) -> Predicate {
+        let rule = p.as_rule();
+        let mut it = p.into_inner();
+        match rule {
+            Rule::event_pred => {
+                let call = self.call_or_name(it.next().expect("grammar"));
+                let cmp = it.next().map(|op| {
+                    let e = self.expr(it.next().expect("grammar"));
+                    (cmp_op(op.as_str()), e)
+                });
+                Predicate::Event(call, cmp)
+            }
+            Rule::never_pred => Predicate::Never(self.ident(it.next().expect("grammar"))),
+            Rule::stack_pred => Predicate::FinalStack(it.map(|x| self.ident(x)).collect()),
+            Rule::cmp_pred => {
+                let call = self.call_or_name(it.next().expect("grammar"));
+                let op = cmp_op(it.next().expect("grammar").as_str());
+                Predicate::Compare(call, op, self.expr(it.next().expect("grammar")))
+            }
+            _ => Predicate::Bare(self.call_or_name(it.next().expect("grammar"))),
+        }
+    }
+
+    fn call_or_name(&self, p: Pair<Rule>) -> Call {
+        if p.as_rule() == Rule::call {
+            self.call(p)
+        } else {
+            let name = self.ident(p);
+            Call {
+                span: name.span,
+                name,
+                args: vec![],
+                parens: false,
+            }
+        }
+    }
+
+    fn call(&self, p: Pair<Rule>) -> Call {
+        let span = self.span(&p);
+        let mut it = p.into_inner();
+        let name = self.ident(it.next().expect("grammar: call name"));
+        let args = it
+            .map(|a| {
+                let mut ai: Vec<Pair<Rule>> = a.into_inner().collect();
+                let value = self.expr(ai.pop().expect("grammar: arg value"));
+                let name = ai.pop().map(|n| self.ident(n));
+                Arg { name, value }
+            })
+            .collect();
+        Call {
+            name,
+            args,
+            parens: true,
+            span,
+        }
+    }
+
+    fn expr(&self, p: Pair<Rule>) -> Expr {
+        let span = self.span(&p);
+        match p.as_rule() {
+            Rule::expr | Rule::term => {
+                let mut it = p.into_inner();
+                let mut lhs = self.expr(it.next().expect("grammar: operand"));
+                while let Some(op) = it.next() {
+                    let rhs = self.expr(it.next().expect("grammar: operand"));
+                    let op = match op.as_str() {
+                        "+" => BinOp::Add,
+                        "-" => BinOp::Sub,
+                        "*" => BinOp::Mul,
+                        _ => BinOp::Div,
+                    };
+                    let span = lhs.span.join(rhs.span);
+                    lhs = Expr {
+                        kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
+                        span,
+                    };
+                }
+                lhs
+            }
+            Rule::factor => {
+                let parts: Vec<Pair<Rule>> = p.into_inner().collect();
+                let (negs, atom) = parts.split_at(parts.len() - 1);
+                let mut e = self.expr(atom[0].clone());
+                for n in negs.iter().rev() {
+                    let s = self.span(n).join(e.span);
+                    e = Expr {
+                        kind: ExprKind::Neg(Box::new(e)),
+                        span: s,
+                    };
+                }
+                // `( expr )` keeps its parentheses for the formatter.
+                if atom[0].as_rule() == Rule::expr && negs.is_empty() {
+                    return Expr {
+                        kind: ExprKind::Paren(Box::new(e)),
+                        span,
+                    };
+                }
+                e
+            }
+            Rule::quantity => {
+                let mut it = p.into_inner();
+                let num = it.next().expect("grammar: number");
+                let text = num.as_str().to_string();
+                let value = text.parse::<f64>().unwrap_or(f64::NAN);
+                let unit = it.next().and_then(|u| Unit::parse(u.as_str()));
+                Expr {
+                    kind: ExprKind::Number { text, value, unit },
+                    span,
+                }
+            }
+            Rule::list => Expr {
+                kind: ExprKind::List(p.into_inner().map(|x| self.expr(x)).collect()),
+                span,
+            },
+            Rule::call => Expr {
+                kind: ExprKind::Call(self.call(p)),
+                span,
+            },
+            Rule::string => Expr {
+                kind: ExprKind::Str(p.as_str().trim_matches('"').to_string()),
+                span,
+            },
+            Rule::ident => Expr {
+                kind: ExprKind::Name(p.as_str().to_string()),
+                span,
+            },
+            r => unreachable!("grammar: unexpected expression rule {r:?}"),
+        }
+    }
+}
+
+fn cmp_op(s: &str) -> CmpOp {
+    match s {
+        "<" => CmpOp::Lt,
+        "<=" => CmpOp::Le,
+        ">" => CmpOp::Gt,
+        ">=" => CmpOp::Ge,
+        "==" => CmpOp::Eq,
+        "!=" => CmpOp::Ne,
+        _ => CmpOp::Approx,
+    }
+}
