@@ -7,7 +7,11 @@ use std::io::Write;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "taskseq", version, about = "Script stack-of-tasks robot controllers")]
+#[command(
+    name = "taskseq",
+    version,
+    about = "Script stack-of-tasks robot controllers"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -117,8 +121,14 @@ fn fmt(path: &str, write: bool, opts: RenderOptions) -> ExitCode {
 /// Writes `text` to a temporary file beside `path`, then renames it over `path`.
 pub fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
     let p = std::path::Path::new(path);
-    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let dir = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let name = p
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.taskseq-tmp-{}", std::process::id()));
     std::fs::write(&tmp, text)?;
     std::fs::rename(&tmp, p).inspect_err(|_| {

@@ -203,7 +203,13 @@ impl std::fmt::Debug for MietteView<'_> {
 
 impl std::fmt::Display for MietteView<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}[{}]: {}", severity_word(self.diag), self.diag.code.as_str(), self.diag.message)
+        write!(
+            f,
+            "{}[{}]: {}",
+            severity_word(self.diag),
+            self.diag.code.as_str(),
+            self.diag.message
+        )
     }
 }
 
@@ -385,12 +391,18 @@ pub fn levenshtein(a: &str, b: &str) -> usize {
 }
 
 /// The closest candidate within a small edit distance, if any.
-pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     let lower = name.to_lowercase();
     candidates
         .into_iter()
         .map(|c| (levenshtein(&lower, &c.to_lowercase()), c))
-        .filter(|(d, c)| *d <= (c.len().max(name.len()) / 3).max(1) && *d > 0 || c.to_lowercase() == lower && c != &name)
+        .filter(|(d, c)| {
+            *d <= (c.len().max(name.len()) / 3).max(1) && *d > 0
+                || c.to_lowercase() == lower && c != &name
+        })
         .min_by_key(|(d, c)| (*d, c.to_string()))
         .map(|(_, c)| c)
 }

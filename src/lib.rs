@@ -7,11 +7,13 @@
 //!
 //! The CLI, the tests and (later) the REPL all drive the same [`session::Session`].
 #![forbid(unsafe_code)]
+// Nested `if`s read better than long let-chains in the checker.
+#![allow(clippy::collapsible_if)]
 
 pub mod check;
+pub mod cli;
 pub mod diag;
+pub mod session;
 pub mod source;
 pub mod stdlib;
 pub mod syntax;
-pub mod cli;
-pub mod session;

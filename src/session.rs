@@ -61,7 +61,11 @@ impl Session {
     }
 
     /// Checks the base script, or one variant, with `--set NAME=VALUE` overrides.
-    pub fn program(&mut self, variant: Option<&str>, overrides: &[(String, String)]) -> (Option<Program>, Diagnostics) {
+    pub fn program(
+        &mut self,
+        variant: Option<&str>,
+        overrides: &[(String, String)],
+    ) -> (Option<Program>, Diagnostics) {
         let mut diags = self.load_diags.clone();
         if diags.has_errors() {
             diags.normalize();
@@ -118,8 +122,14 @@ impl Session {
 
     /// The canonical formatting of the root file, or the syntax error that prevents it.
     pub fn format(&self) -> Result<String, Diagnostic> {
-        let root = self.root.ok_or_else(|| Diagnostic::new(Code::Syntax, Span::default(), "nothing loaded"))?;
-        let text = self.map.get(root).map(|f| f.text.clone()).unwrap_or_default();
+        let root = self
+            .root
+            .ok_or_else(|| Diagnostic::new(Code::Syntax, Span::default(), "nothing loaded"))?;
+        let text = self
+            .map
+            .get(root)
+            .map(|f| f.text.clone())
+            .unwrap_or_default();
         let file = syntax::parse_file(root, &text)?;
         Ok(syntax::pretty::format_file(&file, &text))
     }

@@ -11,7 +11,11 @@ use crate::syntax::ast::*;
 use std::collections::BTreeMap;
 
 /// Builds the program for `variant` (`None`: the base script). `overrides` replace `let`s.
-pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]) -> (Option<Program>, Diagnostics) {
+pub fn build(
+    files: &[File],
+    variant: Option<&str>,
+    overrides: &[(String, Expr)],
+) -> (Option<Program>, Diagnostics) {
     let mut diags = Diagnostics::default();
     let root = files.last().map(|f| f.source).unwrap_or_default();
     let root_span = Span::new(root, 0, 0);
@@ -37,7 +41,8 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
                 let hint = did_you_mean(name, variants.iter().map(|v| v.name.name.as_str()))
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| {
-                        let all: Vec<&str> = variants.iter().map(|v| v.name.name.as_str()).collect();
+                        let all: Vec<&str> =
+                            variants.iter().map(|v| v.name.name.as_str()).collect();
                         if all.is_empty() {
                             "this script declares no variant".into()
                         } else {
@@ -45,8 +50,12 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
                         }
                     });
                 diags.push(
-                    Diagnostic::new(Code::UnknownVariant, root_span, format!("no variant `{name}` in this script"))
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::UnknownVariant,
+                        root_span,
+                        format!("no variant `{name}` in this script"),
+                    )
+                    .help(hint),
                 );
                 return (None, diags);
             }
@@ -101,8 +110,12 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| "--set overrides a `let` constant of the script".into());
                 diags.push(
-                    Diagnostic::new(Code::BadOverride, expr.span, format!("--set names no constant `{name}`"))
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::BadOverride,
+                        expr.span,
+                        format!("--set names no constant `{name}`"),
+                    )
+                    .help(hint),
                 );
             }
         }
@@ -122,20 +135,35 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
     let mut merged: BTreeMap<&'static str, Merged> = SECTIONS
         .iter()
         .map(|s| {
-            (*s, Merged { off: false, model: None, fields: BTreeMap::new(), span: root_span, written: false })
+            (
+                *s,
+                Merged {
+                    off: false,
+                    model: None,
+                    fields: BTreeMap::new(),
+                    span: root_span,
+                    written: false,
+                },
+            )
         })
         .collect();
     for layer in &layers {
         let mut seen_here: BTreeMap<&str, Span> = BTreeMap::new();
         for i in *layer {
             let Item::Section(s) = i else { continue };
-            let Some(key) = SECTIONS.iter().find(|k| **k == s.keyword.name) else { continue };
+            let Some(key) = SECTIONS.iter().find(|k| **k == s.keyword.name) else {
+                continue;
+            };
             if let Some(prev) = seen_here.get(key) {
                 diags.push(
-                    Diagnostic::new(Code::DuplicateSection, s.keyword.span, format!("`{key}` given twice in one file"))
-                        .label("second block")
-                        .note(*prev, "first block")
-                        .help("merge the two blocks into one"),
+                    Diagnostic::new(
+                        Code::DuplicateSection,
+                        s.keyword.span,
+                        format!("`{key}` given twice in one file"),
+                    )
+                    .label("second block")
+                    .note(*prev, "first block")
+                    .help("merge the two blocks into one"),
                 );
                 continue;
             }
@@ -146,9 +174,13 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
             if let Some(model) = &s.model {
                 if *key != "robot" {
                     diags.push(
-                        Diagnostic::new(Code::UnknownArgument, model.span, format!("`{key}` takes no model name"))
-                            .label("unexpected name")
-                            .help(format!("write `{key} {{ ... }}`")),
+                        Diagnostic::new(
+                            Code::UnknownArgument,
+                            model.span,
+                            format!("`{key}` takes no model name"),
+                        )
+                        .label("unexpected name")
+                        .help(format!("write `{key} {{ ... }}`")),
                     );
                 } else if let Some(prev) = &m.model {
                     if prev.name != model.name {
@@ -156,7 +188,10 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
                             Diagnostic::new(
                                 Code::DuplicateSection,
                                 model.span,
-                                format!("robot redeclared as `{}`, was `{}`", model.name, prev.name),
+                                format!(
+                                    "robot redeclared as `{}`, was `{}`",
+                                    model.name, prev.name
+                                ),
                             )
                             .label("another model")
                             .note(prev.span, "first declared here")
@@ -174,9 +209,13 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
                         m.off = true;
                     } else {
                         diags.push(
-                            Diagnostic::new(Code::WrongType, *sp, format!("`{key}` cannot be switched off"))
-                                .label("not switchable")
-                                .help(format!("only {} can be `off`", SWITCHABLE.join(", "))),
+                            Diagnostic::new(
+                                Code::WrongType,
+                                *sp,
+                                format!("`{key}` cannot be switched off"),
+                            )
+                            .label("not switchable")
+                            .help(format!("only {} can be `off`", SWITCHABLE.join(", "))),
                         );
                     }
                 }
@@ -186,16 +225,23 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
                     for f in fields {
                         if let Some(prev) = here.get(f.key.name.as_str()) {
                             diags.push(
-                                Diagnostic::new(Code::RepeatedArgument, f.key.span, format!("field `{}` given twice", f.key.name))
-                                    .label("again here")
-                                    .note(*prev, "first given here")
-                                    .help("keep one of them"),
+                                Diagnostic::new(
+                                    Code::RepeatedArgument,
+                                    f.key.span,
+                                    format!("field `{}` given twice", f.key.name),
+                                )
+                                .label("again here")
+                                .note(*prev, "first given here")
+                                .help("keep one of them"),
                             );
                             continue;
                         }
                         here.insert(&f.key.name, f.key.span);
                         if let Some(v) = env.eval(&f.value) {
-                            m.fields.insert(f.key.name.clone(), (Some((f.key.name.clone(), f.key.span)), v));
+                            m.fields.insert(
+                                f.key.name.clone(),
+                                (Some((f.key.name.clone(), f.key.span)), v),
+                            );
                         }
                     }
                 }
@@ -213,14 +259,22 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
                 .map(|c| format!("did you mean `{c}`?"))
                 .unwrap_or_else(|| format!("models: {}", builtins::ROBOT_MODELS.join(", ")));
             diags.push(
-                Diagnostic::new(Code::UnknownKind, m.span, format!("unknown robot model `{}`", m.name))
-                    .label("not a robot model")
-                    .help(hint),
+                Diagnostic::new(
+                    Code::UnknownKind,
+                    m.span,
+                    format!("unknown robot model `{}`", m.name),
+                )
+                .label("not a robot model")
+                .help(hint),
             );
             None
         }
         None => {
-            let span = if robot_m.written { robot_m.span } else { root_span };
+            let span = if robot_m.written {
+                robot_m.span
+            } else {
+                root_span
+            };
             diags.push(
                 Diagnostic::new(Code::MissingArgument, span, "no robot declared")
                     .help("add `import std.gantry`, or declare `robot generic { dof: 3 }`"),
@@ -230,11 +284,23 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
     };
     let dof = match model.as_deref() {
         Some("gantry") => Some(6),
-        Some(_) => robot_m.fields.get("dof").and_then(|(_, v)| v.num()).filter(|d| *d >= 1.0 && d.fract() == 0.0).map(|d| d as usize),
+        Some(_) => robot_m
+            .fields
+            .get("dof")
+            .and_then(|(_, v)| v.num())
+            .filter(|d| *d >= 1.0 && d.fract() == 0.0)
+            .map(|d| d as usize),
         None => None,
     };
     let joint_dims = match model.as_deref() {
-        Some("gantry") => Some(vec![Dim::LENGTH, Dim::LENGTH, Dim::LENGTH, Dim::ANGLE, Dim::ANGLE, Dim::ANGLE]),
+        Some("gantry") => Some(vec![
+            Dim::LENGTH,
+            Dim::LENGTH,
+            Dim::LENGTH,
+            Dim::ANGLE,
+            Dim::ANGLE,
+            Dim::ANGLE,
+        ]),
         _ => None,
     };
 
@@ -258,9 +324,17 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
         }
     }
     let of = |k: DeclKind| -> Vec<String> {
-        decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect()
+        decls
+            .iter()
+            .filter(|d| d.kind == k)
+            .map(|d| d.name.name.clone())
+            .collect()
     };
-    let (task_names, constraint_names, object_names) = (of(DeclKind::Task), of(DeclKind::Constraint), of(DeclKind::Object));
+    let (task_names, constraint_names, object_names) = (
+        of(DeclKind::Task),
+        of(DeclKind::Constraint),
+        of(DeclKind::Object),
+    );
     let mut cf = Conform {
         scope: Scope {
             tasks: &task_names,
@@ -281,8 +355,15 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
             DeclKind::Constraint => Category::Constraint,
             DeclKind::Object => Category::Shape,
         };
-        let Some(callv) = env.eval(&Expr { kind: ExprKind::Call(d.call.clone()), span: d.call.span }) else { continue };
-        let Some((kind, args)) = cf.call(&callv, cat) else { continue };
+        let Some(callv) = env.eval(&Expr {
+            kind: ExprKind::Call(d.call.clone()),
+            span: d.call.span,
+        }) else {
+            continue;
+        };
+        let Some((kind, args)) = cf.call(&callv, cat) else {
+            continue;
+        };
         if kind.robots == Robots::Vision && model.as_deref() == Some("generic") {
             cf.diags.push(
                 Diagnostic::new(Code::Unavailable, d.call.name.span, format!("`{}` is not available on this robot", kind.name))
@@ -293,7 +374,14 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
         }
         let mods = modifiers(&mut cf, &mut env, d);
         let Some(modifiers) = mods else { continue };
-        let item = Declared { name: d.name.name.clone(), name_span: d.name.span, kind, args, modifiers, span: d.span };
+        let item = Declared {
+            name: d.name.name.clone(),
+            name_span: d.name.span,
+            kind,
+            args,
+            modifiers,
+            span: d.span,
+        };
         match d.kind {
             DeclKind::Task => tasks.push(item),
             DeclKind::Constraint => constraints.push(item),
@@ -302,20 +390,61 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
     }
 
     // ---- sections against the settings table
-    let mut robot = RobotDecl { model: model.clone().unwrap_or_default(), fields: Args::new(), span: robot_m.span };
+    let mut robot = RobotDecl {
+        model: model.clone().unwrap_or_default(),
+        fields: Args::new(),
+        span: robot_m.span,
+    };
     let mut sections = BTreeMap::new();
     for (key, m) in &merged {
-        let table: Vec<_> = builtins::settings(key, model.as_deref().unwrap_or("")).map(|s| s.param).collect();
+        let table: Vec<_> = builtins::settings(key, model.as_deref().unwrap_or(""))
+            .map(|s| s.param)
+            .collect();
         if *key == "robot" && model.is_none() {
             continue;
         }
+        if matches!(*key, "camera" | "scene") && model.as_deref() != Some("gantry") {
+            if m.written && model.is_some() {
+                cf.diags.push(
+                    Diagnostic::new(
+                        Code::Unavailable,
+                        m.span,
+                        format!("`{key}` is not available on this robot"),
+                    )
+                    .label("needs the gantry world")
+                    .help("cameras and scenes belong to the gantry: `import std.gantry`"),
+                );
+            }
+            sections.insert(
+                *key,
+                SectionDecl {
+                    off: m.off,
+                    fields: Args::new(),
+                    span: m.span,
+                },
+            );
+            continue;
+        }
         let pairs: Vec<_> = m.fields.values().cloned().collect();
-        let owner = if *key == "robot" { format!("robot {}", robot.model) } else { key.to_string() };
-        let fields = cf.bind(&owner, &table, &pairs, m.span, "field").unwrap_or_default();
+        let owner = if *key == "robot" {
+            format!("robot {}", robot.model)
+        } else {
+            key.to_string()
+        };
+        let fields = cf
+            .bind(&owner, &table, &pairs, m.span, "field")
+            .unwrap_or_default();
         if *key == "robot" {
             robot.fields = fields;
         } else {
-            sections.insert(*key, SectionDecl { off: m.off, fields, span: m.span });
+            sections.insert(
+                *key,
+                SectionDecl {
+                    off: m.off,
+                    fields,
+                    span: m.span,
+                },
+            );
         }
     }
     diags.0.append(&mut env.diags);
@@ -337,10 +466,18 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
     };
     super::rules::stack_and_protect(&mut program, &layers, &task_names, &mut diags);
     super::rules::scenario(&mut program, &layers, &mut env, &mut cf, &mut diags);
-    super::rules::expects(&mut program, &layers, chosen.is_some(), &mut env, &mut cf, &mut diags);
+    super::rules::expects(
+        &mut program,
+        &layers,
+        chosen.is_some(),
+        &mut env,
+        &mut cf,
+        &mut diags,
+    );
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
-    super::lints::lints(&program, files, &env, &mut diags);
+    let clean = !diags.has_errors();
+    super::lints::lints(&program, files, clean, &mut diags);
     diags.normalize();
     let ok = !diags.has_errors();
     (ok.then_some(program), diags)
@@ -358,22 +495,35 @@ fn modifiers(cf: &mut Conform, env: &mut Env, d: &Decl) -> Option<Args> {
                 format!("a {} takes {}", d.kind.word(), allowed.join(" and "))
             };
             cf.diags.push(
-                Diagnostic::new(Code::UnknownArgument, m.keyword.span, format!("`{}` does not apply to a {}", m.keyword.name, d.kind.word()))
-                    .label("not for this declaration")
-                    .help(help),
+                Diagnostic::new(
+                    Code::UnknownArgument,
+                    m.keyword.span,
+                    format!("`{}` does not apply to a {}", m.keyword.name, d.kind.word()),
+                )
+                .label("not for this declaration")
+                .help(help),
             );
             continue;
         }
         let v = env.eval(&m.value)?;
         pairs.push((Some((m.keyword.name.clone(), m.keyword.span)), v));
     }
-    cf.bind(&d.name.name, params, &pairs, d.name.span.join(d.call.span), "modifier")
+    cf.bind(
+        &d.name.name,
+        params,
+        &pairs,
+        d.name.span.join(d.call.span),
+        "modifier",
+    )
 }
 
 pub(super) fn dup(name: &Ident, prev: Span, what: &str) -> Diagnostic {
-    Diagnostic::new(Code::DuplicateName, name.span, format!("`{}` is declared twice", name.name))
-        .label(format!("{what} declared again"))
-        .note(prev, "first declared here")
-        .help("rename one of them")
+    Diagnostic::new(
+        Code::DuplicateName,
+        name.span,
+        format!("`{}` is declared twice", name.name),
+    )
+    .label(format!("{what} declared again"))
+    .note(prev, "first declared here")
+    .help("rename one of them")
 }
-

@@ -36,8 +36,12 @@ impl Conform<'_> {
             // `joints(a, b, c)`: the call itself is the value; elements checked by the user.
             if let Some((Some((_, s)), _)) = call.args.iter().find(|(n, _)| n.is_some()) {
                 self.err(
-                    Diagnostic::new(Code::UnknownArgument, *s, format!("`{}` takes only positional values", b.name))
-                        .label("named argument"),
+                    Diagnostic::new(
+                        Code::UnknownArgument,
+                        *s,
+                        format!("`{}` takes only positional values", b.name),
+                    )
+                    .label("named argument"),
                 );
                 return None;
             }
@@ -68,7 +72,11 @@ impl Conform<'_> {
                             Diagnostic::new(
                                 Code::TooManyArguments,
                                 val.span,
-                                format!("`{owner}` takes {} {what}{}", params.len(), if params.len() == 1 { "" } else { "s" }),
+                                format!(
+                                    "`{owner}` takes {} {what}{}",
+                                    params.len(),
+                                    if params.len() == 1 { "" } else { "s" }
+                                ),
                             )
                             .label("extra value")
                             .help(signature(owner, params)),
@@ -86,9 +94,13 @@ impl Conform<'_> {
                             .map(|c| format!("did you mean `{c}`?"))
                             .unwrap_or_else(|| signature(owner, params));
                         self.err(
-                            Diagnostic::new(Code::UnknownArgument, *s, format!("`{owner}` has no {what} `{n}`"))
-                                .label(format!("unknown {what}"))
-                                .help(hint),
+                            Diagnostic::new(
+                                Code::UnknownArgument,
+                                *s,
+                                format!("`{owner}` has no {what} `{n}`"),
+                            )
+                            .label(format!("unknown {what}"))
+                            .help(hint),
                         );
                         ok = false;
                         continue;
@@ -97,10 +109,14 @@ impl Conform<'_> {
             };
             if let Some(first) = seen.get(param.name) {
                 self.err(
-                    Diagnostic::new(Code::RepeatedArgument, at, format!("{what} `{}` given twice", param.name))
-                        .label("again here")
-                        .note(*first, "first given here")
-                        .help("keep one of them"),
+                    Diagnostic::new(
+                        Code::RepeatedArgument,
+                        at,
+                        format!("{what} `{}` given twice", param.name),
+                    )
+                    .label("again here")
+                    .note(*first, "first given here")
+                    .help("keep one of them"),
                 );
                 ok = false;
                 continue;
@@ -119,9 +135,13 @@ impl Conform<'_> {
             match p.default {
                 Dflt::Required => {
                     self.err(
-                        Diagnostic::new(Code::MissingArgument, span, format!("`{owner}` needs the {what} `{}`", p.name))
-                            .label(format!("`{}` missing", p.name))
-                            .help(signature(owner, params)),
+                        Diagnostic::new(
+                            Code::MissingArgument,
+                            span,
+                            format!("`{owner}` needs the {what} `{}`", p.name),
+                        )
+                        .label(format!("`{}` missing", p.name))
+                        .help(signature(owner, params)),
                     );
                     ok = false;
                 }
@@ -130,10 +150,22 @@ impl Conform<'_> {
                         Ty::Quantity(d) => d,
                         _ => Dim::NONE,
                     };
-                    out.insert(p.name.into(), Val { kind: ValKind::Num(v, d), span });
+                    out.insert(
+                        p.name.into(),
+                        Val {
+                            kind: ValKind::Num(v, d),
+                            span,
+                        },
+                    );
                 }
                 Dflt::Word(w) => {
-                    out.insert(p.name.into(), Val { kind: ValKind::Name(w.into()), span });
+                    out.insert(
+                        p.name.into(),
+                        Val {
+                            kind: ValKind::Name(w.into()),
+                            span,
+                        },
+                    );
                 }
                 Dflt::Optional => {}
             }
@@ -142,7 +174,13 @@ impl Conform<'_> {
     }
 
     /// Checks one value against a type and range. `sibling` holds the arguments bound so far.
-    pub fn value(&mut self, v: &Val, ty: &Ty, range: Option<(f64, f64, bool)>, sibling: &Args) -> bool {
+    pub fn value(
+        &mut self,
+        v: &Val,
+        ty: &Ty,
+        range: Option<(f64, f64, bool)>,
+        sibling: &Args,
+    ) -> bool {
         match *ty {
             Ty::Quantity(d) => self.quantity(v, d, range),
             Ty::Count | Ty::Index => {
@@ -152,10 +190,18 @@ impl Conform<'_> {
                 let x = v.num().unwrap_or(0.0);
                 let lo = if *ty == Ty::Count { 0.0 } else { 1.0 };
                 if x.fract() != 0.0 || x < lo {
-                    let what = if *ty == Ty::Count { "a whole number ≥ 0" } else { "an index (1, 2, …)" };
+                    let what = if *ty == Ty::Count {
+                        "a whole number ≥ 0"
+                    } else {
+                        "an index (1, 2, …)"
+                    };
                     self.err(
-                        Diagnostic::new(Code::OutOfRange, v.span, format!("expected {what}, found {x}"))
-                            .label("not allowed here"),
+                        Diagnostic::new(
+                            Code::OutOfRange,
+                            v.span,
+                            format!("expected {what}, found {x}"),
+                        )
+                        .label("not allowed here"),
                     );
                     return false;
                 }
@@ -181,9 +227,9 @@ impl Conform<'_> {
                 self.vector(v, n, |i| dims.as_ref().and_then(|d| d.get(i).copied()))
             }
             Ty::JointPath => match &v.kind {
-                ValKind::List(items) if !items.is_empty() => {
-                    items.iter().all(|i| self.value(i, &Ty::Joints, None, sibling))
-                }
+                ValKind::List(items) if !items.is_empty() => items
+                    .iter()
+                    .all(|i| self.value(i, &Ty::Joints, None, sibling)),
                 _ => self.wrong_type(v, "a list of joint vectors"),
             },
             Ty::JointValue => {
@@ -201,7 +247,12 @@ impl Conform<'_> {
                 }
             }
             Ty::Task => self.reference(v, "task", self.scope.tasks, Code::UnknownTask),
-            Ty::Constraint => self.reference(v, "constraint", self.scope.constraints, Code::UnknownConstraint),
+            Ty::Constraint => self.reference(
+                v,
+                "constraint",
+                self.scope.constraints,
+                Code::UnknownConstraint,
+            ),
             Ty::Object => self.reference(v, "object", self.scope.objects, Code::UnknownObject),
             Ty::Call(cat) => self.call(v, cat).is_some(),
         }
@@ -211,7 +262,11 @@ impl Conform<'_> {
     pub fn call(&mut self, v: &Val, cat: Category) -> Option<(&'static Builtin, Args)> {
         let call = match &v.kind {
             ValKind::Call(c) => c.clone(),
-            ValKind::Name(n) => CallVal { name: n.clone(), name_span: v.span, args: vec![] },
+            ValKind::Name(n) => CallVal {
+                name: n.clone(),
+                name_span: v.span,
+                args: vec![],
+            },
             _ => {
                 self.wrong_type(v, &format!("a {}", cat.word()));
                 return None;
@@ -220,11 +275,20 @@ impl Conform<'_> {
         let Some(b) = builtins::find(cat, &call.name) else {
             let hint = did_you_mean(&call.name, builtins::names(cat))
                 .map(|c| format!("did you mean `{c}`?"))
-                .unwrap_or_else(|| format!("known: {}", builtins::names(cat).collect::<Vec<_>>().join(", ")));
+                .unwrap_or_else(|| {
+                    format!(
+                        "known: {}",
+                        builtins::names(cat).collect::<Vec<_>>().join(", ")
+                    )
+                });
             self.err(
-                Diagnostic::new(Code::UnknownKind, call.name_span, format!("unknown {} `{}`", cat.word(), call.name))
-                    .label("not a built-in")
-                    .help(hint),
+                Diagnostic::new(
+                    Code::UnknownKind,
+                    call.name_span,
+                    format!("unknown {} `{}`", cat.word(), call.name),
+                )
+                .label("not a built-in")
+                .help(hint),
             );
             return None;
         };
@@ -336,7 +400,11 @@ impl Conform<'_> {
         if let Some((lo, hi, strict)) = range {
             let below = if strict { x <= lo } else { x < lo };
             if below || x > hi {
-                let code = if strict && lo == 0.0 && hi.is_infinite() { Code::NotPositive } else { Code::OutOfRange };
+                let code = if strict && lo == 0.0 && hi.is_infinite() {
+                    Code::NotPositive
+                } else {
+                    Code::OutOfRange
+                };
                 let want = if code == Code::NotPositive {
                     "must be greater than 0".to_string()
                 } else if hi.is_infinite() {
@@ -356,8 +424,12 @@ impl Conform<'_> {
 
     fn wrong_type(&mut self, v: &Val, want: &str) -> bool {
         self.err(
-            Diagnostic::new(Code::WrongType, v.span, format!("expected {want}, found {}", v.kind_word()))
-                .label(format!("{} here", v.kind_word())),
+            Diagnostic::new(
+                Code::WrongType,
+                v.span,
+                format!("expected {want}, found {}", v.kind_word()),
+            )
+            .label(format!("{} here", v.kind_word())),
         );
         false
     }

@@ -27,8 +27,6 @@ impl<'a> Env<'a> {
         }
     }
 
-
-
     /// Evaluates every constant (so each error is reported once, at its `let`).
     pub fn eval_all(&mut self) {
         let names: Vec<String> = self.lets.keys().cloned().collect();
@@ -100,7 +98,9 @@ impl<'a> Env<'a> {
                 let mut ok = true;
                 for a in &c.args {
                     match self.eval(&a.value) {
-                        Some(v) => args.push((a.name.as_ref().map(|n| (n.name.clone(), n.span)), v)),
+                        Some(v) => {
+                            args.push((a.name.as_ref().map(|n| (n.name.clone(), n.span)), v))
+                        }
                         None => ok = false,
                     }
                 }
@@ -150,7 +150,7 @@ impl<'a> Env<'a> {
                         let d = if dx.is_none() { *dy } else { *dx };
                         (if op == BinOp::Add { x + y } else { x - y }, d)
                     }
-                    BinOp::Mul => (x * y, dx.mul(*dy)),
+                    BinOp::Mul => (x * y, dx.times(*dy)),
                     BinOp::Div => {
                         if *y == 0.0 {
                             self.diags.push(
@@ -159,13 +159,17 @@ impl<'a> Env<'a> {
                             );
                             return None;
                         }
-                        (x / y, dx.div(*dy))
+                        (x / y, dx.per(*dy))
                     }
                 };
                 if !v.is_finite() {
                     self.diags.push(
-                        Diagnostic::new(Code::BadArithmetic, span, "the result is not a finite number")
-                            .label("overflows"),
+                        Diagnostic::new(
+                            Code::BadArithmetic,
+                            span,
+                            "the result is not a finite number",
+                        )
+                        .label("overflows"),
                     );
                     return None;
                 }
@@ -191,7 +195,11 @@ impl<'a> Env<'a> {
                         Diagnostic::new(
                             Code::WrongLength,
                             span,
-                            format!("cannot combine lists of {} and {} elements", xs.len(), ys.len()),
+                            format!(
+                                "cannot combine lists of {} and {} elements",
+                                xs.len(),
+                                ys.len()
+                            ),
                         )
                         .label("lengths differ"),
                     );
@@ -204,15 +212,23 @@ impl<'a> Env<'a> {
                 ValKind::List(out)
             }
             _ => {
-                let bad = if matches!(a.kind, ValKind::Num(..) | ValKind::List(_)) { &b } else { &a };
+                let bad = if matches!(a.kind, ValKind::Num(..) | ValKind::List(_)) {
+                    &b
+                } else {
+                    &a
+                };
                 let d = match &bad.kind {
                     ValKind::Name(n) => {
                         let hint = did_you_mean(n, self.lets.keys().map(String::as_str))
                             .map(|s| format!("did you mean `{s}`?"))
                             .unwrap_or_else(|| format!("declare it with `let {n} = ...`"));
-                        Diagnostic::new(Code::UnknownName, bad.span, format!("unknown constant `{n}`"))
-                            .label("not declared")
-                            .help(hint)
+                        Diagnostic::new(
+                            Code::UnknownName,
+                            bad.span,
+                            format!("unknown constant `{n}`"),
+                        )
+                        .label("not declared")
+                        .help(hint)
                     }
                     _ => Diagnostic::new(
                         Code::WrongType,

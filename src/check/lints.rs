@@ -1,13 +1,12 @@
 //! Whole-program checks: dimensions that must agree, and the warnings.
 
-use super::eval::Env;
 use super::program::Program;
 use super::value::Val;
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::syntax::ast::*;
 use std::collections::HashSet;
 
-pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
+pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) {
     let dof = p.dof();
     // Errors: indices and shapes that depend on the robot.
     for t in &p.tasks {
@@ -17,22 +16,34 @@ pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
                     let jv = j.num().unwrap_or(0.0) as usize;
                     if dof > 0 && jv > dof {
                         diags.push(
-                            Diagnostic::new(Code::OutOfRange, j.span, format!("joint {jv} does not exist: the robot has {dof} joints"))
-                                .label("no such joint")
-                                .help(format!("joints are numbered 1 to {dof}")),
+                            Diagnostic::new(
+                                Code::OutOfRange,
+                                j.span,
+                                format!("joint {jv} does not exist: the robot has {dof} joints"),
+                            )
+                            .label("no such joint")
+                            .help(format!("joints are numbered 1 to {dof}")),
                         );
                     }
                 }
             }
             "linear" => {
                 let rows = t.args.get("A").and_then(Val::elements).unwrap_or_default();
-                let cols = rows.first().and_then(|r| r.elements()).map(|e| e.len()).unwrap_or(0);
+                let cols = rows
+                    .first()
+                    .and_then(|r| r.elements())
+                    .map(|e| e.len())
+                    .unwrap_or(0);
                 if dof > 0 && cols != dof {
                     if let Some(a) = t.args.get("A") {
                         diags.push(
-                            Diagnostic::new(Code::WrongLength, a.span, format!("`A` has {cols} columns but the robot has {dof} joints"))
-                                .label("one column per joint")
-                                .help(format!("give each row of A {dof} values")),
+                            Diagnostic::new(
+                                Code::WrongLength,
+                                a.span,
+                                format!("`A` has {cols} columns but the robot has {dof} joints"),
+                            )
+                            .label("one column per joint")
+                            .help(format!("give each row of A {dof} values")),
                         );
                     }
                 }
@@ -40,8 +51,12 @@ pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
                     let n = b.elements().map(|e| e.len()).unwrap_or(0);
                     if n != rows.len() {
                         diags.push(
-                            Diagnostic::new(Code::WrongLength, b.span, format!("`b` has {n} values but `A` has {} rows", rows.len()))
-                                .label("one value per row of A"),
+                            Diagnostic::new(
+                                Code::WrongLength,
+                                b.span,
+                                format!("`b` has {n} values but `A` has {} rows", rows.len()),
+                            )
+                            .label("one value per row of A"),
                         );
                     }
                 }
@@ -52,9 +67,13 @@ pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
                     let kv = k.num().unwrap_or(0.0) as usize;
                     if n > 0 && kv > n {
                         diags.push(
-                            Diagnostic::new(Code::OutOfRange, k.span, format!("the target has {n} dots, there is no dot {kv}"))
-                                .label("no such dot")
-                                .help(format!("dots are numbered 1 to {n}")),
+                            Diagnostic::new(
+                                Code::OutOfRange,
+                                k.span,
+                                format!("the target has {n} dots, there is no dot {kv}"),
+                            )
+                            .label("no such dot")
+                            .help(format!("dots are numbered 1 to {n}")),
                         );
                     }
                 }
@@ -63,13 +82,17 @@ pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
         }
     }
     let gantry = p.robot.model == "gantry";
-    if gantry {
+    if gantry && clean {
         let scene = p.section("scene");
         for key in ["target", "start", "desired"] {
             if !scene.fields.contains_key(key) {
                 diags.push(
-                    Diagnostic::new(Code::MissingArgument, scene.span, format!("the gantry scene needs `{key}`"))
-                        .help("declare it in `scene { ... }`, e.g. `import std.gantry` gives defaults"),
+                    Diagnostic::new(
+                        Code::MissingArgument,
+                        scene.span,
+                        format!("the gantry scene needs `{key}`"),
+                    )
+                    .help("declare it in `scene { ... }`, e.g. `import std.gantry` gives defaults"),
                 );
             }
         }
@@ -112,11 +135,19 @@ pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
         .collect();
     let in_variant_stacks = variant_stack_names(files);
     for t in &p.tasks {
-        if !p.stack.is_empty() && !p.stack.iter().any(|(n, _)| *n == t.name) && !pushed.contains(t.name.as_str()) && !in_variant_stacks.contains(&t.name) {
+        if !p.stack.is_empty()
+            && !p.stack.iter().any(|(n, _)| *n == t.name)
+            && !pushed.contains(t.name.as_str())
+            && !in_variant_stacks.contains(&t.name)
+        {
             diags.push(
-                Diagnostic::new(Code::TaskUnused, t.name_span, format!("task `{}` is in no stack", t.name))
-                    .label("never used")
-                    .help("add it to the `stack`, push it in the `scenario`, or delete it"),
+                Diagnostic::new(
+                    Code::TaskUnused,
+                    t.name_span,
+                    format!("task `{}` is in no stack", t.name),
+                )
+                .label("never used")
+                .help("add it to the `stack`, push it in the `scenario`, or delete it"),
             );
         }
     }
@@ -125,9 +156,16 @@ pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
     if avoid_off && remove_off {
         for c in &p.constraints {
             diags.push(
-                Diagnostic::new(Code::ConstraintInert, c.name_span, format!("constraint `{}` has no effect: avoidance and remove are both off", c.name))
-                    .label("nothing acts on it")
-                    .help("switch on `avoidance` or `remove`, or delete the constraint"),
+                Diagnostic::new(
+                    Code::ConstraintInert,
+                    c.name_span,
+                    format!(
+                        "constraint `{}` has no effect: avoidance and remove are both off",
+                        c.name
+                    ),
+                )
+                .label("nothing acts on it")
+                .help("switch on `avoidance` or `remove`, or delete the constraint"),
             );
         }
     }
@@ -154,7 +192,9 @@ pub fn lints(p: &Program, files: &[File], _env: &Env, diags: &mut Diagnostics) {
 }
 
 fn target_points(p: &Program) -> usize {
-    let Some(t) = p.section("scene").fields.get("target") else { return 0 };
+    let Some(t) = p.section("scene").fields.get("target") else {
+        return 0;
+    };
     match &t.kind {
         super::value::ValKind::Call(c) if c.name == "rectangle" => 4,
         super::value::ValKind::Call(c) => c
@@ -189,7 +229,9 @@ fn names_in_item(i: &Item, out: &mut HashSet<String>) {
         Item::Let(l) => names_in_expr(&l.value, out),
         Item::Decl(d) => {
             names_in_call(&d.call, out);
-            d.modifiers.iter().for_each(|m| names_in_expr(&m.value, out));
+            d.modifiers
+                .iter()
+                .for_each(|m| names_in_expr(&m.value, out));
         }
         Item::Section(s) => {
             if let SectionBody::Fields(fs) = &s.body {

@@ -69,14 +69,20 @@ impl State {
                         let hint = did_you_mean(n, stdlib::FILES.iter().map(|(n, _)| *n))
                             .map(|c| format!("did you mean `std.{c}`?"))
                             .unwrap_or_else(|| {
-                                let all: Vec<String> =
-                                    stdlib::FILES.iter().map(|(n, _)| format!("std.{n}")).collect();
+                                let all: Vec<String> = stdlib::FILES
+                                    .iter()
+                                    .map(|(n, _)| format!("std.{n}"))
+                                    .collect();
                                 format!("the standard library has {}", all.join(", "))
                             });
                         self.diags.push(
-                            Diagnostic::new(Code::ImportNotFound, imp.path_span, format!("no standard module `std.{n}`"))
-                                .label("not in the standard library")
-                                .help(hint),
+                            Diagnostic::new(
+                                Code::ImportNotFound,
+                                imp.path_span,
+                                format!("no standard module `std.{n}`"),
+                            )
+                            .label("not in the standard library")
+                            .help(hint),
                         );
                         continue;
                     }
@@ -100,9 +106,13 @@ impl State {
                     Ok(t) => map.add(name.clone(), t),
                     Err(e) => {
                         self.diags.push(
-                            Diagnostic::new(Code::ImportNotFound, imp.path_span, format!("cannot read `{name}`: {e}"))
-                                .label("imported here")
-                                .help("paths are relative to the folder of the importing file"),
+                            Diagnostic::new(
+                                Code::ImportNotFound,
+                                imp.path_span,
+                                format!("cannot read `{name}`: {e}"),
+                            )
+                            .label("imported here")
+                            .help("paths are relative to the folder of the importing file"),
                         );
                         continue;
                     }
@@ -115,9 +125,13 @@ impl State {
                     .map(|s| map.get(*s).map(|f| f.name.clone()).unwrap_or_default())
                     .collect();
                 self.diags.push(
-                    Diagnostic::new(Code::ImportCycle, imp.span, format!("import cycle: {}", chain.join(" → ")))
-                        .label("closes the cycle")
-                        .help("move what both files need into a third file that imports neither"),
+                    Diagnostic::new(
+                        Code::ImportCycle,
+                        imp.span,
+                        format!("import cycle: {}", chain.join(" → ")),
+                    )
+                    .label("closes the cycle")
+                    .help("move what both files need into a third file that imports neither"),
                 );
                 continue;
             }

@@ -1,7 +1,7 @@
 //! Static checking: imports, names, units, arguments, the stack — all errors at once.
 
-pub mod builtins;
 mod build;
+pub mod builtins;
 mod conform;
 mod eval;
 mod lints;

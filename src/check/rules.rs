@@ -14,12 +14,21 @@ fn unknown_task(name: &Ident, tasks: &[String]) -> Diagnostic {
     let hint = did_you_mean(&name.name, tasks.iter().map(String::as_str))
         .map(|c| format!("did you mean `{c}`?"))
         .unwrap_or_else(|| format!("declare it with `task {} = ...`", name.name));
-    Diagnostic::new(Code::UnknownTask, name.span, format!("unknown task `{}`", name.name))
-        .label("not declared")
-        .help(hint)
+    Diagnostic::new(
+        Code::UnknownTask,
+        name.span,
+        format!("unknown task `{}`", name.name),
+    )
+    .label("not declared")
+    .help(hint)
 }
 
-pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &[String], diags: &mut Diagnostics) {
+pub fn stack_and_protect(
+    p: &mut Program,
+    layers: &[&[Item]],
+    tasks: &[String],
+    diags: &mut Diagnostics,
+) {
     let has_variant = p.variant.is_some();
     let mut stack: Option<&Stack> = None;
     let mut protects: Vec<&Protect> = vec![];
@@ -63,10 +72,14 @@ pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &[String], 
                 }
                 if let Some(prev) = seen.iter().find(|x| x.name == t.name) {
                     diags.push(
-                        Diagnostic::new(Code::DuplicateInStack, t.span, format!("task `{}` is twice in the stack", t.name))
-                            .label("again here")
-                            .note(prev.span, "first here")
-                            .help("a task has one priority: keep one of them"),
+                        Diagnostic::new(
+                            Code::DuplicateInStack,
+                            t.span,
+                            format!("task `{}` is twice in the stack", t.name),
+                        )
+                        .label("again here")
+                        .note(prev.span, "first here")
+                        .help("a task has one priority: keep one of them"),
                     );
                     continue;
                 }
@@ -92,39 +105,59 @@ pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &[String], 
     }
 }
 
-pub fn scenario(p: &mut Program, layers: &[&[Item]], env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) {
+pub fn scenario(
+    p: &mut Program,
+    layers: &[&[Item]],
+    env: &mut Env,
+    cf: &mut Conform,
+    diags: &mut Diagnostics,
+) {
     for layer in layers {
         for i in *layer {
             let Item::Scenario(s) = i else { continue };
             let mut last: Option<(f64, Span)> = None;
             for t in &s.entries {
-                let Some(time) = env.eval(&t.time) else { continue };
+                let Some(time) = env.eval(&t.time) else {
+                    continue;
+                };
                 if !cf.value(&time, &Ty::Quantity(Dim::TIME), None, &Args::new()) {
                     continue;
                 }
                 let at = time.num().unwrap_or(0.0);
                 if at < 0.0 {
                     diags.push(
-                        Diagnostic::new(Code::NegativeTime, t.time.span, format!("scenario time {at} s is before the start"))
-                            .label("negative time")
-                            .help("times count from the start of the run, at 0 s"),
+                        Diagnostic::new(
+                            Code::NegativeTime,
+                            t.time.span,
+                            format!("scenario time {at} s is before the start"),
+                        )
+                        .label("negative time")
+                        .help("times count from the start of the run, at 0 s"),
                     );
                     continue;
                 }
                 if let Some((prev, ps)) = last {
                     if at < prev {
                         diags.push(
-                            Diagnostic::new(Code::TimeOrder, t.time.span, format!("scenario time {at} s comes after {prev} s"))
-                                .label("earlier than the entry above")
-                                .note(ps, "previous entry")
-                                .help("write the entries of a scenario in time order"),
+                            Diagnostic::new(
+                                Code::TimeOrder,
+                                t.time.span,
+                                format!("scenario time {at} s comes after {prev} s"),
+                            )
+                            .label("earlier than the entry above")
+                            .note(ps, "previous entry")
+                            .help("write the entries of a scenario in time order"),
                         );
                         continue;
                     }
                 }
                 last = Some((at, t.time.span));
                 if let Some(action) = action(p, &t.action, env, cf) {
-                    p.scenario.push(TimedDecl { time: at, action, span: t.span });
+                    p.scenario.push(TimedDecl {
+                        time: at,
+                        action,
+                        span: t.span,
+                    });
                 }
             }
         }
@@ -149,20 +182,36 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
             let (a, b) = (task(cf, a), task(cf, b));
             Some(ActionDecl::Swap(a?, b?))
         }
-        Action::Set { target, field, value } => {
+        Action::Set {
+            target,
+            field,
+            value,
+        } => {
             let kind = if tasks.contains(&target.name) {
                 DeclKind::Task
             } else if p.constraints.iter().any(|c| c.name == target.name) {
                 DeclKind::Constraint
             } else {
-                let all: Vec<&str> = p.tasks.iter().chain(&p.constraints).map(|d| d.name.as_str()).collect();
+                let all: Vec<&str> = p
+                    .tasks
+                    .iter()
+                    .chain(&p.constraints)
+                    .map(|d| d.name.as_str())
+                    .collect();
                 let hint = did_you_mean(&target.name, all)
                     .map(|c| format!("did you mean `{c}`?"))
-                    .unwrap_or_else(|| "`set` changes a task's gain or tol, or a constraint's weight or threshold".into());
+                    .unwrap_or_else(|| {
+                        "`set` changes a task's gain or tol, or a constraint's weight or threshold"
+                            .into()
+                    });
                 cf.diags.push(
-                    Diagnostic::new(Code::UnknownName, target.span, format!("no task or constraint `{}`", target.name))
-                        .label("not declared")
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::UnknownName,
+                        target.span,
+                        format!("no task or constraint `{}`", target.name),
+                    )
+                    .label("not declared")
+                    .help(hint),
                 );
                 return None;
             };
@@ -170,25 +219,40 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
             let Some(param) = params.iter().find(|q| q.name == field.name) else {
                 let names: Vec<&str> = params.iter().map(|q| q.name).collect();
                 cf.diags.push(
-                    Diagnostic::new(Code::UnknownArgument, field.span, format!("a {} has no setting `{}`", kind.word(), field.name))
-                        .label("unknown setting")
-                        .help(format!("settable: {}", names.join(", "))),
+                    Diagnostic::new(
+                        Code::UnknownArgument,
+                        field.span,
+                        format!("a {} has no setting `{}`", kind.word(), field.name),
+                    )
+                    .label("unknown setting")
+                    .help(format!("settable: {}", names.join(", "))),
                 );
                 return None;
             };
             let v = env.eval(value)?;
-            cf.value(&v, &param.ty, param.range, &Args::new())
-                .then(|| ActionDecl::Set(target.name.clone(), field.name.clone(), v.num().unwrap_or(0.0)))
+            cf.value(&v, &param.ty, param.range, &Args::new()).then(|| {
+                ActionDecl::Set(
+                    target.name.clone(),
+                    field.name.clone(),
+                    v.num().unwrap_or(0.0),
+                )
+            })
         }
         Action::Move { object, to, over } => {
             if !p.objects.iter().any(|o| o.name == object.name) {
                 let hint = did_you_mean(&object.name, p.objects.iter().map(|o| o.name.as_str()))
                     .map(|c| format!("did you mean `{c}`?"))
-                    .unwrap_or_else(|| format!("declare it with `object {} = cuboid(...)`", object.name));
+                    .unwrap_or_else(|| {
+                        format!("declare it with `object {} = cuboid(...)`", object.name)
+                    });
                 cf.diags.push(
-                    Diagnostic::new(Code::UnknownObject, object.span, format!("unknown object `{}`", object.name))
-                        .label("not declared")
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::UnknownObject,
+                        object.span,
+                        format!("unknown object `{}`", object.name),
+                    )
+                    .label("not declared")
+                    .help(hint),
                 );
                 return None;
             }
@@ -200,22 +264,46 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
             let dur = match over {
                 Some(e) => {
                     let v = env.eval(e)?;
-                    if !cf.value(&v, &Ty::Quantity(Dim::TIME), Some((0.0, f64::INFINITY, false)), &Args::new()) {
+                    if !cf.value(
+                        &v,
+                        &Ty::Quantity(Dim::TIME),
+                        Some((0.0, f64::INFINITY, false)),
+                        &Args::new(),
+                    ) {
                         return None;
                     }
                     v.num().unwrap_or(0.0)
                 }
                 None => 0.0,
             };
-            Some(ActionDecl::Move(object.name.clone(), [xyz[0], xyz[1], xyz[2]], dur))
+            Some(ActionDecl::Move(
+                object.name.clone(),
+                [xyz[0], xyz[1], xyz[2]],
+                dur,
+            ))
         }
     }
 }
 
-pub fn expects(p: &mut Program, layers: &[&[Item]], has_variant: bool, env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) {
-    let split = if has_variant { layers.len() - 1 } else { layers.len() };
+pub fn expects(
+    p: &mut Program,
+    layers: &[&[Item]],
+    has_variant: bool,
+    env: &mut Env,
+    cf: &mut Conform,
+    diags: &mut Diagnostics,
+) {
+    let split = if has_variant {
+        layers.len() - 1
+    } else {
+        layers.len()
+    };
     let variant_has = has_variant && layers[split].iter().any(|i| matches!(i, Item::Expect(_)));
-    let chosen: Vec<&[Item]> = if variant_has { vec![layers[split]] } else { layers[..split].to_vec() };
+    let chosen: Vec<&[Item]> = if variant_has {
+        vec![layers[split]]
+    } else {
+        layers[..split].to_vec()
+    };
     for layer in chosen {
         for i in layer {
             let Item::Expect(e) = i else { continue };
@@ -232,10 +320,19 @@ pub fn expects(p: &mut Program, layers: &[&[Item]], has_variant: bool, env: &mut
     }
 }
 
-fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) -> Option<PredDecl> {
+fn predicate(
+    p: &Program,
+    pred: &Predicate,
+    env: &mut Env,
+    cf: &mut Conform,
+    diags: &mut Diagnostics,
+) -> Option<PredDecl> {
     let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
     let bind = |cf: &mut Conform, env: &mut Env, b: &builtins::Builtin, c: &Call| -> Option<Args> {
-        let v = env.eval(&Expr { kind: ExprKind::Call(c.clone()), span: c.span })?;
+        let v = env.eval(&Expr {
+            kind: ExprKind::Call(c.clone()),
+            span: c.span,
+        })?;
         match &v.kind {
             super::value::ValKind::Call(cv) => cf.bind_call(b, cv, c.span),
             _ => Some(Args::new()),
@@ -247,16 +344,34 @@ fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, dia
             let Some(b) = builtins::find(Category::Outcome, &c.name.name) else {
                 let is_event = builtins::find(Category::Event, &c.name.name).is_some();
                 let help = if is_event {
-                    format!("events are expected with `expect event {}`", pretty::call(c))
+                    format!(
+                        "events are expected with `expect event {}`",
+                        pretty::call(c)
+                    )
                 } else {
-                    did_you_mean(&c.name.name, builtins::names(Category::Outcome).chain(builtins::names(Category::Measure)))
-                        .map(|s| format!("did you mean `{s}`?"))
-                        .unwrap_or_else(|| format!("outcomes: {}", builtins::names(Category::Outcome).collect::<Vec<_>>().join(", ")))
+                    did_you_mean(
+                        &c.name.name,
+                        builtins::names(Category::Outcome)
+                            .chain(builtins::names(Category::Measure)),
+                    )
+                    .map(|s| format!("did you mean `{s}`?"))
+                    .unwrap_or_else(|| {
+                        format!(
+                            "outcomes: {}",
+                            builtins::names(Category::Outcome)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    })
                 };
                 diags.push(
-                    Diagnostic::new(Code::UnknownExpectation, c.name.span, format!("unknown expectation `{}`", c.name.name))
-                        .label("not an expectation")
-                        .help(help),
+                    Diagnostic::new(
+                        Code::UnknownExpectation,
+                        c.name.span,
+                        format!("unknown expectation `{}`", c.name.name),
+                    )
+                    .label("not an expectation")
+                    .help(help),
                 );
                 return None;
             };
@@ -274,9 +389,13 @@ fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, dia
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| format!("events: {}", builtins::EVENT_KINDS.join(", ")));
                 diags.push(
-                    Diagnostic::new(Code::UnknownEvent, c.name.span, format!("unknown event kind `{}`", c.name.name))
-                        .label("not an event")
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::UnknownEvent,
+                        c.name.span,
+                        format!("unknown event kind `{}`", c.name.name),
+                    )
+                    .label("not an event")
+                    .help(hint),
                 );
                 return None;
             };
@@ -291,7 +410,12 @@ fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, dia
                 }
                 None => None,
             };
-            Some(PredDecl::Event { kind: b.name.to_string(), task: name_of(&args, "task"), by: name_of(&args, "by"), count })
+            Some(PredDecl::Event {
+                kind: b.name.to_string(),
+                task: name_of(&args, "task"),
+                by: name_of(&args, "by"),
+                count,
+            })
         }
         Predicate::Never(c) => {
             if p.constraints.iter().any(|x| x.name == c.name) {
@@ -301,9 +425,13 @@ fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, dia
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| format!("declare it with `constraint {} = ...`", c.name));
                 diags.push(
-                    Diagnostic::new(Code::UnknownConstraint, c.span, format!("unknown constraint `{}`", c.name))
-                        .label("not declared")
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::UnknownConstraint,
+                        c.span,
+                        format!("unknown constraint `{}`", c.name),
+                    )
+                    .label("not declared")
+                    .help(hint),
                 );
                 None
             }
@@ -322,11 +450,22 @@ fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, dia
             let Some(b) = builtins::find(Category::Measure, &c.name.name) else {
                 let hint = did_you_mean(&c.name.name, builtins::names(Category::Measure))
                     .map(|s| format!("did you mean `{s}`?"))
-                    .unwrap_or_else(|| format!("measures: {}", builtins::names(Category::Measure).collect::<Vec<_>>().join(", ")));
+                    .unwrap_or_else(|| {
+                        format!(
+                            "measures: {}",
+                            builtins::names(Category::Measure)
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )
+                    });
                 diags.push(
-                    Diagnostic::new(Code::UnknownExpectation, c.name.span, format!("unknown measure `{}`", c.name.name))
-                        .label("not a measure")
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::UnknownExpectation,
+                        c.name.span,
+                        format!("unknown measure `{}`", c.name.name),
+                    )
+                    .label("not a measure")
+                    .help(hint),
                 );
                 return None;
             };
@@ -340,8 +479,15 @@ fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, dia
                 ("travel" | "final_joint", Some(MeasureArg::Index(j)), Some(dims)) => {
                     if *j > dims.len() {
                         diags.push(
-                            Diagnostic::new(Code::OutOfRange, c.span, format!("joint {j} does not exist: the robot has {} joints", dims.len()))
-                                .label("no such joint"),
+                            Diagnostic::new(
+                                Code::OutOfRange,
+                                c.span,
+                                format!(
+                                    "joint {j} does not exist: the robot has {} joints",
+                                    dims.len()
+                                ),
+                            )
+                            .label("no such joint"),
                         );
                         return None;
                     }
@@ -359,7 +505,12 @@ fn predicate(p: &Program, pred: &Predicate, env: &mut Env, cf: &mut Conform, dia
             if !cf.value(&v, &Ty::Quantity(want), None, &Args::new()) {
                 return None;
             }
-            Some(PredDecl::Measure { measure: b.name.to_string(), arg, op: *op, value: v.num().unwrap_or(0.0) })
+            Some(PredDecl::Measure {
+                measure: b.name.to_string(),
+                arg,
+                op: *op,
+                value: v.num().unwrap_or(0.0),
+            })
         }
     }
 }

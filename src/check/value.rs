@@ -36,7 +36,7 @@ impl Dim {
         self == Dim::NONE
     }
 
-    pub fn mul(self, o: Dim) -> Dim {
+    pub fn times(self, o: Dim) -> Dim {
         Dim::new(
             self.length.saturating_add(o.length),
             self.angle.saturating_add(o.angle),
@@ -45,7 +45,7 @@ impl Dim {
         )
     }
 
-    pub fn div(self, o: Dim) -> Dim {
+    pub fn per(self, o: Dim) -> Dim {
         Dim::new(
             self.length.saturating_sub(o.length),
             self.angle.saturating_sub(o.angle),

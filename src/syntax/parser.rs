@@ -20,13 +20,20 @@ pub fn parse_file(source: SourceId, text: &str) -> Result<File, Diagnostic> {
     bounds(source, text)?;
     let mut pairs = Grammar::parse(Rule::file, text).map_err(|e| syntax_error(source, text, e))?;
     let file = pairs.next().ok_or_else(|| internal(source))?;
-    let cx = Cx { source };
+    let cx = Cx {
+        source,
+        too_long: Default::default(),
+    };
     let items = file
         .into_inner()
+        .filter(not_punct)
         .filter(|p| p.as_rule() != Rule::EOI)
         .map(|p| cx.item(p))
         .collect();
-    Ok(File { source, items })
+    match cx.too_long.into_inner() {
+        Some(d) => Err(d),
+        None => Ok(File { source, items }),
+    }
 }
 
 /// Parses a lone expression (`--set NAME=VALUE`, the REPL).
@@ -35,12 +42,26 @@ pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
     let mut pairs =
         Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
-    let expr = top.into_inner().next().ok_or_else(|| internal(source))?;
-    Ok(Cx { source }.expr(expr))
+    let expr = top
+        .into_inner().find(not_punct)
+        .ok_or_else(|| internal(source))?;
+    let cx = Cx {
+        source,
+        too_long: Default::default(),
+    };
+    let e = cx.expr(expr);
+    match cx.too_long.into_inner() {
+        Some(d) => Err(d),
+        None => Ok(e),
+    }
 }
 
 fn internal(source: SourceId) -> Diagnostic {
-    Diagnostic::new(Code::Syntax, Span::new(source, 0, 0), "the parser produced no tree")
+    Diagnostic::new(
+        Code::Syntax,
+        Span::new(source, 0, 0),
+        "the parser produced no tree",
+    )
 }
 
 /// Rejects input that would make the recursive-descent parser run too deep or too long.
@@ -49,7 +70,11 @@ fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
         return Err(Diagnostic::new(
             Code::TooDeep,
             Span::new(source, 0, 0),
-            format!("input is {} bytes, more than the {} accepted", text.len(), MAX_LEN),
+            format!(
+                "input is {} bytes, more than the {} accepted",
+                text.len(),
+                MAX_LEN
+            ),
         )
         .help("split the script into files joined with `import`"));
     }
@@ -147,7 +172,7 @@ fn join_or(names: &[&str]) -> String {
 
 fn rule_name(r: Rule) -> Option<&'static str> {
     Some(match r {
-        Rule::ident | Rule::ident_raw => "a name",
+        Rule::ident | Rule::ident_raw | Rule::arg_name => "a name",
         Rule::expr | Rule::term | Rule::factor | Rule::quantity | Rule::number => "a value",
         Rule::call => "a call like `name(...)`",
         Rule::modifier | Rule::modifier_kw => "`gain`, `tol`, `weight` or `threshold`",
@@ -167,6 +192,10 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         Rule::arg => "an argument",
         Rule::list => "a list `[...]`",
         Rule::EOI => "end of input",
+        Rule::comma => "`,`",
+        Rule::rbracket => "`]`",
+        Rule::rparen => "`)`",
+        Rule::rbrace => "`}`",
         Rule::kw_let
         | Rule::kw_import
         | Rule::kw_task
@@ -188,14 +217,37 @@ fn rule_name(r: Rule) -> Option<&'static str> {
     })
 }
 
+/// The most operands in one expression and the most `-` in a row: longer chains would
+/// make a tree too deep for the recursive passes after parsing.
+pub const MAX_OPERANDS: usize = 256;
+const MAX_NEGS: usize = 8;
+
 struct Cx {
     source: SourceId,
+    too_long: std::cell::RefCell<Option<Diagnostic>>,
 }
 
 impl Cx {
+    /// The span of a rule, ending at its last token (pest's span would also cover the
+    /// whitespace and comments consumed after it).
     fn span(&self, p: &Pair<Rule>) -> Span {
-        let s = p.as_span();
-        Span::new(self.source, s.start(), s.end())
+        let start = p.as_span().start();
+        let mut last = p.clone();
+        while let Some(child) = last.clone().into_inner().last() {
+            last = child;
+        }
+        Span::new(self.source, start, last.as_span().end())
+    }
+
+    fn refuse(&self, span: Span, msg: String) {
+        let mut slot = self.too_long.borrow_mut();
+        if slot.is_none() {
+            *slot = Some(
+                Diagnostic::new(Code::TooDeep, span, msg)
+                    .label("too long")
+                    .help("split it with `let` constants"),
+            );
+        }
     }
 
     fn ident(&self, p: Pair<Rule>) -> Ident {
@@ -209,7 +261,11 @@ impl Cx {
         let span = self.span(&p);
         match p.as_rule() {
             Rule::import => {
-                let path = p.into_inner().nth(1).and_then(|x| x.into_inner().next());
+                let path = p
+                    .into_inner()
+                    .filter(not_punct)
+                    .nth(1)
+                    .and_then(|x| x.into_inner().find(not_punct));
                 let (path, path_span) = match path {
                     Some(x) if x.as_rule() == Rule::std_path => (
                         ImportPath::Std(x.as_str().trim_start_matches("std.").to_string()),
@@ -228,7 +284,7 @@ impl Cx {
                 })
             }
             Rule::let_decl => {
-                let mut it = p.into_inner().skip(1);
+                let mut it = p.into_inner().filter(not_punct).skip(1);
                 let name = self.ident(it.next().expect("grammar: let name"));
                 let value = self.expr(it.next().expect("grammar: let value"));
                 Item::Let(Let { name, value, span })
@@ -239,12 +295,12 @@ impl Cx {
                     Rule::constraint_decl => DeclKind::Constraint,
                     _ => DeclKind::Object,
                 };
-                let mut it = p.into_inner().skip(1);
+                let mut it = p.into_inner().filter(not_punct).skip(1);
                 let name = self.ident(it.next().expect("grammar: decl name"));
                 let call = self.call(it.next().expect("grammar: decl call"));
                 let modifiers = it
                     .map(|m| {
-                        let mut mi = m.into_inner();
+                        let mut mi = m.into_inner().filter(not_punct);
                         let keyword = self.ident(mi.next().expect("grammar: modifier kw"));
                         let value = self.expr(mi.next().expect("grammar: modifier value"));
                         Modifier { keyword, value }
@@ -259,15 +315,25 @@ impl Cx {
                 })
             }
             Rule::stack_decl => Item::Stack(Stack {
-                tasks: p.into_inner().skip(1).map(|x| self.ident(x)).collect(),
+                tasks: p
+                    .into_inner()
+                    .filter(not_punct)
+                    .skip(1)
+                    .map(|x| self.ident(x))
+                    .collect(),
                 span,
             }),
             Rule::protect_decl => Item::Protect(Protect {
-                tasks: p.into_inner().skip(1).map(|x| self.ident(x)).collect(),
+                tasks: p
+                    .into_inner()
+                    .filter(not_punct)
+                    .skip(1)
+                    .map(|x| self.ident(x))
+                    .collect(),
                 span,
             }),
             Rule::section => {
-                let mut it = p.into_inner();
+                let mut it = p.into_inner().filter(not_punct);
                 let keyword = self.ident(it.next().expect("grammar: section kw"));
                 let mut model = None;
                 let mut body = SectionBody::Fields(vec![]);
@@ -278,8 +344,9 @@ impl Cx {
                         _ => {
                             body = SectionBody::Fields(
                                 x.into_inner()
+                                    .filter(not_punct)
                                     .map(|f| {
-                                        let mut fi = f.into_inner();
+                                        let mut fi = f.into_inner().filter(not_punct);
                                         let key = self.ident(fi.next().expect("grammar: key"));
                                         let value = self.expr(fi.next().expect("grammar: value"));
                                         Field { key, value }
@@ -297,13 +364,18 @@ impl Cx {
                 })
             }
             Rule::scenario => Item::Scenario(Scenario {
-                entries: p.into_inner().skip(1).map(|t| self.timed(t)).collect(),
+                entries: p
+                    .into_inner()
+                    .filter(not_punct)
+                    .skip(1)
+                    .map(|t| self.timed(t))
+                    .collect(),
                 span,
             }),
             Rule::expect_decl => {
                 let mut negated = false;
                 let mut predicate = None;
-                for x in p.into_inner().skip(1) {
+                for x in p.into_inner().filter(not_punct).skip(1) {
                     match x.as_rule() {
                         Rule::not_kw => negated = true,
                         _ => predicate = Some(self.predicate(x)),
@@ -316,7 +388,7 @@ impl Cx {
                 })
             }
             Rule::variant => {
-                let mut it = p.into_inner().skip(1);
+                let mut it = p.into_inner().filter(not_punct).skip(1);
                 let name = self.ident(it.next().expect("grammar: variant name"));
                 Item::Variant(Variant {
                     name,
@@ -330,11 +402,11 @@ impl Cx {
 
     fn timed(&self, p: Pair<Rule>) -> Timed {
         let span = self.span(&p);
-        let mut it = p.into_inner().skip(1);
+        let mut it = p.into_inner().filter(not_punct).skip(1);
         let time = self.expr(it.next().expect("grammar: time"));
         let a = it.next().expect("grammar: action");
         let rule = a.as_rule();
-        let mut ai = a.into_inner();
+        let mut ai = a.into_inner().filter(not_punct);
         let action = match rule {
             Rule::push_action => Action::Push(self.ident(ai.next().expect("grammar"))),
             Rule::remove_action => Action::Remove(self.ident(ai.next().expect("grammar"))),
@@ -364,7 +436,7 @@ impl Cx {
 
     fn predicate(&self, p: Pair<Rule>) -> Predicate {
         let rule = p.as_rule();
-        let mut it = p.into_inner();
+        let mut it = p.into_inner().filter(not_punct);
         match rule {
             Rule::event_pred => {
                 let call = self.call_or_name(it.next().expect("grammar"));
@@ -401,11 +473,11 @@ impl Cx {
 
     fn call(&self, p: Pair<Rule>) -> Call {
         let span = self.span(&p);
-        let mut it = p.into_inner();
+        let mut it = p.into_inner().filter(not_punct);
         let name = self.ident(it.next().expect("grammar: call name"));
         let args = it
             .map(|a| {
-                let mut ai: Vec<Pair<Rule>> = a.into_inner().collect();
+                let mut ai: Vec<Pair<Rule>> = a.into_inner().filter(not_punct).collect();
                 let value = self.expr(ai.pop().expect("grammar: arg value"));
                 let name = ai.pop().map(|n| self.ident(n));
                 Arg { name, value }
@@ -423,7 +495,21 @@ impl Cx {
         let span = self.span(&p);
         match p.as_rule() {
             Rule::expr | Rule::term => {
-                let mut it = p.into_inner();
+                if p.clone().into_inner().count() > 2 * MAX_OPERANDS {
+                    self.refuse(
+                        span,
+                        format!("expression with more than {MAX_OPERANDS} operands"),
+                    );
+                    return Expr {
+                        kind: ExprKind::Number {
+                            text: "0".into(),
+                            value: 0.0,
+                            unit: None,
+                        },
+                        span,
+                    };
+                }
+                let mut it = p.into_inner().filter(not_punct);
                 let mut lhs = self.expr(it.next().expect("grammar: operand"));
                 while let Some(op) = it.next() {
                     let rhs = self.expr(it.next().expect("grammar: operand"));
@@ -442,8 +528,19 @@ impl Cx {
                 lhs
             }
             Rule::factor => {
-                let parts: Vec<Pair<Rule>> = p.into_inner().collect();
+                let parts: Vec<Pair<Rule>> = p.into_inner().filter(not_punct).collect();
                 let (negs, atom) = parts.split_at(parts.len() - 1);
+                if negs.len() > MAX_NEGS {
+                    self.refuse(span, format!("more than {MAX_NEGS} `-` in a row"));
+                    return Expr {
+                        kind: ExprKind::Number {
+                            text: "0".into(),
+                            value: 0.0,
+                            unit: None,
+                        },
+                        span,
+                    };
+                }
                 let mut e = self.expr(atom[0].clone());
                 for n in negs.iter().rev() {
                     let s = self.span(n).join(e.span);
@@ -462,7 +559,7 @@ impl Cx {
                 e
             }
             Rule::quantity => {
-                let mut it = p.into_inner();
+                let mut it = p.into_inner().filter(not_punct);
                 let num = it.next().expect("grammar: number");
                 let text = num.as_str().to_string();
                 let value = text.parse::<f64>().unwrap_or(f64::NAN);
@@ -473,7 +570,12 @@ impl Cx {
                 }
             }
             Rule::list => Expr {
-                kind: ExprKind::List(p.into_inner().map(|x| self.expr(x)).collect()),
+                kind: ExprKind::List(
+                    p.into_inner()
+                        .filter(not_punct)
+                        .map(|x| self.expr(x))
+                        .collect(),
+                ),
                 span,
             },
             Rule::call => Expr {
@@ -491,6 +593,13 @@ impl Cx {
             r => unreachable!("grammar: unexpected expression rule {r:?}"),
         }
     }
+}
+
+fn not_punct(p: &Pair<Rule>) -> bool {
+    !matches!(
+        p.as_rule(),
+        Rule::comma | Rule::rbracket | Rule::rparen | Rule::rbrace
+    )
 }
 
 fn cmp_op(s: &str) -> CmpOp {

@@ -41,7 +41,10 @@ fn scan_comments(text: &str) -> Vec<Comment> {
                 continue;
             }
             b'/' if !in_str && b.get(i + 1) == Some(&b'*') => {
-                let end = text[i + 2..].find("*/").map(|e| i + e + 4).unwrap_or(b.len());
+                let end = text[i + 2..]
+                    .find("*/")
+                    .map(|e| i + e + 4)
+                    .unwrap_or(b.len());
                 out.push(Comment {
                     start: i,
                     text: text[i..end].to_string(),

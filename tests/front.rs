@@ -1,0 +1,215 @@
+//! The language front end as a user meets it: clean scripts, exact spans, fmt, the CLI.
+
+mod common;
+
+use std::process::Command;
+use taskseq::diag::Code;
+use taskseq::session::Session;
+
+fn script_files() -> Vec<String> {
+    let mut out = vec![];
+    for dir in ["scripts", "stdlib"] {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "task") {
+                out.push(p.to_string_lossy().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn every_script_and_the_stdlib_check_clean() {
+    let files = script_files();
+    assert!(
+        files.len() >= 5,
+        "expected the experiments and the stdlib, found {files:?}"
+    );
+    for f in files {
+        let mut s = Session::new();
+        s.load_path(&f).unwrap();
+        let d = s.check_all();
+        let shown = taskseq::diag::render_all(&s.map, &d, Default::default());
+        assert!(d.0.is_empty(), "{f} does not check clean:\n{shown}");
+    }
+}
+
+#[test]
+fn five_mistakes_give_five_diagnostics_at_the_right_spans() {
+    let mut s = Session::new();
+    s.load_path("tests/golden/check/five_mistakes.task")
+        .unwrap();
+    let d = s.check_all();
+    let got: Vec<(Code, &str)> =
+        d.0.iter()
+            .map(|x| (x.code, s.map.snippet(x.span)))
+            .collect();
+    assert_eq!(
+        got,
+        vec![
+            (Code::NotPositive, "-0.3"),
+            (Code::OutOfRange, "0.7"),
+            (Code::UnknownTask, "eZZ"),
+            (Code::ProtectNotInStack, "eP"),
+            (Code::WrongUnit, "40 m"),
+        ]
+    );
+}
+
+#[test]
+fn did_you_mean_names_the_declared_task() {
+    let mut s = Session::new();
+    s.load_text("t.task", "import std.moments\nstack [eG, eAlpa, eR, eZ]\n");
+    let d = s.check_all();
+    let e =
+        d.0.iter()
+            .find(|x| x.code == Code::UnknownTask)
+            .expect("unknown task reported");
+    assert_eq!(e.help.as_deref(), Some("did you mean `eAlpha`?"));
+}
+
+fn strip_spans(s: &str) -> String {
+    let mut out = String::new();
+    let mut rest = s;
+    while let Some(i) = rest.find("Span {") {
+        out.push_str(&rest[..i]);
+        let j = rest[i..].find('}').map(|j| i + j + 1).unwrap_or(rest.len());
+        rest = &rest[j..];
+    }
+    out.push_str(rest);
+    out
+}
+
+fn format_text(text: &str) -> Result<String, String> {
+    let mut s = Session::new();
+    s.load_text("f.task", text);
+    s.format().map_err(|d| d.message)
+}
+
+#[test]
+fn fmt_is_a_fixed_point_that_keeps_meaning_and_comments() {
+    let mut files = script_files();
+    for e in std::fs::read_dir("tests/golden/check").unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "task") {
+            files.push(p.to_string_lossy().to_string());
+        }
+    }
+    let mut formatted = 0;
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let Ok(once) = format_text(&text) else {
+            continue;
+        };
+        let twice = format_text(&once)
+            .unwrap_or_else(|e| panic!("{f}: formatted text does not parse: {e}\n{once}"));
+        assert_eq!(once, twice, "{f}: fmt is not a fixed point");
+        let a = taskseq::syntax::parse_file(Default::default(), &text).unwrap();
+        let b = taskseq::syntax::parse_file(Default::default(), &once).unwrap();
+        assert_eq!(
+            strip_spans(&format!("{a:?}")),
+            strip_spans(&format!("{b:?}")),
+            "{f}: fmt changed the meaning"
+        );
+        for line in text.lines() {
+            if let Some(i) = line.find("//") {
+                let c = line[i..].trim_end();
+                assert!(once.contains(c), "{f}: fmt lost the comment {c:?}");
+            }
+        }
+        formatted += 1;
+    }
+    assert!(formatted >= 40, "only {formatted} files formatted");
+}
+
+#[test]
+fn fmt_lays_out_blocks_canonically() {
+    let messy = "import std.moments\nrun{dt:40 ms,max_steps:10}\nstack[eG,eZ,eAlpha,eR]\nscenario{at 1 s:set eZ.gain=0.8 // faster\n}\n";
+    let out = format_text(messy).unwrap();
+    assert_eq!(
+        out,
+        "import std.moments\nrun { dt: 40 ms, max_steps: 10 }\nstack [eG, eZ, eAlpha, eR]\nscenario {\n  at 1 s: set eZ.gain = 0.8  // faster\n}\n"
+    );
+}
+
+fn taskseq(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_taskseq"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+#[test]
+fn check_exit_codes() {
+    assert_eq!(taskseq(&["check", "scripts/experiment_a.task"]).0, 0);
+    let (code, _, err) = taskseq(&[
+        "check",
+        "--color",
+        "never",
+        "tests/golden/check/five_mistakes.task",
+    ]);
+    assert_eq!(code, 1);
+    assert!(err.contains("error[E0102]: unknown task `eZZ`"), "{err}");
+    assert!(err.contains("5 errors"), "{err}");
+    assert_eq!(taskseq(&["check", "no/such/file.task"]).0, 2);
+    assert_eq!(taskseq(&["check"]).0, 2);
+    // Warnings alone do not fail a check.
+    assert_eq!(
+        taskseq(&["check", "tests/golden/check/W0003_task_unused.task"]).0,
+        0
+    );
+}
+
+#[test]
+fn check_json_lists_code_position_and_help() {
+    let (code, out, _) = taskseq(&[
+        "check",
+        "--format",
+        "json",
+        "tests/golden/check/E0102_unknown_task.task",
+    ]);
+    assert_eq!(code, 1);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let d = &v[0];
+    assert_eq!(d["code"], "E0102");
+    assert_eq!(d["severity"], "error");
+    assert_eq!(d["file"], "tests/golden/check/E0102_unknown_task.task");
+    assert_eq!(d["line"], 4);
+    assert_eq!(d["column"], 20);
+    assert_eq!(
+        d["span"]["end"].as_u64().unwrap() - d["span"]["start"].as_u64().unwrap(),
+        3
+    );
+    assert_eq!(d["help"], "did you mean `eZ`?");
+}
+
+#[test]
+fn fmt_write_rewrites_in_place() {
+    let dir = std::env::temp_dir().join(format!("taskseq-fmt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("a.task");
+    std::fs::write(&f, "import std.moments\nstack[eG,eZ,eAlpha,eR] // order\n").unwrap();
+    let p = f.to_string_lossy().to_string();
+    assert_eq!(taskseq(&["fmt", "--write", &p]).0, 0);
+    assert_eq!(
+        std::fs::read_to_string(&f).unwrap(),
+        "import std.moments\nstack [eG, eZ, eAlpha, eR]  // order\n"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert_eq!(leftovers.len(), 1, "temporary file left behind");
+    std::fs::write(&f, "stack [").unwrap();
+    assert_eq!(taskseq(&["fmt", "--write", &p]).0, 1);
+    assert_eq!(
+        std::fs::read_to_string(&f).unwrap(),
+        "stack [",
+        "a file that does not parse is left alone"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,226 @@
+//! Parse + check never panic: seeded mutations of every script, random token soup, and
+//! pathological sizes. Every reported span lies inside its input.
+
+use taskseq::session::Session;
+
+/// xorshift64*: a tiny seeded generator, so a failure replays exactly.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+const TOKENS: &[&str] = &[
+    "task",
+    "constraint",
+    "object",
+    "stack",
+    "protect",
+    "scenario",
+    "expect",
+    "variant",
+    "import",
+    "let",
+    "at",
+    "off",
+    "run",
+    "robot",
+    "scene",
+    "lookahead",
+    "remove",
+    "push",
+    "swap",
+    "set",
+    "move",
+    "to",
+    "over",
+    "event",
+    "never",
+    "violated",
+    "final_stack",
+    "not",
+    "no",
+    "gain",
+    "tol",
+    "weight",
+    "threshold",
+    "std.gantry",
+    "std.moments",
+    "std.nope",
+    "\"x.task\"",
+    "eG",
+    "eZ",
+    "eR",
+    "eAlpha",
+    "centroid()",
+    "joint_limits(rho: 0.1)",
+    "(",
+    ")",
+    "[",
+    "]",
+    "{",
+    "}",
+    ",",
+    ":",
+    "=",
+    ".",
+    "+",
+    "-",
+    "*",
+    "/",
+    "<",
+    ">=",
+    "~=",
+    "0",
+    "1e308",
+    "1e999",
+    "-0",
+    "0.5",
+    "40 ms",
+    "3 cm",
+    "10 deg",
+    "2 px",
+    "\n",
+    " ",
+    "//",
+    "/*",
+    "*/",
+    "\"",
+    "é",
+    "∞",
+    "\u{0}",
+    "\t",
+    "dt:",
+    "max_steps:",
+    "1 / 0",
+];
+
+fn check_spans(text: &str) {
+    let mut s = Session::new();
+    s.load_text("fuzz.task", text);
+    let diags = s.check_all();
+    for d in &diags.0 {
+        let f = s
+            .map
+            .get(d.span.file)
+            .expect("diagnostic points at a loaded file");
+        let (a, b) = (d.span.start as usize, d.span.end as usize);
+        assert!(
+            a <= b && b <= f.text.len(),
+            "span {a}..{b} outside {} bytes for input {text:?}",
+            f.text.len()
+        );
+        assert!(
+            f.text.is_char_boundary(a) && f.text.is_char_boundary(b),
+            "span not on a char boundary: {text:?}"
+        );
+        for n in &d.notes {
+            let nf = s.map.get(n.span.file).expect("note in a loaded file");
+            assert!(n.span.end as usize <= nf.text.len());
+        }
+    }
+    let _ = s.format();
+}
+
+fn corpus() -> Vec<String> {
+    let mut out = vec![];
+    for dir in ["scripts", "stdlib", "tests/golden/check"] {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "task") {
+                out.push(std::fs::read_to_string(p).unwrap());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn mutate(rng: &mut Rng, src: &str) -> String {
+    let mut chars: Vec<char> = src.chars().collect();
+    for _ in 0..1 + rng.below(4) {
+        let n = chars.len();
+        let i = rng.below(n + 1);
+        match rng.below(6) {
+            0 if n > 0 => {
+                let j = (i + 1 + rng.below(20)).min(n);
+                chars.drain(i.min(j)..j);
+            }
+            1 => {
+                let t = TOKENS[rng.below(TOKENS.len())];
+                chars.splice(i..i, t.chars());
+            }
+            2 if n > 0 => {
+                let j = (i + rng.below(40)).min(n);
+                let dup: Vec<char> = chars[i.min(j)..j].to_vec();
+                let k = rng.below(n + 1);
+                chars.splice(k..k, dup);
+            }
+            3 if n > 1 => {
+                let j = rng.below(n);
+                chars.swap(i.min(n - 1), j);
+            }
+            4 => {
+                let c = char::from_u32(rng.below(0x2FFF) as u32).unwrap_or('?');
+                chars.insert(i, c);
+            }
+            _ => {
+                if i < n {
+                    chars[i] = TOKENS[rng.below(TOKENS.len())]
+                        .chars()
+                        .next()
+                        .unwrap_or(' ');
+                }
+            }
+        }
+    }
+    chars.into_iter().collect()
+}
+
+#[test]
+fn ten_thousand_inputs_never_panic_and_spans_stay_inside() {
+    let corpus = corpus();
+    let mut rng = Rng(0x0005_EED0_F7A5_C5E9);
+    let mut count = 0;
+    for k in 0..8_500 {
+        let base = &corpus[k % corpus.len()];
+        check_spans(&mutate(&mut rng, base));
+        count += 1;
+    }
+    for _ in 0..1_500 {
+        let n = rng.below(60);
+        let text: Vec<&str> = (0..n).map(|_| TOKENS[rng.below(TOKENS.len())]).collect();
+        check_spans(&text.join(" "));
+        count += 1;
+    }
+    eprintln!("no-panic inputs: {count}");
+    assert!(count >= 10_000);
+}
+
+#[test]
+fn deep_nesting_and_huge_inputs_are_refused_with_an_error() {
+    for text in [
+        format!("let x = {}1{}", "(".repeat(100_000), ")".repeat(100_000)),
+        format!("let x = {}", "[".repeat(5_000)),
+        format!("variant v {{ {} }}", "variant w {".repeat(1_000)),
+        format!("let x = {}1", "-".repeat(200_000)),
+        format!("let x = 1{}", " + 1".repeat(300_000)),
+    ] {
+        let mut s = Session::new();
+        s.load_text("deep.task", &text);
+        let d = s.check_all();
+        assert!(
+            d.has_errors(),
+            "no error for a pathological input of {} bytes",
+            text.len()
+        );
+    }
+}
