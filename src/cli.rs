@@ -42,6 +42,24 @@ pub enum Command {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// Run a script: the event timeline, the outcome and every `expect`.
+    Run {
+        file: String,
+        /// Run this variant of the script (`variant NAME { ... }`).
+        #[arg(long)]
+        variant: Option<String>,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+        /// Write the whole run: JSON Lines, or CSV when PATH ends in `.csv`.
+        #[arg(long, value_name = "PATH")]
+        trace: Option<String>,
+        /// Override a `let` constant: `--set lambda=0.8` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        sets: Vec<String>,
+        /// Override the iteration budget.
+        #[arg(long)]
+        steps: Option<usize>,
+    },
     /// Print the canonical formatting of a script.
     Fmt {
         file: String,
@@ -64,6 +82,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format, opts),
         Command::Fmt { file, write } => fmt(&file, write, opts),
+        Command::Run { file, variant, format, trace, sets, steps } => run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, opts),
     }
 }
 
@@ -134,4 +153,54 @@ pub fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
     std::fs::rename(&tmp, p).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })
+}
+
+fn run(path: &str, variant: Option<&str>, format: Format, trace: Option<&str>, sets: &[String], steps: Option<usize>, opts: RenderOptions) -> ExitCode {
+    let mut overrides = vec![];
+    for s in sets {
+        match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => overrides.push((k.trim().to_string(), v.to_string())),
+            _ => {
+                eprintln!("error: --set takes NAME=VALUE, got `{s}`");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let mut s = Session::new();
+    if let Err(e) = s.load_path(path) {
+        return read_error(path, &e);
+    }
+    let run_opts = crate::runtime::RunOptions { trace: trace.is_some(), max_steps: steps };
+    let run = match s.run(variant, &overrides, &run_opts) {
+        Ok(r) => r,
+        Err(diags) => {
+            eprint!("{}", diag::render_all(&s.map, &diags, opts));
+            let usage = diags.0.iter().any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
+            return ExitCode::from(if usage { 2 } else { 1 });
+        }
+    };
+    if !run.warnings.0.is_empty() {
+        eprint!("{}", diag::render_all(&s.map, &run.warnings, opts));
+    }
+    if let Some(p) = trace {
+        let written = std::fs::File::create(p).and_then(|f| {
+            let mut w = std::io::BufWriter::new(f);
+            if p.ends_with(".csv") {
+                crate::report::trace::write_csv(&run.result.trace, &mut w)?;
+            } else {
+                crate::report::trace::write_jsonl(&run.result.trace, &mut w)?;
+            }
+            w.flush()
+        });
+        if let Err(e) = written {
+            eprintln!("error: cannot write the trace `{p}`: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    let out = match format {
+        Format::Text => crate::report::text(&s.map, &run.plan, &run.result, &run.expects),
+        Format::Json => crate::report::json(&run.plan, &run.result, &run.expects) + "\n",
+    };
+    let _ = std::io::stdout().write_all(out.as_bytes());
+    ExitCode::from(u8::from(!run.passed()))
 }

@@ -17,3 +17,8 @@ pub mod session;
 pub mod source;
 pub mod stdlib;
 pub mod syntax;
+pub mod compile;
+pub mod math;
+pub mod runtime;
+pub mod sim;
+pub mod report;

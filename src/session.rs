@@ -5,6 +5,20 @@ use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::source::{SourceId, SourceMap, Span};
 use crate::syntax::{self, ast::File};
 
+/// A finished run with its plan and the verdict of every `expect`.
+pub struct Run {
+    pub plan: crate::compile::Plan,
+    pub result: crate::runtime::RunResult,
+    pub expects: Vec<crate::runtime::expect::ExpectResult>,
+    pub warnings: Diagnostics,
+}
+
+impl Run {
+    pub fn passed(&self) -> bool {
+        self.expects.iter().all(|e| e.pass)
+    }
+}
+
 /// Everything loaded for one script: its sources and their parsed files.
 pub struct Session {
     pub map: SourceMap,
@@ -118,6 +132,21 @@ impl Session {
                 _ => None,
             })
             .collect()
+    }
+
+    /// Checks, compiles and runs (the base script or a variant).
+    pub fn run(
+        &mut self,
+        variant: Option<&str>,
+        overrides: &[(String, String)],
+        opts: &crate::runtime::RunOptions,
+    ) -> Result<Run, Diagnostics> {
+        let (program, diags) = self.program(variant, overrides);
+        let Some(program) = program else { return Err(diags) };
+        let plan = crate::compile::compile(&program)?;
+        let result = crate::runtime::run(&plan, opts);
+        let expects = crate::runtime::expect::check(&plan, &result);
+        Ok(Run { plan, result, expects, warnings: diags })
     }
 
     /// The canonical formatting of the root file, or the syntax error that prevents it.

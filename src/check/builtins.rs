@@ -768,6 +768,7 @@ pub static SETTINGS: &[Setting] = &[
     sm("generic", p("q_min", Ty::Joints, D::Optional)),
     sm("generic", p("q_max", Ty::Joints, D::Optional)),
     sm("generic", pr("v_max", N, D::Num(POSINF), 0.0, POSINF, true)),
+    sm("generic", p("start", Ty::Joints, D::Optional)),
     s("camera", pr("px", PX, D::Required, 0.0, POSINF, true)),
     s("camera", pr("py", PX, D::Required, 0.0, POSINF, true)),
     s("camera", p("u0", PX, D::Required)),

@@ -43,7 +43,8 @@ pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
         Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
     let expr = top
-        .into_inner().find(not_punct)
+        .into_inner()
+        .find(not_punct)
         .ok_or_else(|| internal(source))?;
     let cx = Cx {
         source,

@@ -1,0 +1,105 @@
+//! What a run shows a person: the event timeline, the outcome, the expects; the trace
+//! files (JSON Lines or CSV) and the one-object JSON summary.
+
+pub mod trace;
+
+use crate::compile::Plan;
+use crate::runtime::expect::ExpectResult;
+use crate::runtime::{Event, EventKind, Outcome, RunResult};
+use crate::source::SourceMap;
+use std::fmt::Write as _;
+
+/// One timeline line for an event.
+pub fn event_line(e: &Event) -> String {
+    let subject = e.task.as_deref().unwrap_or("-");
+    let mut line = format!("it {:>5}  t {:>7.2} s  {:<15} {:<10} {}", e.it, e.t, e.kind.name(), subject, e.why);
+    if e.kind == EventKind::Remove && !e.criteria.is_empty() {
+        let parts: Vec<String> = e
+            .criteria
+            .iter()
+            .map(|c| {
+                if c.protected {
+                    format!("{} protected", c.task)
+                } else {
+                    format!("{} C1'={:.3} C2={:.3}", c.task, c.c1, c.c2)
+                }
+            })
+            .collect();
+        let _ = write!(line, "\n{:>34}criteria: {}", "", parts.join(", "));
+    }
+    line
+}
+
+/// The outcome in one line, with the script place of a failure.
+pub fn outcome_line(map: &SourceMap, r: &RunResult) -> String {
+    match &r.outcome {
+        Outcome::Converged => format!("outcome: converged at it {} (t {:.2} s)", r.iterations, r.t),
+        Outcome::BudgetExhausted => format!("outcome: budget exhausted after {} iterations (t {:.2} s)", r.iterations, r.t),
+        Outcome::Failed { reason, message, span } => {
+            let at = span.map(|s| format!("\n  --> {}", map.locate(s))).unwrap_or_default();
+            format!("outcome: failed ({}): {message}{at}", reason.name())
+        }
+    }
+}
+
+/// The whole text report of `taskseq run`.
+pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
+    let mut out = String::new();
+    let names: Vec<&str> = plan.stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect();
+    let variant = plan.variant.as_deref().map(|v| format!(" (variant {v})")).unwrap_or_default();
+    let _ = writeln!(out, "run{variant}: dt {} ms, budget {} iterations, stack [{}]", plan.run.dt * 1000.0, plan.run.max_steps, names.join(", "));
+    for e in &r.events {
+        let _ = writeln!(out, "{}", event_line(e));
+    }
+    let _ = writeln!(out, "{}", outcome_line(map, r));
+    let fin: Vec<&str> = r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect();
+    let _ = writeln!(out, "final stack: [{}]", fin.join(", "));
+    for (i, t) in plan.tasks.iter().enumerate() {
+        let _ = writeln!(out, "  {:<10} |e| = {:.3e}  (tol {:.0e}, max {:.3e})", t.name, r.final_error[i], t.tol, r.max_error[i]);
+    }
+    for (i, c) in plan.constraints.iter().enumerate() {
+        let _ = writeln!(out, "  {:<10} max V = {:.4}  (threshold {})", c.name, r.max_cost[i], c.threshold);
+    }
+    let passed = expects.iter().filter(|e| e.pass).count();
+    for e in expects {
+        let _ = writeln!(out, "{} expect {}  [{}]", if e.pass { "pass" } else { "FAIL" }, e.text, e.got);
+    }
+    let _ = writeln!(out, "{} passed, {} failed", passed, expects.len() - passed);
+    out
+}
+
+/// The event log alone (what the golden tests pin down).
+pub fn events(plan: &Plan, map: &SourceMap, r: &RunResult, expects: &[ExpectResult]) -> String {
+    text(map, plan, r, expects)
+}
+
+#[derive(serde::Serialize)]
+struct JsonSummary<'a> {
+    outcome: &'static str,
+    reason: Option<&'static str>,
+    message: Option<&'a str>,
+    iterations: usize,
+    t: f64,
+    stack: Vec<&'a str>,
+    events: &'a [Event],
+    expects: &'a [ExpectResult],
+}
+
+/// The one JSON object of `taskseq run --format json`.
+pub fn json(plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
+    let (reason, message) = match &r.outcome {
+        Outcome::Failed { reason, message, .. } => (Some(reason.name()), Some(message.as_str())),
+        _ => (None, None),
+    };
+    let s = JsonSummary {
+        outcome: r.outcome.name(),
+        reason,
+        message,
+        iterations: r.iterations,
+        t: r.t,
+        stack: r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect(),
+        events: &r.events,
+        expects,
+    };
+    serde_json::to_string_pretty(&s).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+}

@@ -1,0 +1,88 @@
+//! What happened during a run and why: stack changes, removals, push-backs, look-aheads.
+
+use serde::Serialize;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// The scenario pushed a task at the top of the stack.
+    Push,
+    /// The scenario removed a task.
+    Pop,
+    Swap,
+    Set,
+    Move,
+    /// Layer 2 removed a subtask.
+    Remove,
+    /// Layer 3 put a subtask back.
+    Pushback,
+    LookaheadStart,
+    LookaheadStop,
+}
+
+impl EventKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Push => "push",
+            EventKind::Pop => "pop",
+            EventKind::Swap => "swap",
+            EventKind::Set => "set",
+            EventKind::Move => "move",
+            EventKind::Remove => "remove",
+            EventKind::Pushback => "pushback",
+            EventKind::LookaheadStart => "lookahead_start",
+            EventKind::LookaheadStop => "lookahead_stop",
+        }
+    }
+
+    pub fn changes_stack(self) -> bool {
+        !matches!(self, EventKind::Set | EventKind::Move)
+    }
+}
+
+/// The removal criteria of one candidate (figures 11 and 19 of the paper).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Criteria {
+    pub task: String,
+    pub c1: f64,
+    pub c2: f64,
+    /// Sum of ranks when the criterion is `both` (lower is removed first).
+    pub rank: f64,
+    pub protected: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Event {
+    pub it: usize,
+    pub t: f64,
+    pub kind: EventKind,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub task: Option<String>,
+    /// The constraint behind the event, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub by: Option<String>,
+    /// One line saying why, for the timeline.
+    pub why: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub predicted: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub threshold: Option<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub criteria: Vec<Criteria>,
+}
+
+impl Event {
+    pub fn new(it: usize, t: f64, kind: EventKind, task: Option<String>, why: impl Into<String>) -> Event {
+        Event {
+            it,
+            t,
+            kind,
+            task,
+            by: None,
+            why: why.into(),
+            predicted: None,
+            threshold: None,
+            criteria: vec![],
+        }
+    }
+}

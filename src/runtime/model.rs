@@ -1,0 +1,171 @@
+//! The robot and world the runtime drives: task errors and Jacobians, constraint costs,
+//! hard limits. Joint-space kinds are computed here; vision comes from `sim`.
+
+use super::constraints::{ConstraintEval, joint_limit_cost, joint_limits};
+use super::{Failure, Fault};
+use crate::compile::{ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan};
+use crate::sim::camera::Intrinsics;
+use crate::sim::gantry::Gantry;
+use crate::sim::geometry::Shape;
+use crate::sim::scene::Scene;
+use crate::sim::world::{Feature, Sensed, SimError, SimFault, Vision, obstacle_cost, occlusion_cost};
+use nalgebra::{DMatrix, DVector, Point3};
+
+/// A task evaluated at one configuration.
+#[derive(Clone, Debug)]
+pub struct TaskEval {
+    pub e: DVector<f64>, //                                                  (m)
+    pub j: DMatrix<f64>, //                                                  (m, k)
+}
+
+pub struct Model {
+    pub q_min: Vec<f64>,
+    pub q_max: Vec<f64>,
+    pub vision: Option<Vision>,
+}
+
+impl From<SimError> for Fault {
+    fn from(e: SimError) -> Fault {
+        let reason = match e.kind {
+            SimFault::BehindCamera => Failure::BehindCamera,
+            SimFault::OutOfImage | SimFault::Hidden => Failure::Occlusion,
+            SimFault::Contact => Failure::Collision,
+            SimFault::Degenerate => Failure::Degenerate,
+            SimFault::Singular => Failure::Singular,
+        };
+        Fault::new(reason, e.message)
+    }
+}
+
+/// Does a failure count as a violation of this constraint (for `expect never violated`)?
+pub fn violates(kind: &ConstraintKind, f: &Fault) -> bool {
+    matches!(
+        (kind, f.reason),
+        (ConstraintKind::JointLimits { .. }, Failure::JointLimit)
+            | (ConstraintKind::Occlusion { .. }, Failure::Occlusion)
+            | (ConstraintKind::Obstacle { .. }, Failure::Collision)
+    )
+}
+
+pub fn scene(objects: &[ObjectPlan]) -> Scene {
+    Scene::new(
+        objects
+            .iter()
+            .map(|o| {
+                let shape = match &o.shape {
+                    ShapePlan::Ball { radius } => Shape::Ball { radius: *radius },
+                    ShapePlan::Cuboid { half } => Shape::Cuboid { half: *half },
+                    ShapePlan::Capsule { a, b, radius } => Shape::Capsule { a: *a, b: *b, radius: *radius },
+                };
+                (o.name.clone(), shape, o.center)
+            })
+            .collect(),
+    )
+}
+
+impl Model {
+    pub fn new(plan: &Plan) -> Result<Model, Fault> {
+        let vision = match (&plan.robot.model, &plan.world) {
+            (RobotModel::Gantry { coupling, wrist_offset, emc_t, emc_r }, Some(w)) => {
+                let [px, py, u0, v0] = w.intrinsics;
+                let camera = Intrinsics { px, py, u0, v0, width: w.image[0], height: w.image[1] };
+                let target = w.target.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
+                let gantry = Gantry::new(*coupling, *wrist_offset, *emc_t, *emc_r);
+                Some(Vision::new(gantry, camera, target, w.desired).map_err(|e| Fault::from(e).at(w.span))?)
+            }
+            _ => None,
+        };
+        Ok(Model { q_min: plan.robot.q_min.clone(), q_max: plan.robot.q_max.clone(), vision })
+    }
+
+    pub fn dof(&self) -> usize {
+        self.q_min.len()
+    }
+
+    /// The image and Jacobians at `q` (None on a robot without a camera).
+    pub fn sense(&self, q: &DVector<f64>) -> Result<Option<Sensed>, Fault> {
+        match &self.vision {
+            Some(v) => Ok(Some(v.sense(q)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// Error and Jacobian of one task.
+    pub fn task(&self, t: &TaskPlan, q: &DVector<f64>, sensed: Option<&Sensed>) -> Result<TaskEval, Fault> {
+        let k = q.len();
+        let feature = match &t.kind {
+            TaskKind::Linear { a, b } => {
+                let a = DMatrix::from_fn(a.len(), k, |r, c| a[r].get(c).copied().unwrap_or(0.0));
+                let e = &a * q - DVector::from_column_slice(b);
+                return Ok(TaskEval { e, j: a });
+            }
+            TaskKind::Joint { j, target } => {
+                return Ok(TaskEval {
+                    e: DVector::from_element(1, q[*j] - target),
+                    j: DMatrix::from_fn(1, k, |_, c| if c == *j { 1.0 } else { 0.0 }),
+                });
+            }
+            TaskKind::Posture { q: star } => {
+                return Ok(TaskEval { e: q - DVector::from_column_slice(star), j: DMatrix::identity(k, k) });
+            }
+            TaskKind::Centroid => Feature::Centroid,
+            TaskKind::Area => Feature::Area,
+            TaskKind::Orientation => Feature::Orientation,
+            TaskKind::Moments3 => Feature::Moments3,
+            TaskKind::Point(i) => Feature::Point(*i),
+            TaskKind::Pose => Feature::Pose,
+        };
+        match (sensed, &self.vision) {
+            (Some(s), Some(v)) => {
+                let (e, j) = v.feature(feature, s).map_err(|e| Fault::from(SimError { message: format!("{}: {}", t.name, e.message), ..e }))?;
+                Ok(TaskEval { e, j })
+            }
+            _ => Err(Fault::new(Failure::Numeric, format!("task `{}` needs a camera", t.name))),
+        }
+    }
+
+    /// A constraint at `q`.
+    pub fn constraint(&self, c: &ConstraintPlan, q: &DVector<f64>, sensed: Option<&Sensed>, scene: &Scene) -> Result<ConstraintEval, Fault> {
+        match (&c.kind, sensed, &self.vision) {
+            (ConstraintKind::JointLimits { rho }, ..) => Ok(joint_limits(q, &self.q_min, &self.q_max, *rho)),
+            (ConstraintKind::Occlusion { object, beta }, Some(s), Some(v)) => Ok(v.occlusion(&scene.objects[*object], *beta, s)),
+            (ConstraintKind::Obstacle { object, n_bar, k1, k2 }, Some(s), Some(v)) => {
+                Ok(v.obstacle(&scene.objects[*object], *n_bar, *k1, *k2, s, &scene.camera_velocity)?)
+            }
+            _ => Err(Fault::new(Failure::Numeric, format!("constraint `{}` needs a camera", c.name))),
+        }
+    }
+
+    /// `V` by the full model at `q` (layer 2's prediction, push-back's `full` option).
+    pub fn cost(&self, c: &ConstraintPlan, q: &DVector<f64>, scene: &Scene) -> Result<f64, Fault> {
+        match &c.kind {
+            ConstraintKind::JointLimits { rho } => Ok(joint_limit_cost(q, &self.q_min, &self.q_max, *rho, None)),
+            _ => {
+                let s = self.sense(q)?;
+                Ok(self.constraint(c, q, s.as_ref(), scene)?.v)
+            }
+        }
+    }
+
+    /// `V` from the constraint's own coordinates Φ (for the linear prediction of (32)).
+    pub fn cost_of_phi(&self, c: &ConstraintPlan, phi: &DVector<f64>) -> f64 {
+        match &c.kind {
+            ConstraintKind::JointLimits { rho } => joint_limit_cost(phi, &self.q_min, &self.q_max, *rho, None),
+            ConstraintKind::Occlusion { beta, .. } => occlusion_cost(phi, *beta),
+            ConstraintKind::Obstacle { n_bar, k1, k2, .. } => obstacle_cost(phi, *n_bar, *k1, *k2),
+        }
+    }
+
+    /// The joint that would cross a limit, if any: (joint, limit value, upper?).
+    pub fn crossed_limit(&self, q: &DVector<f64>) -> Option<(usize, f64, bool)> {
+        (0..q.len()).find_map(|i| {
+            if q[i] > self.q_max[i] {
+                Some((i, self.q_max[i], true))
+            } else if q[i] < self.q_min[i] {
+                Some((i, self.q_min[i], false))
+            } else {
+                None
+            }
+        })
+    }
+}

@@ -1,0 +1,10 @@
+//! The simulated world: the gantry, its camera, image moments, scene objects, geometry.
+//! Knows nothing of the language; the runtime drives it.
+
+pub mod camera;
+pub mod gantry;
+pub mod geometry;
+pub mod image2d;
+pub mod moments;
+pub mod scene;
+pub mod world;
