@@ -82,7 +82,22 @@ pub fn main_with(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format, opts),
         Command::Fmt { file, write } => fmt(&file, write, opts),
-        Command::Run { file, variant, format, trace, sets, steps } => run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, opts),
+        Command::Run {
+            file,
+            variant,
+            format,
+            trace,
+            sets,
+            steps,
+        } => run(
+            &file,
+            variant.as_deref(),
+            format,
+            trace.as_deref(),
+            &sets,
+            steps,
+            opts,
+        ),
     }
 }
 
@@ -155,11 +170,21 @@ pub fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
     })
 }
 
-fn run(path: &str, variant: Option<&str>, format: Format, trace: Option<&str>, sets: &[String], steps: Option<usize>, opts: RenderOptions) -> ExitCode {
+fn run(
+    path: &str,
+    variant: Option<&str>,
+    format: Format,
+    trace: Option<&str>,
+    sets: &[String],
+    steps: Option<usize>,
+    opts: RenderOptions,
+) -> ExitCode {
     let mut overrides = vec![];
     for s in sets {
         match s.split_once('=') {
-            Some((k, v)) if !k.trim().is_empty() => overrides.push((k.trim().to_string(), v.to_string())),
+            Some((k, v)) if !k.trim().is_empty() => {
+                overrides.push((k.trim().to_string(), v.to_string()))
+            }
             _ => {
                 eprintln!("error: --set takes NAME=VALUE, got `{s}`");
                 return ExitCode::from(2);
@@ -170,12 +195,20 @@ fn run(path: &str, variant: Option<&str>, format: Format, trace: Option<&str>, s
     if let Err(e) = s.load_path(path) {
         return read_error(path, &e);
     }
-    let run_opts = crate::runtime::RunOptions { trace: trace.is_some(), max_steps: steps };
+    let run_opts = crate::runtime::RunOptions {
+        trace: trace.is_some(),
+        max_steps: steps,
+    };
     let run = match s.run(variant, &overrides, &run_opts) {
         Ok(r) => r,
         Err(diags) => {
             eprint!("{}", diag::render_all(&s.map, &diags, opts));
-            let usage = diags.0.iter().any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
+            let usage = diags.0.iter().any(|d| {
+                matches!(
+                    d.code,
+                    crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride
+                )
+            });
             return ExitCode::from(if usage { 2 } else { 1 });
         }
     };

@@ -12,13 +12,13 @@
 
 pub mod check;
 pub mod cli;
+pub mod compile;
 pub mod diag;
+pub mod math;
+pub mod report;
+pub mod runtime;
 pub mod session;
+pub mod sim;
 pub mod source;
 pub mod stdlib;
 pub mod syntax;
-pub mod compile;
-pub mod math;
-pub mod runtime;
-pub mod sim;
-pub mod report;

@@ -12,8 +12,48 @@ pub struct Tolerance {
 
 impl Default for Tolerance {
     fn default() -> Self {
-        Tolerance { rel: 1e-6, abs: 1e-10 }
+        Tolerance {
+            rel: 1e-6,
+            abs: 1e-10,
+        }
     }
+}
+
+/// One-sided Jacobi (Hestenes) SVD of `B` (p × r, r small): rotations `V` such that the
+/// columns of `W = B V` are orthogonal; `σ_j = |w_j|`. Accurate on rank-deficient input,
+/// where nalgebra 0.35's `svd(true, true)` is not (dimforge/nalgebra#1172).
+fn jacobi(b: DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let r = b.ncols();
+    let mut w = b;
+    let mut v = DMatrix::identity(r, r);
+    for _sweep in 0..60 {
+        let mut off: f64 = 0.0;
+        for i in 0..r {
+            for j in i + 1..r {
+                let (alpha, beta) = (w.column(i).norm_squared(), w.column(j).norm_squared());
+                let gamma = w.column(i).dot(&w.column(j));
+                if alpha == 0.0 || beta == 0.0 || gamma.abs() <= 1e-15 * (alpha * beta).sqrt() {
+                    continue;
+                }
+                off = off.max(gamma.abs() / (alpha * beta).sqrt());
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for m in [&mut w, &mut v] {
+                    for k in 0..m.nrows() {
+                        let (x, y) = (m[(k, i)], m[(k, j)]);
+                        m[(k, i)] = c * x - s * y;
+                        m[(k, j)] = s * x + c * y;
+                    }
+                }
+            }
+        }
+        if off <= 1e-15 {
+            break;
+        }
+    }
+    (w, v)
 }
 
 /// Moore–Penrose pseudo-inverse by SVD, `A⁺ = V Σ⁺ Uᵀ`.                      (c, r)
@@ -22,18 +62,34 @@ pub fn pinv(m: &DMatrix<f64>, tol: Tolerance) -> DMatrix<f64> {
     if r == 0 || c == 0 {
         return DMatrix::zeros(c, r);
     }
-    let svd = m.clone().svd(true, true);
-    let (Some(u), Some(vt)) = (&svd.u, &svd.v_t) else {
-        return DMatrix::zeros(c, r);
-    };
-    let cut = (tol.rel * svd.singular_values.max()).max(tol.abs);
+    // Orthogonalise the shorter side: B = Aᵀ when A is wide, B = A when tall.
+    let wide = r <= c;
+    let (w, v) = jacobi(if wide { m.transpose() } else { m.clone() });
+    let sigma: Vec<f64> = (0..w.ncols()).map(|j| w.column(j).norm()).collect();
+    let cut = (tol.rel * sigma.iter().copied().fold(0.0, f64::max)).max(tol.abs);
     let mut out = DMatrix::zeros(c, r);
-    for (i, &s) in svd.singular_values.iter().enumerate() {
+    for (j, &s) in sigma.iter().enumerate() {
         if s > cut {
-            out += (vt.row(i).transpose() / s) * u.column(i).transpose();
+            // wide: A⁺ = Σ w_j v_jᵀ / σ_j²; tall: A⁺ = Σ v_j w_jᵀ / σ_j²
+            let (a, b) = if wide {
+                (w.column(j), v.column(j))
+            } else {
+                (v.column(j), w.column(j))
+            };
+            out += (a * b.transpose()) / (s * s);
         }
     }
     out
+}
+
+/// Singular values of `m` (unordered).
+pub fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
+    let (w, _) = jacobi(if m.nrows() <= m.ncols() {
+        m.transpose()
+    } else {
+        m.clone()
+    });
+    (0..w.ncols()).map(|j| w.column(j).norm()).collect()
 }
 
 /// The smallest over the largest singular value (0 for a zero matrix).
@@ -41,9 +97,13 @@ pub fn inverse_condition(m: &DMatrix<f64>) -> f64 {
     if m.is_empty() {
         return 0.0;
     }
-    let s = m.clone().singular_values();
-    let max = s.max();
-    if max <= 0.0 { 0.0 } else { s.min() / max }
+    let s = singular_values(m);
+    let max = s.iter().copied().fold(0.0, f64::max);
+    if max <= 0.0 {
+        0.0
+    } else {
+        s.iter().copied().fold(f64::INFINITY, f64::min) / max
+    }
 }
 
 /// A constraint at one configuration: `V(Φ(q))`, `Φ`, `∂Φ/∂q` and `∇_Φ V`.

@@ -142,11 +142,18 @@ impl Session {
         opts: &crate::runtime::RunOptions,
     ) -> Result<Run, Diagnostics> {
         let (program, diags) = self.program(variant, overrides);
-        let Some(program) = program else { return Err(diags) };
+        let Some(program) = program else {
+            return Err(diags);
+        };
         let plan = crate::compile::compile(&program)?;
         let result = crate::runtime::run(&plan, opts);
         let expects = crate::runtime::expect::check(&plan, &result);
-        Ok(Run { plan, result, expects, warnings: diags })
+        Ok(Run {
+            plan,
+            result,
+            expects,
+            warnings: diags,
+        })
     }
 
     /// The canonical formatting of the root file, or the syntax error that prevents it.

@@ -84,11 +84,19 @@ pub struct TaskPlan {
 #[derive(Clone, Debug, PartialEq)]
 pub enum TaskKind {
     /// e = A q − b (A row-major, `rows × dof`).
-    Linear { a: Vec<Vec<f64>>, b: Vec<f64> },
+    Linear {
+        a: Vec<Vec<f64>>,
+        b: Vec<f64>,
+    },
     /// e = q_j − target (j 0-based).
-    Joint { j: usize, target: f64 },
+    Joint {
+        j: usize,
+        target: f64,
+    },
     /// e = q − q*.
-    Posture { q: Vec<f64> },
+    Posture {
+        q: Vec<f64>,
+    },
     Centroid,
     Area,
     Orientation,
@@ -100,7 +108,10 @@ pub enum TaskKind {
 
 impl TaskKind {
     pub fn is_visual(&self) -> bool {
-        !matches!(self, TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. })
+        !matches!(
+            self,
+            TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. }
+        )
     }
 }
 
@@ -115,9 +126,19 @@ pub struct ConstraintPlan {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ConstraintKind {
-    JointLimits { rho: f64 },
-    Occlusion { object: usize, beta: f64 },
-    Obstacle { object: usize, n_bar: f64, k1: f64, k2: f64 },
+    JointLimits {
+        rho: f64,
+    },
+    Occlusion {
+        object: usize,
+        beta: f64,
+    },
+    Obstacle {
+        object: usize,
+        n_bar: f64,
+        k1: f64,
+        k2: f64,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -130,10 +151,18 @@ pub struct ObjectPlan {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ShapePlan {
-    Ball { radius: f64 },
-    Cuboid { half: [f64; 3] },
+    Ball {
+        radius: f64,
+    },
+    Cuboid {
+        half: [f64; 3],
+    },
     /// Segment ends relative to `center` (their midpoint), and the radius.
-    Capsule { a: [f64; 3], b: [f64; 3], radius: f64 },
+    Capsule {
+        a: [f64; 3],
+        b: [f64; 3],
+        radius: f64,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -171,11 +200,26 @@ pub struct LookaheadPlan {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Strategy {
-    OppositeJointLimit { gain: Option<f64> },
-    IntermediateJoints { q: Vec<f64>, gain: Option<f64> },
-    IntermediateCamera { pose: [f64; 6], gain: Option<f64> },
-    Path { waypoints: Vec<Vec<f64>>, gain: Option<f64> },
-    Random { seed: u64, amplitude: f64, duration: f64 },
+    OppositeJointLimit {
+        gain: Option<f64>,
+    },
+    IntermediateJoints {
+        q: Vec<f64>,
+        gain: Option<f64>,
+    },
+    IntermediateCamera {
+        pose: [f64; 6],
+        gain: Option<f64>,
+    },
+    Path {
+        waypoints: Vec<Vec<f64>>,
+        gain: Option<f64>,
+    },
+    Random {
+        seed: u64,
+        amplitude: f64,
+        duration: f64,
+    },
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -205,9 +249,21 @@ pub enum ActionPlan {
     Push(usize),
     Pop(usize),
     Swap(usize, usize),
-    SetTask { task: usize, field: TaskField, value: f64 },
-    SetConstraint { constraint: usize, field: ConstraintField, value: f64 },
-    Move { object: usize, to: [f64; 3], over: f64 },
+    SetTask {
+        task: usize,
+        field: TaskField,
+        value: f64,
+    },
+    SetConstraint {
+        constraint: usize,
+        field: ConstraintField,
+        value: f64,
+    },
+    Move {
+        object: usize,
+        to: [f64; 3],
+        over: f64,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -236,10 +292,19 @@ pub enum ExpectPred {
     BudgetExhausted,
     Failed(Option<String>),
     AllInStack,
-    Event { kind: String, task: Option<usize>, by: Option<usize>, count: Option<(CmpOp, f64)> },
+    Event {
+        kind: String,
+        task: Option<usize>,
+        by: Option<usize>,
+        count: Option<(CmpOp, f64)>,
+    },
     Never(usize),
     FinalStack(Vec<usize>),
-    Measure { measure: Measure, op: CmpOp, value: f64 },
+    Measure {
+        measure: Measure,
+        op: CmpOp,
+        value: f64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -19,7 +19,13 @@ pub fn joint_limits(q: &DVector<f64>, q_min: &[f64], q_max: &[f64], rho: f64) ->
 }
 
 /// `V` of (43) at `q`; writes `∂V/∂q` into `grad` when given.
-pub fn joint_limit_cost(q: &DVector<f64>, q_min: &[f64], q_max: &[f64], rho: f64, mut grad: Option<&mut DVector<f64>>) -> f64 {
+pub fn joint_limit_cost(
+    q: &DVector<f64>,
+    q_min: &[f64],
+    q_max: &[f64],
+    rho: f64,
+    mut grad: Option<&mut DVector<f64>>,
+) -> f64 {
     let mut v = 0.0;
     for i in 0..q.len() {
         let range = q_max[i] - q_min[i];

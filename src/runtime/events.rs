@@ -72,7 +72,13 @@ pub struct Event {
 }
 
 impl Event {
-    pub fn new(it: usize, t: f64, kind: EventKind, task: Option<String>, why: impl Into<String>) -> Event {
+    pub fn new(
+        it: usize,
+        t: f64,
+        kind: EventKind,
+        task: Option<String>,
+        why: impl Into<String>,
+    ) -> Event {
         Event {
             it,
             t,

@@ -9,7 +9,10 @@ pub fn pinv(m: &DMatrix<f64>, tol: SolverPlan) -> DMatrix<f64> {
 }
 
 pub fn tolerance(tol: SolverPlan) -> crate::math::Tolerance {
-    crate::math::Tolerance { rel: tol.rel_tol, abs: tol.abs_tol }
+    crate::math::Tolerance {
+        rel: tol.rel_tol,
+        abs: tol.abs_tol,
+    }
 }
 
 /// One level of the stack: its Jacobian and desired error velocity `ed* = −λ e` (9).
@@ -29,14 +32,27 @@ pub struct Resolution {
 /// Recursive priority resolution (6), (7):
 /// `qd_i = qd_{i−1} + (J_i P_{i−1})⁺ (ed_i − J_i qd_{i−1})`, `P_i = P_{i−1} − Jt_i⁺ Jt_i`.
 pub fn resolve(levels: &[Level], k: usize, tol: SolverPlan) -> Resolution {
+    resolve_with(levels, k, tol, |_, _| {})
+}
+
+/// [`resolve`], calling `each(i, qd_i)` after every level (the tests check (6) level by level).
+pub fn resolve_with(
+    levels: &[Level],
+    k: usize,
+    tol: SolverPlan,
+    mut each: impl FnMut(usize, &DVector<f64>),
+) -> Resolution {
     let mut qd = DVector::zeros(k); //                                  (k)
     let mut p = DMatrix::identity(k, k); //                             (k, k)
-    for level in levels {
+    for (i, level) in levels.iter().enumerate() {
         let jt = level.j * &p; //                                        (m_i, k)
         let jt_pinv = pinv(&jt, tol); //                                 (k, m_i)
         let residual = &level.ed - level.j * &qd; //                     (m_i)
-        qd += &jt_pinv * residual; //                                    (6)
+        // P Jt⁺ = Jt⁺ in exact arithmetic; applying P keeps the step out of the higher
+        // tasks' space numerically too, even when Jt is badly conditioned.
+        qd += &p * (&jt_pinv * residual); //                             (6)
         p -= &jt_pinv * &jt; //                                          (7)
+        each(i, &qd);
     }
     Resolution { qd, p }
 }
@@ -82,7 +98,13 @@ pub fn saturate(qd: &mut DVector<f64>, v_max: &[f64]) -> bool {
     let ratio = qd
         .iter()
         .zip(v_max)
-        .map(|(v, m)| if m.is_finite() && *m > 0.0 { v.abs() / m } else { 0.0 })
+        .map(|(v, m)| {
+            if m.is_finite() && *m > 0.0 {
+                v.abs() / m
+            } else {
+                0.0
+            }
+        })
         .fold(0.0, f64::max);
     if ratio > 1.0 {
         *qd /= ratio;

@@ -1,20 +1,28 @@
 //! Layer 2 — remove a subtask when a constraint is predicted violated (24)–(28) — and
 //! layer 3 — put it back when the way to complete it is safe (32), (33).
 
+use super::Fault;
 use super::constraints::ConstraintEval;
 use super::events::{Criteria, Event, EventKind};
 use super::law::{pinv, tolerance};
 use super::model::TaskEval;
 use super::runner::{Out, Runner};
-use super::Fault;
 use crate::compile::Criterion;
 use crate::sim::world::Sensed;
 use nalgebra::{DMatrix, DVector};
 
 /// Layer 2. Predicts `q̂ = q + Δt_p qd` (24); if a constraint would exceed its threshold,
 /// removes one subtask chosen by the criteria. Returns whether the stack changed.
-pub fn remove(r: &mut Runner, qd: &DVector<f64>, evals: &[TaskEval], cevals: &[ConstraintEval], ev: &mut Vec<Event>) -> Result<bool, Fault> {
-    let Some(plan) = r.plan.remove.clone() else { return Ok(false) };
+pub fn remove(
+    r: &mut Runner,
+    qd: &DVector<f64>,
+    evals: &[TaskEval],
+    cevals: &[ConstraintEval],
+    ev: &mut Vec<Event>,
+) -> Result<bool, Fault> {
+    let Some(plan) = r.plan.remove.clone() else {
+        return Ok(false);
+    };
     let q_hat = &r.q + qd * plan.horizon;
     let mut worst: Option<(usize, f64, f64)> = None;
     for (i, c) in r.plan.constraints.iter().enumerate() {
@@ -31,10 +39,24 @@ pub fn remove(r: &mut Runner, qd: &DVector<f64>, evals: &[TaskEval], cevals: &[C
         return Ok(false);
     };
     let cname = r.plan.constraints[c].name.clone();
-    let candidates: Vec<usize> = r.stack.iter().copied().filter(|&i| !r.plan.protected[i]).collect();
+    let candidates: Vec<usize> = r
+        .stack
+        .iter()
+        .copied()
+        .filter(|&i| !r.plan.protected[i])
+        .collect();
     if candidates.is_empty() {
         if !r.blocked {
-            let mut e = Event::new(r.it, r.t(), EventKind::Remove, None, format!("{cname} predicted violated (V {v:.3} > {:.3}) but every subtask in the stack is protected", r.thresholds[c]));
+            let mut e = Event::new(
+                r.it,
+                r.t(),
+                EventKind::Remove,
+                None,
+                format!(
+                    "{cname} predicted violated (V {v:.3} > {:.3}) but every subtask in the stack is protected",
+                    r.thresholds[c]
+                ),
+            );
             e.by = Some(cname);
             e.predicted = Some(v);
             e.threshold = Some(r.thresholds[c]);
@@ -53,14 +75,22 @@ pub fn remove(r: &mut Runner, qd: &DVector<f64>, evals: &[TaskEval], cevals: &[C
         .map(|(i, _)| *i)
         .unwrap_or(candidates[0]);
     r.stack.retain(|&i| i != chosen);
-    r.out.push(Out { task: chosen, by: c, since: r.it });
+    r.out.push(Out {
+        task: chosen,
+        by: c,
+        since: r.it,
+    });
     let name = r.task_name(chosen);
     let mut e = Event::new(
         r.it,
         r.t(),
         EventKind::Remove,
         Some(name),
-        format!("{cname} predicted V {v:.4} > {:.4} in {:.0} ms", r.thresholds[c], plan.horizon * 1000.0),
+        format!(
+            "{cname} predicted V {v:.4} > {:.4} in {:.0} ms",
+            r.thresholds[c],
+            plan.horizon * 1000.0
+        ),
     );
     e.by = Some(cname);
     e.predicted = Some(v);
@@ -71,7 +101,12 @@ pub fn remove(r: &mut Runner, qd: &DVector<f64>, evals: &[TaskEval], cevals: &[C
 }
 
 /// C1' (25), (26) and C2 (27) of every subtask in the stack, ranked for `criterion`.
-fn criteria(r: &Runner, f: &DVector<f64>, evals: &[TaskEval], criterion: Criterion) -> Vec<(usize, Criteria)> {
+fn criteria(
+    r: &Runner,
+    f: &DVector<f64>,
+    evals: &[TaskEval],
+    criterion: Criterion,
+) -> Vec<(usize, Criteria)> {
     let k = r.q.len();
     let tol = r.plan.solver;
     let mut out: Vec<(usize, Criteria)> = r
@@ -83,7 +118,16 @@ fn criteria(r: &Runner, f: &DVector<f64>, evals: &[TaskEval], criterion: Criteri
             let n = e.norm();
             let c1 = if n > 1e-12 { (&jp * e).dot(f) / n } else { 0.0 }; //               (26)
             let c2 = ((DMatrix::identity(k, k) - &jp * j) * f).norm(); //                (27)
-            (i, Criteria { task: r.task_name(i), c1, c2, rank: 0.0, protected: r.plan.protected[i] })
+            (
+                i,
+                Criteria {
+                    task: r.task_name(i),
+                    c1,
+                    c2,
+                    rank: 0.0,
+                    protected: r.plan.protected[i],
+                },
+            )
         })
         .collect();
     let cand: Vec<usize> = (0..out.len()).filter(|&x| !out[x].1.protected).collect();
@@ -111,8 +155,16 @@ fn criteria(r: &Runner, f: &DVector<f64>, evals: &[TaskEval], criterion: Criteri
 /// Layer 3. Each iteration, the most recently removed subtask goes back at the top of the
 /// stack when the segment `[q, q − J⁺e]` keeps its constraint under threshold (32), (33);
 /// then the next one (last out, first in).
-pub fn push_back(r: &mut Runner, evals: &[TaskEval], cevals: &[ConstraintEval], _sensed: Option<&Sensed>, ev: &mut Vec<Event>) -> bool {
-    let Some(plan) = r.plan.pushback.clone() else { return false };
+pub fn push_back(
+    r: &mut Runner,
+    evals: &[TaskEval],
+    cevals: &[ConstraintEval],
+    _sensed: Option<&Sensed>,
+    ev: &mut Vec<Event>,
+) -> bool {
+    let Some(plan) = r.plan.pushback.clone() else {
+        return false;
+    };
     let watched = r.special.as_ref().map(|s| s.watched);
     let mut changed = false;
     while let Some(out) = r.out.last().cloned() {
@@ -126,7 +178,9 @@ pub fn push_back(r: &mut Runner, evals: &[TaskEval], cevals: &[ConstraintEval], 
         for s in 0..=plan.samples {
             let step = &dq * (s as f64 / plan.samples as f64);
             let v = if plan.full_model {
-                r.model.cost(c, &(&r.q + &step), &r.scene).unwrap_or(f64::INFINITY)
+                r.model
+                    .cost(c, &(&r.q + &step), &r.scene)
+                    .unwrap_or(f64::INFINITY)
             } else {
                 cevals[out.by].predict_linear_with(&step, |phi| r.model.cost_of_phi(c, phi))
             };
@@ -146,7 +200,10 @@ pub fn push_back(r: &mut Runner, evals: &[TaskEval], cevals: &[ConstraintEval], 
             r.t(),
             EventKind::Pushback,
             Some(r.task_name(out.task)),
-            format!("safe: {} stays under {:.4} along [q, q − J⁺e] (max V {worst:.4})", c.name, r.thresholds[out.by]),
+            format!(
+                "safe: {} stays under {:.4} along [q, q − J⁺e] (max V {worst:.4})",
+                c.name, r.thresholds[out.by]
+            ),
         );
         e.by = Some(c.name.clone());
         e.predicted = Some(worst);

@@ -35,7 +35,17 @@ pub fn point_interaction(p: &Vector2<f64>, z: f64) -> Matrix2x6<f64> {
     let (x, y) = (p.x, p.y);
     let iz = 1.0 / z;
     Matrix2x6::new(
-        -iz, 0.0, x * iz, x * y, -(1.0 + x * x), y, //
-        0.0, -iz, y * iz, 1.0 + y * y, -x * y, -x,
+        -iz,
+        0.0,
+        x * iz,
+        x * y,
+        -(1.0 + x * x),
+        y, //
+        0.0,
+        -iz,
+        y * iz,
+        1.0 + y * y,
+        -x * y,
+        -x,
     )
 }

@@ -8,10 +8,18 @@ use parry3d_f64::shape::{Ball, Capsule, Cuboid};
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
-    Ball { radius: f64 },
-    Cuboid { half: [f64; 3] },
+    Ball {
+        radius: f64,
+    },
+    Cuboid {
+        half: [f64; 3],
+    },
     /// Segment ends relative to the object's centre, and the radius.
-    Capsule { a: [f64; 3], b: [f64; 3], radius: f64 },
+    Capsule {
+        a: [f64; 3],
+        b: [f64; 3],
+        radius: f64,
+    },
 }
 
 fn v(p: &Point3<f64>) -> Vector {
@@ -31,7 +39,12 @@ fn arr(a: [f64; 3]) -> Vector {
 }
 
 /// Does the segment `from → to` pass through the shape (ignoring its last 1e-6)?
-pub fn segment_blocked(shape: &Shape, center: &Point3<f64>, from: &Point3<f64>, to: &Point3<f64>) -> bool {
+pub fn segment_blocked(
+    shape: &Shape,
+    center: &Point3<f64>,
+    from: &Point3<f64>,
+    to: &Point3<f64>,
+) -> bool {
     let d = to - from;
     let len = d.norm();
     if len <= 1e-12 {
@@ -42,8 +55,12 @@ pub fn segment_blocked(shape: &Shape, center: &Point3<f64>, from: &Point3<f64>, 
     let max = len - 1e-6;
     match shape {
         Shape::Ball { radius } => Ball::new(*radius).cast_ray(&m, &ray, max, true).is_some(),
-        Shape::Cuboid { half } => Cuboid::new(arr(*half)).cast_ray(&m, &ray, max, true).is_some(),
-        Shape::Capsule { a, b, radius } => Capsule::new(arr(*a), arr(*b), *radius).cast_ray(&m, &ray, max, true).is_some(),
+        Shape::Cuboid { half } => Cuboid::new(arr(*half))
+            .cast_ray(&m, &ray, max, true)
+            .is_some(),
+        Shape::Capsule { a, b, radius } => Capsule::new(arr(*a), arr(*b), *radius)
+            .cast_ray(&m, &ray, max, true)
+            .is_some(),
     }
 }
 
@@ -53,7 +70,9 @@ pub fn closest_point(shape: &Shape, center: &Point3<f64>, q: &Point3<f64>) -> (P
     let proj = match shape {
         Shape::Ball { radius } => Ball::new(*radius).project_point(&m, v(q), false),
         Shape::Cuboid { half } => Cuboid::new(arr(*half)).project_point(&m, v(q), false),
-        Shape::Capsule { a, b, radius } => Capsule::new(arr(*a), arr(*b), *radius).project_point(&m, v(q), false),
+        Shape::Capsule { a, b, radius } => {
+            Capsule::new(arr(*a), arr(*b), *radius).project_point(&m, v(q), false)
+        }
     };
     (p(proj.point), proj.is_inside)
 }
@@ -87,7 +106,11 @@ pub fn outline_points(shape: &Shape, center: &Point3<f64>) -> Vec<Point3<f64>> {
         }
         Shape::Capsule { a, b, radius } => {
             for end in [a, b] {
-                sphere(center + Vector3::new(end[0], end[1], end[2]), *radius, &mut out);
+                sphere(
+                    center + Vector3::new(end[0], end[1], end[2]),
+                    *radius,
+                    &mut out,
+                );
             }
         }
     }

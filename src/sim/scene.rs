@@ -32,7 +32,12 @@ impl Scene {
         Scene {
             objects: objects
                 .into_iter()
-                .map(|(name, shape, c)| SceneObject { name, shape, center: Point3::new(c[0], c[1], c[2]), motion: None })
+                .map(|(name, shape, c)| SceneObject {
+                    name,
+                    shape,
+                    center: Point3::new(c[0], c[1], c[2]),
+                    motion: None,
+                })
                 .collect(),
             camera_velocity: nalgebra::Vector3::zeros(),
         }
@@ -41,7 +46,12 @@ impl Scene {
     /// Starts a straight-line move of object `i` to `to`, taking `over` seconds from `t`.
     pub fn start_move(&mut self, i: usize, to: [f64; 3], t: f64, over: f64) {
         if let Some(o) = self.objects.get_mut(i) {
-            o.motion = Some(Motion { from: o.center, to: Point3::new(to[0], to[1], to[2]), t0: t, t1: t + over });
+            o.motion = Some(Motion {
+                from: o.center,
+                to: Point3::new(to[0], to[1], to[2]),
+                t0: t,
+                t1: t + over,
+            });
         }
     }
 
@@ -49,7 +59,11 @@ impl Scene {
     pub fn advance(&mut self, t: f64) {
         for o in &mut self.objects {
             if let Some(m) = &o.motion {
-                let s = if m.t1 <= m.t0 { 1.0 } else { ((t - m.t0) / (m.t1 - m.t0)).clamp(0.0, 1.0) };
+                let s = if m.t1 <= m.t0 {
+                    1.0
+                } else {
+                    ((t - m.t0) / (m.t1 - m.t0)).clamp(0.0, 1.0)
+                };
                 o.center = m.from + (m.to - m.from) * s;
                 if s >= 1.0 {
                     o.motion = None;
