@@ -236,7 +236,7 @@ impl Vision {
         } else {
             let u = super::gantry::skew(&(tu / theta));
             let sinc = |x: f64| if x.abs() < 1e-9 { 1.0 } else { x.sin() / x };
-            Matrix3::identity() - u * (theta / 2.0)
+            Matrix3::identity() + u * (theta / 2.0)
                 + u * u * (1.0 - sinc(theta) / sinc(theta / 2.0).powi(2))
         };
         l.fixed_view_mut::<3, 3>(3, 3).copy_from(&lw);
@@ -268,21 +268,18 @@ impl Vision {
                 ..CostEval::zero(2, k)
             };
         };
-        let point_on = |pts2: &[Vector2<f64>],
-                        pts3: &[Point3<f64>],
-                        w: &[(usize, f64)]|
-         -> (Vector2<f64>, f64) {
-            let p2 = w
-                .iter()
-                .fold(Vector2::zeros(), |acc, (i, t)| acc + pts2[*i] * *t);
-            let z = w.iter().map(|(i, t)| pts3[*i].z * t).sum::<f64>();
-            (p2, z)
+        // A closest point on a hull edge moves (at fixed edge parameter) as the same convex
+        // combination of its end points' motions: L(p) = Σ w_i L(x_i, Z_i).
+        let on_hull = |pts2: &[Vector2<f64>], pts3: &[Point3<f64>], w: &[(usize, f64)]| {
+            let p = w.iter().fold(Vector2::zeros(), |acc, (i, t)| acc + pts2[*i] * *t);
+            let l = w.iter().fold(nalgebra::Matrix2x6::zeros(), |acc, (i, t)| acc + point_interaction(&pts2[*i], pts3[*i].z) * *t);
+            (p, l)
         };
-        let (pa, za) = point_on(&occ2, &occ3, &a);
-        let (pb, zb) = point_on(&s.points, &s.cam_points, &b);
+        let (pa, la) = on_hull(&occ2, &occ3, &a);
+        let (pb, lb) = on_hull(&s.points, &s.cam_points, &b);
         let phi = pa - pb;
         let v = (-beta * phi.norm_squared()).exp();
-        let dl = point_interaction(&pa, za) - point_interaction(&pb, zb); //          (2, 6)
+        let dl = la - lb; //                                                         (2, 6)
         let dl = DMatrix::from_fn(2, 6, |i, j| dl[(i, j)]);
         CostEval {
             v,
