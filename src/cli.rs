@@ -7,11 +7,7 @@ use std::io::Write;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "taskseq",
-    version,
-    about = "Script stack-of-tasks robot controllers"
-)]
+#[command(name = "taskseq", version, about = "Script stack-of-tasks robot controllers")]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -82,22 +78,9 @@ pub fn main_with(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format, opts),
         Command::Fmt { file, write } => fmt(&file, write, opts),
-        Command::Run {
-            file,
-            variant,
-            format,
-            trace,
-            sets,
-            steps,
-        } => run(
-            &file,
-            variant.as_deref(),
-            format,
-            trace.as_deref(),
-            &sets,
-            steps,
-            opts,
-        ),
+        Command::Run { file, variant, format, trace, sets, steps } => {
+            run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, opts)
+        }
     }
 }
 
@@ -155,14 +138,8 @@ fn fmt(path: &str, write: bool, opts: RenderOptions) -> ExitCode {
 /// Writes `text` to a temporary file beside `path`, then renames it over `path`.
 pub fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
     let p = std::path::Path::new(path);
-    let dir = p
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(std::path::Path::new("."));
-    let name = p
-        .file_name()
-        .map(|n| n.to_string_lossy().to_string())
-        .unwrap_or_default();
+    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    let name = p.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let tmp = dir.join(format!(".{name}.taskseq-tmp-{}", std::process::id()));
     std::fs::write(&tmp, text)?;
     std::fs::rename(&tmp, p).inspect_err(|_| {
@@ -182,9 +159,7 @@ fn run(
     let mut overrides = vec![];
     for s in sets {
         match s.split_once('=') {
-            Some((k, v)) if !k.trim().is_empty() => {
-                overrides.push((k.trim().to_string(), v.to_string()))
-            }
+            Some((k, v)) if !k.trim().is_empty() => overrides.push((k.trim().to_string(), v.to_string())),
             _ => {
                 eprintln!("error: --set takes NAME=VALUE, got `{s}`");
                 return ExitCode::from(2);
@@ -195,20 +170,15 @@ fn run(
     if let Err(e) = s.load_path(path) {
         return read_error(path, &e);
     }
-    let run_opts = crate::runtime::RunOptions {
-        trace: trace.is_some(),
-        max_steps: steps,
-    };
+    let run_opts = crate::runtime::RunOptions { trace: trace.is_some(), max_steps: steps };
     let run = match s.run(variant, &overrides, &run_opts) {
         Ok(r) => r,
         Err(diags) => {
             eprint!("{}", diag::render_all(&s.map, &diags, opts));
-            let usage = diags.0.iter().any(|d| {
-                matches!(
-                    d.code,
-                    crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride
-                )
-            });
+            let usage = diags
+                .0
+                .iter()
+                .any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
             return ExitCode::from(if usage { 2 } else { 1 });
         }
     };

@@ -82,11 +82,7 @@ codes! {
 
 impl Code {
     pub fn severity(self) -> Severity {
-        if self.as_str().starts_with('W') {
-            Severity::Warning
-        } else {
-            Severity::Error
-        }
+        if self.as_str().starts_with('W') { Severity::Warning } else { Severity::Error }
     }
 }
 
@@ -110,14 +106,7 @@ pub struct Diagnostic {
 
 impl Diagnostic {
     pub fn new(code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
-        Diagnostic {
-            code,
-            span,
-            message: message.into(),
-            label: String::new(),
-            help: None,
-            notes: Vec::new(),
-        }
+        Diagnostic { code, span, message: message.into(), label: String::new(), help: None, notes: Vec::new() }
     }
 
     pub fn label(mut self, label: impl Into<String>) -> Self {
@@ -136,10 +125,7 @@ impl Diagnostic {
     }
 
     pub fn note(mut self, span: Span, label: impl Into<String>) -> Self {
-        self.notes.push(Note {
-            span,
-            label: label.into(),
-        });
+        self.notes.push(Note { span, label: label.into() });
         self
     }
 
@@ -175,11 +161,8 @@ impl Diagnostics {
 
     /// Sort by file and position, drop exact repeats (a variant re-checks the base).
     pub fn normalize(&mut self) {
-        self.0.sort_by(|a, b| {
-            (a.span.file, a.span.start, a.code).cmp(&(b.span.file, b.span.start, b.code))
-        });
-        self.0
-            .dedup_by(|a, b| a.code == b.code && a.span == b.span && a.message == b.message);
+        self.0.sort_by(|a, b| (a.span.file, a.span.start, a.code).cmp(&(b.span.file, b.span.start, b.code)));
+        self.0.dedup_by(|a, b| a.code == b.code && a.span == b.span && a.message == b.message);
     }
 
     pub fn extend(&mut self, other: Diagnostics) {
@@ -203,13 +186,7 @@ impl std::fmt::Debug for MietteView<'_> {
 
 impl std::fmt::Display for MietteView<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{}[{}]: {}",
-            severity_word(self.diag),
-            self.diag.code.as_str(),
-            self.diag.message
-        )
+        write!(f, "{}[{}]: {}", severity_word(self.diag), self.diag.code.as_str(), self.diag.message)
     }
 }
 
@@ -224,10 +201,7 @@ impl miette::Diagnostic for MietteView<'_> {
     }
 
     fn help<'b>(&'b self) -> Option<Box<dyn std::fmt::Display + 'b>> {
-        self.diag
-            .help
-            .as_ref()
-            .map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
+        self.diag.help.as_ref().map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
@@ -261,10 +235,7 @@ pub struct RenderOptions {
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions {
-            color: false,
-            width: 100,
-        }
+        RenderOptions { color: false, width: 100 }
     }
 }
 
@@ -274,21 +245,13 @@ pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
         Some(f) => (f.name.clone(), f.text.clone()),
         None => ("<unknown>".to_string(), String::new()),
     };
-    let view = MietteView {
-        diag: d,
-        source: miette::NamedSource::new(name, text),
-    };
-    let mut theme = if opts.color {
-        miette::GraphicalTheme::unicode()
-    } else {
-        miette::GraphicalTheme::unicode_nocolor()
-    };
+    let view = MietteView { diag: d, source: miette::NamedSource::new(name, text) };
+    let mut theme =
+        if opts.color { miette::GraphicalTheme::unicode() } else { miette::GraphicalTheme::unicode_nocolor() };
     // The severity word leads the message (`error[E0102]: …`), as in rustc.
     theme.characters.error = String::new();
     theme.characters.warning = String::new();
-    let handler = miette::GraphicalReportHandler::new_themed(theme)
-        .with_width(opts.width)
-        .with_links(false);
+    let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(opts.width).with_links(false);
     let mut out = String::new();
     if handler.render_report(&mut out, &view).is_err() {
         out = format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message);
@@ -366,10 +329,7 @@ pub fn to_json(map: &SourceMap, d: &Diagnostic) -> JsonDiagnostic {
         file: loc.file,
         line: loc.line,
         column: loc.column,
-        span: JsonSpan {
-            start: d.span.start,
-            end: d.span.end,
-        },
+        span: JsonSpan { start: d.span.start, end: d.span.end },
         label: d.label.clone(),
         help: d.help.clone(),
     }
@@ -391,17 +351,13 @@ pub fn levenshtein(a: &str, b: &str) -> usize {
 }
 
 /// The closest candidate within a small edit distance, if any.
-pub fn did_you_mean<'a>(
-    name: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-) -> Option<&'a str> {
+pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let lower = name.to_lowercase();
     candidates
         .into_iter()
         .map(|c| (levenshtein(&lower, &c.to_lowercase()), c))
         .filter(|(d, c)| {
-            *d <= (c.len().max(name.len()) / 3).max(1) && *d > 0
-                || c.to_lowercase() == lower && c != &name
+            *d <= (c.len().max(name.len()) / 3).max(1) && *d > 0 || c.to_lowercase() == lower && c != &name
         })
         .min_by_key(|(d, c)| (*d, c.to_string()))
         .map(|(_, c)| c)

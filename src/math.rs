@@ -12,10 +12,7 @@ pub struct Tolerance {
 
 impl Default for Tolerance {
     fn default() -> Self {
-        Tolerance {
-            rel: 1e-6,
-            abs: 1e-10,
-        }
+        Tolerance { rel: 1e-6, abs: 1e-10 }
     }
 }
 
@@ -71,11 +68,7 @@ pub fn pinv(m: &DMatrix<f64>, tol: Tolerance) -> DMatrix<f64> {
     for (j, &s) in sigma.iter().enumerate() {
         if s > cut {
             // wide: A⁺ = Σ w_j v_jᵀ / σ_j²; tall: A⁺ = Σ v_j w_jᵀ / σ_j²
-            let (a, b) = if wide {
-                (w.column(j), v.column(j))
-            } else {
-                (v.column(j), w.column(j))
-            };
+            let (a, b) = if wide { (w.column(j), v.column(j)) } else { (v.column(j), w.column(j)) };
             out += (a * b.transpose()) / (s * s);
         }
     }
@@ -84,11 +77,7 @@ pub fn pinv(m: &DMatrix<f64>, tol: Tolerance) -> DMatrix<f64> {
 
 /// Singular values of `m` (unordered).
 pub fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
-    let (w, _) = jacobi(if m.nrows() <= m.ncols() {
-        m.transpose()
-    } else {
-        m.clone()
-    });
+    let (w, _) = jacobi(if m.nrows() <= m.ncols() { m.transpose() } else { m.clone() });
     (0..w.ncols()).map(|j| w.column(j).norm()).collect()
 }
 
@@ -99,11 +88,7 @@ pub fn inverse_condition(m: &DMatrix<f64>) -> f64 {
     }
     let s = singular_values(m);
     let max = s.iter().copied().fold(0.0, f64::max);
-    if max <= 0.0 {
-        0.0
-    } else {
-        s.iter().copied().fold(f64::INFINITY, f64::min) / max
-    }
+    if max <= 0.0 { 0.0 } else { s.iter().copied().fold(f64::INFINITY, f64::min) / max }
 }
 
 /// A constraint at one configuration: `V(Φ(q))`, `Φ`, `∂Φ/∂q` and `∇_Φ V`.
@@ -121,12 +106,7 @@ pub struct CostEval {
 impl CostEval {
     /// A constraint that is inactive here: zero cost, zero gradient.
     pub fn zero(p: usize, k: usize) -> CostEval {
-        CostEval {
-            v: 0.0,
-            phi: DVector::zeros(p),
-            dphi: DMatrix::zeros(p, k),
-            grad: DVector::zeros(p),
-        }
+        CostEval { v: 0.0, phi: DVector::zeros(p), dphi: DMatrix::zeros(p, k), grad: DVector::zeros(p) }
     }
 
     /// The avoidance force in joint space, `f_c = −(∂Φ/∂q)⁺ ∇_Φ V` (20).     (k)

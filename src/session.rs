@@ -40,13 +40,7 @@ impl Session {
     }
 
     pub fn with_loader(loader: Box<dyn Loader>) -> Session {
-        Session {
-            map: SourceMap::new(),
-            loader,
-            root: None,
-            files: vec![],
-            load_diags: Diagnostics::default(),
-        }
+        Session { map: SourceMap::new(), loader, root: None, files: vec![], load_diags: Diagnostics::default() }
     }
 
     /// Reads a script from disk. An unreadable file is an I/O error, not a diagnostic.
@@ -75,11 +69,7 @@ impl Session {
     }
 
     /// Checks the base script, or one variant, with `--set NAME=VALUE` overrides.
-    pub fn program(
-        &mut self,
-        variant: Option<&str>,
-        overrides: &[(String, String)],
-    ) -> (Option<Program>, Diagnostics) {
+    pub fn program(&mut self, variant: Option<&str>, overrides: &[(String, String)]) -> (Option<Program>, Diagnostics) {
         let mut diags = self.load_diags.clone();
         if diags.has_errors() {
             diags.normalize();
@@ -148,24 +138,13 @@ impl Session {
         let plan = crate::compile::compile(&program)?;
         let result = crate::runtime::run(&plan, opts);
         let expects = crate::runtime::expect::check(&plan, &result);
-        Ok(Run {
-            plan,
-            result,
-            expects,
-            warnings: diags,
-        })
+        Ok(Run { plan, result, expects, warnings: diags })
     }
 
     /// The canonical formatting of the root file, or the syntax error that prevents it.
     pub fn format(&self) -> Result<String, Diagnostic> {
-        let root = self
-            .root
-            .ok_or_else(|| Diagnostic::new(Code::Syntax, Span::default(), "nothing loaded"))?;
-        let text = self
-            .map
-            .get(root)
-            .map(|f| f.text.clone())
-            .unwrap_or_default();
+        let root = self.root.ok_or_else(|| Diagnostic::new(Code::Syntax, Span::default(), "nothing loaded"))?;
+        let text = self.map.get(root).map(|f| f.text.clone()).unwrap_or_default();
         let file = syntax::parse_file(root, &text)?;
         Ok(syntax::pretty::format_file(&file, &text))
     }

@@ -16,11 +16,7 @@ pub struct Span {
 
 impl Span {
     pub fn new(file: SourceId, start: usize, end: usize) -> Span {
-        Span {
-            file,
-            start: start as u32,
-            end: end.max(start) as u32,
-        }
+        Span { file, start: start as u32, end: end.max(start) as u32 }
     }
 
     /// The smallest span covering both (same file assumed; otherwise `self`).
@@ -28,11 +24,7 @@ impl Span {
         if self.file != other.file {
             return self;
         }
-        Span {
-            file: self.file,
-            start: self.start.min(other.start),
-            end: self.end.max(other.end),
-        }
+        Span { file: self.file, start: self.start.min(other.start), end: self.end.max(other.end) }
     }
 
     pub fn len(&self) -> usize {
@@ -70,11 +62,7 @@ impl SourceFile {
         let text = text.into();
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
-        SourceFile {
-            name: name.into(),
-            text,
-            line_starts,
-        }
+        SourceFile { name: name.into(), text, line_starts }
     }
 
     /// 1-based line and column (in characters) of a byte offset.
@@ -85,11 +73,7 @@ impl SourceFile {
             Err(i) => i - 1,
         };
         let start = self.line_starts[line];
-        let col = self
-            .text
-            .get(start..offset)
-            .map(|s| s.chars().count())
-            .unwrap_or(0);
+        let col = self.text.get(start..offset).map(|s| s.chars().count()).unwrap_or(0);
         (line + 1, col + 1)
     }
 }
@@ -115,10 +99,7 @@ impl SourceMap {
     }
 
     pub fn find(&self, name: &str) -> Option<SourceId> {
-        self.files
-            .iter()
-            .position(|f| f.name == name)
-            .map(|i| SourceId(i as u32))
+        self.files.iter().position(|f| f.name == name).map(|i| SourceId(i as u32))
     }
 
     pub fn len(&self) -> usize {
@@ -134,25 +115,15 @@ impl SourceMap {
         match self.get(span.file) {
             Some(f) => {
                 let (line, column) = f.line_col(span.start as usize);
-                Location {
-                    file: f.name.clone(),
-                    line,
-                    column,
-                }
+                Location { file: f.name.clone(), line, column }
             }
-            None => Location {
-                file: "<unknown>".into(),
-                line: 0,
-                column: 0,
-            },
+            None => Location { file: "<unknown>".into(), line: 0, column: 0 },
         }
     }
 
     /// The text a span covers (empty when the span is foreign).
     pub fn snippet(&self, span: Span) -> &str {
-        self.get(span.file)
-            .and_then(|f| f.text.get(span.start as usize..span.end as usize))
-            .unwrap_or("")
+        self.get(span.file).and_then(|f| f.text.get(span.start as usize..span.end as usize)).unwrap_or("")
     }
 }
 

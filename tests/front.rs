@@ -23,10 +23,7 @@ fn script_files() -> Vec<String> {
 #[test]
 fn every_script_and_the_stdlib_check_clean() {
     let files = script_files();
-    assert!(
-        files.len() >= 5,
-        "expected the experiments and the stdlib, found {files:?}"
-    );
+    assert!(files.len() >= 5, "expected the experiments and the stdlib, found {files:?}");
     for f in files {
         let mut s = Session::new();
         s.load_path(&f).unwrap();
@@ -39,13 +36,9 @@ fn every_script_and_the_stdlib_check_clean() {
 #[test]
 fn five_mistakes_give_five_diagnostics_at_the_right_spans() {
     let mut s = Session::new();
-    s.load_path("tests/golden/check/five_mistakes.task")
-        .unwrap();
+    s.load_path("tests/golden/check/five_mistakes.task").unwrap();
     let d = s.check_all();
-    let got: Vec<(Code, &str)> =
-        d.0.iter()
-            .map(|x| (x.code, s.map.snippet(x.span)))
-            .collect();
+    let got: Vec<(Code, &str)> = d.0.iter().map(|x| (x.code, s.map.snippet(x.span))).collect();
     assert_eq!(
         got,
         vec![
@@ -63,10 +56,7 @@ fn did_you_mean_names_the_declared_task() {
     let mut s = Session::new();
     s.load_text("t.task", "import std.moments\nstack [eG, eAlpa, eR, eZ]\n");
     let d = s.check_all();
-    let e =
-        d.0.iter()
-            .find(|x| x.code == Code::UnknownTask)
-            .expect("unknown task reported");
+    let e = d.0.iter().find(|x| x.code == Code::UnknownTask).expect("unknown task reported");
     assert_eq!(e.help.as_deref(), Some("did you mean `eAlpha`?"));
 }
 
@@ -103,16 +93,11 @@ fn fmt_is_a_fixed_point_that_keeps_meaning_and_comments() {
         let Ok(once) = format_text(&text) else {
             continue;
         };
-        let twice = format_text(&once)
-            .unwrap_or_else(|e| panic!("{f}: formatted text does not parse: {e}\n{once}"));
+        let twice = format_text(&once).unwrap_or_else(|e| panic!("{f}: formatted text does not parse: {e}\n{once}"));
         assert_eq!(once, twice, "{f}: fmt is not a fixed point");
         let a = taskseq::syntax::parse_file(Default::default(), &text).unwrap();
         let b = taskseq::syntax::parse_file(Default::default(), &once).unwrap();
-        assert_eq!(
-            strip_spans(&format!("{a:?}")),
-            strip_spans(&format!("{b:?}")),
-            "{f}: fmt changed the meaning"
-        );
+        assert_eq!(strip_spans(&format!("{a:?}")), strip_spans(&format!("{b:?}")), "{f}: fmt changed the meaning");
         for line in text.lines() {
             if let Some(i) = line.find("//") {
                 let c = line[i..].trim_end();
@@ -135,10 +120,7 @@ fn fmt_lays_out_blocks_canonically() {
 }
 
 fn taskseq(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_taskseq"))
-        .args(args)
-        .output()
-        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_taskseq")).args(args).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).to_string(),
@@ -149,32 +131,19 @@ fn taskseq(args: &[&str]) -> (i32, String, String) {
 #[test]
 fn check_exit_codes() {
     assert_eq!(taskseq(&["check", "scripts/experiment_a.task"]).0, 0);
-    let (code, _, err) = taskseq(&[
-        "check",
-        "--color",
-        "never",
-        "tests/golden/check/five_mistakes.task",
-    ]);
+    let (code, _, err) = taskseq(&["check", "--color", "never", "tests/golden/check/five_mistakes.task"]);
     assert_eq!(code, 1);
     assert!(err.contains("error[E0102]: unknown task `eZZ`"), "{err}");
     assert!(err.contains("5 errors"), "{err}");
     assert_eq!(taskseq(&["check", "no/such/file.task"]).0, 2);
     assert_eq!(taskseq(&["check"]).0, 2);
     // Warnings alone do not fail a check.
-    assert_eq!(
-        taskseq(&["check", "tests/golden/check/W0003_task_unused.task"]).0,
-        0
-    );
+    assert_eq!(taskseq(&["check", "tests/golden/check/W0003_task_unused.task"]).0, 0);
 }
 
 #[test]
 fn check_json_lists_code_position_and_help() {
-    let (code, out, _) = taskseq(&[
-        "check",
-        "--format",
-        "json",
-        "tests/golden/check/E0102_unknown_task.task",
-    ]);
+    let (code, out, _) = taskseq(&["check", "--format", "json", "tests/golden/check/E0102_unknown_task.task"]);
     assert_eq!(code, 1);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let d = &v[0];
@@ -183,10 +152,7 @@ fn check_json_lists_code_position_and_help() {
     assert_eq!(d["file"], "tests/golden/check/E0102_unknown_task.task");
     assert_eq!(d["line"], 4);
     assert_eq!(d["column"], 20);
-    assert_eq!(
-        d["span"]["end"].as_u64().unwrap() - d["span"]["start"].as_u64().unwrap(),
-        3
-    );
+    assert_eq!(d["span"]["end"].as_u64().unwrap() - d["span"]["start"].as_u64().unwrap(), 3);
     assert_eq!(d["help"], "did you mean `eZ`?");
 }
 
@@ -198,18 +164,11 @@ fn fmt_write_rewrites_in_place() {
     std::fs::write(&f, "import std.moments\nstack[eG,eZ,eAlpha,eR] // order\n").unwrap();
     let p = f.to_string_lossy().to_string();
     assert_eq!(taskseq(&["fmt", "--write", &p]).0, 0);
-    assert_eq!(
-        std::fs::read_to_string(&f).unwrap(),
-        "import std.moments\nstack [eG, eZ, eAlpha, eR]  // order\n"
-    );
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "import std.moments\nstack [eG, eZ, eAlpha, eR]  // order\n");
     let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
     assert_eq!(leftovers.len(), 1, "temporary file left behind");
     std::fs::write(&f, "stack [").unwrap();
     assert_eq!(taskseq(&["fmt", "--write", &p]).0, 1);
-    assert_eq!(
-        std::fs::read_to_string(&f).unwrap(),
-        "stack [",
-        "a file that does not parse is left alone"
-    );
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "stack [", "a file that does not parse is left alone");
     std::fs::remove_dir_all(&dir).unwrap();
 }

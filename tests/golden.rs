@@ -13,20 +13,10 @@ fn check_corpus() {
     let outputs = run_golden("check", "stderr", check_output);
     // Every diagnostic code has a case that shows it.
     let all: String = outputs.concat();
-    let missing: Vec<&str> = Code::ALL
-        .iter()
-        .map(|c| c.as_str())
-        .filter(|c| !all.contains(&format!("[{c}]")))
-        .collect();
-    assert!(
-        missing.is_empty(),
-        "codes without a golden case: {missing:?}"
-    );
-    assert!(
-        outputs.len() >= 30,
-        "only {} golden check cases",
-        outputs.len()
-    );
+    let missing: Vec<&str> =
+        Code::ALL.iter().map(|c| c.as_str()).filter(|c| !all.contains(&format!("[{c}]"))).collect();
+    assert!(missing.is_empty(), "codes without a golden case: {missing:?}");
+    assert!(outputs.len() >= 30, "only {} golden check cases", outputs.len());
 }
 
 #[test]
@@ -37,10 +27,44 @@ fn golden_cases_are_named_for_their_code() {
         if path.extension().is_some_and(|e| e == "stderr") && name.starts_with(['E', 'W']) {
             let code = &name[..5];
             let text = std::fs::read_to_string(&path).unwrap();
-            assert!(
-                text.contains(&format!("[{code}]")),
-                "{name}.stderr does not show {code}"
-            );
+            assert!(text.contains(&format!("[{code}]")), "{name}.stderr does not show {code}");
         }
     }
+}
+
+/// The event log of every script (and every variant), beside `tests/golden/run/NAME.events`.
+/// Each run must also meet its own `expect`s.
+#[test]
+fn run_corpus() {
+    let update = std::env::var_os("UPDATE_GOLDEN").is_some();
+    let mut files: Vec<std::path::PathBuf> = vec![];
+    for dir in ["scripts", "tests/golden/fail"] {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "task") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    let mut failures = vec![];
+    for f in &files {
+        let path = f.to_string_lossy().to_string();
+        let (text, failed) = common::run_output(&path);
+        failures.extend(failed);
+        let stem = f.file_stem().unwrap().to_string_lossy().to_string();
+        let expected = golden_dir("run").join(format!("{stem}.events"));
+        let got = format!("{}\n{text}", common::HEADER);
+        if update {
+            std::fs::create_dir_all(golden_dir("run")).unwrap();
+            std::fs::write(&expected, &got).unwrap();
+        } else {
+            match std::fs::read_to_string(&expected) {
+                Ok(want) if want == got => {}
+                Ok(want) => failures.push(format!("{path}: event log differs\n--- expected\n{want}\n--- got\n{got}")),
+                Err(_) => failures.push(format!("{path}: no {}", expected.display())),
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
 }

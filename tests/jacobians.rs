@@ -21,7 +21,12 @@ impl Rng {
 const CONFIGS: usize = 25;
 
 fn gantry() -> Gantry {
-    Gantry::new(0.009091, -0.06924, [0.0117, 0.0033, 0.2272], [164.35f64.to_radians(), 89.64f64.to_radians(), -73.05f64.to_radians()])
+    Gantry::new(
+        0.009091,
+        -0.06924,
+        [0.0117, 0.0033, 0.2272],
+        [164.35f64.to_radians(), 89.64f64.to_radians(), -73.05f64.to_radians()],
+    )
 }
 
 fn vision() -> Vision {
@@ -53,7 +58,10 @@ fn fd(q: &DVector<f64>, h: f64, f: impl Fn(&DVector<f64>) -> DVector<f64>) -> DM
 fn assert_close(name: &str, got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64) {
     let err = (got - want).abs().max();
     let scale = want.abs().max().max(1.0);
-    assert!(err <= tol * scale, "{name}: analytic and finite differences differ by {err:e} (scale {scale:e}, tol {tol:e})\n{got}\n{want}");
+    assert!(
+        err <= tol * scale,
+        "{name}: analytic and finite differences differ by {err:e} (scale {scale:e}, tol {tol:e})\n{got}\n{want}"
+    );
 }
 
 #[test]
@@ -98,7 +106,9 @@ fn point_interaction_matrix_matches_a_small_camera_motion() {
 fn every_task_jacobian_matches_finite_differences() {
     let v = vision();
     let mut rng = Rng(13);
-    for f in [Feature::Centroid, Feature::Area, Feature::Orientation, Feature::Moments3, Feature::Point(2), Feature::Pose] {
+    for f in
+        [Feature::Centroid, Feature::Area, Feature::Orientation, Feature::Moments3, Feature::Point(2), Feature::Pose]
+    {
         for _ in 0..CONFIGS {
             let q = config(&mut rng);
             let s = v.sense(&q).unwrap();
@@ -116,7 +126,9 @@ fn joint_limit_gradient_matches_finite_differences() {
     for _ in 0..CONFIGS {
         let q = DVector::from_fn(3, |i, _| lo[i] + (hi[i] - lo[i]) * (0.5 + 0.55 * rng.uniform()));
         let c = taskseq::runtime::constraints::joint_limits(&q, &lo, &hi, 0.15);
-        let num = fd(&q, 1e-7, |x| DVector::from_element(1, taskseq::runtime::constraints::joint_limit_cost(x, &lo, &hi, 0.15, None)));
+        let num = fd(&q, 1e-7, |x| {
+            DVector::from_element(1, taskseq::runtime::constraints::joint_limit_cost(x, &lo, &hi, 0.15, None))
+        });
         assert_close("joint limits ∇V", &DMatrix::from_row_slice(1, 3, c.gradient_q().as_slice()), &num, 1e-6);
     }
 }
@@ -136,7 +148,8 @@ fn occlusion_gradient_matches_finite_differences() {
         if c.v <= 1e-6 || c.v >= 1.0 {
             continue;
         }
-        let num = fd(&q, 1e-7, |x| DVector::from_element(1, v.occlusion(&scene.objects[0], 50.0, &v.sense(x).unwrap()).v));
+        let num =
+            fd(&q, 1e-7, |x| DVector::from_element(1, v.occlusion(&scene.objects[0], 50.0, &v.sense(x).unwrap()).v));
         assert_close("occlusion ∇V", &DMatrix::from_row_slice(1, 6, c.gradient_q().as_slice()), &num, 1e-5);
         checked += 1;
     }

@@ -23,10 +23,7 @@ impl Rng {
     }
 }
 
-const TOL: SolverPlan = SolverPlan {
-    rel_tol: 1e-6,
-    abs_tol: 1e-10,
-};
+const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10 };
 
 /// A random stack: full-rank, rank-deficient (a product of thin factors) and conflicting
 /// (rows copied from a higher task) Jacobians.
@@ -39,14 +36,11 @@ fn random_stack(rng: &mut Rng, k: usize) -> Vec<(DMatrix<f64>, DVector<f64>)> {
             0 => DMatrix::from_fn(m, k, |_, _| rng.normal()),
             1 => {
                 let r = 1 + rng.below(m);
-                DMatrix::from_fn(m, r, |_, _| rng.normal())
-                    * DMatrix::from_fn(r, k, |_, _| rng.normal())
+                DMatrix::from_fn(m, r, |_, _| rng.normal()) * DMatrix::from_fn(r, k, |_, _| rng.normal())
             }
             _ if !out.is_empty() => {
                 let (h, _) = &out[rng.below(out.len())];
-                DMatrix::from_fn(m, k, |r, c| {
-                    h[(r % h.nrows(), c)] * (1.0 + rng.below(2) as f64) + 1e-3 * rng.normal()
-                })
+                DMatrix::from_fn(m, k, |r, c| h[(r % h.nrows(), c)] * (1.0 + rng.below(2) as f64) + 1e-3 * rng.normal())
             }
             _ => DMatrix::from_fn(m, k, |_, _| rng.normal()),
         };
@@ -63,32 +57,20 @@ fn a_lower_task_never_disturbs_a_higher_one_on_1000_random_stacks() {
     for case in 0..1000 {
         let k = 1 + rng.below(30);
         let stack = random_stack(&mut rng, k);
-        let levels: Vec<Level> = stack
-            .iter()
-            .map(|(j, ed)| Level { j, ed: ed.clone() })
-            .collect();
+        let levels: Vec<Level> = stack.iter().map(|(j, ed)| Level { j, ed: ed.clone() }).collect();
         let mut qds: Vec<DVector<f64>> = vec![];
         let res = resolve_with(&levels, k, TOL, |_, qd| qds.push(qd.clone()));
-        assert!(
-            res.qd.iter().all(|x| x.is_finite()),
-            "case {case}: non-finite qd"
-        );
+        assert!(res.qd.iter().all(|x| x.is_finite()), "case {case}: non-finite qd");
         for i in 0..stack.len() {
             for (j, (jj, _)) in stack.iter().enumerate().take(i + 1) {
                 let d = (jj * (&res.qd - &qds[i])).norm();
                 worst = worst.max(d);
-                assert!(
-                    d < 1e-9,
-                    "case {case}: task {j} disturbed by lower tasks below level {i}: {d:e} (k = {k})"
-                );
+                assert!(d < 1e-9, "case {case}: task {j} disturbed by lower tasks below level {i}: {d:e} (k = {k})");
             }
         }
         // P_n is the projector on the null space of the whole stack.
         for (jj, _) in &stack {
-            assert!(
-                (jj * &res.p).norm() < 1e-8,
-                "case {case}: P_n not in the null space"
-            );
+            assert!((jj * &res.p).norm() < 1e-8, "case {case}: P_n not in the null space");
         }
     }
     eprintln!("largest |J_j (qd_n − qd_i)|: {worst:e}");
@@ -103,16 +85,7 @@ fn the_top_task_gets_exactly_what_it_asks_when_it_has_full_row_rank() {
         let j = DMatrix::from_fn(m, k, |_, _| rng.normal());
         let ed = DVector::from_fn(m, |_, _| rng.normal());
         let other = DMatrix::from_fn(2, k, |_, _| rng.normal());
-        let levels = [
-            Level {
-                j: &j,
-                ed: ed.clone(),
-            },
-            Level {
-                j: &other,
-                ed: DVector::from_element(2, 1.0),
-            },
-        ];
+        let levels = [Level { j: &j, ed: ed.clone() }, Level { j: &other, ed: DVector::from_element(2, 1.0) }];
         let res = resolve(&levels, k, TOL);
         assert!((&j * &res.qd - &ed).norm() < 1e-9);
     }
@@ -121,16 +94,7 @@ fn the_top_task_gets_exactly_what_it_asks_when_it_has_full_row_rank() {
 fn run_trace(script: &str) -> (taskseq::session::Run, Vec<TraceRow>) {
     let mut s = Session::new();
     s.load_text("law.task", script);
-    let run = s
-        .run(
-            None,
-            &[],
-            &RunOptions {
-                trace: true,
-                max_steps: None,
-            },
-        )
-        .unwrap_or_else(|d| panic!("{:?}", d.0));
+    let run = s.run(None, &[], &RunOptions { trace: true, max_steps: None }).unwrap_or_else(|d| panic!("{:?}", d.0));
     let trace = run.result.trace.clone();
     (run, trace)
 }
@@ -178,10 +142,7 @@ fn qd_n(row: &TraceRow) -> DVector<f64> {
         .stack
         .iter()
         .map(|n| match n.as_str() {
-            "a" => (
-                DMatrix::from_row_slice(2, 4, &[1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]),
-                0.0,
-            ),
+            "a" => (DMatrix::from_row_slice(2, 4, &[1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]), 0.0),
             "j1" => (DMatrix::from_row_slice(1, 4, &[1.0, 0.0, 0.0, 0.0]), 0.8),
             _ => (DMatrix::from_row_slice(1, 4, &[0.0, 0.0, 1.0, 0.0]), -0.7),
         })
@@ -207,30 +168,16 @@ fn the_transition_keeps_qd_continuous_and_its_transient_dies_at_rate_mu() {
     let (on, t_on) = run_trace(&CHANGE.replace("TRANSITION", "transition { mu: 10 }"));
     let (off, t_off) = run_trace(&CHANGE.replace("TRANSITION", "transition off"));
     assert!(on.passed() && off.passed());
-    let changes: Vec<usize> = t_on
-        .iter()
-        .filter(|r| r.events.iter().any(|e| e.kind.changes_stack()))
-        .map(|r| r.it)
-        .collect();
+    let changes: Vec<usize> =
+        t_on.iter().filter(|r| r.events.iter().any(|e| e.kind.changes_stack())).map(|r| r.it).collect();
     assert_eq!(changes.len(), 4, "four stack changes");
     let jump = |trace: &[TraceRow], it: usize| {
         let (a, b) = (&trace[it - 1].qd, &trace[it].qd);
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max)
+        a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
     };
     for &it in &changes {
-        assert!(
-            jump(&t_on, it) < 1e-9,
-            "jump {:e} at it {it} with the transition",
-            jump(&t_on, it)
-        );
-        assert!(
-            jump(&t_off, it) > 1e-3,
-            "jump {:e} at it {it} without the transition is too small",
-            jump(&t_off, it)
-        );
+        assert!(jump(&t_on, it) < 1e-9, "jump {:e} at it {it} with the transition", jump(&t_on, it));
+        assert!(jump(&t_off, it) > 1e-3, "jump {:e} at it {it} without the transition is too small", jump(&t_off, it));
         // The transient |qd − qd_n| decays as exp(−μ (t − τ)).
         let d0 = (DVector::from_column_slice(&t_on[it].qd) - qd_n(&t_on[it])).norm();
         for s in 1..30 {
@@ -240,10 +187,7 @@ fn the_transition_keeps_qd_continuous_and_its_transient_dies_at_rate_mu() {
             }
             let d = (DVector::from_column_slice(&row.qd) - qd_n(row)).norm();
             let want = d0 * (-10.0 * 0.01 * s as f64).exp();
-            assert!(
-                (d - want).abs() < 1e-9 + 1e-6 * want,
-                "transient {d:e} ≠ {want:e} at {s} steps after it {it}"
-            );
+            assert!((d - want).abs() < 1e-9 + 1e-6 * want, "transient {d:e} ≠ {want:e} at {s} steps after it {it}");
         }
     }
 }
@@ -255,8 +199,7 @@ fn transition_term_is_zero_when_off() {
     assert_eq!(t.term(1.0), DVector::zeros(3));
 }
 
-const LIMITS: &str =
-    "robot generic { dof: 3, q_min: [-1, -1, -1], q_max: [1, 1, 1], start: [0, 0.3, 0] }
+const LIMITS: &str = "robot generic { dof: 3, q_min: [-1, -1, -1], q_max: [1, 1, 1], start: [0, 0.3, 0] }
     task sum = TASK
     constraint limits = joint_limits(rho: 0.1) threshold 1
     stack [sum]
@@ -274,53 +217,22 @@ fn max_q2(trace: &[TraceRow]) -> f64 {
 #[test]
 fn avoidance_keeps_a_joint_out_of_its_band_when_free_dof_remain() {
     let task = "linear(A: [[1, 1, 1]], b: [2.0]) gain 2 tol 1e-6";
-    let (_, with) = run_trace(
-        &LIMITS
-            .replace("TASK", task)
-            .replace("AVOID", "avoidance { kappa: 20 }"),
-    );
-    let (_, without) = run_trace(
-        &LIMITS
-            .replace("TASK", task)
-            .replace("AVOID", "avoidance off"),
-    );
+    let (_, with) = run_trace(&LIMITS.replace("TASK", task).replace("AVOID", "avoidance { kappa: 20 }"));
+    let (_, without) = run_trace(&LIMITS.replace("TASK", task).replace("AVOID", "avoidance off"));
     // The band starts at 1 − 0.1·2 = 0.8: the cost (zero outside) pushes the joint back
     // out of it as soon as it enters, well before the limit at 1.
-    assert!(
-        max_q2(&with) < 0.85,
-        "with avoidance q2 reached {}",
-        max_q2(&with)
-    );
-    assert!(
-        with.last().unwrap().q[1] < 0.805,
-        "with avoidance q2 ends at {}",
-        with.last().unwrap().q[1]
-    );
-    assert!(
-        without.last().unwrap().q[1] > 0.86,
-        "without avoidance q2 only reached {}",
-        max_q2(&without)
-    );
+    assert!(max_q2(&with) < 0.85, "with avoidance q2 reached {}", max_q2(&with));
+    assert!(with.last().unwrap().q[1] < 0.805, "with avoidance q2 ends at {}", with.last().unwrap().q[1]);
+    assert!(without.last().unwrap().q[1] > 0.86, "without avoidance q2 only reached {}", max_q2(&without));
 }
 
 #[test]
 fn avoidance_has_no_effect_when_the_stack_uses_every_dof() {
     let task = "linear(A: [[1, 0, 0], [0, 1, 0], [0, 0, 1]], b: [0.2, 0.95, -0.3]) gain 2 tol 1e-6";
-    let (_, with) = run_trace(
-        &LIMITS
-            .replace("TASK", task)
-            .replace("AVOID", "avoidance { kappa: 20 }"),
-    );
-    let (_, without) = run_trace(
-        &LIMITS
-            .replace("TASK", task)
-            .replace("AVOID", "avoidance off"),
-    );
+    let (_, with) = run_trace(&LIMITS.replace("TASK", task).replace("AVOID", "avoidance { kappa: 20 }"));
+    let (_, without) = run_trace(&LIMITS.replace("TASK", task).replace("AVOID", "avoidance off"));
     assert_eq!(with.len(), without.len());
-    assert!(
-        with.last().unwrap().constraints[0].v > 0.0,
-        "the joint is in its band"
-    );
+    assert!(with.last().unwrap().constraints[0].v > 0.0, "the joint is in its band");
     for (a, b) in with.iter().zip(&without) {
         for (x, y) in a.qd.iter().zip(&b.qd) {
             assert!((x - y).abs() < 1e-12);

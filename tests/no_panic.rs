@@ -108,20 +108,10 @@ fn check_spans(text: &str) {
     s.load_text("fuzz.task", text);
     let diags = s.check_all();
     for d in &diags.0 {
-        let f = s
-            .map
-            .get(d.span.file)
-            .expect("diagnostic points at a loaded file");
+        let f = s.map.get(d.span.file).expect("diagnostic points at a loaded file");
         let (a, b) = (d.span.start as usize, d.span.end as usize);
-        assert!(
-            a <= b && b <= f.text.len(),
-            "span {a}..{b} outside {} bytes for input {text:?}",
-            f.text.len()
-        );
-        assert!(
-            f.text.is_char_boundary(a) && f.text.is_char_boundary(b),
-            "span not on a char boundary: {text:?}"
-        );
+        assert!(a <= b && b <= f.text.len(), "span {a}..{b} outside {} bytes for input {text:?}", f.text.len());
+        assert!(f.text.is_char_boundary(a) && f.text.is_char_boundary(b), "span not on a char boundary: {text:?}");
         for n in &d.notes {
             let nf = s.map.get(n.span.file).expect("note in a loaded file");
             assert!(n.span.end as usize <= nf.text.len());
@@ -174,10 +164,7 @@ fn mutate(rng: &mut Rng, src: &str) -> String {
             }
             _ => {
                 if i < n {
-                    chars[i] = TOKENS[rng.below(TOKENS.len())]
-                        .chars()
-                        .next()
-                        .unwrap_or(' ');
+                    chars[i] = TOKENS[rng.below(TOKENS.len())].chars().next().unwrap_or(' ');
                 }
             }
         }
@@ -217,10 +204,6 @@ fn deep_nesting_and_huge_inputs_are_refused_with_an_error() {
         let mut s = Session::new();
         s.load_text("deep.task", &text);
         let d = s.check_all();
-        assert!(
-            d.has_errors(),
-            "no error for a pathological input of {} bytes",
-            text.len()
-        );
+        assert!(d.has_errors(), "no error for a pathological input of {} bytes", text.len());
     }
 }

@@ -11,11 +11,7 @@ use crate::syntax::ast::*;
 use std::collections::BTreeMap;
 
 /// Builds the program for `variant` (`None`: the base script). `overrides` replace `let`s.
-pub fn build(
-    files: &[File],
-    variant: Option<&str>,
-    overrides: &[(String, Expr)],
-) -> (Option<Program>, Diagnostics) {
+pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]) -> (Option<Program>, Diagnostics) {
     let mut diags = Diagnostics::default();
     let root = files.last().map(|f| f.source).unwrap_or_default();
     let root_span = Span::new(root, 0, 0);
@@ -41,8 +37,7 @@ pub fn build(
                 let hint = did_you_mean(name, variants.iter().map(|v| v.name.name.as_str()))
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| {
-                        let all: Vec<&str> =
-                            variants.iter().map(|v| v.name.name.as_str()).collect();
+                        let all: Vec<&str> = variants.iter().map(|v| v.name.name.as_str()).collect();
                         if all.is_empty() {
                             "this script declares no variant".into()
                         } else {
@@ -50,12 +45,8 @@ pub fn build(
                         }
                     });
                 diags.push(
-                    Diagnostic::new(
-                        Code::UnknownVariant,
-                        root_span,
-                        format!("no variant `{name}` in this script"),
-                    )
-                    .help(hint),
+                    Diagnostic::new(Code::UnknownVariant, root_span, format!("no variant `{name}` in this script"))
+                        .help(hint),
                 );
                 return (None, diags);
             }
@@ -110,12 +101,8 @@ pub fn build(
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| "--set overrides a `let` constant of the script".into());
                 diags.push(
-                    Diagnostic::new(
-                        Code::BadOverride,
-                        expr.span,
-                        format!("--set names no constant `{name}`"),
-                    )
-                    .help(hint),
+                    Diagnostic::new(Code::BadOverride, expr.span, format!("--set names no constant `{name}`"))
+                        .help(hint),
                 );
             }
         }
@@ -134,18 +121,7 @@ pub fn build(
     }
     let mut merged: BTreeMap<&'static str, Merged> = SECTIONS
         .iter()
-        .map(|s| {
-            (
-                *s,
-                Merged {
-                    off: false,
-                    model: None,
-                    fields: BTreeMap::new(),
-                    span: root_span,
-                    written: false,
-                },
-            )
-        })
+        .map(|s| (*s, Merged { off: false, model: None, fields: BTreeMap::new(), span: root_span, written: false }))
         .collect();
     for layer in &layers {
         let mut seen_here: BTreeMap<&str, Span> = BTreeMap::new();
@@ -156,14 +132,10 @@ pub fn build(
             };
             if let Some(prev) = seen_here.get(key) {
                 diags.push(
-                    Diagnostic::new(
-                        Code::DuplicateSection,
-                        s.keyword.span,
-                        format!("`{key}` given twice in one file"),
-                    )
-                    .label("second block")
-                    .note(*prev, "first block")
-                    .help("merge the two blocks into one"),
+                    Diagnostic::new(Code::DuplicateSection, s.keyword.span, format!("`{key}` given twice in one file"))
+                        .label("second block")
+                        .note(*prev, "first block")
+                        .help("merge the two blocks into one"),
                 );
                 continue;
             }
@@ -174,13 +146,9 @@ pub fn build(
             if let Some(model) = &s.model {
                 if *key != "robot" {
                     diags.push(
-                        Diagnostic::new(
-                            Code::UnknownArgument,
-                            model.span,
-                            format!("`{key}` takes no model name"),
-                        )
-                        .label("unexpected name")
-                        .help(format!("write `{key} {{ ... }}`")),
+                        Diagnostic::new(Code::UnknownArgument, model.span, format!("`{key}` takes no model name"))
+                            .label("unexpected name")
+                            .help(format!("write `{key} {{ ... }}`")),
                     );
                 } else if let Some(prev) = &m.model {
                     if prev.name != model.name {
@@ -188,10 +156,7 @@ pub fn build(
                             Diagnostic::new(
                                 Code::DuplicateSection,
                                 model.span,
-                                format!(
-                                    "robot redeclared as `{}`, was `{}`",
-                                    model.name, prev.name
-                                ),
+                                format!("robot redeclared as `{}`, was `{}`", model.name, prev.name),
                             )
                             .label("another model")
                             .note(prev.span, "first declared here")
@@ -209,13 +174,9 @@ pub fn build(
                         m.off = true;
                     } else {
                         diags.push(
-                            Diagnostic::new(
-                                Code::WrongType,
-                                *sp,
-                                format!("`{key}` cannot be switched off"),
-                            )
-                            .label("not switchable")
-                            .help(format!("only {} can be `off`", SWITCHABLE.join(", "))),
+                            Diagnostic::new(Code::WrongType, *sp, format!("`{key}` cannot be switched off"))
+                                .label("not switchable")
+                                .help(format!("only {} can be `off`", SWITCHABLE.join(", "))),
                         );
                     }
                 }
@@ -238,10 +199,7 @@ pub fn build(
                         }
                         here.insert(&f.key.name, f.key.span);
                         if let Some(v) = env.eval(&f.value) {
-                            m.fields.insert(
-                                f.key.name.clone(),
-                                (Some((f.key.name.clone(), f.key.span)), v),
-                            );
+                            m.fields.insert(f.key.name.clone(), (Some((f.key.name.clone(), f.key.span)), v));
                         }
                     }
                 }
@@ -259,22 +217,14 @@ pub fn build(
                 .map(|c| format!("did you mean `{c}`?"))
                 .unwrap_or_else(|| format!("models: {}", builtins::ROBOT_MODELS.join(", ")));
             diags.push(
-                Diagnostic::new(
-                    Code::UnknownKind,
-                    m.span,
-                    format!("unknown robot model `{}`", m.name),
-                )
-                .label("not a robot model")
-                .help(hint),
+                Diagnostic::new(Code::UnknownKind, m.span, format!("unknown robot model `{}`", m.name))
+                    .label("not a robot model")
+                    .help(hint),
             );
             None
         }
         None => {
-            let span = if robot_m.written {
-                robot_m.span
-            } else {
-                root_span
-            };
+            let span = if robot_m.written { robot_m.span } else { root_span };
             diags.push(
                 Diagnostic::new(Code::MissingArgument, span, "no robot declared")
                     .help("add `import std.gantry`, or declare `robot generic { dof: 3 }`"),
@@ -293,14 +243,7 @@ pub fn build(
         None => None,
     };
     let joint_dims = match model.as_deref() {
-        Some("gantry") => Some(vec![
-            Dim::LENGTH,
-            Dim::LENGTH,
-            Dim::LENGTH,
-            Dim::ANGLE,
-            Dim::ANGLE,
-            Dim::ANGLE,
-        ]),
+        Some("gantry") => Some(vec![Dim::LENGTH, Dim::LENGTH, Dim::LENGTH, Dim::ANGLE, Dim::ANGLE, Dim::ANGLE]),
         _ => None,
     };
 
@@ -323,18 +266,10 @@ pub fn build(
             }
         }
     }
-    let of = |k: DeclKind| -> Vec<String> {
-        decls
-            .iter()
-            .filter(|d| d.kind == k)
-            .map(|d| d.name.name.clone())
-            .collect()
-    };
-    let (task_names, constraint_names, object_names) = (
-        of(DeclKind::Task),
-        of(DeclKind::Constraint),
-        of(DeclKind::Object),
-    );
+    let of =
+        |k: DeclKind| -> Vec<String> { decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect() };
+    let (task_names, constraint_names, object_names) =
+        (of(DeclKind::Task), of(DeclKind::Constraint), of(DeclKind::Object));
     let mut cf = Conform {
         scope: Scope {
             tasks: &task_names,
@@ -355,10 +290,7 @@ pub fn build(
             DeclKind::Constraint => Category::Constraint,
             DeclKind::Object => Category::Shape,
         };
-        let Some(callv) = env.eval(&Expr {
-            kind: ExprKind::Call(d.call.clone()),
-            span: d.call.span,
-        }) else {
+        let Some(callv) = env.eval(&Expr { kind: ExprKind::Call(d.call.clone()), span: d.call.span }) else {
             continue;
         };
         let Some((kind, args)) = cf.call(&callv, cat) else {
@@ -366,22 +298,19 @@ pub fn build(
         };
         if kind.robots == Robots::Vision && model.as_deref() == Some("generic") {
             cf.diags.push(
-                Diagnostic::new(Code::Unavailable, d.call.name.span, format!("`{}` is not available on this robot", kind.name))
-                    .label("needs a camera")
-                    .help("vision features, occlusion and obstacles need the gantry world: `import std.gantry`"),
+                Diagnostic::new(
+                    Code::Unavailable,
+                    d.call.name.span,
+                    format!("`{}` is not available on this robot", kind.name),
+                )
+                .label("needs a camera")
+                .help("vision features, occlusion and obstacles need the gantry world: `import std.gantry`"),
             );
             continue;
         }
         let mods = modifiers(&mut cf, &mut env, d);
         let Some(modifiers) = mods else { continue };
-        let item = Declared {
-            name: d.name.name.clone(),
-            name_span: d.name.span,
-            kind,
-            args,
-            modifiers,
-            span: d.span,
-        };
+        let item = Declared { name: d.name.name.clone(), name_span: d.name.span, kind, args, modifiers, span: d.span };
         match d.kind {
             DeclKind::Task => tasks.push(item),
             DeclKind::Constraint => constraints.push(item),
@@ -390,61 +319,31 @@ pub fn build(
     }
 
     // ---- sections against the settings table
-    let mut robot = RobotDecl {
-        model: model.clone().unwrap_or_default(),
-        fields: Args::new(),
-        span: robot_m.span,
-    };
+    let mut robot = RobotDecl { model: model.clone().unwrap_or_default(), fields: Args::new(), span: robot_m.span };
     let mut sections = BTreeMap::new();
     for (key, m) in &merged {
-        let table: Vec<_> = builtins::settings(key, model.as_deref().unwrap_or(""))
-            .map(|s| s.param)
-            .collect();
+        let table: Vec<_> = builtins::settings(key, model.as_deref().unwrap_or("")).map(|s| s.param).collect();
         if *key == "robot" && model.is_none() {
             continue;
         }
         if matches!(*key, "camera" | "scene") && model.as_deref() != Some("gantry") {
             if m.written && model.is_some() {
                 cf.diags.push(
-                    Diagnostic::new(
-                        Code::Unavailable,
-                        m.span,
-                        format!("`{key}` is not available on this robot"),
-                    )
-                    .label("needs the gantry world")
-                    .help("cameras and scenes belong to the gantry: `import std.gantry`"),
+                    Diagnostic::new(Code::Unavailable, m.span, format!("`{key}` is not available on this robot"))
+                        .label("needs the gantry world")
+                        .help("cameras and scenes belong to the gantry: `import std.gantry`"),
                 );
             }
-            sections.insert(
-                *key,
-                SectionDecl {
-                    off: m.off,
-                    fields: Args::new(),
-                    span: m.span,
-                },
-            );
+            sections.insert(*key, SectionDecl { off: m.off, fields: Args::new(), span: m.span });
             continue;
         }
         let pairs: Vec<_> = m.fields.values().cloned().collect();
-        let owner = if *key == "robot" {
-            format!("robot {}", robot.model)
-        } else {
-            key.to_string()
-        };
-        let fields = cf
-            .bind(&owner, &table, &pairs, m.span, "field")
-            .unwrap_or_default();
+        let owner = if *key == "robot" { format!("robot {}", robot.model) } else { key.to_string() };
+        let fields = cf.bind(&owner, &table, &pairs, m.span, "field").unwrap_or_default();
         if *key == "robot" {
             robot.fields = fields;
         } else {
-            sections.insert(
-                *key,
-                SectionDecl {
-                    off: m.off,
-                    fields,
-                    span: m.span,
-                },
-            );
+            sections.insert(*key, SectionDecl { off: m.off, fields, span: m.span });
         }
     }
     diags.0.append(&mut env.diags);
@@ -466,14 +365,7 @@ pub fn build(
     };
     super::rules::stack_and_protect(&mut program, &layers, &task_names, &mut diags);
     super::rules::scenario(&mut program, &layers, &mut env, &mut cf, &mut diags);
-    super::rules::expects(
-        &mut program,
-        &layers,
-        chosen.is_some(),
-        &mut env,
-        &mut cf,
-        &mut diags,
-    );
+    super::rules::expects(&mut program, &layers, chosen.is_some(), &mut env, &mut cf, &mut diags);
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
     let clean = !diags.has_errors();
@@ -508,22 +400,12 @@ fn modifiers(cf: &mut Conform, env: &mut Env, d: &Decl) -> Option<Args> {
         let v = env.eval(&m.value)?;
         pairs.push((Some((m.keyword.name.clone(), m.keyword.span)), v));
     }
-    cf.bind(
-        &d.name.name,
-        params,
-        &pairs,
-        d.name.span.join(d.call.span),
-        "modifier",
-    )
+    cf.bind(&d.name.name, params, &pairs, d.name.span.join(d.call.span), "modifier")
 }
 
 pub(super) fn dup(name: &Ident, prev: Span, what: &str) -> Diagnostic {
-    Diagnostic::new(
-        Code::DuplicateName,
-        name.span,
-        format!("`{}` is declared twice", name.name),
-    )
-    .label(format!("{what} declared again"))
-    .note(prev, "first declared here")
-    .help("rename one of them")
+    Diagnostic::new(Code::DuplicateName, name.span, format!("`{}` is declared twice", name.name))
+        .label(format!("{what} declared again"))
+        .note(prev, "first declared here")
+        .help("rename one of them")
 }

@@ -87,21 +87,11 @@ pub struct Param {
 }
 
 const fn p(name: &'static str, ty: Ty, default: Dflt) -> Param {
-    Param {
-        name,
-        ty,
-        default,
-        range: None,
-    }
+    Param { name, ty, default, range: None }
 }
 
 const fn pr(name: &'static str, ty: Ty, default: Dflt, lo: f64, hi: f64, strict: bool) -> Param {
-    Param {
-        name,
-        ty,
-        default,
-        range: Some((lo, hi, strict)),
-    }
+    Param { name, ty, default, range: Some((lo, hi, strict)) }
 }
 
 /// Which robots a built-in works on.
@@ -143,30 +133,15 @@ const fn b(
     robots: Robots,
     doc: &'static str,
 ) -> Builtin {
-    Builtin {
-        name,
-        category,
-        params,
-        rows,
-        robots,
-        variadic: false,
-        doc,
-    }
+    Builtin { name, category, params, rows, robots, variadic: false, doc }
 }
 
 use Category as C;
 use Dflt as D;
 
 const POSINF: f64 = f64::INFINITY;
-pub const FAILURES: &[&str] = &[
-    "joint_limit",
-    "occlusion",
-    "collision",
-    "behind_camera",
-    "degenerate",
-    "singular",
-    "numeric",
-];
+pub const FAILURES: &[&str] =
+    &["joint_limit", "occlusion", "collision", "behind_camera", "degenerate", "singular", "numeric"];
 pub const CRITERIA: &[&str] = &["c1", "c2", "both"];
 pub const DETECTORS: &[&str] = &["local_minimum", "deadlock"];
 pub const PREDICTORS: &[&str] = &["linear", "full"];
@@ -174,61 +149,16 @@ pub const ROBOT_MODELS: &[&str] = &["gantry", "generic"];
 
 pub static BUILTINS: &[Builtin] = &[
     // ---- features (task kinds) --------------------------------------------------------
-    b(
-        "centroid",
-        C::Feature,
-        &[],
-        Rows::Fixed(2),
-        Robots::Vision,
-        "centre of gravity (xg, yg) of the image points",
-    ),
-    b(
-        "area",
-        C::Feature,
-        &[],
-        Rows::Fixed(1),
-        Robots::Vision,
-        "normalised area an = Z* sqrt(a*/a)",
-    ),
-    b(
-        "orientation",
-        C::Feature,
-        &[],
-        Rows::Fixed(1),
-        Robots::Vision,
-        "orientation α = ½ atan2(2μ11, μ20 − μ02)",
-    ),
-    b(
-        "moments3",
-        C::Feature,
-        &[],
-        Rows::Fixed(2),
-        Robots::Vision,
-        "third-order invariants (Sx, Sy)",
-    ),
-    b(
-        "point",
-        C::Feature,
-        &[p("k", Ty::Index, D::Required)],
-        Rows::Fixed(2),
-        Robots::Vision,
-        "one image point (x, y)",
-    ),
-    b(
-        "pose",
-        C::Feature,
-        &[],
-        Rows::Fixed(6),
-        Robots::Vision,
-        "the 6-D camera pose relative to the desired one",
-    ),
+    b("centroid", C::Feature, &[], Rows::Fixed(2), Robots::Vision, "centre of gravity (xg, yg) of the image points"),
+    b("area", C::Feature, &[], Rows::Fixed(1), Robots::Vision, "normalised area an = Z* sqrt(a*/a)"),
+    b("orientation", C::Feature, &[], Rows::Fixed(1), Robots::Vision, "orientation α = ½ atan2(2μ11, μ20 − μ02)"),
+    b("moments3", C::Feature, &[], Rows::Fixed(2), Robots::Vision, "third-order invariants (Sx, Sy)"),
+    b("point", C::Feature, &[p("k", Ty::Index, D::Required)], Rows::Fixed(2), Robots::Vision, "one image point (x, y)"),
+    b("pose", C::Feature, &[], Rows::Fixed(6), Robots::Vision, "the 6-D camera pose relative to the desired one"),
     b(
         "joint",
         C::Feature,
-        &[
-            p("j", Ty::Index, D::Required),
-            p("target", Ty::JointValue, D::Required),
-        ],
+        &[p("j", Ty::Index, D::Required), p("target", Ty::JointValue, D::Required)],
         Rows::Fixed(1),
         Robots::Any,
         "one joint to a value: e = q_j − target",
@@ -244,10 +174,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "linear",
         C::Feature,
-        &[
-            p("A", Ty::Matrix, D::Required),
-            p("b", Ty::Numbers, D::Required),
-        ],
+        &[p("A", Ty::Matrix, D::Required), p("b", Ty::Numbers, D::Required)],
         Rows::MatrixRows,
         Robots::Any,
         "e = A q − b, J = A",
@@ -256,14 +183,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "joint_limits",
         C::Constraint,
-        &[pr(
-            "rho",
-            Ty::Quantity(Dim::NONE),
-            D::Num(0.1),
-            0.0,
-            0.5,
-            false,
-        )],
+        &[pr("rho", Ty::Quantity(Dim::NONE), D::Num(0.1), 0.0, 0.5, false)],
         Rows::None,
         Robots::Any,
         "joint-limit cost (43) with activation band ρ",
@@ -271,17 +191,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "occlusion",
         C::Constraint,
-        &[
-            p("object", Ty::Object, D::Required),
-            pr(
-                "beta",
-                Ty::Quantity(Dim::NONE),
-                D::Num(2000.0),
-                0.0,
-                POSINF,
-                true,
-            ),
-        ],
+        &[p("object", Ty::Object, D::Required), pr("beta", Ty::Quantity(Dim::NONE), D::Num(2000.0), 0.0, POSINF, true)],
         Rows::None,
         Robots::Vision,
         "occlusion cost (44)–(46): exp(−β d²) in the image",
@@ -291,30 +201,9 @@ pub static BUILTINS: &[Builtin] = &[
         C::Constraint,
         &[
             p("object", Ty::Object, D::Required),
-            pr(
-                "n_bar",
-                Ty::Quantity(Dim::LENGTH),
-                D::Num(0.1),
-                0.0,
-                POSINF,
-                true,
-            ),
-            pr(
-                "k1",
-                Ty::Quantity(Dim::NONE),
-                D::Num(1.0),
-                0.0,
-                POSINF,
-                true,
-            ),
-            pr(
-                "k2",
-                Ty::Quantity(Dim::NONE),
-                D::Num(0.01),
-                0.0,
-                POSINF,
-                false,
-            ),
+            pr("n_bar", Ty::Quantity(Dim::LENGTH), D::Num(0.1), 0.0, POSINF, true),
+            pr("k1", Ty::Quantity(Dim::NONE), D::Num(1.0), 0.0, POSINF, true),
+            pr("k2", Ty::Quantity(Dim::NONE), D::Num(0.01), 0.0, POSINF, false),
         ],
         Rows::None,
         Robots::Vision,
@@ -325,14 +214,7 @@ pub static BUILTINS: &[Builtin] = &[
         "ball",
         C::Shape,
         &[
-            pr(
-                "radius",
-                Ty::Quantity(Dim::LENGTH),
-                D::Required,
-                0.0,
-                POSINF,
-                true,
-            ),
+            pr("radius", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, true),
             p("center", Ty::Point3, D::Required),
         ],
         Rows::None,
@@ -342,10 +224,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "cuboid",
         C::Shape,
-        &[
-            p("half", Ty::Point3, D::Required),
-            p("center", Ty::Point3, D::Required),
-        ],
+        &[p("half", Ty::Point3, D::Required), p("center", Ty::Point3, D::Required)],
         Rows::None,
         Robots::Vision,
         "an axis-aligned box given its half extents",
@@ -356,14 +235,7 @@ pub static BUILTINS: &[Builtin] = &[
         &[
             p("a", Ty::Point3, D::Required),
             p("b", Ty::Point3, D::Required),
-            pr(
-                "radius",
-                Ty::Quantity(Dim::LENGTH),
-                D::Required,
-                0.0,
-                POSINF,
-                true,
-            ),
+            pr("radius", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, true),
         ],
         Rows::None,
         Robots::Vision,
@@ -374,22 +246,8 @@ pub static BUILTINS: &[Builtin] = &[
         "rectangle",
         C::Target,
         &[
-            pr(
-                "width",
-                Ty::Quantity(Dim::LENGTH),
-                D::Required,
-                0.0,
-                POSINF,
-                true,
-            ),
-            pr(
-                "height",
-                Ty::Quantity(Dim::LENGTH),
-                D::Required,
-                0.0,
-                POSINF,
-                true,
-            ),
+            pr("width", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, true),
+            pr("height", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, true),
             p("center", Ty::Point3, D::Required),
         ],
         Rows::None,
@@ -399,24 +257,14 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "dots",
         C::Target,
-        &[
-            p("points", Ty::Matrix, D::Required),
-            p("center", Ty::Point3, D::Required),
-        ],
+        &[p("points", Ty::Matrix, D::Required), p("center", Ty::Point3, D::Required)],
         Rows::None,
         Robots::Vision,
         "dots at (x, y) offsets in the target plane",
     ),
     Builtin {
         variadic: true,
-        ..b(
-            "joints",
-            C::Pose,
-            &[],
-            Rows::None,
-            Robots::Any,
-            "a joint configuration, one value per joint",
-        )
+        ..b("joints", C::Pose, &[], Rows::None, Robots::Any, "a joint configuration, one value per joint")
     },
     b(
         "camera_pose",
@@ -437,14 +285,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "opposite_joint_limit",
         C::Strategy,
-        &[pr(
-            "gain",
-            Ty::Quantity(Dim::RATE),
-            D::Optional,
-            0.0,
-            POSINF,
-            true,
-        )],
+        &[pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true)],
         Rows::None,
         Robots::Any,
         "servo the blocking joint to its opposite limit (49)",
@@ -455,14 +296,7 @@ pub static BUILTINS: &[Builtin] = &[
         &[
             p("joints", Ty::Joints, D::Optional),
             p("camera", Ty::Call(C::Pose), D::Optional),
-            pr(
-                "gain",
-                Ty::Quantity(Dim::RATE),
-                D::Optional,
-                0.0,
-                POSINF,
-                true,
-            ),
+            pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true),
         ],
         Rows::None,
         Robots::Any,
@@ -473,14 +307,7 @@ pub static BUILTINS: &[Builtin] = &[
         C::Strategy,
         &[
             p("waypoints", Ty::JointPath, D::Required),
-            pr(
-                "gain",
-                Ty::Quantity(Dim::RATE),
-                D::Optional,
-                0.0,
-                POSINF,
-                true,
-            ),
+            pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true),
         ],
         Rows::None,
         Robots::Any,
@@ -491,22 +318,8 @@ pub static BUILTINS: &[Builtin] = &[
         C::Strategy,
         &[
             p("seed", Ty::Count, D::Num(1.0)),
-            pr(
-                "amplitude",
-                Ty::Quantity(Dim::NONE),
-                D::Num(0.2),
-                0.0,
-                POSINF,
-                true,
-            ),
-            pr(
-                "duration",
-                Ty::Quantity(Dim::TIME),
-                D::Num(2.0),
-                0.0,
-                POSINF,
-                true,
-            ),
+            pr("amplitude", Ty::Quantity(Dim::NONE), D::Num(0.2), 0.0, POSINF, true),
+            pr("duration", Ty::Quantity(Dim::TIME), D::Num(2.0), 0.0, POSINF, true),
         ],
         Rows::None,
         Robots::Any,
@@ -516,78 +329,19 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "remove",
         C::Event,
-        &[
-            p("task", Ty::Task, D::Optional),
-            p("by", Ty::Constraint, D::Optional),
-        ],
+        &[p("task", Ty::Task, D::Optional), p("by", Ty::Constraint, D::Optional)],
         Rows::None,
         Robots::Any,
         "layer 2 removed a subtask",
     ),
-    b(
-        "pushback",
-        C::Event,
-        &[p("task", Ty::Task, D::Optional)],
-        Rows::None,
-        Robots::Any,
-        "layer 3 put a subtask back",
-    ),
-    b(
-        "lookahead_start",
-        C::Event,
-        &[],
-        Rows::None,
-        Robots::Any,
-        "layer 4 started a look-ahead",
-    ),
-    b(
-        "lookahead_stop",
-        C::Event,
-        &[],
-        Rows::None,
-        Robots::Any,
-        "layer 4 stopped a look-ahead",
-    ),
-    b(
-        "push",
-        C::Event,
-        &[p("task", Ty::Task, D::Optional)],
-        Rows::None,
-        Robots::Any,
-        "the scenario pushed a task",
-    ),
-    b(
-        "pop",
-        C::Event,
-        &[p("task", Ty::Task, D::Optional)],
-        Rows::None,
-        Robots::Any,
-        "the scenario removed a task",
-    ),
-    b(
-        "swap",
-        C::Event,
-        &[],
-        Rows::None,
-        Robots::Any,
-        "the scenario swapped two tasks",
-    ),
-    b(
-        "converged",
-        C::Outcome,
-        &[],
-        Rows::None,
-        Robots::Any,
-        "every subtask in the stack and under its tolerance",
-    ),
-    b(
-        "budget_exhausted",
-        C::Outcome,
-        &[],
-        Rows::None,
-        Robots::Any,
-        "the iteration budget ran out",
-    ),
+    b("pushback", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "layer 3 put a subtask back"),
+    b("lookahead_start", C::Event, &[], Rows::None, Robots::Any, "layer 4 started a look-ahead"),
+    b("lookahead_stop", C::Event, &[], Rows::None, Robots::Any, "layer 4 stopped a look-ahead"),
+    b("push", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "the scenario pushed a task"),
+    b("pop", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "the scenario removed a task"),
+    b("swap", C::Event, &[], Rows::None, Robots::Any, "the scenario swapped two tasks"),
+    b("converged", C::Outcome, &[], Rows::None, Robots::Any, "every subtask in the stack and under its tolerance"),
+    b("budget_exhausted", C::Outcome, &[], Rows::None, Robots::Any, "the iteration budget ran out"),
     b(
         "failed",
         C::Outcome,
@@ -596,14 +350,7 @@ pub static BUILTINS: &[Builtin] = &[
         Robots::Any,
         "the run failed (optionally: for this reason)",
     ),
-    b(
-        "all_in_stack",
-        C::Outcome,
-        &[],
-        Rows::None,
-        Robots::Any,
-        "every declared stack task is in the final stack",
-    ),
+    b("all_in_stack", C::Outcome, &[], Rows::None, Robots::Any, "every declared stack task is in the final stack"),
     b(
         "error",
         C::Measure,
@@ -644,14 +391,7 @@ pub static BUILTINS: &[Builtin] = &[
         Robots::Any,
         "the largest cost V of a constraint over the run",
     ),
-    b(
-        "iterations",
-        C::Measure,
-        &[],
-        Rows::None,
-        Robots::Any,
-        "the number of iterations run",
-    ),
+    b("iterations", C::Measure, &[], Rows::None, Robots::Any, "the number of iterations run"),
     b(
         "events",
         C::Measure,
@@ -662,27 +402,14 @@ pub static BUILTINS: &[Builtin] = &[
     ),
 ];
 
-pub const EVENT_KINDS: &[&str] = &[
-    "remove",
-    "pushback",
-    "lookahead_start",
-    "lookahead_stop",
-    "push",
-    "pop",
-    "swap",
-];
+pub const EVENT_KINDS: &[&str] = &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap"];
 
 pub fn find(category: Category, name: &str) -> Option<&'static Builtin> {
-    BUILTINS
-        .iter()
-        .find(|b| b.category == category && b.name == name)
+    BUILTINS.iter().find(|b| b.category == category && b.name == name)
 }
 
 pub fn names(category: Category) -> impl Iterator<Item = &'static str> {
-    BUILTINS
-        .iter()
-        .filter(move |b| b.category == category)
-        .map(|b| b.name)
+    BUILTINS.iter().filter(move |b| b.category == category).map(|b| b.name)
 }
 
 /// One field of a settings block.
@@ -695,19 +422,11 @@ pub struct Setting {
 }
 
 const fn s(section: &'static str, param: Param) -> Setting {
-    Setting {
-        section,
-        model: "",
-        param,
-    }
+    Setting { section, model: "", param }
 }
 
 const fn sm(model: &'static str, param: Param) -> Setting {
-    Setting {
-        section: "robot",
-        model,
-        param,
-    }
+    Setting { section: "robot", model, param }
 }
 
 const L: Ty = Ty::Quantity(Dim::LENGTH);
@@ -716,18 +435,8 @@ const T: Ty = Ty::Quantity(Dim::TIME);
 const PX: Ty = Ty::Quantity(Dim::PIXEL);
 const RATE: Ty = Ty::Quantity(Dim::RATE);
 
-pub const SECTIONS: &[&str] = &[
-    "robot",
-    "camera",
-    "scene",
-    "run",
-    "solver",
-    "transition",
-    "avoidance",
-    "remove",
-    "pushback",
-    "lookahead",
-];
+pub const SECTIONS: &[&str] =
+    &["robot", "camera", "scene", "run", "solver", "transition", "avoidance", "remove", "pushback", "lookahead"];
 
 /// Sections that may be switched `off`.
 pub const SWITCHABLE: &[&str] = &["transition", "avoidance", "remove", "pushback", "lookahead"];
@@ -737,34 +446,11 @@ pub static SETTINGS: &[Setting] = &[
     sm("gantry", p("wrist_offset", L, D::Required)),
     sm("gantry", p("q_min", Ty::Joints, D::Required)),
     sm("gantry", p("q_max", Ty::Joints, D::Required)),
-    sm(
-        "gantry",
-        pr(
-            "v_max",
-            Ty::Quantity(Dim::SPEED),
-            D::Required,
-            0.0,
-            POSINF,
-            true,
-        ),
-    ),
-    sm(
-        "gantry",
-        pr(
-            "w_max",
-            Ty::Quantity(Dim::ANGULAR_SPEED),
-            D::Required,
-            0.0,
-            POSINF,
-            true,
-        ),
-    ),
+    sm("gantry", pr("v_max", Ty::Quantity(Dim::SPEED), D::Required, 0.0, POSINF, true)),
+    sm("gantry", pr("w_max", Ty::Quantity(Dim::ANGULAR_SPEED), D::Required, 0.0, POSINF, true)),
     sm("gantry", p("emc_t", Ty::Point3, D::Required)),
     sm("gantry", p("emc_r", Ty::Numbers, D::Required)),
-    sm(
-        "generic",
-        pr("dof", Ty::Count, D::Required, 1.0, 1000.0, false),
-    ),
+    sm("generic", pr("dof", Ty::Count, D::Required, 1.0, 1000.0, false)),
     sm("generic", p("q_min", Ty::Joints, D::Optional)),
     sm("generic", p("q_max", Ty::Joints, D::Optional)),
     sm("generic", pr("v_max", N, D::Num(POSINF), 0.0, POSINF, true)),
@@ -779,10 +465,7 @@ pub static SETTINGS: &[Setting] = &[
     s("scene", p("start", Ty::Joints, D::Optional)),
     s("scene", p("desired", Ty::Call(C::Pose), D::Optional)),
     s("run", pr("dt", T, D::Num(0.04), 0.0, POSINF, true)),
-    s(
-        "run",
-        pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, 1e7, false),
-    ),
+    s("run", pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, 1e7, false)),
     s("run", p("seed", Ty::Count, D::Num(1.0))),
     s("run", pr("settle", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
     s("solver", pr("rel_tol", N, D::Num(1e-6), 0.0, 1.0, true)),
@@ -790,74 +473,31 @@ pub static SETTINGS: &[Setting] = &[
     s("transition", pr("mu", RATE, D::Optional, 0.0, POSINF, true)),
     s("avoidance", pr("kappa", N, D::Num(0.5), 0.0, POSINF, true)),
     s("remove", pr("horizon", T, D::Num(0.08), 0.0, POSINF, true)),
-    s(
-        "remove",
-        p("criterion", Ty::Word(CRITERIA), D::Word("both")),
-    ),
-    s(
-        "pushback",
-        pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false),
-    ),
-    s(
-        "pushback",
-        p("predict", Ty::Word(PREDICTORS), D::Word("linear")),
-    ),
-    s(
-        "pushback",
-        pr("delay", Ty::Count, D::Num(10.0), 0.0, 1e6, false),
-    ),
-    s(
-        "lookahead",
-        p("when", Ty::Words(DETECTORS), D::Word("local_minimum")),
-    ),
-    s(
-        "lookahead",
-        p(
-            "strategy",
-            Ty::Call(C::Strategy),
-            D::Word("opposite_joint_limit"),
-        ),
-    ),
-    s(
-        "lookahead",
-        pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false),
-    ),
-    s(
-        "lookahead",
-        pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false),
-    ),
-    s(
-        "lookahead",
-        pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false),
-    ),
-    s(
-        "lookahead",
-        pr("epsilon", N, D::Num(1e-3), 0.0, POSINF, true),
-    ),
-    s(
-        "lookahead",
-        pr("min_duration", Ty::Count, D::Num(25.0), 0.0, 1e6, false),
-    ),
+    s("remove", p("criterion", Ty::Word(CRITERIA), D::Word("both"))),
+    s("pushback", pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false)),
+    s("pushback", p("predict", Ty::Word(PREDICTORS), D::Word("linear"))),
+    s("pushback", pr("delay", Ty::Count, D::Num(10.0), 0.0, 1e6, false)),
+    s("lookahead", p("when", Ty::Words(DETECTORS), D::Word("local_minimum"))),
+    s("lookahead", p("strategy", Ty::Call(C::Strategy), D::Word("opposite_joint_limit"))),
+    s("lookahead", pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false)),
+    s("lookahead", pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false)),
+    s("lookahead", pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
+    s("lookahead", pr("epsilon", N, D::Num(1e-3), 0.0, POSINF, true)),
+    s("lookahead", pr("min_duration", Ty::Count, D::Num(25.0), 0.0, 1e6, false)),
 ];
 
 pub fn settings(section: &str, model: &str) -> impl Iterator<Item = &'static Setting> {
     let (section, model) = (section.to_string(), model.to_string());
-    SETTINGS
-        .iter()
-        .filter(move |s| s.section == section && (s.model.is_empty() || s.model == model))
+    SETTINGS.iter().filter(move |s| s.section == section && (s.model.is_empty() || s.model == model))
 }
 
 /// Modifiers after a declaration: `gain`, `tol` on tasks; `weight`, `threshold` on constraints.
 pub fn modifiers(kind: crate::syntax::ast::DeclKind) -> &'static [Param] {
     use crate::syntax::ast::DeclKind;
-    const TASK: &[Param] = &[
-        pr("gain", RATE, D::Num(0.5), 0.0, POSINF, true),
-        pr("tol", N, D::Num(1e-3), 0.0, POSINF, true),
-    ];
-    const CONSTRAINT: &[Param] = &[
-        pr("weight", N, D::Num(1.0), 0.0, POSINF, true),
-        pr("threshold", N, D::Required, 0.0, POSINF, true),
-    ];
+    const TASK: &[Param] =
+        &[pr("gain", RATE, D::Num(0.5), 0.0, POSINF, true), pr("tol", N, D::Num(1e-3), 0.0, POSINF, true)];
+    const CONSTRAINT: &[Param] =
+        &[pr("weight", N, D::Num(1.0), 0.0, POSINF, true), pr("threshold", N, D::Required, 0.0, POSINF, true)];
     match kind {
         DeclKind::Task => TASK,
         DeclKind::Constraint => CONSTRAINT,

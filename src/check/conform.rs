@@ -36,12 +36,8 @@ impl Conform<'_> {
             // `joints(a, b, c)`: the call itself is the value; elements checked by the user.
             if let Some((Some((_, s)), _)) = call.args.iter().find(|(n, _)| n.is_some()) {
                 self.err(
-                    Diagnostic::new(
-                        Code::UnknownArgument,
-                        *s,
-                        format!("`{}` takes only positional values", b.name),
-                    )
-                    .label("named argument"),
+                    Diagnostic::new(Code::UnknownArgument, *s, format!("`{}` takes only positional values", b.name))
+                        .label("named argument"),
                 );
                 return None;
             }
@@ -94,13 +90,9 @@ impl Conform<'_> {
                             .map(|c| format!("did you mean `{c}`?"))
                             .unwrap_or_else(|| signature(owner, params));
                         self.err(
-                            Diagnostic::new(
-                                Code::UnknownArgument,
-                                *s,
-                                format!("`{owner}` has no {what} `{n}`"),
-                            )
-                            .label(format!("unknown {what}"))
-                            .help(hint),
+                            Diagnostic::new(Code::UnknownArgument, *s, format!("`{owner}` has no {what} `{n}`"))
+                                .label(format!("unknown {what}"))
+                                .help(hint),
                         );
                         ok = false;
                         continue;
@@ -109,14 +101,10 @@ impl Conform<'_> {
             };
             if let Some(first) = seen.get(param.name) {
                 self.err(
-                    Diagnostic::new(
-                        Code::RepeatedArgument,
-                        at,
-                        format!("{what} `{}` given twice", param.name),
-                    )
-                    .label("again here")
-                    .note(*first, "first given here")
-                    .help("keep one of them"),
+                    Diagnostic::new(Code::RepeatedArgument, at, format!("{what} `{}` given twice", param.name))
+                        .label("again here")
+                        .note(*first, "first given here")
+                        .help("keep one of them"),
                 );
                 ok = false;
                 continue;
@@ -150,22 +138,10 @@ impl Conform<'_> {
                         Ty::Quantity(d) => d,
                         _ => Dim::NONE,
                     };
-                    out.insert(
-                        p.name.into(),
-                        Val {
-                            kind: ValKind::Num(v, d),
-                            span,
-                        },
-                    );
+                    out.insert(p.name.into(), Val { kind: ValKind::Num(v, d), span });
                 }
                 Dflt::Word(w) => {
-                    out.insert(
-                        p.name.into(),
-                        Val {
-                            kind: ValKind::Name(w.into()),
-                            span,
-                        },
-                    );
+                    out.insert(p.name.into(), Val { kind: ValKind::Name(w.into()), span });
                 }
                 Dflt::Optional => {}
             }
@@ -174,13 +150,7 @@ impl Conform<'_> {
     }
 
     /// Checks one value against a type and range. `sibling` holds the arguments bound so far.
-    pub fn value(
-        &mut self,
-        v: &Val,
-        ty: &Ty,
-        range: Option<(f64, f64, bool)>,
-        sibling: &Args,
-    ) -> bool {
+    pub fn value(&mut self, v: &Val, ty: &Ty, range: Option<(f64, f64, bool)>, sibling: &Args) -> bool {
         match *ty {
             Ty::Quantity(d) => self.quantity(v, d, range),
             Ty::Count | Ty::Index => {
@@ -190,18 +160,10 @@ impl Conform<'_> {
                 let x = v.num().unwrap_or(0.0);
                 let lo = if *ty == Ty::Count { 0.0 } else { 1.0 };
                 if x.fract() != 0.0 || x < lo {
-                    let what = if *ty == Ty::Count {
-                        "a whole number ≥ 0"
-                    } else {
-                        "an index (1, 2, …)"
-                    };
+                    let what = if *ty == Ty::Count { "a whole number ≥ 0" } else { "an index (1, 2, …)" };
                     self.err(
-                        Diagnostic::new(
-                            Code::OutOfRange,
-                            v.span,
-                            format!("expected {what}, found {x}"),
-                        )
-                        .label("not allowed here"),
+                        Diagnostic::new(Code::OutOfRange, v.span, format!("expected {what}, found {x}"))
+                            .label("not allowed here"),
                     );
                     return false;
                 }
@@ -227,9 +189,9 @@ impl Conform<'_> {
                 self.vector(v, n, |i| dims.as_ref().and_then(|d| d.get(i).copied()))
             }
             Ty::JointPath => match &v.kind {
-                ValKind::List(items) if !items.is_empty() => items
-                    .iter()
-                    .all(|i| self.value(i, &Ty::Joints, None, sibling)),
+                ValKind::List(items) if !items.is_empty() => {
+                    items.iter().all(|i| self.value(i, &Ty::Joints, None, sibling))
+                }
                 _ => self.wrong_type(v, "a list of joint vectors"),
             },
             Ty::JointValue => {
@@ -247,12 +209,7 @@ impl Conform<'_> {
                 }
             }
             Ty::Task => self.reference(v, "task", self.scope.tasks, Code::UnknownTask),
-            Ty::Constraint => self.reference(
-                v,
-                "constraint",
-                self.scope.constraints,
-                Code::UnknownConstraint,
-            ),
+            Ty::Constraint => self.reference(v, "constraint", self.scope.constraints, Code::UnknownConstraint),
             Ty::Object => self.reference(v, "object", self.scope.objects, Code::UnknownObject),
             Ty::Call(cat) => self.call(v, cat).is_some(),
         }
@@ -262,11 +219,7 @@ impl Conform<'_> {
     pub fn call(&mut self, v: &Val, cat: Category) -> Option<(&'static Builtin, Args)> {
         let call = match &v.kind {
             ValKind::Call(c) => c.clone(),
-            ValKind::Name(n) => CallVal {
-                name: n.clone(),
-                name_span: v.span,
-                args: vec![],
-            },
+            ValKind::Name(n) => CallVal { name: n.clone(), name_span: v.span, args: vec![] },
             _ => {
                 self.wrong_type(v, &format!("a {}", cat.word()));
                 return None;
@@ -275,20 +228,11 @@ impl Conform<'_> {
         let Some(b) = builtins::find(cat, &call.name) else {
             let hint = did_you_mean(&call.name, builtins::names(cat))
                 .map(|c| format!("did you mean `{c}`?"))
-                .unwrap_or_else(|| {
-                    format!(
-                        "known: {}",
-                        builtins::names(cat).collect::<Vec<_>>().join(", ")
-                    )
-                });
+                .unwrap_or_else(|| format!("known: {}", builtins::names(cat).collect::<Vec<_>>().join(", ")));
             self.err(
-                Diagnostic::new(
-                    Code::UnknownKind,
-                    call.name_span,
-                    format!("unknown {} `{}`", cat.word(), call.name),
-                )
-                .label("not a built-in")
-                .help(hint),
+                Diagnostic::new(Code::UnknownKind, call.name_span, format!("unknown {} `{}`", cat.word(), call.name))
+                    .label("not a built-in")
+                    .help(hint),
             );
             return None;
         };
@@ -312,11 +256,7 @@ impl Conform<'_> {
         let hint = did_you_mean(name, known.iter().map(String::as_str))
             .map(|c| format!("did you mean `{c}`?"))
             .unwrap_or_else(|| format!("declare it with `{what} {name} = ...`"));
-        self.err(
-            Diagnostic::new(code, v.span, format!("unknown {what} `{name}`"))
-                .label("not declared")
-                .help(hint),
-        );
+        self.err(Diagnostic::new(code, v.span, format!("unknown {what} `{name}`")).label("not declared").help(hint));
         false
     }
 
@@ -345,13 +285,9 @@ impl Conform<'_> {
         if let Some(n) = len {
             if items.len() != n {
                 self.err(
-                    Diagnostic::new(
-                        Code::WrongLength,
-                        v.span,
-                        format!("expected {n} values, found {}", items.len()),
-                    )
-                    .label(format!("{} values", items.len()))
-                    .help(format!("give exactly {n} values")),
+                    Diagnostic::new(Code::WrongLength, v.span, format!("expected {n} values, found {}", items.len()))
+                        .label(format!("{} values", items.len()))
+                        .help(format!("give exactly {n} values")),
                 );
                 return false;
             }
@@ -400,11 +336,7 @@ impl Conform<'_> {
         if let Some((lo, hi, strict)) = range {
             let below = if strict { x <= lo } else { x < lo };
             if below || x > hi {
-                let code = if strict && lo == 0.0 && hi.is_infinite() {
-                    Code::NotPositive
-                } else {
-                    Code::OutOfRange
-                };
+                let code = if strict && lo == 0.0 && hi.is_infinite() { Code::NotPositive } else { Code::OutOfRange };
                 let want = if code == Code::NotPositive {
                     "must be greater than 0".to_string()
                 } else if hi.is_infinite() {
@@ -413,8 +345,7 @@ impl Conform<'_> {
                     format!("must lie in [{lo}, {hi}]")
                 };
                 self.err(
-                    Diagnostic::new(code, v.span, format!("value {x} out of range: {want}"))
-                        .label("out of range"),
+                    Diagnostic::new(code, v.span, format!("value {x} out of range: {want}")).label("out of range"),
                 );
                 return false;
             }
@@ -424,12 +355,8 @@ impl Conform<'_> {
 
     fn wrong_type(&mut self, v: &Val, want: &str) -> bool {
         self.err(
-            Diagnostic::new(
-                Code::WrongType,
-                v.span,
-                format!("expected {want}, found {}", v.kind_word()),
-            )
-            .label(format!("{} here", v.kind_word())),
+            Diagnostic::new(Code::WrongType, v.span, format!("expected {want}, found {}", v.kind_word()))
+                .label(format!("{} here", v.kind_word())),
         );
         false
     }

@@ -18,13 +18,7 @@ pub struct Env<'a> {
 
 impl<'a> Env<'a> {
     pub fn new(lets: &'a BTreeMap<String, (Expr, Span)>) -> Env<'a> {
-        Env {
-            lets,
-            done: HashMap::new(),
-            visiting: vec![],
-            diags: vec![],
-            used: Default::default(),
-        }
+        Env { lets, done: HashMap::new(), visiting: vec![], diags: vec![], used: Default::default() }
     }
 
     /// Evaluates every constant (so each error is reported once, at its `let`).
@@ -41,11 +35,7 @@ impl<'a> Env<'a> {
         }
         let (expr, decl_span) = self.lets.get(name)?.clone();
         if let Some(pos) = self.visiting.iter().position(|n| n == name) {
-            let cycle: Vec<&str> = self.visiting[pos..]
-                .iter()
-                .map(String::as_str)
-                .chain([name])
-                .collect();
+            let cycle: Vec<&str> = self.visiting[pos..].iter().map(String::as_str).chain([name]).collect();
             self.diags.push(
                 Diagnostic::new(
                     Code::LetCycle,
@@ -71,8 +61,7 @@ impl<'a> Env<'a> {
             ExprKind::Number { value, unit, .. } => {
                 if !value.is_finite() {
                     self.diags.push(
-                        Diagnostic::new(Code::BadArithmetic, span, "number too large")
-                            .label("not a finite number"),
+                        Diagnostic::new(Code::BadArithmetic, span, "number too large").label("not a finite number"),
                     );
                     return None;
                 }
@@ -98,20 +87,14 @@ impl<'a> Env<'a> {
                 let mut ok = true;
                 for a in &c.args {
                     match self.eval(&a.value) {
-                        Some(v) => {
-                            args.push((a.name.as_ref().map(|n| (n.name.clone(), n.span)), v))
-                        }
+                        Some(v) => args.push((a.name.as_ref().map(|n| (n.name.clone(), n.span)), v)),
                         None => ok = false,
                     }
                 }
                 if !ok {
                     return None;
                 }
-                ValKind::Call(CallVal {
-                    name: c.name.name.clone(),
-                    name_span: c.name.span,
-                    args,
-                })
+                ValKind::Call(CallVal { name: c.name.name.clone(), name_span: c.name.span, args })
             }
             ExprKind::Neg(x) => {
                 let v = self.eval(x)?;
@@ -154,8 +137,7 @@ impl<'a> Env<'a> {
                     BinOp::Div => {
                         if *y == 0.0 {
                             self.diags.push(
-                                Diagnostic::new(Code::BadArithmetic, b.span, "division by zero")
-                                    .label("this is zero"),
+                                Diagnostic::new(Code::BadArithmetic, b.span, "division by zero").label("this is zero"),
                             );
                             return None;
                         }
@@ -164,12 +146,8 @@ impl<'a> Env<'a> {
                 };
                 if !v.is_finite() {
                     self.diags.push(
-                        Diagnostic::new(
-                            Code::BadArithmetic,
-                            span,
-                            "the result is not a finite number",
-                        )
-                        .label("overflows"),
+                        Diagnostic::new(Code::BadArithmetic, span, "the result is not a finite number")
+                            .label("overflows"),
                     );
                     return None;
                 }
@@ -195,11 +173,7 @@ impl<'a> Env<'a> {
                         Diagnostic::new(
                             Code::WrongLength,
                             span,
-                            format!(
-                                "cannot combine lists of {} and {} elements",
-                                xs.len(),
-                                ys.len()
-                            ),
+                            format!("cannot combine lists of {} and {} elements", xs.len(), ys.len()),
                         )
                         .label("lengths differ"),
                     );
@@ -212,30 +186,18 @@ impl<'a> Env<'a> {
                 ValKind::List(out)
             }
             _ => {
-                let bad = if matches!(a.kind, ValKind::Num(..) | ValKind::List(_)) {
-                    &b
-                } else {
-                    &a
-                };
+                let bad = if matches!(a.kind, ValKind::Num(..) | ValKind::List(_)) { &b } else { &a };
                 let d = match &bad.kind {
                     ValKind::Name(n) => {
                         let hint = did_you_mean(n, self.lets.keys().map(String::as_str))
                             .map(|s| format!("did you mean `{s}`?"))
                             .unwrap_or_else(|| format!("declare it with `let {n} = ...`"));
-                        Diagnostic::new(
-                            Code::UnknownName,
-                            bad.span,
-                            format!("unknown constant `{n}`"),
-                        )
-                        .label("not declared")
-                        .help(hint)
+                        Diagnostic::new(Code::UnknownName, bad.span, format!("unknown constant `{n}`"))
+                            .label("not declared")
+                            .help(hint)
                     }
-                    _ => Diagnostic::new(
-                        Code::WrongType,
-                        bad.span,
-                        format!("arithmetic on {}", bad.kind_word()),
-                    )
-                    .label("not a number"),
+                    _ => Diagnostic::new(Code::WrongType, bad.span, format!("arithmetic on {}", bad.kind_word()))
+                        .label("not a number"),
                 };
                 self.diags.push(d);
                 return None;
@@ -246,8 +208,5 @@ impl<'a> Env<'a> {
 }
 
 fn num(v: f64, span: Span) -> Val {
-    Val {
-        kind: ValKind::Num(v, Dim::NONE),
-        span,
-    }
+    Val { kind: ValKind::Num(v, Dim::NONE), span }
 }

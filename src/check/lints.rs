@@ -29,11 +29,7 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
             }
             "linear" => {
                 let rows = t.args.get("A").and_then(Val::elements).unwrap_or_default();
-                let cols = rows
-                    .first()
-                    .and_then(|r| r.elements())
-                    .map(|e| e.len())
-                    .unwrap_or(0);
+                let cols = rows.first().and_then(|r| r.elements()).map(|e| e.len()).unwrap_or(0);
                 if dof > 0 && cols != dof {
                     if let Some(a) = t.args.get("A") {
                         diags.push(
@@ -87,30 +83,29 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
         for key in ["target", "start", "desired"] {
             if !scene.fields.contains_key(key) {
                 diags.push(
-                    Diagnostic::new(
-                        Code::MissingArgument,
-                        scene.span,
-                        format!("the gantry scene needs `{key}`"),
-                    )
-                    .help("declare it in `scene { ... }`, e.g. `import std.gantry` gives defaults"),
+                    Diagnostic::new(Code::MissingArgument, scene.span, format!("the gantry scene needs `{key}`"))
+                        .help("declare it in `scene { ... }`, e.g. `import std.gantry` gives defaults"),
                 );
             }
         }
     }
 
     // Warnings.
-    let stack_tasks: Vec<&super::program::Declared> =
-        p.stack.iter().filter_map(|(n, _)| p.task(n)).collect();
+    let stack_tasks: Vec<&super::program::Declared> = p.stack.iter().filter_map(|(n, _)| p.task(n)).collect();
     let transition = p.section("transition");
     if !transition.off {
         if let Some(mu) = transition.fields.get("mu") {
             let mv = mu.num().unwrap_or(0.0);
             if let Some(t) = stack_tasks.iter().find(|t| t.modifier("gain") >= mv) {
                 diags.push(
-                    Diagnostic::new(Code::TransitionSlow, mu.span, format!("transition μ = {mv} is not above the gain {} of `{}`", t.modifier("gain"), t.name))
-                        .label("transition slower than a task")
-                        .note(t.name_span, "task declared here")
-                        .help("the transient should die faster than the tasks converge: the paper uses μ = 10 λ"),
+                    Diagnostic::new(
+                        Code::TransitionSlow,
+                        mu.span,
+                        format!("transition μ = {mv} is not above the gain {} of `{}`", t.modifier("gain"), t.name),
+                    )
+                    .label("transition slower than a task")
+                    .note(t.name_span, "task declared here")
+                    .help("the transient should die faster than the tasks converge: the paper uses μ = 10 λ"),
                 );
             }
         }
@@ -119,9 +114,13 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
     if dof > 0 && rows > dof {
         if let (Some((_, first)), Some((_, last))) = (p.stack.first(), p.stack.last()) {
             diags.push(
-                Diagnostic::new(Code::StackOverDof, first.join(*last), format!("the stack has {rows} rows but the robot has {dof} DOF"))
-                    .label("more rows than joints")
-                    .help("the lowest tasks can only be partly met; this is intended if you want layer 2 to choose"),
+                Diagnostic::new(
+                    Code::StackOverDof,
+                    first.join(*last),
+                    format!("the stack has {rows} rows but the robot has {dof} DOF"),
+                )
+                .label("more rows than joints")
+                .help("the lowest tasks can only be partly met; this is intended if you want layer 2 to choose"),
             );
         }
     }
@@ -134,20 +133,18 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
         })
         .collect();
     let in_variant_stacks = variant_stack_names(files);
-    for t in &p.tasks {
+    // Only the script's own tasks: a library (std.moments) declares more than a script uses.
+    let root = p.root_span.file;
+    for t in p.tasks.iter().filter(|t| t.span.file == root) {
         if !p.stack.is_empty()
             && !p.stack.iter().any(|(n, _)| *n == t.name)
             && !pushed.contains(t.name.as_str())
             && !in_variant_stacks.contains(&t.name)
         {
             diags.push(
-                Diagnostic::new(
-                    Code::TaskUnused,
-                    t.name_span,
-                    format!("task `{}` is in no stack", t.name),
-                )
-                .label("never used")
-                .help("add it to the `stack`, push it in the `scenario`, or delete it"),
+                Diagnostic::new(Code::TaskUnused, t.name_span, format!("task `{}` is in no stack", t.name))
+                    .label("never used")
+                    .help("add it to the `stack`, push it in the `scenario`, or delete it"),
             );
         }
     }
@@ -159,10 +156,7 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
                 Diagnostic::new(
                     Code::ConstraintInert,
                     c.name_span,
-                    format!(
-                        "constraint `{}` has no effect: avoidance and remove are both off",
-                        c.name
-                    ),
+                    format!("constraint `{}` has no effect: avoidance and remove are both off", c.name),
                 )
                 .label("nothing acts on it")
                 .help("switch on `avoidance` or `remove`, or delete the constraint"),
@@ -181,9 +175,13 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
             if let Item::Let(l) = i {
                 if !used.contains(&l.name.name) {
                     diags.push(
-                        Diagnostic::new(Code::UnusedLet, l.name.span, format!("constant `{}` is never used", l.name.name))
-                            .label("unused")
-                            .help("delete it, or use it (`--set` can only override constants that are used)"),
+                        Diagnostic::new(
+                            Code::UnusedLet,
+                            l.name.span,
+                            format!("constant `{}` is never used", l.name.name),
+                        )
+                        .label("unused")
+                        .help("delete it, or use it (`--set` can only override constants that are used)"),
                     );
                 }
             }
@@ -229,9 +227,7 @@ fn names_in_item(i: &Item, out: &mut HashSet<String>) {
         Item::Let(l) => names_in_expr(&l.value, out),
         Item::Decl(d) => {
             names_in_call(&d.call, out);
-            d.modifiers
-                .iter()
-                .for_each(|m| names_in_expr(&m.value, out));
+            d.modifiers.iter().for_each(|m| names_in_expr(&m.value, out));
         }
         Item::Section(s) => {
             if let SectionBody::Fields(fs) = &s.body {

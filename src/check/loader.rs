@@ -23,12 +23,7 @@ impl Loader for FsLoader {
 /// Parses `root` and everything it imports. Files come back imports-first, root last,
 /// each once; syntax errors, missing files and cycles are reported, never followed.
 pub fn load(map: &mut SourceMap, loader: &dyn Loader, root: SourceId) -> (Vec<File>, Diagnostics) {
-    let mut st = State {
-        files: vec![],
-        diags: Diagnostics::default(),
-        stack: vec![],
-        done: vec![],
-    };
+    let mut st = State { files: vec![], diags: Diagnostics::default(), stack: vec![], done: vec![] };
     st.visit(map, loader, root);
     (st.files, st.diags)
 }
@@ -69,10 +64,7 @@ impl State {
                         let hint = did_you_mean(n, stdlib::FILES.iter().map(|(n, _)| *n))
                             .map(|c| format!("did you mean `std.{c}`?"))
                             .unwrap_or_else(|| {
-                                let all: Vec<String> = stdlib::FILES
-                                    .iter()
-                                    .map(|(n, _)| format!("std.{n}"))
-                                    .collect();
+                                let all: Vec<String> = stdlib::FILES.iter().map(|(n, _)| format!("std.{n}")).collect();
                                 format!("the standard library has {}", all.join(", "))
                             });
                         self.diags.push(
@@ -106,13 +98,9 @@ impl State {
                     Ok(t) => map.add(name.clone(), t),
                     Err(e) => {
                         self.diags.push(
-                            Diagnostic::new(
-                                Code::ImportNotFound,
-                                imp.path_span,
-                                format!("cannot read `{name}`: {e}"),
-                            )
-                            .label("imported here")
-                            .help("paths are relative to the folder of the importing file"),
+                            Diagnostic::new(Code::ImportNotFound, imp.path_span, format!("cannot read `{name}`: {e}"))
+                                .label("imported here")
+                                .help("paths are relative to the folder of the importing file"),
                         );
                         continue;
                     }
@@ -125,13 +113,9 @@ impl State {
                     .map(|s| map.get(*s).map(|f| f.name.clone()).unwrap_or_default())
                     .collect();
                 self.diags.push(
-                    Diagnostic::new(
-                        Code::ImportCycle,
-                        imp.span,
-                        format!("import cycle: {}", chain.join(" → ")),
-                    )
-                    .label("closes the cycle")
-                    .help("move what both files need into a third file that imports neither"),
+                    Diagnostic::new(Code::ImportCycle, imp.span, format!("import cycle: {}", chain.join(" → ")))
+                        .label("closes the cycle")
+                        .help("move what both files need into a third file that imports neither"),
                 );
                 continue;
             }

@@ -92,20 +92,10 @@ pub enum PredDecl {
     BudgetExhausted,
     Failed(Option<String>),
     AllInStack,
-    Event {
-        kind: String,
-        task: Option<String>,
-        by: Option<String>,
-        count: Option<(CmpOp, f64)>,
-    },
+    Event { kind: String, task: Option<String>, by: Option<String>, count: Option<(CmpOp, f64)> },
     Never(String),
     FinalStack(Vec<String>),
-    Measure {
-        measure: String,
-        arg: Option<MeasureArg>,
-        op: CmpOp,
-        value: f64,
-    },
+    Measure { measure: String, arg: Option<MeasureArg>, op: CmpOp, value: f64 },
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -119,11 +109,7 @@ impl Program {
         // Every section is inserted by the builder; fall back to an empty one for safety.
         static EMPTY: std::sync::OnceLock<SectionDecl> = std::sync::OnceLock::new();
         self.sections.get(name).unwrap_or_else(|| {
-            EMPTY.get_or_init(|| SectionDecl {
-                off: false,
-                fields: Args::new(),
-                span: Span::default(),
-            })
+            EMPTY.get_or_init(|| SectionDecl { off: false, fields: Args::new(), span: Span::default() })
         })
     }
 
@@ -134,13 +120,7 @@ impl Program {
     pub fn dof(&self) -> usize {
         match self.robot.model.as_str() {
             "gantry" => 6,
-            _ => self
-                .robot
-                .fields
-                .get("dof")
-                .and_then(Val::num)
-                .map(|x| x as usize)
-                .unwrap_or(0),
+            _ => self.robot.fields.get("dof").and_then(Val::num).map(|x| x as usize).unwrap_or(0),
         }
     }
 
@@ -150,12 +130,7 @@ impl Program {
         match t.kind.rows {
             Rows::Fixed(n) => n,
             Rows::Dof => self.dof(),
-            Rows::MatrixRows => t
-                .args
-                .get("A")
-                .and_then(|a| a.elements())
-                .map(|r| r.len())
-                .unwrap_or(0),
+            Rows::MatrixRows => t.args.get("A").and_then(|a| a.elements()).map(|r| r.len()).unwrap_or(0),
             Rows::None => 0,
         }
     }

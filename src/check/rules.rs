@@ -14,21 +14,12 @@ fn unknown_task(name: &Ident, tasks: &[String]) -> Diagnostic {
     let hint = did_you_mean(&name.name, tasks.iter().map(String::as_str))
         .map(|c| format!("did you mean `{c}`?"))
         .unwrap_or_else(|| format!("declare it with `task {} = ...`", name.name));
-    Diagnostic::new(
-        Code::UnknownTask,
-        name.span,
-        format!("unknown task `{}`", name.name),
-    )
-    .label("not declared")
-    .help(hint)
+    Diagnostic::new(Code::UnknownTask, name.span, format!("unknown task `{}`", name.name))
+        .label("not declared")
+        .help(hint)
 }
 
-pub fn stack_and_protect(
-    p: &mut Program,
-    layers: &[&[Item]],
-    tasks: &[String],
-    diags: &mut Diagnostics,
-) {
+pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &[String], diags: &mut Diagnostics) {
     let has_variant = p.variant.is_some();
     let mut stack: Option<&Stack> = None;
     let mut protects: Vec<&Protect> = vec![];
@@ -94,9 +85,13 @@ pub fn stack_and_protect(
                 diags.push(unknown_task(t, tasks));
             } else if !p.stack.iter().any(|(n, _)| *n == t.name) {
                 diags.push(
-                    Diagnostic::new(Code::ProtectNotInStack, t.span, format!("`{}` is protected but not in the stack", t.name))
-                        .label("not in the stack")
-                        .help("protect keeps a task in the stack: add it to `stack [...]` or drop the protect"),
+                    Diagnostic::new(
+                        Code::ProtectNotInStack,
+                        t.span,
+                        format!("`{}` is protected but not in the stack", t.name),
+                    )
+                    .label("not in the stack")
+                    .help("protect keeps a task in the stack: add it to `stack [...]` or drop the protect"),
                 );
             } else if !p.protect.iter().any(|(n, _)| *n == t.name) {
                 p.protect.push((t.name.clone(), t.span));
@@ -105,13 +100,7 @@ pub fn stack_and_protect(
     }
 }
 
-pub fn scenario(
-    p: &mut Program,
-    layers: &[&[Item]],
-    env: &mut Env,
-    cf: &mut Conform,
-    diags: &mut Diagnostics,
-) {
+pub fn scenario(p: &mut Program, layers: &[&[Item]], env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) {
     for layer in layers {
         for i in *layer {
             let Item::Scenario(s) = i else { continue };
@@ -153,11 +142,7 @@ pub fn scenario(
                 }
                 last = Some((at, t.time.span));
                 if let Some(action) = action(p, &t.action, env, cf) {
-                    p.scenario.push(TimedDecl {
-                        time: at,
-                        action,
-                        span: t.span,
-                    });
+                    p.scenario.push(TimedDecl { time: at, action, span: t.span });
                 }
             }
         }
@@ -182,36 +167,21 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
             let (a, b) = (task(cf, a), task(cf, b));
             Some(ActionDecl::Swap(a?, b?))
         }
-        Action::Set {
-            target,
-            field,
-            value,
-        } => {
+        Action::Set { target, field, value } => {
             let kind = if tasks.contains(&target.name) {
                 DeclKind::Task
             } else if p.constraints.iter().any(|c| c.name == target.name) {
                 DeclKind::Constraint
             } else {
-                let all: Vec<&str> = p
-                    .tasks
-                    .iter()
-                    .chain(&p.constraints)
-                    .map(|d| d.name.as_str())
-                    .collect();
-                let hint = did_you_mean(&target.name, all)
-                    .map(|c| format!("did you mean `{c}`?"))
-                    .unwrap_or_else(|| {
-                        "`set` changes a task's gain or tol, or a constraint's weight or threshold"
-                            .into()
+                let all: Vec<&str> = p.tasks.iter().chain(&p.constraints).map(|d| d.name.as_str()).collect();
+                let hint =
+                    did_you_mean(&target.name, all).map(|c| format!("did you mean `{c}`?")).unwrap_or_else(|| {
+                        "`set` changes a task's gain or tol, or a constraint's weight or threshold".into()
                     });
                 cf.diags.push(
-                    Diagnostic::new(
-                        Code::UnknownName,
-                        target.span,
-                        format!("no task or constraint `{}`", target.name),
-                    )
-                    .label("not declared")
-                    .help(hint),
+                    Diagnostic::new(Code::UnknownName, target.span, format!("no task or constraint `{}`", target.name))
+                        .label("not declared")
+                        .help(hint),
                 );
                 return None;
             };
@@ -230,29 +200,18 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
                 return None;
             };
             let v = env.eval(value)?;
-            cf.value(&v, &param.ty, param.range, &Args::new()).then(|| {
-                ActionDecl::Set(
-                    target.name.clone(),
-                    field.name.clone(),
-                    v.num().unwrap_or(0.0),
-                )
-            })
+            cf.value(&v, &param.ty, param.range, &Args::new())
+                .then(|| ActionDecl::Set(target.name.clone(), field.name.clone(), v.num().unwrap_or(0.0)))
         }
         Action::Move { object, to, over } => {
             if !p.objects.iter().any(|o| o.name == object.name) {
                 let hint = did_you_mean(&object.name, p.objects.iter().map(|o| o.name.as_str()))
                     .map(|c| format!("did you mean `{c}`?"))
-                    .unwrap_or_else(|| {
-                        format!("declare it with `object {} = cuboid(...)`", object.name)
-                    });
+                    .unwrap_or_else(|| format!("declare it with `object {} = cuboid(...)`", object.name));
                 cf.diags.push(
-                    Diagnostic::new(
-                        Code::UnknownObject,
-                        object.span,
-                        format!("unknown object `{}`", object.name),
-                    )
-                    .label("not declared")
-                    .help(hint),
+                    Diagnostic::new(Code::UnknownObject, object.span, format!("unknown object `{}`", object.name))
+                        .label("not declared")
+                        .help(hint),
                 );
                 return None;
             }
@@ -264,23 +223,14 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
             let dur = match over {
                 Some(e) => {
                     let v = env.eval(e)?;
-                    if !cf.value(
-                        &v,
-                        &Ty::Quantity(Dim::TIME),
-                        Some((0.0, f64::INFINITY, false)),
-                        &Args::new(),
-                    ) {
+                    if !cf.value(&v, &Ty::Quantity(Dim::TIME), Some((0.0, f64::INFINITY, false)), &Args::new()) {
                         return None;
                     }
                     v.num().unwrap_or(0.0)
                 }
                 None => 0.0,
             };
-            Some(ActionDecl::Move(
-                object.name.clone(),
-                [xyz[0], xyz[1], xyz[2]],
-                dur,
-            ))
+            Some(ActionDecl::Move(object.name.clone(), [xyz[0], xyz[1], xyz[2]], dur))
         }
     }
 }
@@ -293,17 +243,9 @@ pub fn expects(
     cf: &mut Conform,
     diags: &mut Diagnostics,
 ) {
-    let split = if has_variant {
-        layers.len() - 1
-    } else {
-        layers.len()
-    };
+    let split = if has_variant { layers.len() - 1 } else { layers.len() };
     let variant_has = has_variant && layers[split].iter().any(|i| matches!(i, Item::Expect(_)));
-    let chosen: Vec<&[Item]> = if variant_has {
-        vec![layers[split]]
-    } else {
-        layers[..split].to_vec()
-    };
+    let chosen: Vec<&[Item]> = if variant_has { vec![layers[split]] } else { layers[..split].to_vec() };
     for layer in chosen {
         for i in layer {
             let Item::Expect(e) = i else { continue };
@@ -329,10 +271,7 @@ fn predicate(
 ) -> Option<PredDecl> {
     let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
     let bind = |cf: &mut Conform, env: &mut Env, b: &builtins::Builtin, c: &Call| -> Option<Args> {
-        let v = env.eval(&Expr {
-            kind: ExprKind::Call(c.clone()),
-            span: c.span,
-        })?;
+        let v = env.eval(&Expr { kind: ExprKind::Call(c.clone()), span: c.span })?;
         match &v.kind {
             super::value::ValKind::Call(cv) => cf.bind_call(b, cv, c.span),
             _ => Some(Args::new()),
@@ -344,24 +283,15 @@ fn predicate(
             let Some(b) = builtins::find(Category::Outcome, &c.name.name) else {
                 let is_event = builtins::find(Category::Event, &c.name.name).is_some();
                 let help = if is_event {
-                    format!(
-                        "events are expected with `expect event {}`",
-                        pretty::call(c)
-                    )
+                    format!("events are expected with `expect event {}`", pretty::call(c))
                 } else {
                     did_you_mean(
                         &c.name.name,
-                        builtins::names(Category::Outcome)
-                            .chain(builtins::names(Category::Measure)),
+                        builtins::names(Category::Outcome).chain(builtins::names(Category::Measure)),
                     )
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| {
-                        format!(
-                            "outcomes: {}",
-                            builtins::names(Category::Outcome)
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )
+                        format!("outcomes: {}", builtins::names(Category::Outcome).collect::<Vec<_>>().join(", "))
                     })
                 };
                 diags.push(
@@ -389,13 +319,9 @@ fn predicate(
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| format!("events: {}", builtins::EVENT_KINDS.join(", ")));
                 diags.push(
-                    Diagnostic::new(
-                        Code::UnknownEvent,
-                        c.name.span,
-                        format!("unknown event kind `{}`", c.name.name),
-                    )
-                    .label("not an event")
-                    .help(hint),
+                    Diagnostic::new(Code::UnknownEvent, c.name.span, format!("unknown event kind `{}`", c.name.name))
+                        .label("not an event")
+                        .help(hint),
                 );
                 return None;
             };
@@ -425,13 +351,9 @@ fn predicate(
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| format!("declare it with `constraint {} = ...`", c.name));
                 diags.push(
-                    Diagnostic::new(
-                        Code::UnknownConstraint,
-                        c.span,
-                        format!("unknown constraint `{}`", c.name),
-                    )
-                    .label("not declared")
-                    .help(hint),
+                    Diagnostic::new(Code::UnknownConstraint, c.span, format!("unknown constraint `{}`", c.name))
+                        .label("not declared")
+                        .help(hint),
                 );
                 None
             }
@@ -451,12 +373,7 @@ fn predicate(
                 let hint = did_you_mean(&c.name.name, builtins::names(Category::Measure))
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| {
-                        format!(
-                            "measures: {}",
-                            builtins::names(Category::Measure)
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )
+                        format!("measures: {}", builtins::names(Category::Measure).collect::<Vec<_>>().join(", "))
                     });
                 diags.push(
                     Diagnostic::new(
@@ -482,10 +399,7 @@ fn predicate(
                             Diagnostic::new(
                                 Code::OutOfRange,
                                 c.span,
-                                format!(
-                                    "joint {j} does not exist: the robot has {} joints",
-                                    dims.len()
-                                ),
+                                format!("joint {j} does not exist: the robot has {} joints", dims.len()),
                             )
                             .label("no such joint"),
                         );
@@ -505,12 +419,7 @@ fn predicate(
             if !cf.value(&v, &Ty::Quantity(want), None, &Args::new()) {
                 return None;
             }
-            Some(PredDecl::Measure {
-                measure: b.name.to_string(),
-                arg,
-                op: *op,
-                value: v.num().unwrap_or(0.0),
-            })
+            Some(PredDecl::Measure { measure: b.name.to_string(), arg, op: *op, value: v.num().unwrap_or(0.0) })
         }
     }
 }

@@ -24,12 +24,7 @@ impl Dim {
     pub const ANGULAR_SPEED: Dim = Dim::new(0, 1, -1, 0);
 
     pub const fn new(length: i8, angle: i8, time: i8, pixel: i8) -> Dim {
-        Dim {
-            length,
-            angle,
-            time,
-            pixel,
-        }
+        Dim { length, angle, time, pixel }
     }
 
     pub fn is_none(self) -> bool {
@@ -86,23 +81,14 @@ impl Dim {
 impl fmt::Display for Dim {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut parts = vec![];
-        for (e, u) in [
-            (self.length, "m"),
-            (self.angle, "rad"),
-            (self.time, "s"),
-            (self.pixel, "px"),
-        ] {
+        for (e, u) in [(self.length, "m"), (self.angle, "rad"), (self.time, "s"), (self.pixel, "px")] {
             match e {
                 0 => {}
                 1 => parts.push(u.to_string()),
                 e => parts.push(format!("{u}^{e}")),
             }
         }
-        if parts.is_empty() {
-            f.write_str("1")
-        } else {
-            f.write_str(&parts.join("·"))
-        }
+        if parts.is_empty() { f.write_str("1") } else { f.write_str(&parts.join("·")) }
     }
 }
 

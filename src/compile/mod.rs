@@ -15,12 +15,9 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
     let dof = robot.dof();
     let world = world(p);
     let start = match (&robot.model, p.robot.fields.get("start")) {
-        (RobotModel::Gantry { .. }, _) => p
-            .section("scene")
-            .fields
-            .get("start")
-            .and_then(Val::numbers)
-            .unwrap_or_else(|| vec![0.0; dof]),
+        (RobotModel::Gantry { .. }, _) => {
+            p.section("scene").fields.get("start").and_then(Val::numbers).unwrap_or_else(|| vec![0.0; dof])
+        }
         (RobotModel::Generic, Some(v)) => v.numbers().unwrap_or_else(|| vec![0.0; dof]),
         (RobotModel::Generic, None) => vec![0.0; dof],
     };
@@ -40,44 +37,22 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
     let objects: Vec<ObjectPlan> = p.objects.iter().map(object).collect();
     let mut constraints = vec![];
     for c in &p.constraints {
-        let obj = |c: &Declared| {
-            c.args
-                .get("object")
-                .and_then(Val::name)
-                .and_then(|n| index(&p.objects, n))
-                .unwrap_or(0)
-        };
+        let obj =
+            |c: &Declared| c.args.get("object").and_then(Val::name).and_then(|n| index(&p.objects, n)).unwrap_or(0);
         let num = |k: &str| c.args.get(k).and_then(Val::num).unwrap_or(0.0);
         let kind = match c.kind.name {
             "joint_limits" => {
-                if robot
-                    .q_min
-                    .iter()
-                    .chain(&robot.q_max)
-                    .any(|x| !x.is_finite())
-                {
+                if robot.q_min.iter().chain(&robot.q_max).any(|x| !x.is_finite()) {
                     diags.push(
-                        Diagnostic::new(
-                            Code::MissingArgument,
-                            c.span,
-                            "`joint_limits` needs finite joint limits",
-                        )
-                        .label("the robot has unlimited joints")
-                        .help("give the robot `q_min` and `q_max`"),
+                        Diagnostic::new(Code::MissingArgument, c.span, "`joint_limits` needs finite joint limits")
+                            .label("the robot has unlimited joints")
+                            .help("give the robot `q_min` and `q_max`"),
                     );
                 }
                 ConstraintKind::JointLimits { rho: num("rho") }
             }
-            "occlusion" => ConstraintKind::Occlusion {
-                object: obj(c),
-                beta: num("beta"),
-            },
-            _ => ConstraintKind::Obstacle {
-                object: obj(c),
-                n_bar: num("n_bar"),
-                k1: num("k1"),
-                k2: num("k2"),
-            },
+            "occlusion" => ConstraintKind::Occlusion { object: obj(c), beta: num("beta") },
+            _ => ConstraintKind::Obstacle { object: obj(c), n_bar: num("n_bar"), k1: num("k1"), k2: num("k2") },
         };
         constraints.push(ConstraintPlan {
             name: c.name.clone(),
@@ -89,19 +64,11 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
     }
     if p.stack.is_empty() {
         diags.push(
-            Diagnostic::new(
-                Code::NoStack,
-                p.root_span,
-                "nothing to run: the script has no `stack`",
-            )
-            .help("add `stack [task, ...]`, highest priority first"),
+            Diagnostic::new(Code::NoStack, p.root_span, "nothing to run: the script has no `stack`")
+                .help("add `stack [task, ...]`, highest priority first"),
         );
     }
-    let stack: Vec<usize> = p
-        .stack
-        .iter()
-        .filter_map(|(n, _)| index(&p.tasks, n))
-        .collect();
+    let stack: Vec<usize> = p.stack.iter().filter_map(|(n, _)| index(&p.tasks, n)).collect();
     let mut protected = vec![false; tasks.len()];
     for (n, _) in &p.protect {
         if let Some(i) = index(&p.tasks, n) {
@@ -110,14 +77,7 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
     }
     let on = |s: &str| !p.section(s).off;
     let field = |s: &str, k: &str| p.section(s).fields.get(k).and_then(Val::num);
-    let word = |s: &str, k: &str| {
-        p.section(s)
-            .fields
-            .get(k)
-            .and_then(Val::name)
-            .unwrap_or("")
-            .to_string()
-    };
+    let word = |s: &str, k: &str| p.section(s).fields.get(k).and_then(Val::name).unwrap_or("").to_string();
     let max_gain = stack.iter().map(|&i| tasks[i].gain).fold(0.0, f64::max);
     let transition = on("transition").then(|| field("transition", "mu").unwrap_or(10.0 * max_gain));
     let kappa = on("avoidance").then(|| field("avoidance", "kappa").unwrap_or(0.5));
@@ -152,40 +112,24 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
             let action = match &t.action {
                 ActionDecl::Push(n) => ActionPlan::Push(index(&p.tasks, n)?),
                 ActionDecl::Remove(n) => ActionPlan::Pop(index(&p.tasks, n)?),
-                ActionDecl::Swap(a, b) => {
-                    ActionPlan::Swap(index(&p.tasks, a)?, index(&p.tasks, b)?)
-                }
+                ActionDecl::Swap(a, b) => ActionPlan::Swap(index(&p.tasks, a)?, index(&p.tasks, b)?),
                 ActionDecl::Set(target, f, v) => match index(&p.tasks, target) {
                     Some(task) => ActionPlan::SetTask {
                         task,
-                        field: if f == "gain" {
-                            TaskField::Gain
-                        } else {
-                            TaskField::Tol
-                        },
+                        field: if f == "gain" { TaskField::Gain } else { TaskField::Tol },
                         value: *v,
                     },
                     None => ActionPlan::SetConstraint {
                         constraint: index(&p.constraints, target)?,
-                        field: if f == "weight" {
-                            ConstraintField::Weight
-                        } else {
-                            ConstraintField::Threshold
-                        },
+                        field: if f == "weight" { ConstraintField::Weight } else { ConstraintField::Threshold },
                         value: *v,
                     },
                 },
-                ActionDecl::Move(o, to, over) => ActionPlan::Move {
-                    object: index(&p.objects, o)?,
-                    to: *to,
-                    over: *over,
-                },
+                ActionDecl::Move(o, to, over) => {
+                    ActionPlan::Move { object: index(&p.objects, o)?, to: *to, over: *over }
+                }
             };
-            Some(TimedAction {
-                time: t.time,
-                action,
-                span: t.span,
-            })
+            Some(TimedAction { time: t.time, action, span: t.span })
         })
         .collect();
     let expects = p
@@ -198,27 +142,17 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
                 PredDecl::BudgetExhausted => ExpectPred::BudgetExhausted,
                 PredDecl::Failed(r) => ExpectPred::Failed(r.clone()),
                 PredDecl::AllInStack => ExpectPred::AllInStack,
-                PredDecl::Event {
-                    kind,
-                    task: t,
-                    by,
-                    count,
-                } => ExpectPred::Event {
+                PredDecl::Event { kind, task: t, by, count } => ExpectPred::Event {
                     kind: kind.clone(),
                     task: task(t),
                     by: by.as_deref().and_then(|n| index(&p.constraints, n)),
                     count: *count,
                 },
                 PredDecl::Never(c) => ExpectPred::Never(index(&p.constraints, c).unwrap_or(0)),
-                PredDecl::FinalStack(names) => ExpectPred::FinalStack(
-                    names.iter().filter_map(|n| index(&p.tasks, n)).collect(),
-                ),
-                PredDecl::Measure {
-                    measure,
-                    arg,
-                    op,
-                    value,
-                } => {
+                PredDecl::FinalStack(names) => {
+                    ExpectPred::FinalStack(names.iter().filter_map(|n| index(&p.tasks, n)).collect())
+                }
+                PredDecl::Measure { measure, arg, op, value } => {
                     let name = |a: &Option<MeasureArg>, list: &[Declared]| match a {
                         Some(MeasureArg::Name(n)) => index(list, n).unwrap_or(0),
                         _ => 0,
@@ -239,19 +173,10 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
                         }),
                         _ => Measure::Iterations,
                     };
-                    ExpectPred::Measure {
-                        measure: m,
-                        op: *op,
-                        value: *value,
-                    }
+                    ExpectPred::Measure { measure: m, op: *op, value: *value }
                 }
             };
-            ExpectPlan {
-                negated: e.negated,
-                pred,
-                text: e.text.clone(),
-                span: e.span,
-            }
+            ExpectPlan { negated: e.negated, pred, text: e.text.clone(), span: e.span }
         })
         .collect();
     if diags.has_errors() {
@@ -286,11 +211,7 @@ fn nums(v: Option<&Val>) -> Option<Vec<f64>> {
 
 fn arr3(v: Option<&Val>) -> [f64; 3] {
     let x = nums(v).unwrap_or_default();
-    [
-        x.first().copied().unwrap_or(0.0),
-        x.get(1).copied().unwrap_or(0.0),
-        x.get(2).copied().unwrap_or(0.0),
-    ]
+    [x.first().copied().unwrap_or(0.0), x.get(1).copied().unwrap_or(0.0), x.get(2).copied().unwrap_or(0.0)]
 }
 
 fn robot(p: &Program) -> RobotPlan {
@@ -336,20 +257,9 @@ fn world(p: &Program) -> Option<WorldPlan> {
     let scene = p.section("scene");
     let target = match scene.fields.get("target").map(|v| &v.kind) {
         Some(ValKind::Call(call)) => {
-            let arg = |k: &str| {
-                call.args
-                    .iter()
-                    .find(|(n, _)| n.as_ref().is_some_and(|(n, _)| n == k))
-                    .map(|(_, v)| v)
-            };
-            let pos = |k: &str, i: usize| {
-                arg(k).or_else(|| {
-                    call.args
-                        .get(i)
-                        .filter(|(n, _)| n.is_none())
-                        .map(|(_, v)| v)
-                })
-            };
+            let arg = |k: &str| call.args.iter().find(|(n, _)| n.as_ref().is_some_and(|(n, _)| n == k)).map(|(_, v)| v);
+            let pos =
+                |k: &str, i: usize| arg(k).or_else(|| call.args.get(i).filter(|(n, _)| n.is_none()).map(|(_, v)| v));
             let center = arr3(pos("center", if call.name == "rectangle" { 2 } else { 1 }));
             let offsets: Vec<[f64; 2]> = if call.name == "rectangle" {
                 let w = pos("width", 0).and_then(Val::num).unwrap_or(0.1) / 2.0;
@@ -362,17 +272,11 @@ fn world(p: &Program) -> Option<WorldPlan> {
                     .iter()
                     .map(|r| {
                         let x = r.numbers().unwrap_or_default();
-                        [
-                            x.first().copied().unwrap_or(0.0),
-                            x.get(1).copied().unwrap_or(0.0),
-                        ]
+                        [x.first().copied().unwrap_or(0.0), x.get(1).copied().unwrap_or(0.0)]
                     })
                     .collect()
             };
-            offsets
-                .iter()
-                .map(|o| [center[0] + o[0], center[1] + o[1], center[2]])
-                .collect()
+            offsets.iter().map(|o| [center[0] + o[0], center[1] + o[1], center[2]]).collect()
         }
         _ => vec![],
     };
@@ -419,13 +323,8 @@ fn task_kind(t: &Declared) -> TaskKind {
                 .collect(),
             b: nums(t.args.get("b")).unwrap_or_default(),
         },
-        "joint" => TaskKind::Joint {
-            j: (num("j") as usize).saturating_sub(1),
-            target: num("target"),
-        },
-        "posture" => TaskKind::Posture {
-            q: nums(t.args.get("q")).unwrap_or_default(),
-        },
+        "joint" => TaskKind::Joint { j: (num("j") as usize).saturating_sub(1), target: num("target") },
+        "posture" => TaskKind::Posture { q: nums(t.args.get("q")).unwrap_or_default() },
         "centroid" => TaskKind::Centroid,
         "area" => TaskKind::Area,
         "orientation" => TaskKind::Orientation,
@@ -438,81 +337,38 @@ fn task_kind(t: &Declared) -> TaskKind {
 fn object(o: &Declared) -> ObjectPlan {
     let num = |k: &str| o.args.get(k).and_then(Val::num).unwrap_or(0.0);
     let (shape, center) = match o.kind.name {
-        "ball" => (
-            ShapePlan::Ball {
-                radius: num("radius"),
-            },
-            arr3(o.args.get("center")),
-        ),
-        "cuboid" => (
-            ShapePlan::Cuboid {
-                half: arr3(o.args.get("half")),
-            },
-            arr3(o.args.get("center")),
-        ),
+        "ball" => (ShapePlan::Ball { radius: num("radius") }, arr3(o.args.get("center"))),
+        "cuboid" => (ShapePlan::Cuboid { half: arr3(o.args.get("half")) }, arr3(o.args.get("center"))),
         _ => {
             let (a, b) = (arr3(o.args.get("a")), arr3(o.args.get("b")));
-            let c = [
-                (a[0] + b[0]) / 2.0,
-                (a[1] + b[1]) / 2.0,
-                (a[2] + b[2]) / 2.0,
-            ];
+            let c = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, (a[2] + b[2]) / 2.0];
             let rel = |p: [f64; 3]| [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
-            (
-                ShapePlan::Capsule {
-                    a: rel(a),
-                    b: rel(b),
-                    radius: num("radius"),
-                },
-                c,
-            )
+            (ShapePlan::Capsule { a: rel(a), b: rel(b), radius: num("radius") }, c)
         }
     };
-    ObjectPlan {
-        name: o.name.clone(),
-        shape,
-        center,
-        span: o.span,
-    }
+    ObjectPlan { name: o.name.clone(), shape, center, span: o.span }
 }
 
 fn lookahead(p: &Program, dof: usize) -> LookaheadPlan {
     let s = p.section("lookahead");
     let num = |k: &str, d: f64| s.fields.get(k).and_then(Val::num).unwrap_or(d);
     let when: Vec<String> = match s.fields.get("when").map(|v| &v.kind) {
-        Some(ValKind::List(items)) => items
-            .iter()
-            .filter_map(|i| i.name().map(str::to_string))
-            .collect(),
-        Some(_) => s
-            .fields
-            .get("when")
-            .and_then(Val::name)
-            .map(|n| vec![n.to_string()])
-            .unwrap_or_default(),
+        Some(ValKind::List(items)) => items.iter().filter_map(|i| i.name().map(str::to_string)).collect(),
+        Some(_) => s.fields.get("when").and_then(Val::name).map(|n| vec![n.to_string()]).unwrap_or_default(),
         None => vec!["local_minimum".into()],
     };
     let bare;
     let call = match s.fields.get("strategy").map(|v| &v.kind) {
         Some(ValKind::Call(c)) => Some(c),
         Some(ValKind::Name(n)) => {
-            bare = crate::check::value::CallVal {
-                name: n.clone(),
-                name_span: s.span,
-                args: vec![],
-            };
+            bare = crate::check::value::CallVal { name: n.clone(), name_span: s.span, args: vec![] };
             Some(&bare)
         }
         _ => None,
     };
     let strategy = match call {
         Some(c) => {
-            let arg = |k: &str| {
-                c.args
-                    .iter()
-                    .find(|(n, _)| n.as_ref().is_some_and(|(n, _)| n == k))
-                    .map(|(_, v)| v)
-            };
+            let arg = |k: &str| c.args.iter().find(|(n, _)| n.as_ref().is_some_and(|(n, _)| n == k)).map(|(_, v)| v);
             let gain = arg("gain").and_then(Val::num);
             match c.name.as_str() {
                 "intermediate" => match arg("joints").and_then(Val::numbers) {

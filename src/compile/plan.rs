@@ -108,10 +108,7 @@ pub enum TaskKind {
 
 impl TaskKind {
     pub fn is_visual(&self) -> bool {
-        !matches!(
-            self,
-            TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. }
-        )
+        !matches!(self, TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. })
     }
 }
 
@@ -126,19 +123,9 @@ pub struct ConstraintPlan {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ConstraintKind {
-    JointLimits {
-        rho: f64,
-    },
-    Occlusion {
-        object: usize,
-        beta: f64,
-    },
-    Obstacle {
-        object: usize,
-        n_bar: f64,
-        k1: f64,
-        k2: f64,
-    },
+    JointLimits { rho: f64 },
+    Occlusion { object: usize, beta: f64 },
+    Obstacle { object: usize, n_bar: f64, k1: f64, k2: f64 },
 }
 
 #[derive(Clone, Debug)]
@@ -200,26 +187,11 @@ pub struct LookaheadPlan {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Strategy {
-    OppositeJointLimit {
-        gain: Option<f64>,
-    },
-    IntermediateJoints {
-        q: Vec<f64>,
-        gain: Option<f64>,
-    },
-    IntermediateCamera {
-        pose: [f64; 6],
-        gain: Option<f64>,
-    },
-    Path {
-        waypoints: Vec<Vec<f64>>,
-        gain: Option<f64>,
-    },
-    Random {
-        seed: u64,
-        amplitude: f64,
-        duration: f64,
-    },
+    OppositeJointLimit { gain: Option<f64> },
+    IntermediateJoints { q: Vec<f64>, gain: Option<f64> },
+    IntermediateCamera { pose: [f64; 6], gain: Option<f64> },
+    Path { waypoints: Vec<Vec<f64>>, gain: Option<f64> },
+    Random { seed: u64, amplitude: f64, duration: f64 },
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -249,21 +221,9 @@ pub enum ActionPlan {
     Push(usize),
     Pop(usize),
     Swap(usize, usize),
-    SetTask {
-        task: usize,
-        field: TaskField,
-        value: f64,
-    },
-    SetConstraint {
-        constraint: usize,
-        field: ConstraintField,
-        value: f64,
-    },
-    Move {
-        object: usize,
-        to: [f64; 3],
-        over: f64,
-    },
+    SetTask { task: usize, field: TaskField, value: f64 },
+    SetConstraint { constraint: usize, field: ConstraintField, value: f64 },
+    Move { object: usize, to: [f64; 3], over: f64 },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -292,19 +252,10 @@ pub enum ExpectPred {
     BudgetExhausted,
     Failed(Option<String>),
     AllInStack,
-    Event {
-        kind: String,
-        task: Option<usize>,
-        by: Option<usize>,
-        count: Option<(CmpOp, f64)>,
-    },
+    Event { kind: String, task: Option<usize>, by: Option<usize>, count: Option<(CmpOp, f64)> },
     Never(usize),
     FinalStack(Vec<usize>),
-    Measure {
-        measure: Measure,
-        op: CmpOp,
-        value: f64,
-    },
+    Measure { measure: Measure, op: CmpOp, value: f64 },
 }
 
 #[derive(Clone, Debug, PartialEq)]

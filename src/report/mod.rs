@@ -12,14 +12,7 @@ use std::fmt::Write as _;
 /// One timeline line for an event.
 pub fn event_line(e: &Event) -> String {
     let subject = e.task.as_deref().unwrap_or("-");
-    let mut line = format!(
-        "it {:>5}  t {:>7.2} s  {:<15} {:<10} {}",
-        e.it,
-        e.t,
-        e.kind.name(),
-        subject,
-        e.why
-    );
+    let mut line = format!("it {:>5}  t {:>7.2} s  {:<15} {:<10} {}", e.it, e.t, e.kind.name(), subject, e.why);
     if e.kind == EventKind::Remove && !e.criteria.is_empty() {
         let parts: Vec<String> = e
             .criteria
@@ -41,18 +34,11 @@ pub fn event_line(e: &Event) -> String {
 pub fn outcome_line(map: &SourceMap, r: &RunResult) -> String {
     match &r.outcome {
         Outcome::Converged => format!("outcome: converged at it {} (t {:.2} s)", r.iterations, r.t),
-        Outcome::BudgetExhausted => format!(
-            "outcome: budget exhausted after {} iterations (t {:.2} s)",
-            r.iterations, r.t
-        ),
-        Outcome::Failed {
-            reason,
-            message,
-            span,
-        } => {
-            let at = span
-                .map(|s| format!("\n  --> {}", map.locate(s)))
-                .unwrap_or_default();
+        Outcome::BudgetExhausted => {
+            format!("outcome: budget exhausted after {} iterations (t {:.2} s)", r.iterations, r.t)
+        }
+        Outcome::Failed { reason, message, span } => {
+            let at = span.map(|s| format!("\n  --> {}", map.locate(s))).unwrap_or_default();
             format!("outcome: failed ({}): {message}{at}", reason.name())
         }
     }
@@ -61,16 +47,8 @@ pub fn outcome_line(map: &SourceMap, r: &RunResult) -> String {
 /// The whole text report of `taskseq run`.
 pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
     let mut out = String::new();
-    let names: Vec<&str> = plan
-        .stack
-        .iter()
-        .map(|&i| plan.tasks[i].name.as_str())
-        .collect();
-    let variant = plan
-        .variant
-        .as_deref()
-        .map(|v| format!(" (variant {v})"))
-        .unwrap_or_default();
+    let names: Vec<&str> = plan.stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect();
+    let variant = plan.variant.as_deref().map(|v| format!(" (variant {v})")).unwrap_or_default();
     let _ = writeln!(
         out,
         "run{variant}: dt {} ms, budget {} iterations, stack [{}]",
@@ -82,11 +60,7 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
         let _ = writeln!(out, "{}", event_line(e));
     }
     let _ = writeln!(out, "{}", outcome_line(map, r));
-    let fin: Vec<&str> = r
-        .final_stack
-        .iter()
-        .map(|&i| plan.tasks[i].name.as_str())
-        .collect();
+    let fin: Vec<&str> = r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect();
     let _ = writeln!(out, "final stack: [{}]", fin.join(", "));
     for (i, t) in plan.tasks.iter().enumerate() {
         let _ = writeln!(
@@ -96,21 +70,11 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
         );
     }
     for (i, c) in plan.constraints.iter().enumerate() {
-        let _ = writeln!(
-            out,
-            "  {:<10} max V = {:.4}  (threshold {})",
-            c.name, r.max_cost[i], c.threshold
-        );
+        let _ = writeln!(out, "  {:<10} max V = {:.4}  (threshold {})", c.name, r.max_cost[i], c.threshold);
     }
     let passed = expects.iter().filter(|e| e.pass).count();
     for e in expects {
-        let _ = writeln!(
-            out,
-            "{} expect {}  [{}]",
-            if e.pass { "pass" } else { "FAIL" },
-            e.text,
-            e.got
-        );
+        let _ = writeln!(out, "{} expect {}  [{}]", if e.pass { "pass" } else { "FAIL" }, e.text, e.got);
     }
     let _ = writeln!(out, "{} passed, {} failed", passed, expects.len() - passed);
     out
@@ -136,9 +100,7 @@ struct JsonSummary<'a> {
 /// The one JSON object of `taskseq run --format json`.
 pub fn json(plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
     let (reason, message) = match &r.outcome {
-        Outcome::Failed {
-            reason, message, ..
-        } => (Some(reason.name()), Some(message.as_str())),
+        Outcome::Failed { reason, message, .. } => (Some(reason.name()), Some(message.as_str())),
         _ => (None, None),
     };
     let s = JsonSummary {
@@ -147,11 +109,7 @@ pub fn json(plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
         message,
         iterations: r.iterations,
         t: r.t,
-        stack: r
-            .final_stack
-            .iter()
-            .map(|&i| plan.tasks[i].name.as_str())
-            .collect(),
+        stack: r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect(),
         events: &r.events,
         expects,
     };

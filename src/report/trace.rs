@@ -13,11 +13,7 @@ pub fn write_jsonl(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()
 }
 
 fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
 }
 
 /// Writes one header and one row per iteration.
@@ -49,11 +45,8 @@ pub fn write_csv(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> 
             f.extend(t.e.iter().map(|x| x.to_string()));
         }
         f.extend(r.constraints.iter().map(|c| c.v.to_string()));
-        let ev: Vec<String> = r
-            .events
-            .iter()
-            .map(|e| format!("{} {}", e.kind.name(), e.task.as_deref().unwrap_or("-")))
-            .collect();
+        let ev: Vec<String> =
+            r.events.iter().map(|e| format!("{} {}", e.kind.name(), e.task.as_deref().unwrap_or("-"))).collect();
         f.push(csv_field(&ev.join(";")));
         writeln!(out, "{}", f.join(","))?;
     }

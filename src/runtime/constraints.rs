@@ -10,12 +10,7 @@ pub fn joint_limits(q: &DVector<f64>, q_min: &[f64], q_max: &[f64], rho: f64) ->
     let k = q.len();
     let mut grad = DVector::zeros(k);
     let v = joint_limit_cost(q, q_min, q_max, rho, Some(&mut grad));
-    ConstraintEval {
-        v,
-        phi: q.clone(),
-        dphi: DMatrix::identity(k, k),
-        grad,
-    }
+    ConstraintEval { v, phi: q.clone(), dphi: DMatrix::identity(k, k), grad }
 }
 
 /// `V` of (43) at `q`; writes `∂V/∂q` into `grad` when given.

@@ -72,23 +72,7 @@ pub struct Event {
 }
 
 impl Event {
-    pub fn new(
-        it: usize,
-        t: f64,
-        kind: EventKind,
-        task: Option<String>,
-        why: impl Into<String>,
-    ) -> Event {
-        Event {
-            it,
-            t,
-            kind,
-            task,
-            by: None,
-            why: why.into(),
-            predicted: None,
-            threshold: None,
-            criteria: vec![],
-        }
+    pub fn new(it: usize, t: f64, kind: EventKind, task: Option<String>, why: impl Into<String>) -> Event {
+        Event { it, t, kind, task, by: None, why: why.into(), predicted: None, threshold: None, criteria: vec![] }
     }
 }

@@ -43,52 +43,30 @@ pub fn check(plan: &Plan, r: &RunResult) -> Vec<ExpectResult> {
 fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
     let task = |i: usize| plan.tasks[i].name.as_str();
     let (holds, got) = match &e.pred {
-        ExpectPred::Converged => (
-            r.outcome == Outcome::Converged,
-            r.outcome.name().to_string(),
-        ),
-        ExpectPred::BudgetExhausted => (
-            r.outcome == Outcome::BudgetExhausted,
-            r.outcome.name().to_string(),
-        ),
+        ExpectPred::Converged => (r.outcome == Outcome::Converged, r.outcome.name().to_string()),
+        ExpectPred::BudgetExhausted => (r.outcome == Outcome::BudgetExhausted, r.outcome.name().to_string()),
         ExpectPred::Failed(reason) => match &r.outcome {
-            Outcome::Failed { reason: got, .. } => (
-                reason.as_ref().is_none_or(|x| x == got.name()),
-                format!("failed ({})", got.name()),
-            ),
+            Outcome::Failed { reason: got, .. } => {
+                (reason.as_ref().is_none_or(|x| x == got.name()), format!("failed ({})", got.name()))
+            }
             o => (false, o.name().to_string()),
         },
         ExpectPred::AllInStack => {
-            let missing: Vec<&str> = plan
-                .stack
-                .iter()
-                .filter(|i| !r.final_stack.contains(i))
-                .map(|&i| task(i))
-                .collect();
+            let missing: Vec<&str> =
+                plan.stack.iter().filter(|i| !r.final_stack.contains(i)).map(|&i| task(i)).collect();
             (
                 missing.is_empty(),
-                if missing.is_empty() {
-                    "all in the stack".into()
-                } else {
-                    format!("out: {}", missing.join(", "))
-                },
+                if missing.is_empty() { "all in the stack".into() } else { format!("out: {}", missing.join(", ")) },
             )
         }
-        ExpectPred::Event {
-            kind,
-            task: t,
-            by,
-            count,
-        } => {
+        ExpectPred::Event { kind, task: t, by, count } => {
             let n = r
                 .events
                 .iter()
                 .filter(|ev| {
                     ev.kind.name() == kind
                         && t.is_none_or(|t| ev.task.as_deref() == Some(task(t)))
-                        && by.is_none_or(|b| {
-                            ev.by.as_deref() == Some(plan.constraints[b].name.as_str())
-                        })
+                        && by.is_none_or(|b| ev.by.as_deref() == Some(plan.constraints[b].name.as_str()))
                         && !(kind == "remove" && ev.task.is_none())
                 })
                 .count() as f64;
@@ -98,14 +76,9 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
             };
             (holds, format!("{n} such events"))
         }
-        ExpectPred::Never(c) => (
-            !r.violated[*c],
-            if r.violated[*c] {
-                "violated".into()
-            } else {
-                "never violated".into()
-            },
-        ),
+        ExpectPred::Never(c) => {
+            (!r.violated[*c], if r.violated[*c] { "violated".into() } else { "never violated".into() })
+        }
         ExpectPred::FinalStack(want) => {
             let names: Vec<&str> = r.final_stack.iter().map(|&i| task(i)).collect();
             (&r.final_stack == want, format!("[{}]", names.join(", ")))
@@ -115,8 +88,7 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
                 Measure::Error(i) => r.final_error[*i],
                 Measure::MaxError(i) => r.max_error[*i],
                 Measure::Travel(j) => {
-                    r.final_q.get(*j).copied().unwrap_or(0.0)
-                        - r.start_q.get(*j).copied().unwrap_or(0.0)
+                    r.final_q.get(*j).copied().unwrap_or(0.0) - r.start_q.get(*j).copied().unwrap_or(0.0)
                 }
                 Measure::FinalJoint(j) => r.final_q.get(*j).copied().unwrap_or(0.0),
                 Measure::MaxCost(c) => r.max_cost[*c],
@@ -127,10 +99,5 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
         }
     };
     let pass = holds != e.negated;
-    ExpectResult {
-        text: e.text.clone(),
-        pass,
-        got,
-        span: e.span,
-    }
+    ExpectResult { text: e.text.clone(), pass, got, span: e.span }
 }

@@ -9,10 +9,7 @@ pub fn pinv(m: &DMatrix<f64>, tol: SolverPlan) -> DMatrix<f64> {
 }
 
 pub fn tolerance(tol: SolverPlan) -> crate::math::Tolerance {
-    crate::math::Tolerance {
-        rel: tol.rel_tol,
-        abs: tol.abs_tol,
-    }
+    crate::math::Tolerance { rel: tol.rel_tol, abs: tol.abs_tol }
 }
 
 /// One level of the stack: its Jacobian and desired error velocity `ed* = −λ e` (9).
@@ -68,11 +65,7 @@ pub struct Transition {
 
 impl Transition {
     pub fn new(mu: Option<f64>, k: usize) -> Transition {
-        Transition {
-            mu,
-            tau: 0.0,
-            delta: DVector::zeros(k),
-        }
+        Transition { mu, tau: 0.0, delta: DVector::zeros(k) }
     }
 
     /// Records a stack change at `t`: `before` was applied just before, `now` is what the
@@ -98,13 +91,7 @@ pub fn saturate(qd: &mut DVector<f64>, v_max: &[f64]) -> bool {
     let ratio = qd
         .iter()
         .zip(v_max)
-        .map(|(v, m)| {
-            if m.is_finite() && *m > 0.0 {
-                v.abs() / m
-            } else {
-                0.0
-            }
-        })
+        .map(|(v, m)| if m.is_finite() && *m > 0.0 { v.abs() / m } else { 0.0 })
         .fold(0.0, f64::max);
     if ratio > 1.0 {
         *qd /= ratio;

@@ -47,13 +47,7 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], ev: &mut Vec<Event>) -> bool {
                     s.history[n - 1]
                 )
             };
-            ev.push(Event::new(
-                r.it,
-                r.t(),
-                EventKind::LookaheadStop,
-                Some(s.name.clone()),
-                why,
-            ));
+            ev.push(Event::new(r.it, r.t(), EventKind::LookaheadStop, Some(s.name.clone()), why));
             r.lookahead_state.last_stop = Some(r.it);
             r.lookahead_state.stalled_for = 0;
             return true;
@@ -65,15 +59,8 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], ev: &mut Vec<Event>) -> bool {
         r.lookahead_state.stalled_for = 0;
         return false;
     };
-    let local_min = la.local_minimum
-        && r.stack
-            .iter()
-            .all(|&i| evals[i].e.norm() < la.epsilon.max(r.tols[i]));
-    r.lookahead_state.stalled_for = if local_min {
-        r.lookahead_state.stalled_for + 1
-    } else {
-        0
-    };
+    let local_min = la.local_minimum && r.stack.iter().all(|&i| evals[i].e.norm() < la.epsilon.max(r.tols[i]));
+    r.lookahead_state.stalled_for = if local_min { r.lookahead_state.stalled_for + 1 } else { 0 };
     let dead = la.deadlock && deadlock(r, blocked.task, blocked.by, la.cycles);
     let why = if r.lookahead_state.stalled_for >= la.settle {
         format!(
@@ -113,20 +100,12 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], ev: &mut Vec<Event>) -> bool {
                 .min_by(|&a, &b| closeness(r, a).total_cmp(&closeness(r, b)))
                 .unwrap_or(0);
             let near_upper = r.model.q_max[j] - r.q[j] < r.q[j] - r.model.q_min[j];
-            let goal = if near_upper {
-                r.model.q_min[j]
-            } else {
-                r.model.q_max[j]
-            };
+            let goal = if near_upper { r.model.q_min[j] } else { r.model.q_max[j] };
             special.select = DMatrix::from_fn(1, k, |_, c| if c == j { 1.0 } else { 0.0 });
             special.target = DVector::from_element(1, goal);
             special.gain = gain.unwrap_or(gain_default);
             special.name = format!("e_art(q{})", j + 1);
-            format!(
-                "servo joint {} to its {} limit {goal:.4} (49)",
-                j + 1,
-                if near_upper { "lower" } else { "upper" }
-            )
+            format!("servo joint {} to its {} limit {goal:.4} (49)", j + 1, if near_upper { "lower" } else { "upper" })
         }
         Strategy::IntermediateJoints { q, gain } => {
             special.target = DVector::from_column_slice(q);
@@ -140,31 +119,17 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], ev: &mut Vec<Event>) -> bool {
             special.gain = gain.unwrap_or(gain_default);
             special.name = "e_pose".into();
             special.target = intermediate_camera_goal(r, pose);
-            format!(
-                "servo the camera to the intermediate pose ({:.3}, {:.3}, {:.3})",
-                pose[0], pose[1], pose[2]
-            )
+            format!("servo the camera to the intermediate pose ({:.3}, {:.3}, {:.3})", pose[0], pose[1], pose[2])
         }
         Strategy::Path { waypoints, gain } => {
-            let mut w: Vec<DVector<f64>> = waypoints
-                .iter()
-                .map(|p| DVector::from_column_slice(p))
-                .collect();
-            special.target = if w.is_empty() {
-                r.q.clone()
-            } else {
-                w.remove(0)
-            };
+            let mut w: Vec<DVector<f64>> = waypoints.iter().map(|p| DVector::from_column_slice(p)).collect();
+            special.target = if w.is_empty() { r.q.clone() } else { w.remove(0) };
             special.waypoints = w;
             special.gain = gain.unwrap_or(gain_default);
             special.name = "e_path".into();
             format!("follow a path of {} waypoints", waypoints.len())
         }
-        Strategy::Random {
-            seed,
-            amplitude,
-            duration,
-        } => {
+        Strategy::Random { seed, amplitude, duration } => {
             if r.lookahead_state.rng == 0 {
                 r.lookahead_state.rng = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
             }
@@ -176,13 +141,7 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], ev: &mut Vec<Event>) -> bool {
             format!("random displacement for {duration} s")
         }
     };
-    ev.push(Event::new(
-        r.it,
-        r.t(),
-        EventKind::LookaheadStart,
-        Some(special.name.clone()),
-        format!("{why}; {what}"),
-    ));
+    ev.push(Event::new(r.it, r.t(), EventKind::LookaheadStart, Some(special.name.clone()), format!("{why}; {what}")));
     r.special = Some(special);
     true
 }
@@ -219,16 +178,9 @@ fn intermediate_camera_goal(r: &Runner, pose: &[f64; 6]) -> DVector<f64> {
         return r.q.clone();
     };
     let goal = {
-        let c = v
-            .target
-            .iter()
-            .fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords)
-            / v.target.len() as f64;
+        let c = v.target.iter().fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords) / v.target.len() as f64;
         nalgebra::Isometry3::translation(c.x, c.y, c.z)
-            * crate::sim::gantry::isometry_xyz(
-                [pose[0], pose[1], pose[2]],
-                [pose[3], pose[4], pose[5]],
-            )
+            * crate::sim::gantry::isometry_xyz([pose[0], pose[1], pose[2]], [pose[3], pose[4], pose[5]])
     };
     let mut q = r.q.clone();
     for _ in 0..200 {

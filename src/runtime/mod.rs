@@ -51,11 +51,7 @@ pub struct Fault {
 
 impl Fault {
     pub fn new(reason: Failure, message: impl Into<String>) -> Fault {
-        Fault {
-            reason,
-            message: message.into(),
-            span: None,
-        }
+        Fault { reason, message: message.into(), span: None }
     }
 
     pub fn at(mut self, span: crate::source::Span) -> Fault {

@@ -3,16 +3,12 @@
 
 use super::constraints::{ConstraintEval, joint_limit_cost, joint_limits};
 use super::{Failure, Fault};
-use crate::compile::{
-    ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan,
-};
+use crate::compile::{ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan};
 use crate::sim::camera::Intrinsics;
 use crate::sim::gantry::Gantry;
 use crate::sim::geometry::Shape;
 use crate::sim::scene::Scene;
-use crate::sim::world::{
-    Feature, Sensed, SimError, SimFault, Vision, obstacle_cost, occlusion_cost,
-};
+use crate::sim::world::{Feature, Sensed, SimError, SimFault, Vision, obstacle_cost, occlusion_cost};
 use nalgebra::{DMatrix, DVector, Point3};
 
 /// A task evaluated at one configuration.
@@ -59,11 +55,7 @@ pub fn scene(objects: &[ObjectPlan]) -> Scene {
                 let shape = match &o.shape {
                     ShapePlan::Ball { radius } => Shape::Ball { radius: *radius },
                     ShapePlan::Cuboid { half } => Shape::Cuboid { half: *half },
-                    ShapePlan::Capsule { a, b, radius } => Shape::Capsule {
-                        a: *a,
-                        b: *b,
-                        radius: *radius,
-                    },
+                    ShapePlan::Capsule { a, b, radius } => Shape::Capsule { a: *a, b: *b, radius: *radius },
                 };
                 (o.name.clone(), shape, o.center)
             })
@@ -74,42 +66,16 @@ pub fn scene(objects: &[ObjectPlan]) -> Scene {
 impl Model {
     pub fn new(plan: &Plan) -> Result<Model, Fault> {
         let vision = match (&plan.robot.model, &plan.world) {
-            (
-                RobotModel::Gantry {
-                    coupling,
-                    wrist_offset,
-                    emc_t,
-                    emc_r,
-                },
-                Some(w),
-            ) => {
+            (RobotModel::Gantry { coupling, wrist_offset, emc_t, emc_r }, Some(w)) => {
                 let [px, py, u0, v0] = w.intrinsics;
-                let camera = Intrinsics {
-                    px,
-                    py,
-                    u0,
-                    v0,
-                    width: w.image[0],
-                    height: w.image[1],
-                };
-                let target = w
-                    .target
-                    .iter()
-                    .map(|p| Point3::new(p[0], p[1], p[2]))
-                    .collect();
+                let camera = Intrinsics { px, py, u0, v0, width: w.image[0], height: w.image[1] };
+                let target = w.target.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
                 let gantry = Gantry::new(*coupling, *wrist_offset, *emc_t, *emc_r);
-                Some(
-                    Vision::new(gantry, camera, target, w.desired)
-                        .map_err(|e| Fault::from(e).at(w.span))?,
-                )
+                Some(Vision::new(gantry, camera, target, w.desired).map_err(|e| Fault::from(e).at(w.span))?)
             }
             _ => None,
         };
-        Ok(Model {
-            q_min: plan.robot.q_min.clone(),
-            q_max: plan.robot.q_max.clone(),
-            vision,
-        })
+        Ok(Model { q_min: plan.robot.q_min.clone(), q_max: plan.robot.q_max.clone(), vision })
     }
 
     pub fn dof(&self) -> usize {
@@ -125,12 +91,7 @@ impl Model {
     }
 
     /// Error and Jacobian of one task.
-    pub fn task(
-        &self,
-        t: &TaskPlan,
-        q: &DVector<f64>,
-        sensed: Option<&Sensed>,
-    ) -> Result<TaskEval, Fault> {
+    pub fn task(&self, t: &TaskPlan, q: &DVector<f64>, sensed: Option<&Sensed>) -> Result<TaskEval, Fault> {
         let k = q.len();
         let feature = match &t.kind {
             TaskKind::Linear { a, b } => {
@@ -145,10 +106,7 @@ impl Model {
                 });
             }
             TaskKind::Posture { q: star } => {
-                return Ok(TaskEval {
-                    e: q - DVector::from_column_slice(star),
-                    j: DMatrix::identity(k, k),
-                });
+                return Ok(TaskEval { e: q - DVector::from_column_slice(star), j: DMatrix::identity(k, k) });
             }
             TaskKind::Centroid => Feature::Centroid,
             TaskKind::Area => Feature::Area,
@@ -159,18 +117,12 @@ impl Model {
         };
         match (sensed, &self.vision) {
             (Some(s), Some(v)) => {
-                let (e, j) = v.feature(feature, s).map_err(|e| {
-                    Fault::from(SimError {
-                        message: format!("{}: {}", t.name, e.message),
-                        ..e
-                    })
-                })?;
+                let (e, j) = v
+                    .feature(feature, s)
+                    .map_err(|e| Fault::from(SimError { message: format!("{}: {}", t.name, e.message), ..e }))?;
                 Ok(TaskEval { e, j })
             }
-            _ => Err(Fault::new(
-                Failure::Numeric,
-                format!("task `{}` needs a camera", t.name),
-            )),
+            _ => Err(Fault::new(Failure::Numeric, format!("task `{}` needs a camera", t.name))),
         }
     }
 
@@ -183,42 +135,21 @@ impl Model {
         scene: &Scene,
     ) -> Result<ConstraintEval, Fault> {
         match (&c.kind, sensed, &self.vision) {
-            (ConstraintKind::JointLimits { rho }, ..) => {
-                Ok(joint_limits(q, &self.q_min, &self.q_max, *rho))
-            }
+            (ConstraintKind::JointLimits { rho }, ..) => Ok(joint_limits(q, &self.q_min, &self.q_max, *rho)),
             (ConstraintKind::Occlusion { object, beta }, Some(s), Some(v)) => {
                 Ok(v.occlusion(&scene.objects[*object], *beta, s))
             }
-            (
-                ConstraintKind::Obstacle {
-                    object,
-                    n_bar,
-                    k1,
-                    k2,
-                },
-                Some(s),
-                Some(v),
-            ) => Ok(v.obstacle(
-                &scene.objects[*object],
-                *n_bar,
-                *k1,
-                *k2,
-                s,
-                &scene.camera_velocity,
-            )?),
-            _ => Err(Fault::new(
-                Failure::Numeric,
-                format!("constraint `{}` needs a camera", c.name),
-            )),
+            (ConstraintKind::Obstacle { object, n_bar, k1, k2 }, Some(s), Some(v)) => {
+                Ok(v.obstacle(&scene.objects[*object], *n_bar, *k1, *k2, s, &scene.camera_velocity)?)
+            }
+            _ => Err(Fault::new(Failure::Numeric, format!("constraint `{}` needs a camera", c.name))),
         }
     }
 
     /// `V` by the full model at `q` (layer 2's prediction, push-back's `full` option).
     pub fn cost(&self, c: &ConstraintPlan, q: &DVector<f64>, scene: &Scene) -> Result<f64, Fault> {
         match &c.kind {
-            ConstraintKind::JointLimits { rho } => {
-                Ok(joint_limit_cost(q, &self.q_min, &self.q_max, *rho, None))
-            }
+            ConstraintKind::JointLimits { rho } => Ok(joint_limit_cost(q, &self.q_min, &self.q_max, *rho, None)),
             _ => {
                 let s = self.sense(q)?;
                 Ok(self.constraint(c, q, s.as_ref(), scene)?.v)
@@ -229,9 +160,7 @@ impl Model {
     /// `V` from the constraint's own coordinates Φ (for the linear prediction of (32)).
     pub fn cost_of_phi(&self, c: &ConstraintPlan, phi: &DVector<f64>) -> f64 {
         match &c.kind {
-            ConstraintKind::JointLimits { rho } => {
-                joint_limit_cost(phi, &self.q_min, &self.q_max, *rho, None)
-            }
+            ConstraintKind::JointLimits { rho } => joint_limit_cost(phi, &self.q_min, &self.q_max, *rho, None),
             ConstraintKind::Occlusion { beta, .. } => occlusion_cost(phi, *beta),
             ConstraintKind::Obstacle { n_bar, k1, k2, .. } => obstacle_cost(phi, *n_bar, *k1, *k2),
         }

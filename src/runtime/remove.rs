@@ -39,12 +39,7 @@ pub fn remove(
         return Ok(false);
     };
     let cname = r.plan.constraints[c].name.clone();
-    let candidates: Vec<usize> = r
-        .stack
-        .iter()
-        .copied()
-        .filter(|&i| !r.plan.protected[i])
-        .collect();
+    let candidates: Vec<usize> = r.stack.iter().copied().filter(|&i| !r.plan.protected[i]).collect();
     if candidates.is_empty() {
         if !r.blocked {
             let mut e = Event::new(
@@ -75,22 +70,14 @@ pub fn remove(
         .map(|(i, _)| *i)
         .unwrap_or(candidates[0]);
     r.stack.retain(|&i| i != chosen);
-    r.out.push(Out {
-        task: chosen,
-        by: c,
-        since: r.it,
-    });
+    r.out.push(Out { task: chosen, by: c, since: r.it });
     let name = r.task_name(chosen);
     let mut e = Event::new(
         r.it,
         r.t(),
         EventKind::Remove,
         Some(name),
-        format!(
-            "{cname} predicted V {v:.4} > {:.4} in {:.0} ms",
-            r.thresholds[c],
-            plan.horizon * 1000.0
-        ),
+        format!("{cname} predicted V {v:.4} > {:.4} in {:.0} ms", r.thresholds[c], plan.horizon * 1000.0),
     );
     e.by = Some(cname);
     e.predicted = Some(v);
@@ -101,12 +88,7 @@ pub fn remove(
 }
 
 /// C1' (25), (26) and C2 (27) of every subtask in the stack, ranked for `criterion`.
-fn criteria(
-    r: &Runner,
-    f: &DVector<f64>,
-    evals: &[TaskEval],
-    criterion: Criterion,
-) -> Vec<(usize, Criteria)> {
+fn criteria(r: &Runner, f: &DVector<f64>, evals: &[TaskEval], criterion: Criterion) -> Vec<(usize, Criteria)> {
     let k = r.q.len();
     let tol = r.plan.solver;
     let mut out: Vec<(usize, Criteria)> = r
@@ -118,16 +100,7 @@ fn criteria(
             let n = e.norm();
             let c1 = if n > 1e-12 { (&jp * e).dot(f) / n } else { 0.0 }; //               (26)
             let c2 = ((DMatrix::identity(k, k) - &jp * j) * f).norm(); //                (27)
-            (
-                i,
-                Criteria {
-                    task: r.task_name(i),
-                    c1,
-                    c2,
-                    rank: 0.0,
-                    protected: r.plan.protected[i],
-                },
-            )
+            (i, Criteria { task: r.task_name(i), c1, c2, rank: 0.0, protected: r.plan.protected[i] })
         })
         .collect();
     let cand: Vec<usize> = (0..out.len()).filter(|&x| !out[x].1.protected).collect();
@@ -178,9 +151,7 @@ pub fn push_back(
         for s in 0..=plan.samples {
             let step = &dq * (s as f64 / plan.samples as f64);
             let v = if plan.full_model {
-                r.model
-                    .cost(c, &(&r.q + &step), &r.scene)
-                    .unwrap_or(f64::INFINITY)
+                r.model.cost(c, &(&r.q + &step), &r.scene).unwrap_or(f64::INFINITY)
             } else {
                 cevals[out.by].predict_linear_with(&step, |phi| r.model.cost_of_phi(c, phi))
             };
@@ -200,10 +171,7 @@ pub fn push_back(
             r.t(),
             EventKind::Pushback,
             Some(r.task_name(out.task)),
-            format!(
-                "safe: {} stays under {:.4} along [q, q − J⁺e] (max V {worst:.4})",
-                c.name, r.thresholds[out.by]
-            ),
+            format!("safe: {} stays under {:.4} along [q, q − J⁺e] (max V {worst:.4})", c.name, r.thresholds[out.by]),
         );
         e.by = Some(c.name.clone());
         e.predicted = Some(worst);

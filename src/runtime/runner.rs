@@ -123,11 +123,7 @@ pub fn run(plan: &Plan, opts: &RunOptions) -> RunResult {
     match Runner::new(plan, opts) {
         Ok(r) => r.run(),
         Err(f) => RunResult {
-            outcome: Outcome::Failed {
-                reason: f.reason,
-                message: f.message,
-                span: f.span,
-            },
+            outcome: Outcome::Failed { reason: f.reason, message: f.message, span: f.span },
             iterations: 0,
             t: 0.0,
             start_q: plan.start.clone(),
@@ -178,8 +174,7 @@ impl<'p> Runner<'p> {
     pub fn new(plan: &'p Plan, opts: &RunOptions) -> Result<Runner<'p>, Fault> {
         let k = plan.robot.dof();
         let model = Model::new(plan)?;
-        let q =
-            DVector::from_iterator(k, (0..k).map(|i| plan.start.get(i).copied().unwrap_or(0.0)));
+        let q = DVector::from_iterator(k, (0..k).map(|i| plan.start.get(i).copied().unwrap_or(0.0)));
         Ok(Runner {
             plan,
             model,
@@ -309,10 +304,7 @@ impl<'p> Runner<'p> {
         }
         saturate(&mut qd, &self.plan.robot.v_max);
         if qd.iter().any(|x| !x.is_finite()) {
-            return self.fail(Fault::new(
-                Failure::Numeric,
-                "the control law produced a non-finite velocity",
-            ));
+            return self.fail(Fault::new(Failure::Numeric, "the control law produced a non-finite velocity"));
         }
         self.last_qd = qd.clone();
         // 6. apply qd for dt, log
@@ -328,11 +320,7 @@ impl<'p> Runner<'p> {
                     self.violated[i] = true;
                 }
             }
-            let unit = if self.plan.robot.prismatic[j] {
-                "m"
-            } else {
-                "rad"
-            };
+            let unit = if self.plan.robot.prismatic[j] { "m" } else { "rad" };
             return self.fail(
                 Fault::new(
                     Failure::JointLimit,
@@ -348,7 +336,13 @@ impl<'p> Runner<'p> {
         self.q = q_next;
         if let Some(v) = &self.model.vision {
             if let Err(e) = v.hard_check(&self.q, &self.scene) {
-                let f = Fault::from(e);
+                let at = match (e.object, &self.plan.world) {
+                    (Some(i), _) => Some(self.plan.objects[i].span),
+                    (None, Some(w)) => Some(w.span),
+                    _ => None,
+                };
+                let mut f = Fault::from(e);
+                f.span = f.span.or(at);
                 for (i, c) in self.plan.constraints.iter().enumerate() {
                     if super::model::violates(&c.kind, &f) {
                         self.violated[i] = true;
@@ -359,25 +353,22 @@ impl<'p> Runner<'p> {
             // The camera's translational velocity orients the obstacle frame (47).
             if let Ok(s) = v.sense(&self.q) {
                 let lin = s.jc.rows(0, 3) * &qd;
-                self.scene.camera_velocity =
-                    s.f_m_c.rotation * nalgebra::Vector3::new(lin[0], lin[1], lin[2]);
+                self.scene.camera_velocity = s.f_m_c.rotation * nalgebra::Vector3::new(lin[0], lin[1], lin[2]);
             }
         }
         StepStatus::Running
     }
 
     #[allow(clippy::type_complexity)]
-    pub fn sense(
-        &self,
-        q: &DVector<f64>,
-    ) -> Result<(Option<Sensed>, Vec<TaskEval>, Vec<ConstraintEval>), Fault> {
-        let sensed = self.model.sense(q)?;
+    pub fn sense(&self, q: &DVector<f64>) -> Result<(Option<Sensed>, Vec<TaskEval>, Vec<ConstraintEval>), Fault> {
+        let scene_span = self.plan.world.as_ref().map(|w| w.span);
+        let sensed = self.model.sense(q).map_err(|f| match scene_span {
+            Some(s) => f.at(s),
+            None => f,
+        })?;
         let mut evals = Vec::with_capacity(self.plan.tasks.len());
         for t in &self.plan.tasks {
-            let e = self
-                .model
-                .task(t, q, sensed.as_ref())
-                .map_err(|f| f.at(t.span))?;
+            let e = self.model.task(t, q, sensed.as_ref()).map_err(|f| f.at(t.span))?;
             if e.e.iter().chain(e.j.iter()).any(|x| !x.is_finite()) {
                 return Err(Fault::new(
                     Failure::Numeric,
@@ -389,42 +380,24 @@ impl<'p> Runner<'p> {
         }
         let mut cevals = Vec::with_capacity(self.plan.constraints.len());
         for c in &self.plan.constraints {
-            let e = self
-                .model
-                .constraint(c, q, sensed.as_ref(), &self.scene)
-                .map_err(|f| f.at(c.span))?;
+            let e = self.model.constraint(c, q, sensed.as_ref(), &self.scene).map_err(|f| f.at(c.span))?;
             cevals.push(e);
         }
         Ok((sensed, evals, cevals))
     }
 
     /// Layer 1: (6)/(7) over the stack (and the look-ahead task), avoidance (23), transition (17).
-    pub fn law(
-        &mut self,
-        evals: &[TaskEval],
-        cevals: &[ConstraintEval],
-        t: f64,
-        changed: bool,
-    ) -> DVector<f64> {
+    pub fn law(&mut self, evals: &[TaskEval], cevals: &[ConstraintEval], t: f64, changed: bool) -> DVector<f64> {
         let k = self.q.len();
         let special_eval = self.special.as_ref().map(|s| {
             let e = &s.select * &self.q - &s.target;
             (s.select.clone(), e * -s.gain, s.open_loop.clone())
         });
-        let mut levels: Vec<Level> = self
-            .stack
-            .iter()
-            .map(|&i| Level {
-                j: &evals[i].j,
-                ed: &evals[i].e * -self.gains[i],
-            })
-            .collect();
+        let mut levels: Vec<Level> =
+            self.stack.iter().map(|&i| Level { j: &evals[i].j, ed: &evals[i].e * -self.gains[i] }).collect();
         let open_loop = special_eval.as_ref().and_then(|(_, _, o)| o.clone());
         if let Some((sel, ed, None)) = &special_eval {
-            levels.push(Level {
-                j: sel,
-                ed: ed.clone(),
-            });
+            levels.push(Level { j: sel, ed: ed.clone() });
         }
         let res = resolve(&levels, k, self.plan.solver);
         let mut qd_n = res.qd;
@@ -480,19 +453,10 @@ impl<'p> Runner<'p> {
                     let was = self.stack.len();
                     self.stack.retain(|x| x != i);
                     changed |= self.stack.len() != was;
-                    Event::new(
-                        self.it,
-                        t,
-                        EventKind::Pop,
-                        Some(name(*i)),
-                        "scenario: removed from the stack",
-                    )
+                    Event::new(self.it, t, EventKind::Pop, Some(name(*i)), "scenario: removed from the stack")
                 }
                 ActionPlan::Swap(a, b) => {
-                    let (pa, pb) = (
-                        self.stack.iter().position(|x| x == a),
-                        self.stack.iter().position(|x| x == b),
-                    );
+                    let (pa, pb) = (self.stack.iter().position(|x| x == a), self.stack.iter().position(|x| x == b));
                     if let (Some(pa), Some(pb)) = (pa, pb) {
                         self.stack.swap(pa, pb);
                         changed = true;
@@ -517,19 +481,9 @@ impl<'p> Runner<'p> {
                         }
                     };
                     changed = true;
-                    Event::new(
-                        self.it,
-                        t,
-                        EventKind::Set,
-                        Some(name(*task)),
-                        format!("scenario: {what} = {value}"),
-                    )
+                    Event::new(self.it, t, EventKind::Set, Some(name(*task)), format!("scenario: {what} = {value}"))
                 }
-                ActionPlan::SetConstraint {
-                    constraint,
-                    field,
-                    value,
-                } => {
+                ActionPlan::SetConstraint { constraint, field, value } => {
                     let what = match field {
                         ConstraintField::Weight => {
                             self.weights[*constraint] = *value;
@@ -540,13 +494,7 @@ impl<'p> Runner<'p> {
                             "threshold"
                         }
                     };
-                    let mut e = Event::new(
-                        self.it,
-                        t,
-                        EventKind::Set,
-                        None,
-                        format!("scenario: {what} = {value}"),
-                    );
+                    let mut e = Event::new(self.it, t, EventKind::Set, None, format!("scenario: {what} = {value}"));
                     e.by = Some(self.plan.constraints[*constraint].name.clone());
                     e
                 }
@@ -558,10 +506,7 @@ impl<'p> Runner<'p> {
                         t,
                         EventKind::Move,
                         None,
-                        format!(
-                            "scenario: {} to [{:.3}, {:.3}, {:.3}] over {} s",
-                            o.name, to[0], to[1], to[2], over
-                        ),
+                        format!("scenario: {} to [{:.3}, {:.3}, {:.3}] over {} s", o.name, to[0], to[1], to[2], over),
                     );
                     e.by = Some(o.name.clone());
                     e
@@ -572,19 +517,9 @@ impl<'p> Runner<'p> {
         changed
     }
 
-    fn record(
-        &mut self,
-        evals: &[TaskEval],
-        cevals: &[ConstraintEval],
-        qd: &DVector<f64>,
-        ev: Vec<Event>,
-    ) {
+    fn record(&mut self, evals: &[TaskEval], cevals: &[ConstraintEval], qd: &DVector<f64>, ev: Vec<Event>) {
         if let Some(trace) = &mut self.trace {
-            let mut stack: Vec<String> = self
-                .stack
-                .iter()
-                .map(|&i| self.plan.tasks[i].name.clone())
-                .collect();
+            let mut stack: Vec<String> = self.stack.iter().map(|&i| self.plan.tasks[i].name.clone()).collect();
             if let Some(s) = &self.special {
                 stack.push(s.name.clone());
             }
@@ -612,10 +547,7 @@ impl<'p> Runner<'p> {
                     .constraints
                     .iter()
                     .zip(cevals)
-                    .map(|(c, e)| ConstraintRow {
-                        name: c.name.clone(),
-                        v: e.v,
-                    })
+                    .map(|(c, e)| ConstraintRow { name: c.name.clone(), v: e.v })
                     .collect(),
                 events: ev.clone(),
             });

@@ -17,19 +17,12 @@ pub fn isometry_xyz(t: [f64; 3], r: [f64; 3]) -> Isometry3<f64> {
     let rot = Rotation3::from_axis_angle(&Vector3::x_axis(), r[0])
         * Rotation3::from_axis_angle(&Vector3::y_axis(), r[1])
         * Rotation3::from_axis_angle(&Vector3::z_axis(), r[2]);
-    Isometry3::from_parts(
-        Translation3::new(t[0], t[1], t[2]),
-        UnitQuaternion::from_rotation_matrix(&rot),
-    )
+    Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), UnitQuaternion::from_rotation_matrix(&rot))
 }
 
 impl Gantry {
     pub fn new(coupling: f64, wrist_offset: f64, emc_t: [f64; 3], emc_r: [f64; 3]) -> Gantry {
-        Gantry {
-            coupling,
-            wrist_offset,
-            e_m_c: isometry_xyz(emc_t, emc_r),
-        }
+        Gantry { coupling, wrist_offset, e_m_c: isometry_xyz(emc_t, emc_r) }
     }
 
     /// `fRe = Rz(q4 + π/2) · Ry(π/2 − q5) · Rz(q6 − c56 q5 + π)`.
@@ -50,10 +43,7 @@ impl Gantry {
     /// Forward kinematics of the end-effector frame in the base frame.
     pub fn f_m_e(&self, q: &[f64]) -> Isometry3<f64> {
         let r = self.f_r_e(q);
-        Isometry3::from_parts(
-            self.f_t_e(q).into(),
-            UnitQuaternion::from_rotation_matrix(&r),
-        )
+        Isometry3::from_parts(self.f_t_e(q).into(), UnitQuaternion::from_rotation_matrix(&r))
     }
 
     /// The camera frame in the base frame, `fMc = fMe · eMc`.
@@ -79,8 +69,7 @@ impl Gantry {
         j[(1, 3)] = l * c1;
         // angular velocity: ω = q4d z − q5d w_b + (q6d − c56 q5d) w_c
         j.fixed_view_mut::<3, 1>(3, 3).copy_from(&Vector3::z());
-        j.fixed_view_mut::<3, 1>(3, 4)
-            .copy_from(&(-w_b - w_c * self.coupling));
+        j.fixed_view_mut::<3, 1>(3, 4).copy_from(&(-w_b - w_c * self.coupling));
         j.fixed_view_mut::<3, 1>(3, 5).copy_from(&w_c);
         j
     }

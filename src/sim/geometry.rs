@@ -39,12 +39,7 @@ fn arr(a: [f64; 3]) -> Vector {
 }
 
 /// Does the segment `from → to` pass through the shape (ignoring its last 1e-6)?
-pub fn segment_blocked(
-    shape: &Shape,
-    center: &Point3<f64>,
-    from: &Point3<f64>,
-    to: &Point3<f64>,
-) -> bool {
+pub fn segment_blocked(shape: &Shape, center: &Point3<f64>, from: &Point3<f64>, to: &Point3<f64>) -> bool {
     let d = to - from;
     let len = d.norm();
     if len <= 1e-12 {
@@ -55,12 +50,10 @@ pub fn segment_blocked(
     let max = len - 1e-6;
     match shape {
         Shape::Ball { radius } => Ball::new(*radius).cast_ray(&m, &ray, max, true).is_some(),
-        Shape::Cuboid { half } => Cuboid::new(arr(*half))
-            .cast_ray(&m, &ray, max, true)
-            .is_some(),
-        Shape::Capsule { a, b, radius } => Capsule::new(arr(*a), arr(*b), *radius)
-            .cast_ray(&m, &ray, max, true)
-            .is_some(),
+        Shape::Cuboid { half } => Cuboid::new(arr(*half)).cast_ray(&m, &ray, max, true).is_some(),
+        Shape::Capsule { a, b, radius } => {
+            Capsule::new(arr(*a), arr(*b), *radius).cast_ray(&m, &ray, max, true).is_some()
+        }
     }
 }
 
@@ -70,9 +63,7 @@ pub fn closest_point(shape: &Shape, center: &Point3<f64>, q: &Point3<f64>) -> (P
     let proj = match shape {
         Shape::Ball { radius } => Ball::new(*radius).project_point(&m, v(q), false),
         Shape::Cuboid { half } => Cuboid::new(arr(*half)).project_point(&m, v(q), false),
-        Shape::Capsule { a, b, radius } => {
-            Capsule::new(arr(*a), arr(*b), *radius).project_point(&m, v(q), false)
-        }
+        Shape::Capsule { a, b, radius } => Capsule::new(arr(*a), arr(*b), *radius).project_point(&m, v(q), false),
     };
     (p(proj.point), proj.is_inside)
 }
@@ -106,11 +97,7 @@ pub fn outline_points(shape: &Shape, center: &Point3<f64>) -> Vec<Point3<f64>> {
         }
         Shape::Capsule { a, b, radius } => {
             for end in [a, b] {
-                sphere(
-                    center + Vector3::new(end[0], end[1], end[2]),
-                    *radius,
-                    &mut out,
-                );
+                sphere(center + Vector3::new(end[0], end[1], end[2]), *radius, &mut out);
             }
         }
     }

@@ -5,12 +5,7 @@ use nalgebra::Vector2;
 /// Indices of the convex hull of `pts`, counter-clockwise (Andrew's monotone chain).
 pub fn convex_hull(pts: &[Vector2<f64>]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..pts.len()).collect();
-    idx.sort_by(|&a, &b| {
-        pts[a]
-            .x
-            .total_cmp(&pts[b].x)
-            .then(pts[a].y.total_cmp(&pts[b].y))
-    });
+    idx.sort_by(|&a, &b| pts[a].x.total_cmp(&pts[b].x).then(pts[a].y.total_cmp(&pts[b].y)));
     idx.dedup_by(|a, b| (pts[*a] - pts[*b]).norm() < 1e-15);
     if idx.len() < 3 {
         return idx;
@@ -22,15 +17,10 @@ pub fn convex_hull(pts: &[Vector2<f64>]) -> Vec<usize> {
     let mut hull: Vec<usize> = vec![];
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &usize>> = if pass == 0 {
-            Box::new(idx.iter())
-        } else {
-            Box::new(idx.iter().rev())
-        };
+        let iter: Box<dyn Iterator<Item = &usize>> =
+            if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
         for &p in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
-            {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
                 hull.pop();
             }
             hull.push(p);
@@ -66,12 +56,7 @@ fn inside(p: &Vector2<f64>, pts: &[Vector2<f64>], hull: &[usize]) -> bool {
     })
 }
 
-fn seg_intersect(
-    p1: &Vector2<f64>,
-    p2: &Vector2<f64>,
-    q1: &Vector2<f64>,
-    q2: &Vector2<f64>,
-) -> bool {
+fn seg_intersect(p1: &Vector2<f64>, p2: &Vector2<f64>, q1: &Vector2<f64>, q2: &Vector2<f64>) -> bool {
     let cr = |a: Vector2<f64>, b: Vector2<f64>| a.x * b.y - a.y * b.x;
     let (r, s) = (p2 - p1, q2 - q1);
     let den = cr(r, s);
@@ -84,12 +69,7 @@ fn seg_intersect(
 }
 
 /// The closest points of two convex hulls, or `None` when they overlap.
-pub fn closest_between(
-    pa: &[Vector2<f64>],
-    ha: &[usize],
-    pb: &[Vector2<f64>],
-    hb: &[usize],
-) -> Option<Closest> {
+pub fn closest_between(pa: &[Vector2<f64>], ha: &[usize], pb: &[Vector2<f64>], hb: &[usize]) -> Option<Closest> {
     if ha.is_empty() || hb.is_empty() {
         return None;
     }
@@ -114,25 +94,13 @@ pub fn closest_between(
     for &v in ha {
         for &(k, l) in &eb {
             let (t, d) = point_segment(&pa[v], &pb[k], &pb[l]);
-            consider(
-                d,
-                Closest {
-                    a: vec![(v, 1.0)],
-                    b: vec![(k, 1.0 - t), (l, t)],
-                },
-            );
+            consider(d, Closest { a: vec![(v, 1.0)], b: vec![(k, 1.0 - t), (l, t)] });
         }
     }
     for &v in hb {
         for &(i, j) in &ea {
             let (t, d) = point_segment(&pb[v], &pa[i], &pa[j]);
-            consider(
-                d,
-                Closest {
-                    a: vec![(i, 1.0 - t), (j, t)],
-                    b: vec![(v, 1.0)],
-                },
-            );
+            consider(d, Closest { a: vec![(i, 1.0 - t), (j, t)], b: vec![(v, 1.0)] });
         }
     }
     best.map(|(_, c)| c)
@@ -142,10 +110,6 @@ pub fn closest_between(
 fn point_segment(p: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>) -> (f64, f64) {
     let ab = b - a;
     let l2 = ab.norm_squared();
-    let t = if l2 <= 0.0 {
-        0.0
-    } else {
-        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
-    };
+    let t = if l2 <= 0.0 { 0.0 } else { ((p - a).dot(&ab) / l2).clamp(0.0, 1.0) };
     (t, (a + ab * t - p).norm())
 }

@@ -26,10 +26,7 @@ impl Moments {
         let xg = points.iter().map(|p| p.x).sum::<f64>() / nf;
         let yg = points.iter().map(|p| p.y).sum::<f64>() / nf;
         let central = |i: u32, j: u32| -> f64 {
-            points
-                .iter()
-                .map(|p| (p.x - xg).powi(i as i32) * (p.y - yg).powi(j as i32))
-                .sum()
+            points.iter().map(|p| (p.x - xg).powi(i as i32) * (p.y - yg).powi(j as i32)).sum()
         };
         let mut mu = [0.0; 7];
         for (m, (i, j)) in mu.iter_mut().zip(MU) {
@@ -42,12 +39,11 @@ impl Moments {
             for (k, p) in points.iter().enumerate() {
                 let (dx, dy) = (p.x - xg, p.y - yg);
                 if i > 0 {
-                    dmu[(r, 2 * k)] = i as f64
-                        * (dx.powi(i - 1) * dy.powi(j) - central((i - 1) as u32, j as u32) / nf);
+                    dmu[(r, 2 * k)] = i as f64 * (dx.powi(i - 1) * dy.powi(j) - central((i - 1) as u32, j as u32) / nf);
                 }
                 if j > 0 {
-                    dmu[(r, 2 * k + 1)] = j as f64
-                        * (dx.powi(i) * dy.powi(j - 1) - central(i as u32, (j - 1) as u32) / nf);
+                    dmu[(r, 2 * k + 1)] =
+                        j as f64 * (dx.powi(i) * dy.powi(j - 1) - central(i as u32, (j - 1) as u32) / nf);
                 }
             }
         }
@@ -85,10 +81,7 @@ impl D {
         D { v, d }
     }
     fn map(self, v: f64, dv: f64) -> D {
-        D {
-            v,
-            d: self.d.map(|x| x * dv),
-        }
+        D { v, d: self.d.map(|x| x * dv) }
     }
     fn sqrt(self) -> D {
         let s = self.v.sqrt();
@@ -149,10 +142,7 @@ pub struct FeatureValue {
 fn from_mu(m: &Moments, vals: &[D]) -> FeatureValue {
     let s = DVector::from_iterator(vals.len(), vals.iter().map(|d| d.v));
     let grad = DMatrix::from_fn(vals.len(), 7, |r, c| vals[r].d[c]); //        (m, 7)
-    FeatureValue {
-        s,
-        ds: grad * &m.dmu,
-    }
+    FeatureValue { s, ds: grad * &m.dmu }
 }
 
 /// Centre of gravity (xg, yg).
@@ -162,10 +152,7 @@ pub fn centroid(m: &Moments) -> FeatureValue {
         ds[(0, 2 * k)] = 1.0 / m.n as f64;
         ds[(1, 2 * k + 1)] = 1.0 / m.n as f64;
     }
-    FeatureValue {
-        s: DVector::from_column_slice(&[m.xg, m.yg]),
-        ds,
-    }
+    FeatureValue { s: DVector::from_column_slice(&[m.xg, m.yg]), ds }
 }
 
 fn mu_vars(m: &Moments) -> [D; 7] {
@@ -196,13 +183,7 @@ pub fn orientation(m: &Moments) -> Result<FeatureValue, Degenerate> {
     for (i, x) in d.iter_mut().enumerate() {
         *x = 0.5 * (c1.v * s1.d[i] - s1.v * c1.d[i]) / i1;
     }
-    Ok(from_mu(
-        m,
-        &[D {
-            v: 0.5 * s1.v.atan2(c1.v),
-            d,
-        }],
-    ))
+    Ok(from_mu(m, &[D { v: 0.5 * s1.v.atan2(c1.v), d }]))
 }
 
 /// Third-order invariants `(Sx, Sy)`.

@@ -46,12 +46,7 @@ impl Scene {
     /// Starts a straight-line move of object `i` to `to`, taking `over` seconds from `t`.
     pub fn start_move(&mut self, i: usize, to: [f64; 3], t: f64, over: f64) {
         if let Some(o) = self.objects.get_mut(i) {
-            o.motion = Some(Motion {
-                from: o.center,
-                to: Point3::new(to[0], to[1], to[2]),
-                t0: t,
-                t1: t + over,
-            });
+            o.motion = Some(Motion { from: o.center, to: Point3::new(to[0], to[1], to[2]), t0: t, t1: t + over });
         }
     }
 
@@ -59,11 +54,7 @@ impl Scene {
     pub fn advance(&mut self, t: f64) {
         for o in &mut self.objects {
             if let Some(m) = &o.motion {
-                let s = if m.t1 <= m.t0 {
-                    1.0
-                } else {
-                    ((t - m.t0) / (m.t1 - m.t0)).clamp(0.0, 1.0)
-                };
+                let s = if m.t1 <= m.t0 { 1.0 } else { ((t - m.t0) / (m.t1 - m.t0)).clamp(0.0, 1.0) };
                 o.center = m.from + (m.to - m.from) * s;
                 if s >= 1.0 {
                     o.motion = None;

@@ -25,13 +25,12 @@ pub enum SimFault {
 pub struct SimError {
     pub kind: SimFault,
     pub message: String,
+    /// The scene object at fault (hiding a dot, touched), by index.
+    pub object: Option<usize>,
 }
 
 fn err(kind: SimFault, message: impl Into<String>) -> SimError {
-    SimError {
-        kind,
-        message: message.into(),
-    }
+    SimError { kind, message: message.into(), object: None }
 }
 
 /// A visual feature of the four moment subtasks (and the point and pose tasks).
@@ -90,37 +89,21 @@ impl Vision {
         if target.len() < 3 {
             return Err(err(
                 SimFault::Degenerate,
-                format!(
-                    "the target has {} dots; the moment features need at least 3",
-                    target.len()
-                ),
+                format!("the target has {} dots; the moment features need at least 3", target.len()),
             ));
         }
-        let centre =
-            target.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / target.len() as f64;
+        let centre = target.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / target.len() as f64;
         let f_m_t = Isometry3::translation(centre.x, centre.y, centre.z);
-        let f_m_c = f_m_t
-            * isometry_xyz(
-                [desired[0], desired[1], desired[2]],
-                [desired[3], desired[4], desired[5]],
-            );
+        let f_m_c = f_m_t * isometry_xyz([desired[0], desired[1], desired[2]], [desired[3], desired[4], desired[5]]);
         let c_m_f = f_m_c.inverse();
         let cam: Vec<Point3<f64>> = target.iter().map(|p| c_m_f * p).collect();
         if let Some(k) = cam.iter().position(|p| p.z <= 1e-6) {
-            return Err(err(
-                SimFault::BehindCamera,
-                format!("dot {} is behind the camera in the desired view", k + 1),
-            ));
+            return Err(err(SimFault::BehindCamera, format!("dot {} is behind the camera in the desired view", k + 1)));
         }
         let points: Vec<Vector2<f64>> = cam.iter().map(project).collect();
         let m = Moments::new(&points);
         let z = cam.iter().map(|p| p.z).sum::<f64>() / cam.len() as f64;
-        let bad = |d: Degenerate| {
-            err(
-                SimFault::Degenerate,
-                format!("the desired view is degenerate: {d:?}"),
-            )
-        };
+        let bad = |d: Degenerate| err(SimFault::Degenerate, format!("the desired view is degenerate: {d:?}"));
         Ok(Vision {
             desired: Desired {
                 f_m_c,
@@ -145,79 +128,55 @@ impl Vision {
         let c_m_f = f_m_c.inverse();
         let cam_points: Vec<Point3<f64>> = self.target.iter().map(|p| c_m_f * p).collect();
         if let Some(k) = cam_points.iter().position(|p| p.z <= 1e-6) {
-            return Err(err(
-                SimFault::BehindCamera,
-                format!("dot {} is behind the camera", k + 1),
-            ));
+            return Err(err(SimFault::BehindCamera, format!("dot {} is behind the camera", k + 1)));
         }
         let points: Vec<Vector2<f64>> = cam_points.iter().map(project).collect();
         let mut l_points = DMatrix::zeros(2 * points.len(), 6);
         for (k, (p, c)) in points.iter().zip(&cam_points).enumerate() {
-            l_points
-                .fixed_view_mut::<2, 6>(2 * k, 0)
-                .copy_from(&point_interaction(p, c.z));
+            l_points.fixed_view_mut::<2, 6>(2 * k, 0).copy_from(&point_interaction(p, c.z));
         }
         let c_v_e: Matrix6<f64> = twist_transform(&self.gantry.e_m_c.inverse()); //   (6, 6)
         let jc6 = c_v_e * self.gantry.e_j_e(qs); //                                  (6, 6)
         let jc = DMatrix::from_fn(6, q.len(), |r, c| if c < 6 { jc6[(r, c)] } else { 0.0 });
         let moments = Moments::new(&points);
-        Ok(Sensed {
-            f_m_c,
-            cam_points,
-            points,
-            l_points,
-            jc,
-            moments,
-        })
+        Ok(Sensed { f_m_c, cam_points, points, l_points, jc, moments })
     }
 
     /// `e = s − s*` and `J = L · cVe · eJe` of a feature.                        e: (m), J: (m, k)
-    pub fn feature(
-        &self,
-        f: Feature,
-        s: &Sensed,
-    ) -> Result<(DVector<f64>, DMatrix<f64>), SimError> {
-        let deg = |d: Degenerate, what: &str| {
-            err(
-                SimFault::Degenerate,
-                format!("{what} is undefined in this image ({d:?})"),
-            )
-        };
+    pub fn feature(&self, f: Feature, s: &Sensed) -> Result<(DVector<f64>, DMatrix<f64>), SimError> {
+        let deg =
+            |d: Degenerate, what: &str| err(SimFault::Degenerate, format!("{what} is undefined in this image ({d:?})"));
         let (e, l) = match f {
             Feature::Centroid => {
                 let v = moments::centroid(&s.moments);
                 (v.s - &self.desired.centroid, v.ds * &s.l_points)
             }
             Feature::Area => {
-                let v = moments::area(&s.moments, self.desired.a, self.desired.z)
-                    .map_err(|d| deg(d, "the area"))?;
+                let v = moments::area(&s.moments, self.desired.a, self.desired.z).map_err(|d| deg(d, "the area"))?;
                 (v.s.add_scalar(-self.desired.z), v.ds * &s.l_points)
             }
             Feature::Orientation => {
-                let v =
-                    moments::orientation(&s.moments).map_err(|d| deg(d, "the orientation α"))?;
+                let v = moments::orientation(&s.moments).map_err(|d| deg(d, "the orientation α"))?;
                 // α is defined modulo π: wrap the error into (−π/2, π/2].
                 let e = wrap_half_pi(v.s[0] - self.desired.orientation);
                 (DVector::from_element(1, e), v.ds * &s.l_points)
             }
             Feature::Moments3 => {
-                let v = moments::moments3(&s.moments)
-                    .map_err(|d| deg(d, "the third-order features"))?;
+                let v = moments::moments3(&s.moments).map_err(|d| deg(d, "the third-order features"))?;
                 (v.s - &self.desired.moments3, v.ds * &s.l_points)
             }
             Feature::Point(k) => {
-                let p = s.points.get(k).ok_or_else(|| {
-                    err(SimFault::Degenerate, format!("there is no dot {}", k + 1))
-                })?;
+                let p =
+                    s.points.get(k).ok_or_else(|| err(SimFault::Degenerate, format!("there is no dot {}", k + 1)))?;
                 let d = self.desired.points[k];
-                (
-                    DVector::from_column_slice(&[p.x - d.x, p.y - d.y]),
-                    s.l_points.rows(2 * k, 2).into_owned(),
-                )
+                (DVector::from_column_slice(&[p.x - d.x, p.y - d.y]), s.l_points.rows(2 * k, 2).into_owned())
             }
             Feature::Pose => return Ok(self.pose_error(s, &self.desired.f_m_c)),
         };
-        if l.nrows() > 0 && crate::math::inverse_condition(&l) < 1e-9 {
+        // Singular: a direction lost (σ_min ≪ σ_max) or no sensitivity at all (L ≈ 0).
+        let sv = crate::math::singular_values(&l);
+        let smax = sv.iter().copied().fold(0.0, f64::max);
+        if l.nrows() > 0 && (smax < 1e-12 || crate::math::inverse_condition(&l) < 1e-9) {
             return Err(err(SimFault::Singular, "interaction matrix singular"));
         }
         Ok((e, l * &s.jc))
@@ -236,8 +195,7 @@ impl Vision {
         } else {
             let u = super::gantry::skew(&(tu / theta));
             let sinc = |x: f64| if x.abs() < 1e-9 { 1.0 } else { x.sin() / x };
-            Matrix3::identity() + u * (theta / 2.0)
-                + u * u * (1.0 - sinc(theta) / sinc(theta / 2.0).powi(2))
+            Matrix3::identity() + u * (theta / 2.0) + u * u * (1.0 - sinc(theta) / sinc(theta / 2.0).powi(2))
         };
         l.fixed_view_mut::<3, 3>(3, 3).copy_from(&lw);
         let e = DVector::from_iterator(6, d.translation.vector.iter().chain(tu.iter()).copied());
@@ -250,11 +208,8 @@ impl Vision {
     pub fn occlusion(&self, obj: &SceneObject, beta: f64, s: &Sensed) -> CostEval {
         let k = s.jc.ncols();
         let c_m_f = s.f_m_c.inverse();
-        let occ3: Vec<Point3<f64>> = outline_points(&obj.shape, &obj.center)
-            .iter()
-            .map(|p| c_m_f * p)
-            .filter(|p| p.z > 1e-3)
-            .collect();
+        let occ3: Vec<Point3<f64>> =
+            outline_points(&obj.shape, &obj.center).iter().map(|p| c_m_f * p).filter(|p| p.z > 1e-3).collect();
         if occ3.is_empty() {
             return CostEval::zero(2, k);
         }
@@ -263,16 +218,15 @@ impl Vision {
         let tgt_hull = convex_hull(&s.points);
         let Some(Closest { a, b }) = closest_between(&occ2, &occ_hull, &s.points, &tgt_hull) else {
             // Overlapping images: the target is (at least partly) behind the occluder.
-            return CostEval {
-                v: 1.0,
-                ..CostEval::zero(2, k)
-            };
+            return CostEval { v: 1.0, ..CostEval::zero(2, k) };
         };
         // A closest point on a hull edge moves (at fixed edge parameter) as the same convex
         // combination of its end points' motions: L(p) = Σ w_i L(x_i, Z_i).
         let on_hull = |pts2: &[Vector2<f64>], pts3: &[Point3<f64>], w: &[(usize, f64)]| {
             let p = w.iter().fold(Vector2::zeros(), |acc, (i, t)| acc + pts2[*i] * *t);
-            let l = w.iter().fold(nalgebra::Matrix2x6::zeros(), |acc, (i, t)| acc + point_interaction(&pts2[*i], pts3[*i].z) * *t);
+            let l = w
+                .iter()
+                .fold(nalgebra::Matrix2x6::zeros(), |acc, (i, t)| acc + point_interaction(&pts2[*i], pts3[*i].z) * *t);
             (p, l)
         };
         let (pa, la) = on_hull(&occ2, &occ3, &a);
@@ -304,10 +258,7 @@ impl Vision {
         let gap = c - p0;
         let n = gap.norm();
         if inside || n < 1e-4 {
-            return Err(err(
-                SimFault::Contact,
-                format!("the camera touches `{}`", obj.name),
-            ));
+            return Err(err(SimFault::Contact, format!("the camera touches `{}`", obj.name)));
         }
         let n0 = gap / n;
         let (t0, z0) = obstacle_frame(&n0, camera_velocity);
@@ -321,11 +272,7 @@ impl Vision {
             let inv = 1.0 / n - 1.0 / n_bar;
             (
                 0.5 * k1 * inv * inv,
-                DVector::from_column_slice(&[
-                    -k1 * inv / (n * n),
-                    0.5 * k2 * (n - n_bar).powi(2),
-                    0.0,
-                ]),
+                DVector::from_column_slice(&[-k1 * inv / (n * n), 0.5 * k2 * (n - n_bar).powi(2), 0.0]),
             )
         } else {
             (0.0, DVector::zeros(3))
@@ -339,27 +286,19 @@ impl Vision {
         for (k, p) in s.points.iter().enumerate() {
             if !self.camera.in_image(p) {
                 let (u, v) = self.camera.pixel(p);
-                return Err(err(
-                    SimFault::OutOfImage,
-                    format!("dot {} left the image at ({u:.0}, {v:.0}) px", k + 1),
-                ));
+                return Err(err(SimFault::OutOfImage, format!("dot {} left the image at ({u:.0}, {v:.0}) px", k + 1)));
             }
         }
         let c = Point3::from(s.f_m_c.translation.vector);
-        for o in &scene.objects {
+        for (i, o) in scene.objects.iter().enumerate() {
             let (_, inside) = closest_point(&o.shape, &o.center, &c);
+            let fault = |kind, message: String| SimError { kind, message, object: Some(i) };
             if inside {
-                return Err(err(
-                    SimFault::Contact,
-                    format!("the camera touches `{}`", o.name),
-                ));
+                return Err(fault(SimFault::Contact, format!("the camera touches `{}`", o.name)));
             }
             for (k, dot) in self.target.iter().enumerate() {
                 if segment_blocked(&o.shape, &o.center, &c, dot) {
-                    return Err(err(
-                        SimFault::Hidden,
-                        format!("dot {} is hidden by `{}`", k + 1, o.name),
-                    ));
+                    return Err(fault(SimFault::Hidden, format!("dot {} is hidden by `{}`", k + 1, o.name)));
                 }
             }
         }
@@ -385,11 +324,7 @@ pub fn obstacle_frame(n0: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vec
     let t0 = if vt.norm() > 1e-9 {
         -vt.normalize()
     } else {
-        let helper = if n0.z.abs() < 0.9 {
-            Vector3::z()
-        } else {
-            Vector3::x()
-        };
+        let helper = if n0.z.abs() < 0.9 { Vector3::z() } else { Vector3::x() };
         n0.cross(&helper).normalize()
     };
     (t0, n0.cross(&t0))

@@ -150,16 +150,8 @@ pub enum Action {
     Push(Ident),
     Remove(Ident),
     Swap(Ident, Ident),
-    Set {
-        target: Ident,
-        field: Ident,
-        value: Expr,
-    },
-    Move {
-        object: Ident,
-        to: Expr,
-        over: Option<Expr>,
-    },
+    Set { target: Ident, field: Ident, value: Expr },
+    Move { object: Ident, to: Expr, over: Option<Expr> },
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -20,16 +20,8 @@ pub fn parse_file(source: SourceId, text: &str) -> Result<File, Diagnostic> {
     bounds(source, text)?;
     let mut pairs = Grammar::parse(Rule::file, text).map_err(|e| syntax_error(source, text, e))?;
     let file = pairs.next().ok_or_else(|| internal(source))?;
-    let cx = Cx {
-        source,
-        too_long: Default::default(),
-    };
-    let items = file
-        .into_inner()
-        .filter(not_punct)
-        .filter(|p| p.as_rule() != Rule::EOI)
-        .map(|p| cx.item(p))
-        .collect();
+    let cx = Cx { source, too_long: Default::default() };
+    let items = file.into_inner().filter(not_punct).filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
         None => Ok(File { source, items }),
@@ -39,17 +31,10 @@ pub fn parse_file(source: SourceId, text: &str) -> Result<File, Diagnostic> {
 /// Parses a lone expression (`--set NAME=VALUE`, the REPL).
 pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
     bounds(source, text)?;
-    let mut pairs =
-        Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
+    let mut pairs = Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
-    let expr = top
-        .into_inner()
-        .find(not_punct)
-        .ok_or_else(|| internal(source))?;
-    let cx = Cx {
-        source,
-        too_long: Default::default(),
-    };
+    let expr = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
+    let cx = Cx { source, too_long: Default::default() };
     let e = cx.expr(expr);
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -58,11 +43,7 @@ pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
 }
 
 fn internal(source: SourceId) -> Diagnostic {
-    Diagnostic::new(
-        Code::Syntax,
-        Span::new(source, 0, 0),
-        "the parser produced no tree",
-    )
+    Diagnostic::new(Code::Syntax, Span::new(source, 0, 0), "the parser produced no tree")
 }
 
 /// Rejects input that would make the recursive-descent parser run too deep or too long.
@@ -71,11 +52,7 @@ fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
         return Err(Diagnostic::new(
             Code::TooDeep,
             Span::new(source, 0, 0),
-            format!(
-                "input is {} bytes, more than the {} accepted",
-                text.len(),
-                MAX_LEN
-            ),
+            format!("input is {} bytes, more than the {} accepted", text.len(), MAX_LEN),
         )
         .help("split the script into files joined with `import`"));
     }
@@ -132,11 +109,7 @@ fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Di
         }
         pest::error::ErrorVariant::CustomError { .. } => vec![],
     };
-    let what = if found.is_empty() {
-        "end of input".to_string()
-    } else {
-        format!("`{found}`")
-    };
+    let what = if found.is_empty() { "end of input".to_string() } else { format!("`{found}`") };
     let msg = format!("unexpected {what}");
     let label = if expected.is_empty() {
         "not understood here".to_string()
@@ -163,11 +136,7 @@ fn join_or(names: &[&str]) -> String {
     match names {
         [] => String::new(),
         [a] => (*a).to_string(),
-        _ => format!(
-            "{} or {}",
-            names[..names.len() - 1].join(", "),
-            names[names.len() - 1]
-        ),
+        _ => format!("{} or {}", names[..names.len() - 1].join(", "), names[names.len() - 1]),
     }
 }
 
@@ -181,11 +150,9 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         Rule::block => "`{`",
         Rule::off => "`off`",
         Rule::timed | Rule::kw_at => "`at TIME: ACTION`",
-        Rule::push_action
-        | Rule::remove_action
-        | Rule::swap_action
-        | Rule::set_action
-        | Rule::move_action => "an action (push, remove, swap, set, move)",
+        Rule::push_action | Rule::remove_action | Rule::swap_action | Rule::set_action | Rule::move_action => {
+            "an action (push, remove, swap, set, move)"
+        }
         Rule::import_path | Rule::std_path | Rule::string => "`std.NAME` or a \"path\"",
         Rule::cmp_op => "a comparison (<, <=, >, >=, ==, ~=)",
         Rule::add_op | Rule::mul_op => "an operator",
@@ -208,12 +175,9 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         | Rule::kw_expect
         | Rule::kw_variant
         | Rule::section_kw => "a declaration",
-        Rule::event_pred
-        | Rule::never_pred
-        | Rule::stack_pred
-        | Rule::cmp_pred
-        | Rule::bare_pred
-        | Rule::not_kw => "an expectation",
+        Rule::event_pred | Rule::never_pred | Rule::stack_pred | Rule::cmp_pred | Rule::bare_pred | Rule::not_kw => {
+            "an expectation"
+        }
         _ => return None,
     })
 }
@@ -243,46 +207,28 @@ impl Cx {
     fn refuse(&self, span: Span, msg: String) {
         let mut slot = self.too_long.borrow_mut();
         if slot.is_none() {
-            *slot = Some(
-                Diagnostic::new(Code::TooDeep, span, msg)
-                    .label("too long")
-                    .help("split it with `let` constants"),
-            );
+            *slot =
+                Some(Diagnostic::new(Code::TooDeep, span, msg).label("too long").help("split it with `let` constants"));
         }
     }
 
     fn ident(&self, p: Pair<Rule>) -> Ident {
-        Ident {
-            name: p.as_str().to_string(),
-            span: self.span(&p),
-        }
+        Ident { name: p.as_str().to_string(), span: self.span(&p) }
     }
 
     fn item(&self, p: Pair<Rule>) -> Item {
         let span = self.span(&p);
         match p.as_rule() {
             Rule::import => {
-                let path = p
-                    .into_inner()
-                    .filter(not_punct)
-                    .nth(1)
-                    .and_then(|x| x.into_inner().find(not_punct));
+                let path = p.into_inner().filter(not_punct).nth(1).and_then(|x| x.into_inner().find(not_punct));
                 let (path, path_span) = match path {
-                    Some(x) if x.as_rule() == Rule::std_path => (
-                        ImportPath::Std(x.as_str().trim_start_matches("std.").to_string()),
-                        self.span(&x),
-                    ),
-                    Some(x) => (
-                        ImportPath::Relative(x.as_str().trim_matches('"').to_string()),
-                        self.span(&x),
-                    ),
+                    Some(x) if x.as_rule() == Rule::std_path => {
+                        (ImportPath::Std(x.as_str().trim_start_matches("std.").to_string()), self.span(&x))
+                    }
+                    Some(x) => (ImportPath::Relative(x.as_str().trim_matches('"').to_string()), self.span(&x)),
                     None => (ImportPath::Relative(String::new()), span),
                 };
-                Item::Import(Import {
-                    path,
-                    path_span,
-                    span,
-                })
+                Item::Import(Import { path, path_span, span })
             }
             Rule::let_decl => {
                 let mut it = p.into_inner().filter(not_punct).skip(1);
@@ -307,30 +253,14 @@ impl Cx {
                         Modifier { keyword, value }
                     })
                     .collect();
-                Item::Decl(Decl {
-                    kind,
-                    name,
-                    call,
-                    modifiers,
-                    span,
-                })
+                Item::Decl(Decl { kind, name, call, modifiers, span })
             }
             Rule::stack_decl => Item::Stack(Stack {
-                tasks: p
-                    .into_inner()
-                    .filter(not_punct)
-                    .skip(1)
-                    .map(|x| self.ident(x))
-                    .collect(),
+                tasks: p.into_inner().filter(not_punct).skip(1).map(|x| self.ident(x)).collect(),
                 span,
             }),
             Rule::protect_decl => Item::Protect(Protect {
-                tasks: p
-                    .into_inner()
-                    .filter(not_punct)
-                    .skip(1)
-                    .map(|x| self.ident(x))
-                    .collect(),
+                tasks: p.into_inner().filter(not_punct).skip(1).map(|x| self.ident(x)).collect(),
                 span,
             }),
             Rule::section => {
@@ -357,20 +287,10 @@ impl Cx {
                         }
                     }
                 }
-                Item::Section(Section {
-                    keyword,
-                    model,
-                    body,
-                    span,
-                })
+                Item::Section(Section { keyword, model, body, span })
             }
             Rule::scenario => Item::Scenario(Scenario {
-                entries: p
-                    .into_inner()
-                    .filter(not_punct)
-                    .skip(1)
-                    .map(|t| self.timed(t))
-                    .collect(),
+                entries: p.into_inner().filter(not_punct).skip(1).map(|t| self.timed(t)).collect(),
                 span,
             }),
             Rule::expect_decl => {
@@ -382,20 +302,12 @@ impl Cx {
                         _ => predicate = Some(self.predicate(x)),
                     }
                 }
-                Item::Expect(Expect {
-                    negated,
-                    predicate: predicate.expect("grammar: expect predicate"),
-                    span,
-                })
+                Item::Expect(Expect { negated, predicate: predicate.expect("grammar: expect predicate"), span })
             }
             Rule::variant => {
                 let mut it = p.into_inner().filter(not_punct).skip(1);
                 let name = self.ident(it.next().expect("grammar: variant name"));
-                Item::Variant(Variant {
-                    name,
-                    items: it.map(|x| self.item(x)).collect(),
-                    span,
-                })
+                Item::Variant(Variant { name, items: it.map(|x| self.item(x)).collect(), span })
             }
             r => unreachable!("grammar: unexpected item rule {r:?}"),
         }
@@ -419,11 +331,7 @@ impl Cx {
                 let target = self.ident(ai.next().expect("grammar"));
                 let field = self.ident(ai.next().expect("grammar"));
                 let value = self.expr(ai.next().expect("grammar"));
-                Action::Set {
-                    target,
-                    field,
-                    value,
-                }
+                Action::Set { target, field, value }
             }
             _ => {
                 let object = self.ident(ai.next().expect("grammar"));
@@ -463,12 +371,7 @@ impl Cx {
             self.call(p)
         } else {
             let name = self.ident(p);
-            Call {
-                span: name.span,
-                name,
-                args: vec![],
-                parens: false,
-            }
+            Call { span: name.span, name, args: vec![], parens: false }
         }
     }
 
@@ -484,12 +387,7 @@ impl Cx {
                 Arg { name, value }
             })
             .collect();
-        Call {
-            name,
-            args,
-            parens: true,
-            span,
-        }
+        Call { name, args, parens: true, span }
     }
 
     fn expr(&self, p: Pair<Rule>) -> Expr {
@@ -497,18 +395,8 @@ impl Cx {
         match p.as_rule() {
             Rule::expr | Rule::term => {
                 if p.clone().into_inner().count() > 2 * MAX_OPERANDS {
-                    self.refuse(
-                        span,
-                        format!("expression with more than {MAX_OPERANDS} operands"),
-                    );
-                    return Expr {
-                        kind: ExprKind::Number {
-                            text: "0".into(),
-                            value: 0.0,
-                            unit: None,
-                        },
-                        span,
-                    };
+                    self.refuse(span, format!("expression with more than {MAX_OPERANDS} operands"));
+                    return Expr { kind: ExprKind::Number { text: "0".into(), value: 0.0, unit: None }, span };
                 }
                 let mut it = p.into_inner().filter(not_punct);
                 let mut lhs = self.expr(it.next().expect("grammar: operand"));
@@ -521,10 +409,7 @@ impl Cx {
                         _ => BinOp::Div,
                     };
                     let span = lhs.span.join(rhs.span);
-                    lhs = Expr {
-                        kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)),
-                        span,
-                    };
+                    lhs = Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span };
                 }
                 lhs
             }
@@ -533,29 +418,16 @@ impl Cx {
                 let (negs, atom) = parts.split_at(parts.len() - 1);
                 if negs.len() > MAX_NEGS {
                     self.refuse(span, format!("more than {MAX_NEGS} `-` in a row"));
-                    return Expr {
-                        kind: ExprKind::Number {
-                            text: "0".into(),
-                            value: 0.0,
-                            unit: None,
-                        },
-                        span,
-                    };
+                    return Expr { kind: ExprKind::Number { text: "0".into(), value: 0.0, unit: None }, span };
                 }
                 let mut e = self.expr(atom[0].clone());
                 for n in negs.iter().rev() {
                     let s = self.span(n).join(e.span);
-                    e = Expr {
-                        kind: ExprKind::Neg(Box::new(e)),
-                        span: s,
-                    };
+                    e = Expr { kind: ExprKind::Neg(Box::new(e)), span: s };
                 }
                 // `( expr )` keeps its parentheses for the formatter.
                 if atom[0].as_rule() == Rule::expr && negs.is_empty() {
-                    return Expr {
-                        kind: ExprKind::Paren(Box::new(e)),
-                        span,
-                    };
+                    return Expr { kind: ExprKind::Paren(Box::new(e)), span };
                 }
                 e
             }
@@ -565,42 +437,21 @@ impl Cx {
                 let text = num.as_str().to_string();
                 let value = text.parse::<f64>().unwrap_or(f64::NAN);
                 let unit = it.next().and_then(|u| Unit::parse(u.as_str()));
-                Expr {
-                    kind: ExprKind::Number { text, value, unit },
-                    span,
-                }
+                Expr { kind: ExprKind::Number { text, value, unit }, span }
             }
-            Rule::list => Expr {
-                kind: ExprKind::List(
-                    p.into_inner()
-                        .filter(not_punct)
-                        .map(|x| self.expr(x))
-                        .collect(),
-                ),
-                span,
-            },
-            Rule::call => Expr {
-                kind: ExprKind::Call(self.call(p)),
-                span,
-            },
-            Rule::string => Expr {
-                kind: ExprKind::Str(p.as_str().trim_matches('"').to_string()),
-                span,
-            },
-            Rule::ident => Expr {
-                kind: ExprKind::Name(p.as_str().to_string()),
-                span,
-            },
+            Rule::list => {
+                Expr { kind: ExprKind::List(p.into_inner().filter(not_punct).map(|x| self.expr(x)).collect()), span }
+            }
+            Rule::call => Expr { kind: ExprKind::Call(self.call(p)), span },
+            Rule::string => Expr { kind: ExprKind::Str(p.as_str().trim_matches('"').to_string()), span },
+            Rule::ident => Expr { kind: ExprKind::Name(p.as_str().to_string()), span },
             r => unreachable!("grammar: unexpected expression rule {r:?}"),
         }
     }
 }
 
 fn not_punct(p: &Pair<Rule>) -> bool {
-    !matches!(
-        p.as_rule(),
-        Rule::comma | Rule::rbracket | Rule::rparen | Rule::rbrace
-    )
+    !matches!(p.as_rule(), Rule::comma | Rule::rbracket | Rule::rparen | Rule::rbrace)
 }
 
 fn cmp_op(s: &str) -> CmpOp {

@@ -12,12 +12,7 @@ struct Comment {
 /// Formats `file`, whose source text is `text`. Items are kept in the order written; a
 /// comment in a place the formatter does not lay out keeps its item verbatim.
 pub fn format_file(file: &File, text: &str) -> String {
-    let mut p = Printer {
-        text,
-        comments: scan_comments(text),
-        next: 0,
-        out: String::new(),
-    };
+    let mut p = Printer { text, comments: scan_comments(text), next: 0, out: String::new() };
     p.items(&file.items, 0, text.len());
     let mut out = p.out.trim_end().to_string();
     out.push('\n');
@@ -33,22 +28,13 @@ fn scan_comments(text: &str) -> Vec<Comment> {
             b'\n' => in_str = false,
             b'/' if !in_str && b.get(i + 1) == Some(&b'/') => {
                 let end = text[i..].find('\n').map(|e| i + e).unwrap_or(b.len());
-                out.push(Comment {
-                    start: i,
-                    text: text[i..end].trim_end().to_string(),
-                });
+                out.push(Comment { start: i, text: text[i..end].trim_end().to_string() });
                 i = end;
                 continue;
             }
             b'/' if !in_str && b.get(i + 1) == Some(&b'*') => {
-                let end = text[i + 2..]
-                    .find("*/")
-                    .map(|e| i + e + 4)
-                    .unwrap_or(b.len());
-                out.push(Comment {
-                    start: i,
-                    text: text[i..end].to_string(),
-                });
+                let end = text[i + 2..].find("*/").map(|e| i + e + 4).unwrap_or(b.len());
+                out.push(Comment { start: i, text: text[i..end].to_string() });
                 i = end;
                 continue;
             }
@@ -180,13 +166,8 @@ impl Printer<'_> {
             }
             Item::Expect(e) => {
                 let not = if e.negated { "not " } else { "" };
-                let not = if e.negated && matches!(e.predicate, Predicate::Event(..)) {
-                    "no "
-                } else {
-                    not
-                };
-                self.out
-                    .push_str(&format!("expect {not}{}", predicate(&e.predicate)));
+                let not = if e.negated && matches!(e.predicate, Predicate::Event(..)) { "no " } else { not };
+                self.out.push_str(&format!("expect {not}{}", predicate(&e.predicate)));
             }
             Item::Variant(v) => {
                 self.out.push_str(&format!("variant {} {{\n", v.name.name));
@@ -204,18 +185,11 @@ impl Printer<'_> {
         };
         match &s.body {
             SectionBody::Off(_) => self.out.push_str(&format!("{head} off")),
-            SectionBody::Fields(fields) if fields.is_empty() => {
-                self.out.push_str(&format!("{head} {{}}"))
-            }
+            SectionBody::Fields(fields) if fields.is_empty() => self.out.push_str(&format!("{head} {{}}")),
             SectionBody::Fields(fields) => {
-                let parts: Vec<String> = fields
-                    .iter()
-                    .map(|f| format!("{}: {}", f.key.name, expr(&f.value)))
-                    .collect();
+                let parts: Vec<String> = fields.iter().map(|f| format!("{}: {}", f.key.name, expr(&f.value))).collect();
                 let one_line = format!("{head} {{ {} }}", parts.join(", "));
-                let has_comment = self.comments[self.next..]
-                    .first()
-                    .is_some_and(|c| c.start < s.span.end as usize);
+                let has_comment = self.comments[self.next..].first().is_some_and(|c| c.start < s.span.end as usize);
                 if !has_comment && one_line.len() + 2 * level <= 80 && parts.len() <= 4 {
                     self.out.push_str(&one_line);
                     return;
@@ -241,11 +215,7 @@ fn action(a: &Action) -> String {
         Action::Push(t) => format!("push {}", t.name),
         Action::Remove(t) => format!("remove {}", t.name),
         Action::Swap(a, b) => format!("swap {} {}", a.name, b.name),
-        Action::Set {
-            target,
-            field,
-            value,
-        } => format!("set {}.{} = {}", target.name, field.name, expr(value)),
+        Action::Set { target, field, value } => format!("set {}.{} = {}", target.name, field.name, expr(value)),
         Action::Move { object, to, over } => match over {
             Some(o) => format!("move {} to {} over {}", object.name, expr(to), expr(o)),
             None => format!("move {} to {}", object.name, expr(to)),
