@@ -250,7 +250,11 @@ pub fn expects(
         for i in layer {
             let Item::Expect(e) = i else { continue };
             if let Some(pred) = predicate(p, &e.predicate, env, cf, diags) {
-                let not = if e.negated { "not " } else { "" };
+                let not = match (e.negated, &e.predicate) {
+                    (true, Predicate::Event(..)) => "no ",
+                    (true, _) => "not ",
+                    _ => "",
+                };
                 p.expects.push(ExpectDecl {
                     negated: e.negated,
                     pred,

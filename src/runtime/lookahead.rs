@@ -3,6 +3,7 @@
 //! makes progress again.
 
 use super::events::{Event, EventKind};
+use super::constraints::ConstraintEval;
 use super::model::TaskEval;
 use super::runner::{Runner, Special};
 use crate::compile::Strategy;
@@ -20,7 +21,7 @@ pub struct State {
 }
 
 /// One iteration of layer 4. Returns whether the stack changed.
-pub fn step(r: &mut Runner, evals: &[TaskEval], ev: &mut Vec<Event>) -> bool {
+pub fn step(r: &mut Runner, evals: &[TaskEval], cevals: &[ConstraintEval], ev: &mut Vec<Event>) -> bool {
     let Some(la) = r.plan.lookahead.clone() else {
         return false;
     };
@@ -33,9 +34,17 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], ev: &mut Vec<Event>) -> bool {
             s.target = s.waypoints.remove(0);
         }
         let n = s.history.len();
-        let decreasing = n > la.window && s.history[n - 1] < s.history[n - 1 - la.window]; //  (35)
+        // (35): the removed subtask's error has decreased over the whole window — and,
+        // **Choice**, layer 3 would now put it back: the look-ahead has left the local
+        // minimum's domain only when completing the subtask no longer crosses its constraint.
+        let decreasing = n > la.window && (n - 1 - la.window..n - 1).all(|i| s.history[i + 1] < s.history[i]);
+        let safe = || {
+            r.out.iter().find(|o| o.task == s.watched).is_none_or(|o| {
+                super::remove::segment_cost(r, o.task, o.by, evals, cevals) < r.thresholds[o.by]
+            })
+        };
         let timed_out = s.until.is_some_and(|u| r.it >= u);
-        if (elapsed >= la.min_duration && decreasing && s.until.is_none()) || timed_out {
+        if (elapsed >= la.min_duration && decreasing && s.until.is_none() && safe()) || timed_out {
             let why = if timed_out {
                 "the random displacement is over".to_string()
             } else {

@@ -48,7 +48,7 @@ pub fn remove(
                 EventKind::Remove,
                 None,
                 format!(
-                    "{cname} predicted violated (V {v:.3} > {:.3}) but every subtask in the stack is protected",
+                    "{cname} predicted violated (V {v:.4} > {:.4}) but every subtask in the stack is protected",
                     r.thresholds[c]
                 ),
             );
@@ -144,25 +144,11 @@ pub fn push_back(
         if r.it < out.since + plan.delay.max(1) || Some(out.task) == watched {
             break;
         }
-        let (e, j) = (&evals[out.task].e, &evals[out.task].j);
-        let dq = -(pinv(j, r.plan.solver) * e); //                                    (k)
-        let c = &r.plan.constraints[out.by];
-        let mut worst: f64 = 0.0;
-        for s in 0..=plan.samples {
-            let step = &dq * (s as f64 / plan.samples as f64);
-            let v = if plan.full_model {
-                r.model.cost(c, &(&r.q + &step), &r.scene).unwrap_or(f64::INFINITY)
-            } else {
-                cevals[out.by].predict_linear_with(&step, |phi| r.model.cost_of_phi(c, phi))
-            };
-            worst = worst.max(v);
-            if worst >= r.thresholds[out.by] {
-                break;
-            }
-        }
+        let worst = segment_cost(r, out.task, out.by, evals, cevals);
         if worst >= r.thresholds[out.by] {
             break;
         }
+        let c = &r.plan.constraints[out.by];
         r.out.pop();
         r.stack.push(out.task);
         changed = true;
@@ -179,6 +165,30 @@ pub fn push_back(
         ev.push(e);
     }
     changed
+}
+
+/// The largest cost of constraint `by` along the segment `[q, q − J⁺e]` of task `task`
+/// (32), sampled; by the linearisation in Φ (default) or the full model. Stops early once
+/// the threshold is reached.
+pub(super) fn segment_cost(r: &Runner, task: usize, by: usize, evals: &[TaskEval], cevals: &[ConstraintEval]) -> f64 {
+    let Some(plan) = r.plan.pushback.as_ref() else { return f64::INFINITY };
+    let (e, j) = (&evals[task].e, &evals[task].j);
+    let dq = -(pinv(j, r.plan.solver) * e); //                                        (k)
+    let c = &r.plan.constraints[by];
+    let mut worst: f64 = 0.0;
+    for s in 0..=plan.samples {
+        let step = &dq * (s as f64 / plan.samples as f64);
+        let v = if plan.full_model {
+            r.model.cost(c, &(&r.q + &step), &r.scene).unwrap_or(f64::INFINITY)
+        } else {
+            cevals[by].predict_linear_with(&step, |phi| r.model.cost_of_phi(c, phi))
+        };
+        worst = worst.max(v);
+        if worst >= r.thresholds[by] {
+            break;
+        }
+    }
+    worst
 }
 
 /// Extension on the shared cost type: the linear prediction with a closure.

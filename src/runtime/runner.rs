@@ -287,16 +287,20 @@ impl<'p> Runner<'p> {
 
         // 2. layer 4 (start or stop a look-ahead), then layer 3 (push back what is safe)
         if self.plan.lookahead.is_some() {
-            changed |= lookahead::step(self, &evals, &mut ev);
+            changed |= lookahead::step(self, &evals, &cevals, &mut ev);
         }
         if self.plan.pushback.is_some() {
             changed |= remove::push_back(self, &evals, &cevals, sensed.as_ref(), &mut ev);
         }
         // 3. layer 1 → qd
         let mut qd = self.law(&evals, &cevals, t, changed);
-        // 4. layer 2: predict, remove one subtask if a constraint would be violated
+        // 4. layer 2: predict, remove one subtask if a constraint would be violated.
+        // **Choice**: the prediction uses the stack's own law, without the transition's
+        // transient: a removal changes where the law heads at once, while the transient
+        // (continuity) would make every removal look useless for 1/μ seconds.
         if self.plan.remove.is_some() {
-            match remove::remove(self, &qd, &evals, &cevals, &mut ev) {
+            let target = &qd - self.transition.term(t);
+            match remove::remove(self, &target, &evals, &cevals, &mut ev) {
                 Ok(true) => qd = self.law(&evals, &cevals, t, true),
                 Ok(false) => {}
                 Err(f) => return self.fail(f),

@@ -170,8 +170,13 @@ pub fn area(m: &Moments, a_star: f64, z_star: f64) -> Result<FeatureValue, Degen
     Ok(from_mu(m, &[an]))
 }
 
-/// Orientation `α = ½ atan2(2 μ11, μ20 − μ02)`.
-pub fn orientation(m: &Moments) -> Result<FeatureValue, Degenerate> {
+/// Orientation `α = ½ atan2(2 μ11, μ20 − μ02)`, defined modulo π.
+///
+/// With `oriented`, α is made 2π-periodic: the principal axis is given the direction along
+/// which the dots are skewed positively (`m3 = Σ ((x − xg) cos α + (y − yg) sin α)³ > 0`),
+/// adding π otherwise. `m3` is invariant to rotations in the image plane, so the added π
+/// does not switch while the camera turns about its optical axis.
+pub fn orientation(m: &Moments, oriented: bool) -> Result<FeatureValue, Degenerate> {
     let [m20, m02, m11, ..] = mu_vars(m);
     let (c1, s1) = (m20 - m02, m11.scale(2.0));
     let i1 = c1.v * c1.v + s1.v * s1.v;
@@ -183,7 +188,18 @@ pub fn orientation(m: &Moments) -> Result<FeatureValue, Degenerate> {
     for (i, x) in d.iter_mut().enumerate() {
         *x = 0.5 * (c1.v * s1.d[i] - s1.v * c1.d[i]) / i1;
     }
-    Ok(from_mu(m, &[D { v: 0.5 * s1.v.atan2(c1.v), d }]))
+    let mut alpha = 0.5 * s1.v.atan2(c1.v);
+    if oriented && axis_skewness(m, alpha) < 0.0 {
+        alpha += std::f64::consts::PI;
+    }
+    Ok(from_mu(m, &[D { v: alpha, d }]))
+}
+
+/// The third-order moment along the direction `alpha`.
+pub fn axis_skewness(m: &Moments, alpha: f64) -> f64 {
+    let (s, c) = alpha.sin_cos();
+    let [_, _, _, m30, m03, m21, m12] = m.mu;
+    c * c * c * m30 + 3.0 * c * c * s * m21 + 3.0 * c * s * s * m12 + s * s * s * m03
 }
 
 /// Third-order invariants `(Sx, Sy)`.

@@ -62,6 +62,9 @@ pub struct Sensed {
 #[derive(Clone, Debug)]
 pub struct Desired {
     pub f_m_c: Isometry3<f64>,
+    /// Whether the target is skewed enough for a 2π-periodic orientation (see
+    /// [`moments::orientation`]); a centrally symmetric one only has α modulo π.
+    pub oriented: bool,
     pub points: Vec<Vector2<f64>>,
     pub a: f64,
     pub z: f64,
@@ -104,11 +107,14 @@ impl Vision {
         let m = Moments::new(&points);
         let z = cam.iter().map(|p| p.z).sum::<f64>() / cam.len() as f64;
         let bad = |d: Degenerate| err(SimFault::Degenerate, format!("the desired view is degenerate: {d:?}"));
+        let alpha2 = moments::orientation(&m, false).map_err(bad)?.s[0];
+        let oriented = moments::axis_skewness(&m, alpha2).abs() > 1e-3 * m.area().powf(1.5);
         Ok(Vision {
             desired: Desired {
                 f_m_c,
                 centroid: moments::centroid(&m).s,
-                orientation: moments::orientation(&m).map_err(bad)?.s[0],
+                orientation: moments::orientation(&m, oriented).map_err(bad)?.s[0],
+                oriented,
                 moments3: moments::moments3(&m).map_err(bad)?.s,
                 a: m.area(),
                 z,
@@ -156,9 +162,10 @@ impl Vision {
                 (v.s.add_scalar(-self.desired.z), v.ds * &s.l_points)
             }
             Feature::Orientation => {
-                let v = moments::orientation(&s.moments).map_err(|d| deg(d, "the orientation α"))?;
-                // α is defined modulo π: wrap the error into (−π/2, π/2].
-                let e = wrap_half_pi(v.s[0] - self.desired.orientation);
+                let v = moments::orientation(&s.moments, self.desired.oriented).map_err(|d| deg(d, "the orientation α"))?;
+                // 2π-periodic for a skewed target: wrap into (−π, π]; else modulo π.
+                let diff = v.s[0] - self.desired.orientation;
+                let e = if self.desired.oriented { wrap_pi(diff) } else { wrap_half_pi(diff) };
                 (DVector::from_element(1, e), v.ds * &s.l_points)
             }
             Feature::Moments3 => {
@@ -304,6 +311,16 @@ impl Vision {
         }
         Ok(())
     }
+}
+
+/// Wraps an angle difference into (−π, π].
+pub fn wrap_pi(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    let mut x = a.rem_euclid(2.0 * PI);
+    if x > PI {
+        x -= 2.0 * PI;
+    }
+    x
 }
 
 /// Wraps an angle difference into (−π/2, π/2] (the orientation α has period π).
