@@ -125,9 +125,9 @@ fn criteria(r: &Runner, f: &DVector<f64>, evals: &[TaskEval], criterion: Criteri
     out
 }
 
-/// Layer 3. Each iteration, the most recently removed subtask goes back at the top of the
-/// stack when the segment `[q, q − J⁺e]` keeps its constraint under threshold (32), (33);
-/// then the next one (last out, first in).
+/// Layer 3. Each iteration, every removed subtask whose segment `[q, q − J⁺e]` keeps its
+/// constraint under threshold (32), (33) goes back at the top of the stack, the most
+/// recently removed first (last out, first in).
 pub fn push_back(
     r: &mut Runner,
     evals: &[TaskEval],
@@ -140,16 +140,20 @@ pub fn push_back(
     };
     let watched = r.special.as_ref().map(|s| s.watched);
     let mut changed = false;
-    while let Some(out) = r.out.last().cloned() {
+    // Most recent first: of the safe ones, the last removed goes back first.
+    let mut k = r.out.len();
+    while k > 0 {
+        k -= 1;
+        let out = r.out[k].clone();
         if r.it < out.since + plan.delay.max(1) || Some(out.task) == watched {
-            break;
+            continue;
         }
         let worst = segment_cost(r, out.task, out.by, evals, cevals);
         if worst >= r.thresholds[out.by] {
-            break;
+            continue;
         }
         let c = &r.plan.constraints[out.by];
-        r.out.pop();
+        r.out.remove(k);
         r.stack.push(out.task);
         changed = true;
         let mut e = Event::new(

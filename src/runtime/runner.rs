@@ -299,7 +299,8 @@ impl<'p> Runner<'p> {
         // transient: a removal changes where the law heads at once, while the transient
         // (continuity) would make every removal look useless for 1/μ seconds.
         if self.plan.remove.is_some() {
-            let target = &qd - self.transition.term(t);
+            let mut target = &qd - self.transition.term(t);
+            saturate(&mut target, &self.plan.robot.v_max);
             match remove::remove(self, &target, &evals, &cevals, &mut ev) {
                 Ok(true) => qd = self.law(&evals, &cevals, t, true),
                 Ok(false) => {}
