@@ -127,7 +127,8 @@ fn criteria(r: &Runner, f: &DVector<f64>, evals: &[TaskEval], criterion: Criteri
 
 /// Layer 3. Each iteration, every removed subtask whose segment `[q, q − J⁺e]` keeps its
 /// constraint under threshold (32), (33) goes back at the top of the stack, the most
-/// recently removed first (last out, first in).
+/// recently removed first. **Choice**: "last out, first in" holds per constraint — a
+/// subtask removed for the joint limits does not wait for one removed for an occlusion.
 pub fn push_back(
     r: &mut Runner,
     evals: &[TaskEval],
@@ -145,7 +146,10 @@ pub fn push_back(
     while k > 0 {
         k -= 1;
         let out = r.out[k].clone();
-        if r.it < out.since + plan.delay.max(1) || Some(out.task) == watched {
+        // Last out, first in — per constraint: a subtask waits for those the same
+        // constraint removed after it; removals by another constraint do not block it.
+        let blocked = r.out[k + 1..].iter().any(|o| o.by == out.by);
+        if blocked || r.it < out.since + plan.delay.max(1) || Some(out.task) == watched {
             continue;
         }
         let worst = segment_cost(r, out.task, out.by, evals, cevals);
