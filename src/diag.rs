@@ -161,7 +161,7 @@ impl Diagnostics {
 
     /// Sort by file and position, drop exact repeats (a variant re-checks the base).
     pub fn normalize(&mut self) {
-        self.0.sort_by(|a, b| (a.span.file, a.span.start, a.code).cmp(&(b.span.file, b.span.start, b.code)));
+        self.0.sort_by_key(|a| (a.span.file, a.span.start, a.code));
         self.0.dedup_by(|a, b| a.code == b.code && a.span == b.span && a.message == b.message);
     }
 

@@ -114,6 +114,10 @@ impl CostEval {
         if self.grad.iter().all(|g| *g == 0.0) {
             return DVector::zeros(self.dphi.ncols());
         }
+        // Joint-space constraints have Φ = q: no pseudo-inverse to compute.
+        if self.dphi.is_square() && self.dphi.is_identity(0.0) {
+            return -&self.grad;
+        }
         -(pinv(&self.dphi, tol) * &self.grad)
     }
 

@@ -61,9 +61,9 @@ fn a_lower_task_never_disturbs_a_higher_one_on_1000_random_stacks() {
         let mut qds: Vec<DVector<f64>> = vec![];
         let res = resolve_with(&levels, k, TOL, |_, qd| qds.push(qd.clone()));
         assert!(res.qd.iter().all(|x| x.is_finite()), "case {case}: non-finite qd");
-        for i in 0..stack.len() {
+        for (i, qd_i) in qds.iter().enumerate() {
             for (j, (jj, _)) in stack.iter().enumerate().take(i + 1) {
-                let d = (jj * (&res.qd - &qds[i])).norm();
+                let d = (jj * (&res.qd - qd_i)).norm();
                 worst = worst.max(d);
                 assert!(d < 1e-9, "case {case}: task {j} disturbed by lower tasks below level {i}: {d:e} (k = {k})");
             }

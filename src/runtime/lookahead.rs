@@ -2,8 +2,8 @@
 //! dead-lock, add a special task at the top of the stack, stop when the removed subtask
 //! makes progress again.
 
-use super::events::{Event, EventKind};
 use super::constraints::ConstraintEval;
+use super::events::{Event, EventKind};
 use super::model::TaskEval;
 use super::runner::{Runner, Special};
 use crate::compile::Strategy;
@@ -39,9 +39,10 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], cevals: &[ConstraintEval], ev: &
         // minimum's domain only when completing the subtask no longer crosses its constraint.
         let decreasing = n > la.window && (n - 1 - la.window..n - 1).all(|i| s.history[i + 1] < s.history[i]);
         let safe = || {
-            r.out.iter().find(|o| o.task == s.watched).is_none_or(|o| {
-                super::remove::segment_cost(r, o.task, o.by, evals, cevals) < r.thresholds[o.by]
-            })
+            r.out
+                .iter()
+                .find(|o| o.task == s.watched)
+                .is_none_or(|o| super::remove::segment_cost(r, o.task, o.by, evals, cevals) < r.thresholds[o.by])
         };
         let timed_out = s.until.is_some_and(|u| r.it >= u);
         if (elapsed >= la.min_duration && decreasing && s.until.is_none() && safe()) || timed_out {
