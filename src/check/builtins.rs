@@ -145,6 +145,7 @@ pub const FAILURES: &[&str] =
 pub const CRITERIA: &[&str] = &["c1", "c2", "both"];
 pub const DETECTORS: &[&str] = &["local_minimum", "deadlock"];
 pub const PREDICTORS: &[&str] = &["linear", "full"];
+pub const STOP_RULES: &[&str] = &["safe", "decreasing"];
 pub const ROBOT_MODELS: &[&str] = &["gantry", "generic"];
 
 pub static BUILTINS: &[Builtin] = &[
@@ -479,6 +480,7 @@ pub static SETTINGS: &[Setting] = &[
     s("pushback", pr("delay", Ty::Count, D::Num(10.0), 0.0, 1e6, false)),
     s("lookahead", p("when", Ty::Words(DETECTORS), D::Word("local_minimum"))),
     s("lookahead", p("strategy", Ty::Call(C::Strategy), D::Word("opposite_joint_limit"))),
+    s("lookahead", p("stop", Ty::Word(STOP_RULES), D::Word("safe"))),
     s("lookahead", pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false)),
     s("lookahead", pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false)),
     s("lookahead", pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),

@@ -406,6 +406,7 @@ fn lookahead(p: &Program, dof: usize) -> LookaheadPlan {
         local_minimum: when.iter().any(|w| w == "local_minimum"),
         deadlock: when.iter().any(|w| w == "deadlock"),
         strategy,
+        stop_when_safe: s.fields.get("stop").and_then(Val::name) != Some("decreasing"),
         window: num("window", 5.0) as usize,
         settle: num("settle", 10.0) as usize,
         cycles: num("cycles", 3.0) as usize,

@@ -178,6 +178,9 @@ pub struct LookaheadPlan {
     pub local_minimum: bool,
     pub deadlock: bool,
     pub strategy: Strategy,
+    /// Stop only once layer 3 would put the watched subtask back (`stop: safe`), or on the
+    /// decrease of its error alone (`stop: decreasing`, (35) as printed).
+    pub stop_when_safe: bool,
     pub window: usize,
     pub settle: usize,
     pub cycles: usize,

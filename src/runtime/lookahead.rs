@@ -45,7 +45,9 @@ pub fn step(r: &mut Runner, evals: &[TaskEval], cevals: &[ConstraintEval], ev: &
                 .is_none_or(|o| super::remove::segment_cost(r, o.task, o.by, evals, cevals) < r.thresholds[o.by])
         };
         let timed_out = s.until.is_some_and(|u| r.it >= u);
-        if (elapsed >= la.min_duration && decreasing && s.until.is_none() && safe()) || timed_out {
+        if (elapsed >= la.min_duration && decreasing && s.until.is_none() && (!la.stop_when_safe || safe()))
+            || timed_out
+        {
             let why = if timed_out {
                 "the random displacement is over".to_string()
             } else {

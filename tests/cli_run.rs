@@ -1,0 +1,102 @@
+//! `taskseq run` as a user drives it: exit codes, JSON, traces, overrides, determinism.
+
+use std::process::Command;
+
+fn taskseq(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_taskseq")).args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn tmp(name: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("taskseq-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name).to_string_lossy().to_string()
+}
+
+#[test]
+fn exit_codes_follow_the_expects() {
+    assert_eq!(taskseq(&["run", "scripts/generic_limits.task"]).0, 0);
+    // Too short a budget: `expect converged` fails.
+    let (code, out, _) = taskseq(&["run", "scripts/generic_limits.task", "--steps", "10"]);
+    assert_eq!(code, 1);
+    assert!(out.contains("outcome: budget exhausted after 10 iterations"), "{out}");
+    assert!(out.contains("FAIL expect converged"), "{out}");
+    assert_eq!(taskseq(&["run", "no/such.task"]).0, 2);
+    assert_eq!(taskseq(&["run", "scripts/generic_limits.task", "--variant", "nope"]).0, 2);
+    assert_eq!(taskseq(&["run", "scripts/generic_limits.task", "--set", "nothing"]).0, 2);
+    assert_eq!(taskseq(&["run", "tests/golden/check/five_mistakes.task"]).0, 1);
+}
+
+#[test]
+fn set_overrides_a_constant() {
+    let (code, out, _) = taskseq(&["run", "scripts/generic_stack_change.task", "--format", "json"]);
+    assert_eq!(code, 0);
+    let base: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let (_, out, _) = taskseq(&["run", "scripts/generic_stack_change.task", "--format", "json", "--set", "lambda=3"]);
+    let fast: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(fast["iterations"].as_u64() < base["iterations"].as_u64(), "a larger gain converges sooner");
+    let (code, _, err) = taskseq(&["run", "scripts/generic_stack_change.task", "--set", "lamda=3"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("did you mean `lambda`?"), "{err}");
+}
+
+#[test]
+fn json_summary_has_outcome_stack_and_expects() {
+    let (code, out, _) = taskseq(&["run", "scripts/experiment_c.task", "--variant", "classical", "--format", "json"]);
+    assert_eq!(code, 0, "the classical variant's own expect (failure) holds");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["outcome"], "failed");
+    assert_eq!(v["reason"], "joint_limit");
+    assert!(v["iterations"].as_u64().unwrap() > 0);
+    assert_eq!(v["stack"], serde_json::json!(["eG", "eAlpha", "eR", "eZ"]));
+    assert_eq!(v["expects"][0]["pass"], true);
+}
+
+#[test]
+fn traces_load_as_json_lines_and_as_csv() {
+    let jl = tmp("servo.jsonl");
+    let (code, out, _) = taskseq(&["run", "scripts/experiment_c.task", "--trace", &jl, "--format", "json"]);
+    assert_eq!(code, 0);
+    let iterations = serde_json::from_str::<serde_json::Value>(&out).unwrap()["iterations"].as_u64().unwrap() as usize;
+    let text = std::fs::read_to_string(&jl).unwrap();
+    let rows: Vec<serde_json::Value> =
+        text.lines().map(|l| serde_json::from_str(l).expect("one JSON object per line")).collect();
+    // One row per iteration, and the final (converged) state.
+    assert_eq!(rows.len(), iterations + 1);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r["it"].as_u64(), Some(i as u64));
+        for key in ["t", "q", "qd", "stack", "tasks", "constraints", "events"] {
+            assert!(!r[key].is_null(), "row {i} has no `{key}`");
+        }
+        assert_eq!(r["q"].as_array().unwrap().len(), 6);
+        assert!(r["tasks"].as_array().unwrap().iter().all(|t| t["norm"].as_f64().is_some_and(f64::is_finite)));
+    }
+    assert!(rows.iter().any(|r| r["events"].as_array().unwrap().iter().any(|e| e["kind"] == "lookahead_start")));
+    let removal =
+        rows.iter().flat_map(|r| r["events"].as_array().unwrap().clone()).find(|e| e["kind"] == "remove").unwrap();
+    assert!(removal["criteria"].as_array().unwrap().len() >= 2, "a removal carries the criteria of every candidate");
+
+    let csv = tmp("servo.csv");
+    assert_eq!(taskseq(&["run", "scripts/experiment_c.task", "--trace", &csv]).0, 0);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + rows.len(), "one header and one row per iteration");
+    let width = lines[0].split(',').count();
+    assert!(lines[0].starts_with("it,t,q1,q2,q3,q4,q5,q6,qd1"));
+    assert!(
+        lines[1..].iter().all(|l| !l.contains('"') && l.split(',').count() == width),
+        "every row has the header's columns"
+    );
+}
+
+#[test]
+fn the_same_script_gives_the_same_trace_byte_for_byte() {
+    let (a, b) = (tmp("a.jsonl"), tmp("b.jsonl"));
+    taskseq(&["run", "scripts/experiment_a.task", "--trace", &a]);
+    taskseq(&["run", "scripts/experiment_a.task", "--trace", &b]);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}

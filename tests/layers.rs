@@ -1,0 +1,112 @@
+//! Layers 2–4 alone, on small scenes of a generic robot where the right answer is known.
+
+use taskseq::runtime::{EventKind, RunOptions};
+use taskseq::session::{Run, Session};
+
+fn run(script: &str) -> Run {
+    let mut s = Session::new();
+    s.load_text("layers.task", script);
+    s.run(None, &[], &RunOptions { trace: true, max_steps: None }).unwrap_or_else(|d| panic!("{:?}", d.0))
+}
+
+/// Figure 2 of the paper, by hand: three subtasks, one per joint; only joint 2 nears its
+/// limit. Its task is the one whose velocity fights the avoidance force (C1' > 0, the
+/// others 0) and whose null space kills that force (C2 = 0, the others |f|).
+const FIG2: &str = "robot generic { dof: 3, q_min: [-1, -1, -1], q_max: [1, 1, 1], start: [0, 0, 0] }
+    task t1 = joint(j: 1, target: 0.5) gain 1 tol 1e-4
+    task t2 = joint(j: 2, target: 0.95) gain 1 tol 1e-4
+    task t3 = joint(j: 3, target: -0.5) gain 1 tol 1e-4
+    constraint limits = joint_limits(rho: 0.1) threshold 0.001
+    stack [t1, t2, t3]
+    remove { horizon: 200 ms, criterion: CRITERION }
+    pushback off
+    lookahead off
+    run { dt: 40 ms, max_steps: 300 }";
+
+#[test]
+fn a_removal_picks_the_subtask_the_criteria_point_at() {
+    for criterion in ["c1", "c2", "both"] {
+        let r = run(&FIG2.replace("CRITERION", criterion));
+        let removal = r.result.events.iter().find(|e| e.kind == EventKind::Remove).expect("a removal");
+        assert_eq!(removal.task.as_deref(), Some("t2"), "criterion {criterion}");
+        assert_eq!(removal.by.as_deref(), Some("limits"));
+        assert!(removal.predicted.unwrap() > removal.threshold.unwrap(), "the prediction exceeds the threshold");
+        let c = |name: &str| removal.criteria.iter().find(|c| c.task == name).expect("criteria of every candidate");
+        let f = c("t1").c2; // |f|: t1's null space keeps the whole force
+        assert!(f > 0.0);
+        assert!(c("t2").c1 > 0.0 && (c("t2").c1 - f).abs() < 1e-9, "C1'(t2) = |f| for a unit Jacobian");
+        assert!(c("t1").c1.abs() < 1e-12 && c("t3").c1.abs() < 1e-12);
+        assert!(c("t2").c2 < 1e-12);
+        assert!((c("t3").c2 - f).abs() < 1e-12);
+        // Only one removal per iteration, and no second one: the freed DOF is enough.
+        assert_eq!(r.result.events.iter().filter(|e| e.kind == EventKind::Remove).count(), 1);
+    }
+}
+
+#[test]
+fn push_back_waits_while_the_segment_crosses_the_constraint_and_reinserts_when_it_clears() {
+    let r = run("robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
+         task hold = joint(j: 2, target: 0) gain 1 tol 1e-3
+         task reach = joint(j: 1, target: 0.9) gain 1 tol 1e-3
+         constraint limits = joint_limits(rho: 0.1) threshold 0.001
+         stack [hold, reach]
+         protect hold
+         avoidance { kappa: 5 }
+         remove { horizon: 200 ms }
+         lookahead off
+         scenario { at 8 s: set limits.threshold = 0.01 }
+         run { dt: 40 ms, max_steps: 600 }
+         expect converged");
+    let ev = &r.result.events;
+    let removed = ev.iter().find(|e| e.kind == EventKind::Remove).expect("reach is removed").it;
+    let cleared = ev.iter().find(|e| e.kind == EventKind::Set).expect("the threshold is raised").it;
+    let back = ev.iter().find(|e| e.kind == EventKind::Pushback).expect("reach goes back").it;
+    assert!(removed < cleared && cleared <= back, "removed {removed}, cleared {cleared}, back {back}");
+    assert!(back - cleared <= 2, "push-back right after the segment clears (it {back}, cleared at {cleared})");
+    assert!(r.passed(), "reach converges once back: {:?}", r.expects);
+    // While out, its segment [q, q − J⁺e] ends at 0.9, in the band: the cost there is above 0.001.
+    assert_eq!(ev.iter().filter(|e| e.kind == EventKind::Pushback).count(), 1);
+}
+
+#[test]
+fn look_ahead_starts_at_a_local_minimum_stops_on_the_window_rule_and_starts_again() {
+    let r = run("robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
+         task hold = joint(j: 2, target: 0) gain 1 tol 1e-3
+         task reach = joint(j: 1, target: 0.9) gain 1 tol 1e-3
+         constraint limits = joint_limits(rho: 0.1) threshold 0.001
+         stack [hold, reach]
+         protect hold
+         avoidance { kappa: 5 }
+         remove { horizon: 200 ms }
+         lookahead {
+           when: [local_minimum]
+           strategy: path(waypoints: [[0.2, 0], [0.6, 0]])
+           stop: decreasing
+           window: 5
+           settle: 10
+           min_duration: 10
+         }
+         run { dt: 40 ms, max_steps: 300 }");
+    let kinds: Vec<EventKind> = r
+        .result
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::Remove | EventKind::LookaheadStart | EventKind::LookaheadStop))
+        .map(|e| e.kind)
+        .collect();
+    assert_eq!(
+        &kinds[..4],
+        &[EventKind::Remove, EventKind::LookaheadStart, EventKind::LookaheadStop, EventKind::LookaheadStart],
+        "{kinds:?}"
+    );
+    let start = r.result.events.iter().find(|e| e.kind == EventKind::LookaheadStart).unwrap();
+    assert!(start.why.starts_with("local minimum"), "{}", start.why);
+    let stop = r.result.events.iter().find(|e| e.kind == EventKind::LookaheadStop).unwrap();
+    assert!(stop.why.contains("decreasing over 5 iterations"), "{}", stop.why);
+    // The window rule: over the 5 iterations before the stop, reach's error fell each time.
+    let errs: Vec<f64> = r.result.trace[stop.it - 5..=stop.it].iter().map(|row| row.tasks[1].norm).collect();
+    assert!(errs.windows(2).all(|w| w[1] < w[0]), "{errs:?}");
+    // While the look-ahead runs, the special task is at the top of the stack.
+    let during = &r.result.trace[start.it + 1];
+    assert_eq!(during.stack.last().map(String::as_str), Some("e_path"));
+}
