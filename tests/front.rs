@@ -172,3 +172,29 @@ fn fmt_write_rewrites_in_place() {
     assert_eq!(std::fs::read_to_string(&f).unwrap(), "stack [", "a file that does not parse is left alone");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The README's language examples are real scripts: each `task` block checks clean and
+/// its run meets its expects; and the README lists every diagnostic code.
+#[test]
+fn readme_examples_run_and_every_code_is_documented() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let mut blocks = 0;
+    let mut rest = readme.as_str();
+    while let Some(i) = rest.find("```task\n") {
+        let body = &rest[i + 8..];
+        let end = body.find("```").expect("closed block");
+        let script = &body[..end];
+        let mut s = Session::new();
+        s.load_text("README.md", script);
+        let d = s.check_all();
+        assert!(d.0.is_empty(), "README example does not check clean:\n{script}\n{:?}", d.0);
+        let run = s.run(None, &[], &Default::default()).expect("runs");
+        assert!(run.passed(), "README example fails its expects: {:?}", run.expects);
+        blocks += 1;
+        rest = &body[end..];
+    }
+    assert!(blocks >= 1);
+    for c in Code::ALL {
+        assert!(readme.contains(&format!("| {} |", c.as_str())), "README does not document {}", c.as_str());
+    }
+}
