@@ -59,6 +59,11 @@ pub fn pinv(m: &DMatrix<f64>, tol: Tolerance) -> DMatrix<f64> {
     if r == 0 || c == 0 {
         return DMatrix::zeros(c, r);
     }
+    // A single row (or column) a: a⁺ = aᵀ / |a|², no decomposition needed.
+    if r == 1 || c == 1 {
+        let n2 = m.norm_squared();
+        return if n2.sqrt() > tol.abs { m.transpose() / n2 } else { DMatrix::zeros(c, r) };
+    }
     // Orthogonalise the shorter side: B = Aᵀ when A is wide, B = A when tall.
     let wide = r <= c;
     let (w, v) = jacobi(if wide { m.transpose() } else { m.clone() });

@@ -43,6 +43,17 @@ fn a_removal_picks_the_subtask_the_criteria_point_at() {
     }
 }
 
+/// Two joints; `reach` aims inside joint 1's ρ band, `hold` (protected) keeps joint 2 still.
+const BAND: &str = "robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
+    task hold = joint(j: 2, target: 0) gain 1 tol 1e-3
+    task reach = joint(j: 1, target: 0.9) gain 1 tol 1e-3
+    constraint limits = joint_limits(rho: 0.1) threshold 0.001
+    stack [hold, reach]
+    protect hold
+    avoidance { kappa: 5 }
+    remove { horizon: 200 ms }
+";
+
 #[test]
 fn push_back_waits_while_the_segment_crosses_the_constraint_and_reinserts_when_it_clears() {
     let r = run("robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
