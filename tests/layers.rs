@@ -56,18 +56,13 @@ const BAND: &str = "robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], star
 
 #[test]
 fn push_back_waits_while_the_segment_crosses_the_constraint_and_reinserts_when_it_clears() {
-    let r = run("robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
-         task hold = joint(j: 2, target: 0) gain 1 tol 1e-3
-         task reach = joint(j: 1, target: 0.9) gain 1 tol 1e-3
-         constraint limits = joint_limits(rho: 0.1) threshold 0.001
-         stack [hold, reach]
-         protect hold
-         avoidance { kappa: 5 }
-         remove { horizon: 200 ms }
+    let r = run(&format!(
+        "{BAND}
          lookahead off
-         scenario { at 8 s: set limits.threshold = 0.01 }
-         run { dt: 40 ms, max_steps: 600 }
-         expect converged");
+         scenario {{ at 8 s: set limits.threshold = 0.01 }}
+         run {{ dt: 40 ms, max_steps: 600 }}
+         expect converged"
+    ));
     let ev = &r.result.events;
     let removed = ev.iter().find(|e| e.kind == EventKind::Remove).expect("reach is removed").it;
     let cleared = ev.iter().find(|e| e.kind == EventKind::Set).expect("the threshold is raised").it;
@@ -81,23 +76,18 @@ fn push_back_waits_while_the_segment_crosses_the_constraint_and_reinserts_when_i
 
 #[test]
 fn look_ahead_starts_at_a_local_minimum_stops_on_the_window_rule_and_starts_again() {
-    let r = run("robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
-         task hold = joint(j: 2, target: 0) gain 1 tol 1e-3
-         task reach = joint(j: 1, target: 0.9) gain 1 tol 1e-3
-         constraint limits = joint_limits(rho: 0.1) threshold 0.001
-         stack [hold, reach]
-         protect hold
-         avoidance { kappa: 5 }
-         remove { horizon: 200 ms }
-         lookahead {
+    let r = run(&format!(
+        "{BAND}
+         lookahead {{
            when: [local_minimum]
            strategy: path(waypoints: [[0.2, 0], [0.6, 0]])
            stop: decreasing
            window: 5
            settle: 10
            min_duration: 10
-         }
-         run { dt: 40 ms, max_steps: 300 }");
+         }}
+         run {{ dt: 40 ms, max_steps: 300 }}"
+    ));
     let kinds: Vec<EventKind> = r
         .result
         .events
