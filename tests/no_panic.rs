@@ -103,7 +103,8 @@ const TOKENS: &[&str] = &[
     "1 / 0",
 ];
 
-fn check_spans(text: &str) {
+/// Parse + check; when the input checks clean, also a short run: returns whether it ran.
+fn check_spans(text: &str) -> bool {
     let mut s = Session::new();
     s.load_text("fuzz.task", text);
     let diags = s.check_all();
@@ -118,6 +119,19 @@ fn check_spans(text: &str) {
         }
     }
     let _ = s.format();
+    if diags.has_errors() {
+        return false;
+    }
+    let opts = taskseq::runtime::RunOptions { trace: true, max_steps: Some(15) };
+    if let Ok(run) = s.run(None, &[], &opts) {
+        for row in &run.result.trace {
+            let finite = row.q.iter().chain(&row.qd).all(|x| x.is_finite())
+                && row.tasks.iter().all(|t| t.norm.is_finite())
+                && row.constraints.iter().all(|c| c.v.is_finite() || c.v == f64::INFINITY);
+            assert!(finite, "a NaN in the trace of {text:?}");
+        }
+    }
+    true
 }
 
 fn corpus() -> Vec<String> {
@@ -176,10 +190,10 @@ fn mutate(rng: &mut Rng, src: &str) -> String {
 fn ten_thousand_inputs_never_panic_and_spans_stay_inside() {
     let corpus = corpus();
     let mut rng = Rng(0x0005_EED0_F7A5_C5E9);
-    let mut count = 0;
+    let (mut count, mut ran) = (0, 0);
     for k in 0..8_500 {
         let base = &corpus[k % corpus.len()];
-        check_spans(&mutate(&mut rng, base));
+        ran += usize::from(check_spans(&mutate(&mut rng, base)));
         count += 1;
     }
     for _ in 0..1_500 {
@@ -188,8 +202,9 @@ fn ten_thousand_inputs_never_panic_and_spans_stay_inside() {
         check_spans(&text.join(" "));
         count += 1;
     }
-    eprintln!("no-panic inputs: {count}");
+    eprintln!("no-panic inputs: {count}, of which {ran} checked clean and ran");
     assert!(count >= 10_000);
+    assert!(ran >= 200, "only {ran} mutated scripts were runnable");
 }
 
 #[test]
