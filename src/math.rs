@@ -74,7 +74,7 @@ pub fn pinv(m: &DMatrix<f64>, tol: Tolerance) -> DMatrix<f64> {
         if s > cut {
             // wide: A⁺ = Σ w_j v_jᵀ / σ_j²; tall: A⁺ = Σ v_j w_jᵀ / σ_j²
             let (a, b) = if wide { (w.column(j), v.column(j)) } else { (v.column(j), w.column(j)) };
-            out += (a * b.transpose()) / (s * s);
+            out.ger(1.0 / (s * s), &a, &b, 1.0); //                     rank-1 update
         }
     }
     out

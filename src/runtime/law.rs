@@ -42,13 +42,20 @@ pub fn resolve_with(
     let mut qd = DVector::zeros(k); //                                  (k)
     let mut p = DMatrix::identity(k, k); //                             (k, k)
     for (i, level) in levels.iter().enumerate() {
-        let jt = level.j * &p; //                                        (m_i, k)
+        // P_0 = I: the first level needs no projection.
+        let jt = if i == 0 { level.j.clone() } else { level.j * &p }; //  (m_i, k)
         let jt_pinv = pinv(&jt, tol); //                                 (k, m_i)
-        let residual = &level.ed - level.j * &qd; //                     (m_i)
+        let mut residual = level.ed.clone(); //                          (m_i)
+        residual.gemv(-1.0, level.j, &qd, 1.0);
         // P Jt⁺ = Jt⁺ in exact arithmetic; applying P keeps the step out of the higher
         // tasks' space numerically too, even when Jt is badly conditioned.
-        qd += &p * (&jt_pinv * residual); //                             (6)
-        p -= &jt_pinv * &jt; //                                          (7)
+        let step = &jt_pinv * residual; //                               (k)
+        if i == 0 {
+            qd += step; //                                               (6)
+        } else {
+            qd.gemv(1.0, &p, &step, 1.0); //                             (6)
+        }
+        p.gemm(-1.0, &jt_pinv, &jt, 1.0); //                             (7)
         each(i, &qd);
     }
     Resolution { qd, p }
