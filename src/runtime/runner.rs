@@ -167,6 +167,8 @@ pub struct Runner<'p> {
     violated: Vec<bool>,
     trace: Option<Vec<TraceRow>>,
     done: Option<Outcome>,
+    /// The image at the current `q`, computed by the last step's checks.
+    cache: Option<Sensed>,
 }
 
 impl<'p> Runner<'p> {
@@ -203,6 +205,7 @@ impl<'p> Runner<'p> {
             violated: vec![false; plan.constraints.len()],
             trace: opts.trace.then(Vec::new),
             done: None,
+            cache: None,
         })
     }
 
@@ -262,7 +265,8 @@ impl<'p> Runner<'p> {
         self.scene.advance(t);
 
         // 1. sensors → features, errors, Jacobians for every subtask (in or out)
-        let (sensed, evals, cevals) = match self.sense(&self.q.clone()) {
+        let cached = self.cache.take();
+        let (sensed, evals, cevals) = match self.sense_with(&self.q.clone(), cached) {
             Ok(x) => x,
             Err(f) => return self.fail(f),
         };
@@ -340,25 +344,31 @@ impl<'p> Runner<'p> {
         }
         self.q = q_next;
         if let Some(v) = &self.model.vision {
-            if let Err(e) = v.hard_check(&self.q, &self.scene) {
-                let at = match (e.object, &self.plan.world) {
-                    (Some(i), _) => Some(self.plan.objects[i].span),
-                    (None, Some(w)) => Some(w.span),
-                    _ => None,
-                };
-                let mut f = Fault::from(e);
-                f.span = f.span.or(at);
-                for (i, c) in self.plan.constraints.iter().enumerate() {
-                    if super::model::violates(&c.kind, &f) {
-                        self.violated[i] = true;
+            // One projection at the new configuration serves the ground-truth checks, the
+            // obstacle frame and the next iteration's sensing.
+            let checked = v.sense(&self.q).and_then(|s| v.hard_check(&s, &self.scene).map(|()| s));
+            match checked {
+                Err(e) => {
+                    let at = match (e.object, &self.plan.world) {
+                        (Some(i), _) => Some(self.plan.objects[i].span),
+                        (None, Some(w)) => Some(w.span),
+                        _ => None,
+                    };
+                    let mut f = Fault::from(e);
+                    f.span = f.span.or(at);
+                    for (i, c) in self.plan.constraints.iter().enumerate() {
+                        if super::model::violates(&c.kind, &f) {
+                            self.violated[i] = true;
+                        }
                     }
+                    return self.fail(f);
                 }
-                return self.fail(f);
-            }
-            // The camera's translational velocity orients the obstacle frame (47).
-            if let Ok(s) = v.sense(&self.q) {
-                let lin = s.jc.rows(0, 3) * &qd;
-                self.scene.camera_velocity = s.f_m_c.rotation * nalgebra::Vector3::new(lin[0], lin[1], lin[2]);
+                Ok(s) => {
+                    // The camera's translational velocity orients the obstacle frame (47).
+                    let lin = s.jc.rows(0, 3) * &qd;
+                    self.scene.camera_velocity = s.f_m_c.rotation * nalgebra::Vector3::new(lin[0], lin[1], lin[2]);
+                    self.cache = Some(s);
+                }
             }
         }
         StepStatus::Running
@@ -366,11 +376,24 @@ impl<'p> Runner<'p> {
 
     #[allow(clippy::type_complexity)]
     pub fn sense(&self, q: &DVector<f64>) -> Result<(Option<Sensed>, Vec<TaskEval>, Vec<ConstraintEval>), Fault> {
+        self.sense_with(q, None)
+    }
+
+    /// [`Runner::sense`], reusing an image already computed at `q`.
+    #[allow(clippy::type_complexity)]
+    fn sense_with(
+        &self,
+        q: &DVector<f64>,
+        cached: Option<Sensed>,
+    ) -> Result<(Option<Sensed>, Vec<TaskEval>, Vec<ConstraintEval>), Fault> {
         let scene_span = self.plan.world.as_ref().map(|w| w.span);
-        let sensed = self.model.sense(q).map_err(|f| match scene_span {
-            Some(s) => f.at(s),
-            None => f,
-        })?;
+        let sensed = match cached {
+            Some(s) => Some(s),
+            None => self.model.sense(q).map_err(|f| match scene_span {
+                Some(s) => f.at(s),
+                None => f,
+            })?,
+        };
         let mut evals = Vec::with_capacity(self.plan.tasks.len());
         for t in &self.plan.tasks {
             let e = self.model.task(t, q, sensed.as_ref()).map_err(|f| f.at(t.span))?;

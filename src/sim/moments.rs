@@ -25,9 +25,17 @@ impl Moments {
         let nf = n.max(1) as f64;
         let xg = points.iter().map(|p| p.x).sum::<f64>() / nf;
         let yg = points.iter().map(|p| p.y).sum::<f64>() / nf;
-        let central = |i: u32, j: u32| -> f64 {
-            points.iter().map(|p| (p.x - xg).powi(i as i32) * (p.y - yg).powi(j as i32)).sum()
-        };
+        // Centred moments up to order 3: table[i][j] = Σ (x − xg)^i (y − yg)^j.
+        let mut table = [[0.0; 4]; 4];
+        for p in points {
+            let (dx, dy) = (p.x - xg, p.y - yg);
+            for (i, row) in table.iter_mut().enumerate() {
+                for (j, t) in row.iter_mut().enumerate().take(4 - i) {
+                    *t += dx.powi(i as i32) * dy.powi(j as i32);
+                }
+            }
+        }
+        let central = |i: u32, j: u32| table[i as usize][j as usize];
         let mut mu = [0.0; 7];
         for (m, (i, j)) in mu.iter_mut().zip(MU) {
             *m = central(i, j);

@@ -184,7 +184,8 @@ impl Vision {
         // Singular: a direction lost (σ_min ≪ σ_max) or no sensitivity at all (L ≈ 0).
         let sv = crate::math::singular_values(&l);
         let smax = sv.iter().copied().fold(0.0, f64::max);
-        if l.nrows() > 0 && (smax < 1e-12 || crate::math::inverse_condition(&l) < 1e-9) {
+        let smin = sv.iter().copied().fold(f64::INFINITY, f64::min);
+        if l.nrows() > 0 && (smax < 1e-12 || smin < 1e-9 * smax) {
             return Err(err(SimFault::Singular, "interaction matrix singular"));
         }
         Ok((e, l * &s.jc))
@@ -289,8 +290,7 @@ impl Vision {
     }
 
     /// Ground truth after a step: every dot visible and unhidden, no contact.
-    pub fn hard_check(&self, q: &DVector<f64>, scene: &Scene) -> Result<(), SimError> {
-        let s = self.sense(q)?;
+    pub fn hard_check(&self, s: &Sensed, scene: &Scene) -> Result<(), SimError> {
         for (k, p) in s.points.iter().enumerate() {
             if !self.camera.in_image(p) {
                 let (u, v) = self.camera.pixel(p);
