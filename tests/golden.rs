@@ -21,6 +21,10 @@ fn check_corpus() {
 
 #[test]
 fn golden_cases_are_named_for_their_code() {
+    // While `check_corpus` rewrites the expected files, there is nothing stable to read.
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        return;
+    }
     for entry in std::fs::read_dir(golden_dir("check")).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_stem().unwrap().to_string_lossy().to_string();

@@ -111,3 +111,31 @@ fn look_ahead_starts_at_a_local_minimum_stops_on_the_window_rule_and_starts_agai
     let during = &r.result.trace[start.it + 1];
     assert_eq!(during.stack.last().map(String::as_str), Some("e_path"));
 }
+
+#[test]
+fn a_remove_push_back_cycle_without_progress_is_a_dead_lock() {
+    // The threshold is toggled: reach goes out, back, out … and never gets closer.
+    let mut toggles = String::new();
+    for k in 0..12 {
+        let v = if k % 2 == 0 { "0.01" } else { "0.001" };
+        toggles.push_str(&format!("at {} s: set limits.threshold = {v}\n", 3 + k));
+    }
+    let script = format!(
+        "{BAND}
+         pushback {{ delay: 5 }}
+         lookahead {{ when: [deadlock], strategy: random(seed: 7, amplitude: 0.3, duration: 1 s), cycles: 3 }}
+         scenario {{ {toggles} }}
+         run {{ dt: 40 ms, max_steps: 500 }}"
+    );
+    let r = run(&script);
+    let ev = &r.result.events;
+    let start = ev.iter().find(|e| e.kind == EventKind::LookaheadStart).expect("a dead-lock is detected");
+    assert!(start.why.starts_with("dead-lock: reach removed 3 times by limits"), "{}", start.why);
+    let removals = ev.iter().filter(|e| e.kind == EventKind::Remove && e.task.is_some() && e.it <= start.it).count();
+    assert!(removals >= 3);
+    let stop = ev.iter().find(|e| e.kind == EventKind::LookaheadStop).expect("the random displacement ends");
+    assert_eq!(stop.it - start.it, 25, "1 s at 40 ms");
+    // Seeded: the same displacement every run.
+    let again = run(&script);
+    assert_eq!(r.result.final_q, again.result.final_q);
+}

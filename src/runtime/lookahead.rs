@@ -18,6 +18,8 @@ pub struct State {
     pub last_stop: Option<usize>,
     /// xorshift state of the `random` strategy.
     pub rng: u64,
+    /// Every removal: (task, constraint, iteration, the task's error then).
+    pub removals: Vec<(usize, usize, usize, f64)>,
 }
 
 /// One iteration of layer 4. Returns whether the stack changed.
@@ -165,23 +167,19 @@ fn closeness(r: &Runner, i: usize) -> f64 {
 }
 
 /// Dead-lock: the same subtask removed by the same constraint `cycles` times within the
-/// last `100 · cycles` iterations, with its error no smaller than at the first of them.
+/// last `100 · cycles` iterations (and since the last look-ahead), its error no smaller at
+/// the last removal than at the first: the remove/push-back cycle makes no progress.
 fn deadlock(r: &Runner, task: usize, by: usize, cycles: usize) -> bool {
-    let name = &r.plan.tasks[task].name;
-    let cname = &r.plan.constraints[by].name;
     let since = r.it.saturating_sub(100 * cycles);
     let since = r.lookahead_state.last_stop.map_or(since, |s| since.max(s));
-    let removals: Vec<&Event> = r
-        .events
+    let errs: Vec<f64> = r
+        .lookahead_state
+        .removals
         .iter()
-        .filter(|e| {
-            e.it >= since
-                && e.kind == EventKind::Remove
-                && e.task.as_ref() == Some(name)
-                && e.by.as_ref() == Some(cname)
-        })
+        .filter(|(t, b, it, _)| *t == task && *b == by && *it >= since)
+        .map(|(.., e)| *e)
         .collect();
-    removals.len() >= cycles
+    errs.len() >= cycles && errs[errs.len() - 1] >= errs[0] * (1.0 - 1e-3)
 }
 
 /// A joint configuration reaching a camera pose, by integrating the pose servo from `q`.

@@ -34,8 +34,9 @@ pub fn remove(
             worst = Some((i, v, ratio));
         }
     }
+    // `blocked` is cleared only when the stack changes: one "nothing to remove" event per
+    // stack, not one each time the prediction flickers over the threshold.
     let Some((c, v, _)) = worst else {
-        r.blocked = false;
         return Ok(false);
     };
     let cname = r.plan.constraints[c].name.clone();
@@ -71,6 +72,7 @@ pub fn remove(
         .unwrap_or(candidates[0]);
     r.stack.retain(|&i| i != chosen);
     r.out.push(Out { task: chosen, by: c, since: r.it });
+    r.lookahead_state.removals.push((chosen, c, r.it, evals[chosen].e.norm()));
     let name = r.task_name(chosen);
     let mut e = Event::new(
         r.it,
@@ -159,6 +161,7 @@ pub fn push_back(
         let c = &r.plan.constraints[out.by];
         r.out.remove(k);
         r.stack.push(out.task);
+        r.blocked = false;
         changed = true;
         let mut e = Event::new(
             r.it,

@@ -467,6 +467,7 @@ impl<'p> Runner<'p> {
                     } else {
                         self.out.retain(|o| o.task != *i);
                         self.stack.push(*i);
+                        self.blocked = false;
                         changed = true;
                         Event::new(
                             self.it,
