@@ -78,6 +78,7 @@ codes! {
     TaskUnused = "W0003", "taskseq::check::task_unused", "a task declared in no stack";
     ConstraintInert = "W0004", "taskseq::check::constraint_inert", "a constraint no controller can act on";
     UnusedLet = "W0005", "taskseq::check::unused_let", "a constant nothing uses";
+    GainTooHigh = "W0006", "taskseq::check::gain_too_high", "a gain so high for the period that the discrete law overshoots";
 }
 
 impl Code {

@@ -110,6 +110,27 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
             }
         }
     }
+    // e(t+dt) = (1 − λ dt) e(t): past λ dt = 1 the error changes sign every period.
+    let dt = p.section("run").fields.get("dt").and_then(Val::num).unwrap_or(0.04);
+    for t in p.tasks.iter().filter(|t| t.span.file == p.root_span.file) {
+        let gain = t.modifier("gain");
+        if gain * dt >= 1.0 {
+            let span = t.modifiers.get("gain").map(|v| v.span).unwrap_or(t.name_span);
+            diags.push(
+                Diagnostic::new(
+                    Code::GainTooHigh,
+                    span,
+                    format!(
+                        "gain {gain} with dt {} s gives λ·dt = {:.2}: the error overshoots every period",
+                        dt,
+                        gain * dt
+                    ),
+                )
+                .label("too high for the period")
+                .help(format!("keep λ·dt well below 1: a gain under {:.3} at this dt, or a shorter dt", 0.5 / dt)),
+            );
+        }
+    }
     let rows: usize = stack_tasks.iter().map(|t| p.rows(t)).sum();
     if dof > 0 && rows > dof {
         if let (Some((_, first)), Some((_, last))) = (p.stack.first(), p.stack.last()) {
