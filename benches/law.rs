@@ -10,7 +10,7 @@ use taskseq::runtime::law::{Level, resolve};
 use taskseq::runtime::{RunOptions, Runner};
 use taskseq::session::Session;
 
-const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10 };
+const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0 };
 
 fn lcg(seed: &mut u64) -> f64 {
     *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);

@@ -8,11 +8,14 @@ use nalgebra::{DMatrix, DVector};
 pub struct Tolerance {
     pub rel: f64,
     pub abs: f64,
+    /// Damping relative to the scale: σ⁺ = σ / (σ² + (damping · scale)²) instead of 1/σ.
+    /// 0 (the default) is the plain thresholded pseudo-inverse.
+    pub damping: f64,
 }
 
 impl Default for Tolerance {
     fn default() -> Self {
-        Tolerance { rel: 1e-6, abs: 1e-10 }
+        Tolerance { rel: 1e-6, abs: 1e-10, damping: 0.0 }
     }
 }
 
@@ -55,6 +58,14 @@ fn jacobi(b: DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
 
 /// Moore–Penrose pseudo-inverse by SVD, `A⁺ = V Σ⁺ Uᵀ`.                      (c, r)
 pub fn pinv(m: &DMatrix<f64>, tol: Tolerance) -> DMatrix<f64> {
+    pinv_scaled(m, tol, None)
+}
+
+/// [`pinv`] with the relative threshold taken against `scale` instead of the matrix's own
+/// largest singular value: `σ ≤ max(rel · scale, abs)` counts as zero. The law passes the
+/// size of the unprojected task Jacobian, so that a task whose projection has almost
+/// vanished (it nearly repeats the higher tasks) is dropped, not inverted.
+pub fn pinv_scaled(m: &DMatrix<f64>, tol: Tolerance, scale: Option<f64>) -> DMatrix<f64> {
     let (r, c) = m.shape();
     if r == 0 || c == 0 {
         return DMatrix::zeros(c, r);
@@ -62,19 +73,23 @@ pub fn pinv(m: &DMatrix<f64>, tol: Tolerance) -> DMatrix<f64> {
     // A single row (or column) a: a⁺ = aᵀ / |a|², no decomposition needed.
     if r == 1 || c == 1 {
         let n2 = m.norm_squared();
-        return if n2.sqrt() > tol.abs { m.transpose() / n2 } else { DMatrix::zeros(c, r) };
+        let cut = scale.map_or(tol.abs, |s| (tol.rel * s).max(tol.abs));
+        let d = tol.damping * scale.unwrap_or(n2.sqrt());
+        return if n2.sqrt() > cut { m.transpose() / (n2 + d * d) } else { DMatrix::zeros(c, r) };
     }
     // Orthogonalise the shorter side: B = Aᵀ when A is wide, B = A when tall.
     let wide = r <= c;
     let (w, v) = jacobi(if wide { m.transpose() } else { m.clone() });
     let sigma: Vec<f64> = (0..w.ncols()).map(|j| w.column(j).norm()).collect();
-    let cut = (tol.rel * sigma.iter().copied().fold(0.0, f64::max)).max(tol.abs);
+    let reference = scale.unwrap_or_else(|| sigma.iter().copied().fold(0.0, f64::max));
+    let cut = (tol.rel * reference).max(tol.abs);
+    let d2 = (tol.damping * reference).powi(2);
     let mut out = DMatrix::zeros(c, r);
     for (j, &s) in sigma.iter().enumerate() {
         if s > cut {
             // wide: A⁺ = Σ w_j v_jᵀ / σ_j²; tall: A⁺ = Σ v_j w_jᵀ / σ_j²
             let (a, b) = if wide { (w.column(j), v.column(j)) } else { (v.column(j), w.column(j)) };
-            out.ger(1.0 / (s * s), &a, &b, 1.0); //                     rank-1 update
+            out.ger(1.0 / (s * s + d2), &a, &b, 1.0); //                rank-1 update
         }
     }
     out

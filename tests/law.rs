@@ -23,7 +23,7 @@ impl Rng {
     }
 }
 
-const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10 };
+const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0 };
 
 /// A random stack: full-rank, rank-deficient (a product of thin factors) and conflicting
 /// (rows copied from a higher task) Jacobians.
@@ -238,4 +238,19 @@ fn avoidance_has_no_effect_when_the_stack_uses_every_dof() {
             assert!((x - y).abs() < 1e-12);
         }
     }
+}
+
+#[test]
+fn damping_bounds_the_velocity_near_a_singularity_and_keeps_priorities() {
+    // The second task nearly repeats the first: its projection has σ = 1e-4.
+    let j1 = DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]);
+    let j2 = DMatrix::from_row_slice(1, 3, &[1.0, 1e-4, 0.0]);
+    let levels =
+        [Level { j: &j1, ed: DVector::from_element(1, 0.1) }, Level { j: &j2, ed: DVector::from_element(1, -0.1) }];
+    let plain = resolve(&levels, 3, TOL).qd;
+    let damped = resolve(&levels, 3, SolverPlan { damping: 0.01, ..TOL }).qd;
+    assert!(plain.norm() > 1e3, "undamped: |qd| = {}", plain.norm());
+    // |step| ≤ |residual| / (2 · damping · |J|) = 0.2 / (2 · 0.01 · 1)
+    assert!(damped.norm() < 10.1, "damped: |qd| = {}", damped.norm());
+    assert!((&j1 * &damped)[0] - 0.1 < 1e-12, "the top task still gets exactly what it asks");
 }

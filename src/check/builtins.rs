@@ -471,6 +471,7 @@ pub static SETTINGS: &[Setting] = &[
     s("run", pr("settle", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
     s("solver", pr("rel_tol", N, D::Num(1e-6), 0.0, 1.0, true)),
     s("solver", pr("abs_tol", N, D::Num(1e-10), 0.0, POSINF, true)),
+    s("solver", pr("damping", N, D::Num(0.0), 0.0, 1.0, false)),
     s("transition", pr("mu", RATE, D::Optional, 0.0, POSINF, true)),
     s("avoidance", pr("kappa", N, D::Num(0.5), 0.0, POSINF, true)),
     s("remove", pr("horizon", T, D::Num(0.08), 0.0, POSINF, true)),

@@ -104,6 +104,7 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
     let solver = SolverPlan {
         rel_tol: field("solver", "rel_tol").unwrap_or(1e-6),
         abs_tol: field("solver", "abs_tol").unwrap_or(1e-10),
+        damping: field("solver", "damping").unwrap_or(0.0),
     };
     let scenario = p
         .scenario

@@ -201,6 +201,8 @@ pub enum Strategy {
 pub struct SolverPlan {
     pub rel_tol: f64,
     pub abs_tol: f64,
+    /// Damped least squares near singularities, relative to each task's size (0: off).
+    pub damping: f64,
 }
 
 #[derive(Clone, Copy, Debug)]

@@ -9,7 +9,7 @@ pub fn pinv(m: &DMatrix<f64>, tol: SolverPlan) -> DMatrix<f64> {
 }
 
 pub fn tolerance(tol: SolverPlan) -> crate::math::Tolerance {
-    crate::math::Tolerance { rel: tol.rel_tol, abs: tol.abs_tol }
+    crate::math::Tolerance { rel: tol.rel_tol, abs: tol.abs_tol, damping: tol.damping }
 }
 
 /// One level of the stack: its Jacobian and desired error velocity `ed* = −λ e` (9).
@@ -44,7 +44,8 @@ pub fn resolve_with(
     for (i, level) in levels.iter().enumerate() {
         // P_0 = I: the first level needs no projection.
         let jt = if i == 0 { level.j.clone() } else { level.j * &p }; //  (m_i, k)
-        let jt_pinv = pinv(&jt, tol); //                                 (k, m_i)
+        // Thresholds relative to the task's own size (its Frobenius norm ≥ σ_max(J_i)).
+        let jt_pinv = crate::math::pinv_scaled(&jt, tolerance(tol), Some(level.j.norm())); //  (k, m_i)
         let mut residual = level.ed.clone(); //                          (m_i)
         residual.gemv(-1.0, level.j, &qd, 1.0);
         // P Jt⁺ = Jt⁺ in exact arithmetic; applying P keeps the step out of the higher
