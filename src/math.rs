@@ -101,16 +101,6 @@ pub fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
     (0..w.ncols()).map(|j| w.column(j).norm()).collect()
 }
 
-/// The smallest over the largest singular value (0 for a zero matrix).
-pub fn inverse_condition(m: &DMatrix<f64>) -> f64 {
-    if m.is_empty() {
-        return 0.0;
-    }
-    let s = singular_values(m);
-    let max = s.iter().copied().fold(0.0, f64::max);
-    if max <= 0.0 { 0.0 } else { s.iter().copied().fold(f64::INFINITY, f64::min) / max }
-}
-
 /// A constraint at one configuration: `V(Φ(q))`, `Φ`, `∂Φ/∂q` and `∇_Φ V`.
 #[derive(Clone, Debug)]
 pub struct CostEval {

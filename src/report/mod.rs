@@ -80,11 +80,6 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
     out
 }
 
-/// The event log alone (what the golden tests pin down).
-pub fn events(plan: &Plan, map: &SourceMap, r: &RunResult, expects: &[ExpectResult]) -> String {
-    text(map, plan, r, expects)
-}
-
 #[derive(serde::Serialize)]
 struct JsonSummary<'a> {
     outcome: &'static str,
