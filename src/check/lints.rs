@@ -131,7 +131,13 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
             );
         }
     }
-    let rows: usize = stack_tasks.iter().map(|t| p.rows(t)).sum();
+    // A posture at the bottom of the stack is the usual null-space filler: it is meant to be
+    // only partly met, so its rows do not count.
+    let counted = match stack_tasks.split_last() {
+        Some((last, rest)) if last.kind.name == "posture" => rest,
+        _ => &stack_tasks[..],
+    };
+    let rows: usize = counted.iter().map(|t| p.rows(t)).sum();
     if dof > 0 && rows > dof {
         if let (Some((_, first)), Some((_, last))) = (p.stack.first(), p.stack.last()) {
             diags.push(
