@@ -363,3 +363,23 @@ pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str
         .min_by_key(|(d, c)| (*d, c.to_string()))
         .map(|(_, c)| c)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn did_you_mean_finds_near_names_and_only_those() {
+        assert_eq!(did_you_mean("eZZ", ["eG", "eZ", "eAlpha"]), Some("eZ"));
+        assert_eq!(did_you_mean("ealpha", ["eG", "eAlpha"]), Some("eAlpha"));
+        assert_eq!(did_you_mean("completely_else", ["eG", "eZ"]), None);
+        assert_eq!(levenshtein("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn summary_counts_errors_and_warnings() {
+        assert_eq!(summary(1, 0), "1 error");
+        assert_eq!(summary(2, 1), "2 errors, 1 warning");
+        assert_eq!(summary(0, 3), "3 warnings");
+    }
+}

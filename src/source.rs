@@ -139,3 +139,17 @@ impl fmt::Display for Location {
         write!(f, "{}:{}:{}", self.file, self.line, self.column)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_and_column_count_characters() {
+        let f = SourceFile::new("a.task", "let a = 1\nlet ρ = 0.1\n");
+        assert_eq!(f.line_col(0), (1, 1));
+        assert_eq!(f.line_col(10), (2, 1));
+        // after the two-byte ρ, the column counts one character
+        assert_eq!(f.line_col(10 + 4 + 2), (2, 6));
+    }
+}

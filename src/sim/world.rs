@@ -365,3 +365,29 @@ pub fn obstacle_cost(phi: &DVector<f64>, n_bar: f64, k1: f64, k2: f64) -> f64 {
     let inv = 1.0 / n - 1.0 / n_bar;
     0.5 * k1 * inv * inv + 0.5 * k2 * t * (n - n_bar).powi(2)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn angle_errors_wrap_into_their_half_open_ranges() {
+        assert!((wrap_pi(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+        assert!((wrap_pi(PI) - PI).abs() < 1e-12, "π stays π: the range is (−π, π]");
+        assert!((wrap_pi(-PI) - PI).abs() < 1e-12);
+        assert!((wrap_half_pi(0.75 * PI) + 0.25 * PI).abs() < 1e-12);
+        assert!((wrap_half_pi(-0.5 * PI) - 0.5 * PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_obstacle_tangent_is_orthonormal_and_opposes_the_tangential_velocity() {
+        let n0 = Vector3::new(0.0, 0.0, 1.0);
+        let (t0, z0) = obstacle_frame(&n0, &Vector3::new(1.0, 0.0, -2.0));
+        assert!((t0 - Vector3::new(-1.0, 0.0, 0.0)).norm() < 1e-12);
+        assert!(n0.dot(&t0).abs() < 1e-12 && z0.dot(&t0).abs() < 1e-12 && (z0.norm() - 1.0).abs() < 1e-12);
+        // velocity along the normal: any fixed tangent
+        let (t1, _) = obstacle_frame(&n0, &Vector3::new(0.0, 0.0, 3.0));
+        assert!(n0.dot(&t1).abs() < 1e-12 && (t1.norm() - 1.0).abs() < 1e-12);
+    }
+}
