@@ -1,15 +1,8 @@
 //! `taskseq run` as a user drives it: exit codes, JSON, traces, overrides, determinism.
 
-use std::process::Command;
+mod common;
 
-fn taskseq(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_taskseq")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+use common::taskseq;
 
 fn tmp(name: &str) -> String {
     let dir = std::env::temp_dir().join(format!("taskseq-run-{}", std::process::id()));

@@ -2,7 +2,7 @@
 
 mod common;
 
-use std::process::Command;
+use common::taskseq;
 use taskseq::diag::Code;
 use taskseq::session::Session;
 
@@ -117,15 +117,6 @@ fn fmt_lays_out_blocks_canonically() {
         out,
         "import std.moments\nrun { dt: 40 ms, max_steps: 10 }\nstack [eG, eZ, eAlpha, eR]\nscenario {\n  at 1 s: set eZ.gain = 0.8  // faster\n}\n"
     );
-}
-
-fn taskseq(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_taskseq")).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).to_string(),
-        String::from_utf8_lossy(&out.stderr).to_string(),
-    )
 }
 
 #[test]

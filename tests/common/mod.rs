@@ -92,3 +92,13 @@ pub fn run_output(path: &str) -> (String, Vec<String>) {
     }
     (out, failed)
 }
+
+/// Runs the `taskseq` binary: exit code, stdout, stderr.
+pub fn taskseq(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq")).args(args).output().expect("taskseq runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
