@@ -150,11 +150,24 @@ impl Model {
     pub fn cost(&self, c: &ConstraintPlan, q: &DVector<f64>, scene: &Scene) -> Result<f64, Fault> {
         match &c.kind {
             ConstraintKind::JointLimits { rho } => Ok(joint_limit_cost(q, &self.q_min, &self.q_max, *rho, None)),
-            _ => {
-                let s = self.sense(q)?;
-                Ok(self.constraint(c, q, s.as_ref(), scene)?.v)
-            }
+            _ => self.costs(std::slice::from_ref(c), q, scene).pop().unwrap_or(Ok(f64::INFINITY)),
         }
+    }
+
+    /// `V` of every constraint at `q`, projecting the image once for all the visual ones.
+    pub fn costs(&self, cs: &[ConstraintPlan], q: &DVector<f64>, scene: &Scene) -> Vec<Result<f64, Fault>> {
+        let needs_image = cs.iter().any(|c| !matches!(c.kind, ConstraintKind::JointLimits { .. }));
+        let sensed = if needs_image { Some(self.sense(q)) } else { None };
+        cs.iter()
+            .map(|c| match (&c.kind, &sensed) {
+                (ConstraintKind::JointLimits { rho }, _) => {
+                    Ok(joint_limit_cost(q, &self.q_min, &self.q_max, *rho, None))
+                }
+                (_, Some(Ok(s))) => Ok(self.constraint(c, q, s.as_ref(), scene)?.v),
+                (_, Some(Err(f))) => Err(f.clone()),
+                (_, None) => Err(Fault::new(Failure::Numeric, "no image")),
+            })
+            .collect()
     }
 
     /// `V` from the constraint's own coordinates Φ (for the linear prediction of (32)).

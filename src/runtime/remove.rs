@@ -25,10 +25,11 @@ pub fn remove(
     };
     let q_hat = &r.q + qd * plan.horizon;
     let mut worst: Option<(usize, f64, f64)> = None;
-    for (i, c) in r.plan.constraints.iter().enumerate() {
+    let predicted = r.model.costs(&r.plan.constraints, &q_hat, &r.scene);
+    for (i, v) in predicted.into_iter().enumerate() {
         // A prediction the model cannot make (the point would pass behind the camera) is
         // taken as a violation: the current motion must not continue.
-        let v = r.model.cost(c, &q_hat, &r.scene).unwrap_or(f64::INFINITY);
+        let v = v.unwrap_or(f64::INFINITY);
         let ratio = v / r.thresholds[i];
         if v > r.thresholds[i] && worst.is_none_or(|(_, _, w)| ratio > w) {
             worst = Some((i, v, ratio));

@@ -509,6 +509,7 @@ impl<'p> Runner<'p> {
                             "tol"
                         }
                     };
+                    // Not a stack change, but a new gain makes the law jump: smooth it too.
                     changed = true;
                     Event::new(self.it, t, EventKind::Set, Some(name(*task)), format!("scenario: {what} = {value}"))
                 }
