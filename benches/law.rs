@@ -75,7 +75,8 @@ fn gantry_iteration(c: &mut Criterion) {
     for t in &mut plan.tasks {
         t.tol = 0.0;
     }
-    let mut runner = Runner::new(&plan, &RunOptions { trace: false, max_steps: Some(usize::MAX) }).expect("world");
+    let mut runner =
+        Runner::new(plan, &RunOptions { max_steps: Some(usize::MAX), ..Default::default() }).expect("world");
     c.bench_function("gantry iteration (servo.task)", |b| b.iter(|| black_box(runner.step())));
 }
 

@@ -170,9 +170,8 @@ fn run(
     if let Err(e) = s.load_path(path) {
         return read_error(path, &e);
     }
-    let run_opts = crate::runtime::RunOptions { trace: trace.is_some(), max_steps: steps };
-    let run = match s.run(variant, &overrides, &run_opts) {
-        Ok(r) => r,
+    let planned = match s.plan(variant, &overrides) {
+        Ok(p) => p,
         Err(diags) => {
             eprint!("{}", diag::render_all(&s.map, &diags, opts));
             let usage = diags
@@ -182,28 +181,37 @@ fn run(
             return ExitCode::from(if usage { 2 } else { 1 });
         }
     };
-    if !run.warnings.0.is_empty() {
-        eprint!("{}", diag::render_all(&s.map, &run.warnings, opts));
+    if !planned.warnings.0.is_empty() {
+        eprint!("{}", diag::render_all(&s.map, &planned.warnings, opts));
     }
-    if let Some(p) = trace {
-        let written = std::fs::File::create(p).and_then(|f| {
-            let mut w = std::io::BufWriter::new(f);
-            if p.ends_with(".csv") {
-                crate::report::trace::write_csv(&run.result.trace, &mut w)?;
-            } else {
-                crate::report::trace::write_jsonl(&run.result.trace, &mut w)?;
+    let sink: Option<Box<dyn crate::runtime::TraceSink + Send>> = match trace {
+        None => None,
+        Some(p) => match std::fs::File::create(p) {
+            Ok(f) => {
+                let w = std::io::BufWriter::new(f);
+                Some(if p.ends_with(".csv") {
+                    Box::new(crate::report::trace::CsvSink::new(w))
+                } else {
+                    Box::new(crate::report::trace::JsonlSink::new(w))
+                })
             }
-            w.flush()
-        });
-        if let Err(e) = written {
-            eprintln!("error: cannot write the trace `{p}`: {e}");
-            return ExitCode::from(2);
-        }
+            Err(e) => {
+                eprintln!("error: cannot write the trace `{p}`: {e}");
+                return ExitCode::from(2);
+            }
+        },
+    };
+    let run_opts = crate::runtime::RunOptions { max_steps: steps, ..Default::default() };
+    let run = Session::run_plan(planned, &run_opts, sink);
+    let mut code = ExitCode::from(u8::from(!run.passed()));
+    if let (Some(p), Some(e)) = (trace, &run.result.trace_error) {
+        eprintln!("error: cannot write the trace `{p}`: {e}");
+        code = ExitCode::from(2);
     }
     let out = match format {
         Format::Text => crate::report::text(&s.map, &run.plan, &run.result, &run.expects),
         Format::Json => crate::report::json(&run.plan, &run.result, &run.expects) + "\n",
     };
     let _ = std::io::stdout().write_all(out.as_bytes());
-    ExitCode::from(u8::from(!run.passed()))
+    code
 }

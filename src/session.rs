@@ -1,13 +1,16 @@
 //! The one session API behind the CLI, the tests and the REPL: load, check, compile, run.
 
 use crate::check::{self, FsLoader, Loader, Program};
+use crate::compile::Plan;
 use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::runtime::{RunOptions, Runner, TraceSink};
 use crate::source::{SourceId, SourceMap, Span};
 use crate::syntax::{self, ast::File};
+use std::sync::Arc;
 
 /// A finished run with its plan and the verdict of every `expect`.
 pub struct Run {
-    pub plan: crate::compile::Plan,
+    pub plan: Arc<Plan>,
     pub result: crate::runtime::RunResult,
     pub expects: Vec<crate::runtime::expect::ExpectResult>,
     pub warnings: Diagnostics,
@@ -17,6 +20,13 @@ impl Run {
     pub fn passed(&self) -> bool {
         self.expects.iter().all(|e| e.pass)
     }
+}
+
+/// A compiled plan, ready to run, and the warnings of its check.
+#[derive(Clone)]
+pub struct Planned {
+    pub plan: Arc<Plan>,
+    pub warnings: Diagnostics,
 }
 
 /// Everything loaded for one script: its sources and their parsed files.
@@ -124,21 +134,37 @@ impl Session {
             .collect()
     }
 
-    /// Checks, compiles and runs (the base script or a variant).
-    pub fn run(
-        &mut self,
-        variant: Option<&str>,
-        overrides: &[(String, String)],
-        opts: &crate::runtime::RunOptions,
-    ) -> Result<Run, Diagnostics> {
+    /// Checks and compiles the base script or a variant, with `--set` overrides: the plan
+    /// and the warnings, or every diagnostic.
+    pub fn plan(&mut self, variant: Option<&str>, overrides: &[(String, String)]) -> Result<Planned, Diagnostics> {
         let (program, diags) = self.program(variant, overrides);
         let Some(program) = program else {
             return Err(diags);
         };
         let plan = crate::compile::compile(&program)?;
-        let result = crate::runtime::run(&plan, opts);
-        let expects = crate::runtime::expect::check(&plan, &result);
-        Ok(Run { plan, result, expects, warnings: diags })
+        Ok(Planned { plan: Arc::new(plan), warnings: diags })
+    }
+
+    /// A runner over a plan, to step by hand (the REPL) or run to the end.
+    pub fn runner(planned: &Planned, opts: &RunOptions) -> Result<Runner, crate::runtime::Fault> {
+        Runner::new(planned.plan.clone(), opts)
+    }
+
+    /// Checks, compiles and runs (the base script or a variant).
+    pub fn run(
+        &mut self,
+        variant: Option<&str>,
+        overrides: &[(String, String)],
+        opts: &RunOptions,
+    ) -> Result<Run, Diagnostics> {
+        Ok(Session::run_plan(self.plan(variant, overrides)?, opts, None))
+    }
+
+    /// Runs a compiled plan to the end, each trace row sent to `sink` as it is produced.
+    pub fn run_plan(planned: Planned, opts: &RunOptions, sink: Option<Box<dyn TraceSink + Send>>) -> Run {
+        let result = crate::runtime::run_with(planned.plan.clone(), opts, sink);
+        let expects = crate::runtime::expect::check(&planned.plan, &result);
+        Run { plan: planned.plan, result, expects, warnings: planned.warnings }
     }
 
     /// The canonical formatting of the root file, or the syntax error that prevents it.

@@ -94,7 +94,8 @@ fn the_top_task_gets_exactly_what_it_asks_when_it_has_full_row_rank() {
 fn run_trace(script: &str) -> (taskseq::session::Run, Vec<TraceRow>) {
     let mut s = Session::new();
     s.load_text("law.task", script);
-    let run = s.run(None, &[], &RunOptions { trace: true, max_steps: None }).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let run =
+        s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap_or_else(|d| panic!("{:?}", d.0));
     let trace = run.result.trace.clone();
     (run, trace)
 }

@@ -6,7 +6,7 @@ use taskseq::session::{Run, Session};
 fn run(script: &str) -> Run {
     let mut s = Session::new();
     s.load_text("layers.task", script);
-    s.run(None, &[], &RunOptions { trace: true, max_steps: None }).unwrap_or_else(|d| panic!("{:?}", d.0))
+    s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap_or_else(|d| panic!("{:?}", d.0))
 }
 
 /// Figure 2 of the paper, by hand: three subtasks, one per joint; only joint 2 nears its

@@ -122,7 +122,7 @@ fn check_spans(text: &str) -> bool {
     if diags.has_errors() {
         return false;
     }
-    let opts = taskseq::runtime::RunOptions { trace: true, max_steps: Some(15) };
+    let opts = taskseq::runtime::RunOptions { trace: true, max_steps: Some(15), ..Default::default() };
     if let Ok(run) = s.run(None, &[], &opts) {
         for row in &run.result.trace {
             let finite = row.q.iter().chain(&row.qd).all(|x| x.is_finite())

@@ -1,26 +1,78 @@
-//! The per-iteration trace as JSON Lines or CSV (schema in the README).
+//! The per-iteration trace as JSON Lines or CSV (schema in the README), written row by row
+//! as the run produces them.
 
-use crate::runtime::TraceRow;
+use crate::runtime::{TraceRow, TraceSink};
 use std::io::Write;
 
-/// Writes one JSON object per iteration.
-pub fn write_jsonl(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> {
-    for r in rows {
-        let line = serde_json::to_string(r).map_err(std::io::Error::other)?;
-        writeln!(out, "{line}")?;
+/// One JSON object per iteration.
+pub struct JsonlSink<W: Write> {
+    out: W,
+}
+
+impl<W: Write> JsonlSink<W> {
+    pub fn new(out: W) -> Self {
+        JsonlSink { out }
     }
-    Ok(())
+}
+
+impl<W: Write> TraceSink for JsonlSink<W> {
+    fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        serde_json::to_writer(&mut self.out, row).map_err(std::io::Error::other)?;
+        self.out.write_all(b"\n")
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// One header (from the first row) and one line per iteration.
+pub struct CsvSink<W: Write> {
+    out: W,
+    header: bool,
+}
+
+impl<W: Write> CsvSink<W> {
+    pub fn new(out: W) -> Self {
+        CsvSink { out, header: false }
+    }
+}
+
+impl<W: Write> TraceSink for CsvSink<W> {
+    fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        if !std::mem::replace(&mut self.header, true) {
+            writeln!(self.out, "{}", csv_header(row).join(","))?;
+        }
+        writeln!(self.out, "{}", csv_row(row).join(","))
+    }
+
+    fn finish(&mut self) -> std::io::Result<()> {
+        if !self.header {
+            writeln!(self.out, "it,t")?;
+        }
+        self.out.flush()
+    }
+}
+
+/// Writes rows already in memory as JSON Lines.
+pub fn write_jsonl(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> {
+    let mut sink = JsonlSink::new(out);
+    rows.iter().try_for_each(|r| sink.row(r))?;
+    sink.finish()
+}
+
+/// Writes rows already in memory as CSV.
+pub fn write_csv(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> {
+    let mut sink = CsvSink::new(out);
+    rows.iter().try_for_each(|r| sink.row(r))?;
+    sink.finish()
 }
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
 }
 
-/// Writes one header and one row per iteration.
-pub fn write_csv(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> {
-    let Some(first) = rows.first() else {
-        return writeln!(out, "it,t");
-    };
+fn csv_header(first: &TraceRow) -> Vec<String> {
     let k = first.q.len();
     let mut header: Vec<String> = vec!["it".into(), "t".into()];
     header.extend((1..=k).map(|i| format!("q{i}")));
@@ -33,22 +85,22 @@ pub fn write_csv(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> 
     }
     header.extend(first.constraints.iter().map(|c| format!("{}.v", c.name)));
     header.push("events".into());
-    writeln!(out, "{}", header.join(","))?;
-    for r in rows {
-        let mut f: Vec<String> = vec![r.it.to_string(), r.t.to_string()];
-        f.extend(r.q.iter().map(|x| x.to_string()));
-        f.extend(r.qd.iter().map(|x| x.to_string()));
-        f.push(csv_field(&r.stack.join("|")));
-        for t in &r.tasks {
-            f.push(t.norm.to_string());
-            f.push(u8::from(t.in_stack).to_string());
-            f.extend(t.e.iter().map(|x| x.to_string()));
-        }
-        f.extend(r.constraints.iter().map(|c| c.v.to_string()));
-        let ev: Vec<String> =
-            r.events.iter().map(|e| format!("{} {}", e.kind.name(), e.task.as_deref().unwrap_or("-"))).collect();
-        f.push(csv_field(&ev.join(";")));
-        writeln!(out, "{}", f.join(","))?;
+    header
+}
+
+fn csv_row(r: &TraceRow) -> Vec<String> {
+    let mut f: Vec<String> = vec![r.it.to_string(), r.t.to_string()];
+    f.extend(r.q.iter().map(|x| x.to_string()));
+    f.extend(r.qd.iter().map(|x| x.to_string()));
+    f.push(csv_field(&r.stack.join("|")));
+    for t in &r.tasks {
+        f.push(t.norm.to_string());
+        f.push(u8::from(t.in_stack).to_string());
+        f.extend(t.e.iter().map(|x| x.to_string()));
     }
-    Ok(())
+    f.extend(r.constraints.iter().map(|c| c.v.to_string()));
+    let ev: Vec<String> =
+        r.events.iter().map(|e| format!("{} {}", e.kind.name(), e.task.as_deref().unwrap_or("-"))).collect();
+    f.push(csv_field(&ev.join(";")));
+    f
 }

@@ -1,6 +1,6 @@
 //! `expect` statements checked against a finished run.
 
-use super::runner::{Outcome, RunResult};
+use super::outcome::{Outcome, RunResult};
 use crate::compile::{ExpectPlan, ExpectPred, Measure, Plan};
 use crate::syntax::ast::CmpOp;
 

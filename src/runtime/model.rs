@@ -2,7 +2,7 @@
 //! hard limits. Joint-space kinds are computed here; vision comes from `sim`.
 
 use super::constraints::{ConstraintEval, joint_limit_cost, joint_limits};
-use super::{Failure, Fault};
+use super::fault::{Failure, Fault};
 use crate::compile::{ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan};
 use crate::sim::camera::Intrinsics;
 use crate::sim::gantry::Gantry;

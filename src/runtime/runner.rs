@@ -1,587 +1,548 @@
 //! One run: the iteration of control-law.md ("The order of one iteration"), step by step.
+//! Each layer reads a [`View`] and returns decisions; the runner applies them through the
+//! [`Stack`] and emits the events.
 
+use super::actions;
 use super::constraints::ConstraintEval;
-use super::events::{Event, EventKind};
-use super::law::{Level, Transition, resolve, saturate};
-use super::model::{Model, TaskEval};
-use super::{Failure, Fault, lookahead, remove};
-use crate::compile::{ActionPlan, ConstraintField, Plan, TaskField};
+use super::events::Event;
+use super::fault::{Failure, Fault};
+use super::law::{Level, resolve, resolve_with, saturate, tolerance};
+use super::lookahead;
+use super::model::{Model, scene, violates};
+use super::outcome::{Outcome, RunOptions, RunResult, Step, StepStatus};
+use super::pushback;
+use super::qp;
+use super::remove;
+use super::snapshot::{Snapshot, View};
+use super::stack::{Decision, Origin, Stack, StackError};
+use super::state::State;
+use super::trace::{ConstraintRow, TaskRow, TraceRow, TraceSink};
+use crate::compile::{ActionPlan, ConstraintKind, Plan};
 use crate::sim::scene::Scene;
 use crate::sim::world::Sensed;
 use nalgebra::DVector;
-use serde::Serialize;
+use std::sync::Arc;
 
-#[derive(Clone, Debug, Default)]
-pub struct RunOptions {
-    /// Keep one [`TraceRow`] per iteration.
-    pub trace: bool,
-    /// Override the script's iteration budget.
-    pub max_steps: Option<usize>,
+/// Runs a plan to the end. A world that cannot be built is a failed run at iteration 0.
+pub fn run(plan: &Plan, opts: &RunOptions) -> RunResult {
+    run_with(Arc::new(plan.clone()), opts, None)
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize)]
-#[serde(tag = "outcome", rename_all = "snake_case")]
-pub enum Outcome {
-    Converged,
-    BudgetExhausted,
-    Failed {
-        reason: Failure,
-        message: String,
-        #[serde(skip)]
-        span: Option<crate::source::Span>,
-    },
-}
-
-impl Outcome {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Outcome::Converged => "converged",
-            Outcome::BudgetExhausted => "budget_exhausted",
-            Outcome::Failed { .. } => "failed",
+/// [`run`] with a shared plan and a sink that receives each trace row as it is produced.
+pub fn run_with(plan: Arc<Plan>, opts: &RunOptions, sink: Option<Box<dyn TraceSink + Send>>) -> RunResult {
+    match Runner::new(plan.clone(), opts) {
+        Ok(mut r) => {
+            r.sink = sink;
+            r.run()
+        }
+        Err(f) => {
+            let (n, m) = (plan.tasks.len(), plan.constraints.len());
+            let start = opts.start.clone().unwrap_or_else(|| plan.start.clone());
+            RunResult {
+                outcome: Outcome::Failed { reason: f.reason, message: f.message, span: f.span },
+                iterations: 0,
+                t: 0.0,
+                start_q: start.clone(),
+                final_q: start,
+                final_stack: plan.stack.clone(),
+                events: vec![],
+                final_error: vec![0.0; n],
+                max_error: vec![0.0; n],
+                max_cost: vec![0.0; m],
+                violated: vec![false; m],
+                trace: vec![],
+                trace_error: None,
+            }
         }
     }
 }
 
-#[derive(Clone, Debug, Serialize)]
-pub struct TaskRow {
-    pub name: String,
-    pub e: Vec<f64>,
-    pub norm: f64,
-    pub in_stack: bool,
-}
-
-#[derive(Clone, Debug, Serialize)]
-pub struct ConstraintRow {
-    pub name: String,
-    pub v: f64,
-}
-
-/// One line of the trace: the state at the start of an iteration and what was applied.
-#[derive(Clone, Debug, Serialize)]
-pub struct TraceRow {
-    pub it: usize,
-    pub t: f64,
-    pub q: Vec<f64>,
-    pub qd: Vec<f64>,
-    pub stack: Vec<String>,
-    pub tasks: Vec<TaskRow>,
-    pub constraints: Vec<ConstraintRow>,
-    pub events: Vec<Event>,
-}
-
+/// What a run has seen so far, for the result and the `expect`s.
 #[derive(Clone, Debug)]
-pub struct RunResult {
-    pub outcome: Outcome,
-    pub iterations: usize,
-    pub t: f64,
-    pub start_q: Vec<f64>,
-    pub final_q: Vec<f64>,
-    pub final_stack: Vec<usize>,
-    pub events: Vec<Event>,
-    pub final_error: Vec<f64>,
-    pub max_error: Vec<f64>,
-    pub max_cost: Vec<f64>,
-    /// Per constraint: was its hard condition ever violated (a limit crossed, a dot hidden, contact)?
-    pub violated: Vec<bool>,
-    pub trace: Vec<TraceRow>,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum StepStatus {
-    Running,
-    Done(Outcome),
-}
-
-/// A subtask out of the stack, linked to the constraint that removed it.
-#[derive(Clone, Debug)]
-pub struct Out {
-    pub task: usize,
-    pub by: usize,
-    pub since: usize,
-}
-
-/// The special task layer 4 puts at the top of the stack.
-#[derive(Clone, Debug)]
-pub struct Special {
-    pub name: String,
-    /// e = S q − target (a joint or posture servo).                    S: (m, k)
-    pub select: nalgebra::DMatrix<f64>,
-    pub target: DVector<f64>,
-    pub gain: f64,
-    /// Open-loop velocity instead of a servo (the `random` strategy).
-    pub open_loop: Option<DVector<f64>>,
-    pub waypoints: Vec<DVector<f64>>,
-    pub started: usize,
-    pub until: Option<usize>,
-    /// The removed subtask whose progress stops the look-ahead, and its error history.
-    pub watched: usize,
-    pub history: Vec<f64>,
-}
-
-/// Runs a plan to the end. A world that cannot be built is a failed run at iteration 0.
-pub fn run(plan: &Plan, opts: &RunOptions) -> RunResult {
-    match Runner::new(plan, opts) {
-        Ok(r) => r.run(),
-        Err(f) => RunResult {
-            outcome: Outcome::Failed { reason: f.reason, message: f.message, span: f.span },
-            iterations: 0,
-            t: 0.0,
-            start_q: plan.start.clone(),
-            final_q: plan.start.clone(),
-            final_stack: plan.stack.clone(),
-            events: vec![],
-            final_error: vec![0.0; plan.tasks.len()],
-            max_error: vec![0.0; plan.tasks.len()],
-            max_cost: vec![0.0; plan.constraints.len()],
-            violated: vec![false; plan.constraints.len()],
-            trace: vec![],
-        },
-    }
-}
-
-pub struct Runner<'p> {
-    pub plan: &'p Plan,
-    pub model: Model,
-    pub scene: Scene,
-    pub q: DVector<f64>,
-    pub it: usize,
-    pub max_steps: usize,
-    pub stack: Vec<usize>,
-    pub out: Vec<Out>,
-    pub special: Option<Special>,
-    pub gains: Vec<f64>,
-    pub tols: Vec<f64>,
-    pub weights: Vec<f64>,
-    pub thresholds: Vec<f64>,
-    pub transition: Transition,
-    pub last_qd: DVector<f64>,
-    next_action: usize,
-    pub events: Vec<Event>,
-    converged_for: usize,
-    pub blocked: bool,
-    pub lookahead_state: lookahead::State,
+struct Stats {
     start_q: Vec<f64>,
     final_error: Vec<f64>,
     max_error: Vec<f64>,
     max_cost: Vec<f64>,
     violated: Vec<bool>,
-    trace: Option<Vec<TraceRow>>,
+}
+
+/// A run in progress. It owns (shares) its plan, so a REPL can hold one.
+pub struct Runner {
+    plan: Arc<Plan>,
+    model: Model,
+    scene: Scene,
+    state: State,
+    lookahead: lookahead::Memory,
+    max_steps: usize,
+    next_action: usize,
+    converged_for: usize,
+    events: Vec<Event>,
+    /// Events of edits made between two steps (a user's), reported with the next step.
+    pending: Vec<Event>,
+    /// A user edit since the last step: the law starts a transition.
+    pending_change: bool,
+    stats: Stats,
+    sink: Option<Box<dyn TraceSink + Send>>,
+    kept: Option<Vec<TraceRow>>,
+    trace_error: Option<String>,
     done: Option<Outcome>,
     /// The image at the current `q`, computed by the last step's checks.
     cache: Option<Sensed>,
 }
 
-impl<'p> Runner<'p> {
-    /// Prepares a run. Fails when the world cannot be built (a degenerate desired view).
-    pub fn new(plan: &'p Plan, opts: &RunOptions) -> Result<Runner<'p>, Fault> {
+impl Runner {
+    /// Prepares a run. Fails when the world cannot be built (a degenerate desired view) or
+    /// a start override has the wrong number of joints.
+    pub fn new(plan: impl Into<Arc<Plan>>, opts: &RunOptions) -> Result<Runner, Fault> {
+        let plan: Arc<Plan> = plan.into();
         let k = plan.robot.dof();
-        let model = Model::new(plan)?;
-        let q = DVector::from_iterator(k, (0..k).map(|i| plan.start.get(i).copied().unwrap_or(0.0)));
+        let start = opts.start.clone().unwrap_or_else(|| plan.start.clone());
+        if start.len() != k || start.iter().any(|x| !x.is_finite()) {
+            return Err(Fault::new(
+                Failure::Numeric,
+                format!("the start has {} finite joint values; the robot has {k} joints", start.len()),
+            )
+            .at(plan.robot.span));
+        }
+        let model = Model::new(&plan)?;
+        let (n, m) = (plan.tasks.len(), plan.constraints.len());
         Ok(Runner {
-            plan,
             model,
-            scene: super::model::scene(&plan.objects),
-            q,
-            it: 0,
+            scene: scene(&plan.objects),
+            state: State::new(&plan, &start),
+            lookahead: lookahead::Memory::default(),
             max_steps: opts.max_steps.unwrap_or(plan.run.max_steps),
-            stack: plan.stack.clone(),
-            out: vec![],
-            special: None,
-            gains: plan.tasks.iter().map(|t| t.gain).collect(),
-            tols: plan.tasks.iter().map(|t| t.tol).collect(),
-            weights: plan.constraints.iter().map(|c| c.weight).collect(),
-            thresholds: plan.constraints.iter().map(|c| c.threshold).collect(),
-            transition: Transition::new(plan.transition, k),
-            last_qd: DVector::zeros(k),
             next_action: 0,
-            events: vec![],
             converged_for: 0,
-            blocked: false,
-            lookahead_state: lookahead::State::default(),
-            start_q: plan.start.clone(),
-            final_error: vec![0.0; plan.tasks.len()],
-            max_error: vec![0.0; plan.tasks.len()],
-            max_cost: vec![0.0; plan.constraints.len()],
-            violated: vec![false; plan.constraints.len()],
-            trace: opts.trace.then(Vec::new),
+            events: vec![],
+            pending: vec![],
+            pending_change: false,
+            stats: Stats {
+                start_q: start,
+                final_error: vec![0.0; n],
+                max_error: vec![0.0; n],
+                max_cost: vec![0.0; m],
+                violated: vec![false; m],
+            },
+            sink: None,
+            kept: opts.trace.then(Vec::new),
+            trace_error: None,
             done: None,
             cache: None,
+            plan,
         })
     }
 
-    pub fn t(&self) -> f64 {
-        self.it as f64 * self.plan.run.dt
+    pub fn plan(&self) -> &Arc<Plan> {
+        &self.plan
     }
 
-    pub fn task_name(&self, i: usize) -> String {
-        self.plan.tasks[i].name.clone()
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    pub fn stack(&self) -> &Stack {
+        &self.state.stack
+    }
+
+    /// Every event so far.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.done.as_ref()
+    }
+
+    /// Sends every following trace row to `sink` (replacing the one before).
+    pub fn set_sink(&mut self, sink: Option<Box<dyn TraceSink + Send>>) {
+        self.sink = sink;
+    }
+
+    /// The current snapshot, as the next step will see it (a REPL's `:show`).
+    pub fn snapshot(&self) -> Result<Snapshot, Fault> {
+        Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, self.cache.clone())
+    }
+
+    /// Applies an action between two steps, as a user (`:push`, `:set`, …): through the same
+    /// [`Stack`] and the same transition as a controller's edit.
+    pub fn act(&mut self, action: &ActionPlan) -> Result<Event, StackError> {
+        let plan = self.plan.clone();
+        let a = actions::apply(&plan, &mut self.state, &mut self.scene, action, Origin::User)?;
+        self.pending_change |= a.changed;
+        self.pending.push(a.event.clone());
+        Ok(a.event)
+    }
+
+    /// Protects a subtask from layer 2, or lifts the protection.
+    pub fn protect(&mut self, task: usize, on: bool) -> Result<(), StackError> {
+        self.state.stack.protect(task, on)
     }
 
     /// Runs to the end and returns the result.
     pub fn run(mut self) -> RunResult {
-        while self.step() == StepStatus::Running {}
+        while self.step().running() {}
         self.finish()
     }
 
-    pub fn finish(self) -> RunResult {
+    pub fn finish(mut self) -> RunResult {
+        if let Some(sink) = &mut self.sink {
+            if let Err(e) = sink.finish() {
+                self.trace_error.get_or_insert(e.to_string());
+            }
+        }
         RunResult {
             outcome: self.done.clone().unwrap_or(Outcome::BudgetExhausted),
-            iterations: self.it,
-            t: self.t(),
-            start_q: self.start_q,
-            final_q: self.q.iter().copied().collect(),
-            final_stack: self.stack,
+            iterations: self.state.it,
+            t: self.state.t(),
+            start_q: self.stats.start_q,
+            final_q: self.state.q.iter().copied().collect(),
+            final_stack: self.state.stack.order().to_vec(),
             events: self.events,
-            final_error: self.final_error,
-            max_error: self.max_error,
-            max_cost: self.max_cost,
-            violated: self.violated,
-            trace: self.trace.unwrap_or_default(),
+            final_error: self.stats.final_error,
+            max_error: self.stats.max_error,
+            max_cost: self.stats.max_cost,
+            violated: self.stats.violated,
+            trace: self.kept.unwrap_or_default(),
+            trace_error: self.trace_error,
         }
     }
 
-    fn fail(&mut self, f: Fault) -> StepStatus {
-        let o = Outcome::Failed {
-            reason: f.reason,
-            message: format!("{} (it {}, t {:.2} s)", f.message, self.it, self.t()),
-            span: f.span,
-        };
+    fn end(&mut self, o: Outcome, ev: Vec<Event>) -> Step {
+        self.events.extend(ev.iter().cloned());
         self.done = Some(o.clone());
-        StepStatus::Done(o)
+        Step { status: StepStatus::Done(o), events: ev }
+    }
+
+    fn fail(&mut self, f: Fault, ev: Vec<Event>) -> Step {
+        let o = Outcome::failed(f, self.state.it, self.state.t());
+        self.end(o, ev)
+    }
+
+    fn view<'a>(&'a self, snap: &'a Snapshot) -> View<'a> {
+        View { plan: &self.plan, model: &self.model, scene: &self.scene, state: &self.state, snap }
+    }
+
+    /// Applies the decisions of a layer; returns whether the stack changed.
+    fn apply(&mut self, decisions: Vec<Decision>, ev: &mut Vec<Event>) -> Result<(), Fault> {
+        for d in decisions {
+            match self.state.stack.apply(d, self.state.clock()) {
+                Ok(e) => ev.extend(e),
+                Err(e) => {
+                    return Err(Fault::new(Failure::Numeric, format!("internal: a layer's decision failed: {e}")));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// One control period.
-    pub fn step(&mut self) -> StepStatus {
+    pub fn step(&mut self) -> Step {
         if let Some(o) = &self.done {
-            return StepStatus::Done(o.clone());
+            return Step { status: StepStatus::Done(o.clone()), events: vec![] };
         }
-        if self.it >= self.max_steps {
-            self.done = Some(Outcome::BudgetExhausted);
-            return StepStatus::Done(Outcome::BudgetExhausted);
+        if self.state.it >= self.max_steps {
+            return self.end(Outcome::BudgetExhausted, vec![]);
         }
-        let t = self.t();
-        let mut ev = vec![];
-        let mut changed = self.scenario(t, &mut ev);
+        let t = self.state.t();
+        let mut ev = std::mem::take(&mut self.pending);
+        let mut changed = std::mem::take(&mut self.pending_change) | self.scenario(t, &mut ev);
         self.scene.advance(t);
 
         // 1. sensors → features, errors, Jacobians for every subtask (in or out)
         let cached = self.cache.take();
-        let (sensed, evals, cevals) = match self.sense_with(&self.q.clone(), cached) {
+        let snap = match Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, cached) {
             Ok(x) => x,
-            Err(f) => return self.fail(f),
+            Err(f) => return self.fail(f, ev),
         };
-        for (i, e) in evals.iter().enumerate() {
-            let n = e.e.norm();
-            self.final_error[i] = n;
-            self.max_error[i] = self.max_error[i].max(n);
-        }
-        for (i, c) in cevals.iter().enumerate() {
-            self.max_cost[i] = self.max_cost[i].max(c.v);
-        }
+        self.observe(&snap);
+        let stack = &self.state.stack;
         let converged = self.next_action >= self.plan.scenario.len()
-            && self.out.is_empty()
-            && self.special.is_none()
-            && self.stack.iter().all(|&i| evals[i].e.norm() < self.tols[i]);
+            && stack.out().is_empty()
+            && stack.lookahead().is_none()
+            && stack.order().iter().all(|&i| snap.tasks[i].e.norm() < self.state.tols[i]);
         self.converged_for = if converged { self.converged_for + 1 } else { 0 };
         if self.converged_for >= self.plan.run.settle.max(1) {
-            self.record(&evals, &cevals, &DVector::zeros(self.q.len()), ev);
-            self.done = Some(Outcome::Converged);
-            return StepStatus::Done(Outcome::Converged);
+            self.record(&snap, &DVector::zeros(self.state.q.len()), &ev);
+            return self.end(Outcome::Converged, ev);
         }
 
         // 2. layer 4 (start or stop a look-ahead), then layer 3 (push back what is safe)
-        if self.plan.lookahead.is_some() {
-            changed |= lookahead::step(self, &evals, &cevals, &mut ev);
+        let mut memory = std::mem::take(&mut self.lookahead);
+        let decided = lookahead::decide(&self.view(&snap), &mut memory);
+        self.lookahead = memory;
+        let decided = self.apply(decided, &mut ev).and_then(|()| {
+            let back = pushback::decide(&self.view(&snap));
+            self.apply(back, &mut ev)
+        });
+        if let Err(f) = decided {
+            return self.fail(f, ev);
         }
-        if self.plan.pushback.is_some() {
-            changed |= remove::push_back(self, &evals, &cevals, sensed.as_ref(), &mut ev);
-        }
+        changed |= self.state.stack.take_changed();
         // 3. layer 1 → qd
-        let mut qd = self.law(&evals, &cevals, t, changed);
+        let mut qd = self.law(&snap, t, changed);
         // 4. layer 2: predict, remove one subtask if a constraint would be violated.
         // **Choice**: the prediction uses the stack's own law, without the transition's
         // transient: a removal changes where the law heads at once, while the transient
         // (continuity) would make every removal look useless for 1/μ seconds.
         if self.plan.remove.is_some() {
-            let mut target = &qd - self.transition.term(t);
+            let mut target = &qd - self.state.transition.term(t);
             saturate(&mut target, &self.plan.robot.v_max);
-            match remove::remove(self, &target, &evals, &cevals, &mut ev) {
-                Ok(true) => qd = self.law(&evals, &cevals, t, true),
-                Ok(false) => {}
-                Err(f) => return self.fail(f),
+            let removal = remove::decide(&self.view(&snap), &target);
+            if let Err(f) = self.apply(removal.into_iter().collect(), &mut ev) {
+                return self.fail(f, ev);
+            }
+            if self.state.stack.take_changed() {
+                qd = self.law(&snap, t, true);
             }
         }
+        // 5. the QP check of the command (a pass-through until it lands)
+        let mut qd = qp::check(&self.view(&snap), qd).qd;
         saturate(&mut qd, &self.plan.robot.v_max);
         if qd.iter().any(|x| !x.is_finite()) {
-            return self.fail(Fault::new(Failure::Numeric, "the control law produced a non-finite velocity"));
+            let f = self.numeric_culprit(&snap);
+            return self.fail(f, ev);
         }
-        self.last_qd = qd.clone();
-        // 6. apply qd for dt, log
-        let q_next = &self.q + &qd * self.plan.run.dt;
-        self.record(&evals, &cevals, &qd, ev);
-        self.it += 1;
+        self.state.last_qd = qd.clone();
+        // 6. apply qd for dt, log, check the hard limits at the new configuration
+        let q_next = &self.state.q + &qd * self.plan.run.dt;
+        self.record(&snap, &qd, &ev);
+        self.events.extend(ev.iter().cloned());
+        self.state.it += 1;
+        match self.advance(q_next, &qd) {
+            Ok(()) => Step { status: StepStatus::Running, events: ev },
+            Err(f) => {
+                let o = Outcome::failed(f, self.state.it, self.state.t());
+                self.done = Some(o.clone());
+                Step { status: StepStatus::Done(o), events: ev }
+            }
+        }
+    }
+
+    /// Moves to `q_next` and checks the ground truth there: limits, hidden dots, contact.
+    fn advance(&mut self, q_next: DVector<f64>, qd: &DVector<f64>) -> Result<(), Fault> {
         if let Some((j, lim, upper)) = self.model.crossed_limit(&q_next) {
-            let mut q = q_next.clone();
+            let mut q = q_next;
             q[j] = lim;
-            self.q = q;
+            self.state.q = q;
+            let mut names = vec![];
             for (i, c) in self.plan.constraints.iter().enumerate() {
-                if matches!(c.kind, crate::compile::ConstraintKind::JointLimits { .. }) {
-                    self.violated[i] = true;
+                if matches!(c.kind, ConstraintKind::JointLimits { .. }) {
+                    self.stats.violated[i] = true;
+                    names.push(format!("`{}`", c.name));
                 }
             }
             let unit = if self.plan.robot.prismatic[j] { "m" } else { "rad" };
-            return self.fail(
-                Fault::new(
-                    Failure::JointLimit,
-                    format!(
-                        "joint {} crossed its {} limit {lim:.4} {unit}",
-                        j + 1,
-                        if upper { "upper" } else { "lower" }
-                    ),
-                )
-                .at(self.plan.robot.span),
-            );
-        }
-        self.q = q_next;
-        if let Some(v) = &self.model.vision {
-            // One projection at the new configuration serves the ground-truth checks, the
-            // obstacle frame and the next iteration's sensing.
-            let checked = v.sense(&self.q).and_then(|s| v.hard_check(&s, &self.scene).map(|()| s));
-            match checked {
-                Err(e) => {
-                    let at = match (e.object, &self.plan.world) {
-                        (Some(i), _) => Some(self.plan.objects[i].span),
-                        (None, Some(w)) => Some(w.span),
-                        _ => None,
-                    };
-                    let mut f = Fault::from(e);
-                    f.span = f.span.or(at);
-                    for (i, c) in self.plan.constraints.iter().enumerate() {
-                        if super::model::violates(&c.kind, &f) {
-                            self.violated[i] = true;
-                        }
-                    }
-                    return self.fail(f);
-                }
-                Ok(s) => {
-                    // The camera's translational velocity orients the obstacle frame (47).
-                    let lin = s.jc.rows(0, 3) * &qd;
-                    self.scene.camera_velocity = s.f_m_c.rotation * nalgebra::Vector3::new(lin[0], lin[1], lin[2]);
-                    self.cache = Some(s);
-                }
+            let side = if upper { "upper" } else { "lower" };
+            let mut message = format!("joint {} crossed its {side} limit {lim:.4} {unit}", j + 1);
+            if !names.is_empty() {
+                message += &format!(" (constraint {})", names.join(", "));
             }
+            return Err(Fault::new(Failure::JointLimit, message).at(self.plan.robot.span));
         }
-        StepStatus::Running
-    }
-
-    #[allow(clippy::type_complexity)]
-    pub fn sense(&self, q: &DVector<f64>) -> Result<(Option<Sensed>, Vec<TaskEval>, Vec<ConstraintEval>), Fault> {
-        self.sense_with(q, None)
-    }
-
-    /// [`Runner::sense`], reusing an image already computed at `q`.
-    #[allow(clippy::type_complexity)]
-    fn sense_with(
-        &self,
-        q: &DVector<f64>,
-        cached: Option<Sensed>,
-    ) -> Result<(Option<Sensed>, Vec<TaskEval>, Vec<ConstraintEval>), Fault> {
-        let scene_span = self.plan.world.as_ref().map(|w| w.span);
-        let sensed = match cached {
-            Some(s) => Some(s),
-            None => self.model.sense(q).map_err(|f| match scene_span {
-                Some(s) => f.at(s),
-                None => f,
-            })?,
+        self.state.q = q_next;
+        let Some(v) = &self.model.vision else {
+            return Ok(());
         };
-        let mut evals = Vec::with_capacity(self.plan.tasks.len());
-        for t in &self.plan.tasks {
-            let e = self.model.task(t, q, sensed.as_ref()).map_err(|f| f.at(t.span))?;
-            if e.e.iter().chain(e.j.iter()).any(|x| !x.is_finite()) {
-                return Err(Fault::new(
-                    Failure::Numeric,
-                    format!("task `{}` has a non-finite error or Jacobian", t.name),
-                )
-                .at(t.span));
+        // One projection at the new configuration serves the ground-truth checks, the
+        // obstacle frame and the next iteration's sensing.
+        let checked = v.sense(&self.state.q).and_then(|s| v.hard_check(&s, &self.scene).map(|()| s));
+        match checked {
+            Err(e) => {
+                let at = match (e.object, &self.plan.world) {
+                    (Some(i), _) => Some(self.plan.objects[i].span),
+                    (None, Some(w)) => Some(w.span),
+                    _ => None,
+                };
+                let mut f = Fault::from(e);
+                f.span = f.span.or(at);
+                for (i, c) in self.plan.constraints.iter().enumerate() {
+                    if violates(&c.kind, &f) {
+                        self.stats.violated[i] = true;
+                    }
+                }
+                Err(f)
             }
-            evals.push(e);
+            Ok(s) => {
+                // The camera's translational velocity orients the obstacle frame (47).
+                let lin = s.jc.rows(0, 3) * qd;
+                self.scene.camera_velocity = s.f_m_c.rotation * nalgebra::Vector3::new(lin[0], lin[1], lin[2]);
+                self.cache = Some(s);
+                Ok(())
+            }
         }
-        let mut cevals = Vec::with_capacity(self.plan.constraints.len());
-        for c in &self.plan.constraints {
-            let e = self.model.constraint(c, q, sensed.as_ref(), &self.scene).map_err(|f| f.at(c.span))?;
-            cevals.push(e);
+    }
+
+    fn observe(&mut self, snap: &Snapshot) {
+        for (i, e) in snap.tasks.iter().enumerate() {
+            let n = e.e.norm();
+            self.stats.final_error[i] = n;
+            self.stats.max_error[i] = self.stats.max_error[i].max(n);
         }
-        Ok((sensed, evals, cevals))
+        for (i, c) in snap.constraints.iter().enumerate() {
+            self.stats.max_cost[i] = self.stats.max_cost[i].max(c.v);
+        }
+    }
+
+    /// The levels of (6): the stack in order, then the look-ahead task (unless open loop).
+    fn levels<'a>(&'a self, snap: &'a Snapshot) -> Vec<Level<'a>> {
+        let s = &self.state;
+        let mut levels: Vec<Level> = s
+            .stack
+            .order()
+            .iter()
+            .map(|&i| Level { j: &snap.tasks[i].j, ed: &snap.tasks[i].e * -s.gains[i] })
+            .collect();
+        if let Some(l) = s.stack.lookahead().filter(|l| l.open_loop.is_none()) {
+            let e = &l.select * &s.q - &l.target;
+            levels.push(Level { j: &l.select, ed: e * -l.gain });
+        }
+        levels
+    }
+
+    /// The avoidance force `f = Σ γ_c f_c` (21), (22).                                 (k)
+    fn force(&self, cevals: &[ConstraintEval]) -> DVector<f64> {
+        let mut f = DVector::zeros(self.state.q.len());
+        for (i, c) in cevals.iter().enumerate() {
+            f += c.force(tolerance(self.plan.solver)) * self.state.weights[i];
+        }
+        f
     }
 
     /// Layer 1: (6)/(7) over the stack (and the look-ahead task), avoidance (23), transition (17).
-    pub fn law(&mut self, evals: &[TaskEval], cevals: &[ConstraintEval], t: f64, changed: bool) -> DVector<f64> {
-        let k = self.q.len();
-        let special_eval = self.special.as_ref().map(|s| {
-            let e = &s.select * &self.q - &s.target;
-            (s.select.clone(), e * -s.gain, s.open_loop.clone())
-        });
-        let mut levels: Vec<Level> =
-            self.stack.iter().map(|&i| Level { j: &evals[i].j, ed: &evals[i].e * -self.gains[i] }).collect();
-        let open_loop = special_eval.as_ref().and_then(|(_, _, o)| o.clone());
-        if let Some((sel, ed, None)) = &special_eval {
-            levels.push(Level { j: sel, ed: ed.clone() });
-        }
-        let res = resolve(&levels, k, self.plan.solver);
+    fn law(&mut self, snap: &Snapshot, t: f64, changed: bool) -> DVector<f64> {
+        let k = self.state.q.len();
+        let res = resolve(&self.levels(snap), k, self.plan.solver);
         let mut qd_n = res.qd;
-        if let Some(v) = open_loop {
+        if let Some(v) = self.state.stack.lookahead().and_then(|l| l.open_loop.as_ref()) {
             qd_n += &res.p * v;
         }
         if let Some(kappa) = self.plan.kappa {
-            let mut f = DVector::zeros(k);
-            for (i, c) in cevals.iter().enumerate() {
-                f += c.force(super::law::tolerance(self.plan.solver)) * self.weights[i];
-            }
-            qd_n += &res.p * f * kappa; //                                      (23)
+            qd_n += &res.p * self.force(&snap.constraints) * kappa; //                     (23)
         }
         if changed {
-            self.transition.change(t, &self.last_qd, &qd_n);
+            let last = self.state.last_qd.clone();
+            self.state.transition.change(t, &last, &qd_n);
         }
-        qd_n + self.transition.term(t)
+        qd_n + self.state.transition.term(t)
     }
 
-    /// Applies the scenario actions due at `t`. Returns whether the stack changed.
+    /// The part of the law that gave a non-finite command: a level's pseudo-inverse, the
+    /// avoidance force of a constraint, or the transition.
+    fn numeric_culprit(&self, snap: &Snapshot) -> Fault {
+        let levels = self.levels(snap);
+        let mut first_bad = None;
+        resolve_with(&levels, self.state.q.len(), self.plan.solver, |i, qd| {
+            if first_bad.is_none() && qd.iter().any(|x| !x.is_finite()) {
+                first_bad = Some(i);
+            }
+        });
+        let order = self.state.stack.order();
+        if let Some(i) = first_bad {
+            return match order.get(i) {
+                Some(&task) => Fault::new(
+                    Failure::Numeric,
+                    format!(
+                        "the pseudo-inverse of level {} (task `{}`) gave a non-finite velocity",
+                        i + 1,
+                        self.plan.tasks[task].name
+                    ),
+                )
+                .at(self.plan.tasks[task].span),
+                None => Fault::new(Failure::Numeric, "the look-ahead task gave a non-finite velocity"),
+            };
+        }
+        for (i, c) in snap.constraints.iter().enumerate() {
+            if c.force(tolerance(self.plan.solver)).iter().any(|x| !x.is_finite()) {
+                let decl = &self.plan.constraints[i];
+                return Fault::new(
+                    Failure::Numeric,
+                    format!("the avoidance force of constraint `{}` is not finite", decl.name),
+                )
+                .at(decl.span);
+            }
+        }
+        Fault::new(Failure::Numeric, "the transition (17) gave a non-finite velocity")
+    }
+
+    /// Applies the scenario actions due at `t`. Returns whether the law must start a
+    /// transition.
     fn scenario(&mut self, t: f64, ev: &mut Vec<Event>) -> bool {
         let mut changed = false;
-        while let Some(a) = self.plan.scenario.get(self.next_action) {
+        let plan = self.plan.clone();
+        while let Some(a) = plan.scenario.get(self.next_action) {
             if a.time > t + 1e-9 {
                 break;
             }
             self.next_action += 1;
-            let name = |i: usize| self.plan.tasks[i].name.clone();
-            let e = match &a.action {
-                ActionPlan::Push(i) => {
-                    if self.stack.contains(i) {
-                        Event::new(
-                            self.it,
-                            t,
-                            EventKind::Push,
-                            Some(name(*i)),
-                            format!("scenario: {} is already in the stack", name(*i)),
-                        )
-                    } else {
-                        self.out.retain(|o| o.task != *i);
-                        self.stack.push(*i);
-                        self.blocked = false;
-                        changed = true;
-                        Event::new(
-                            self.it,
-                            t,
-                            EventKind::Push,
-                            Some(name(*i)),
-                            "scenario: pushed at the top of the stack",
-                        )
-                    }
+            match actions::apply(&plan, &mut self.state, &mut self.scene, &a.action, Origin::Scenario) {
+                Ok(applied) => {
+                    changed |= applied.changed;
+                    ev.push(applied.event);
                 }
-                ActionPlan::Pop(i) => {
-                    let was = self.stack.len();
-                    self.stack.retain(|x| x != i);
-                    changed |= self.stack.len() != was;
-                    Event::new(self.it, t, EventKind::Pop, Some(name(*i)), "scenario: removed from the stack")
-                }
-                ActionPlan::Swap(a, b) => {
-                    let (pa, pb) = (self.stack.iter().position(|x| x == a), self.stack.iter().position(|x| x == b));
-                    if let (Some(pa), Some(pb)) = (pa, pb) {
-                        self.stack.swap(pa, pb);
-                        changed = true;
-                    }
-                    Event::new(
-                        self.it,
-                        t,
-                        EventKind::Swap,
-                        Some(name(*a)),
-                        format!("scenario: swapped with {}", name(*b)),
-                    )
-                }
-                ActionPlan::SetTask { task, field, value } => {
-                    let what = match field {
-                        TaskField::Gain => {
-                            self.gains[*task] = *value;
-                            "gain"
-                        }
-                        TaskField::Tol => {
-                            self.tols[*task] = *value;
-                            "tol"
-                        }
-                    };
-                    // Not a stack change, but a new gain makes the law jump: smooth it too.
-                    changed = true;
-                    Event::new(self.it, t, EventKind::Set, Some(name(*task)), format!("scenario: {what} = {value}"))
-                }
-                ActionPlan::SetConstraint { constraint, field, value } => {
-                    let what = match field {
-                        ConstraintField::Weight => {
-                            self.weights[*constraint] = *value;
-                            "weight"
-                        }
-                        ConstraintField::Threshold => {
-                            self.thresholds[*constraint] = *value;
-                            "threshold"
-                        }
-                    };
-                    let mut e = Event::new(self.it, t, EventKind::Set, None, format!("scenario: {what} = {value}"));
-                    e.by = Some(self.plan.constraints[*constraint].name.clone());
-                    e
-                }
-                ActionPlan::Move { object, to, over } => {
-                    self.scene.start_move(*object, *to, t, *over);
-                    let o = &self.plan.objects[*object];
-                    let mut e = Event::new(
-                        self.it,
-                        t,
-                        EventKind::Move,
-                        None,
-                        format!("scenario: {} to [{:.3}, {:.3}, {:.3}] over {} s", o.name, to[0], to[1], to[2], over),
-                    );
-                    e.by = Some(o.name.clone());
-                    e
-                }
-            };
-            ev.push(e);
+                // An edit the stack cannot make is reported, not silently dropped.
+                Err(e) => ev.push(rejected(&self.state, &plan, &a.action, &e)),
+            }
         }
+        self.state.stack.take_changed();
         changed
     }
 
-    fn record(&mut self, evals: &[TaskEval], cevals: &[ConstraintEval], qd: &DVector<f64>, ev: Vec<Event>) {
-        if let Some(trace) = &mut self.trace {
-            let mut stack: Vec<String> = self.stack.iter().map(|&i| self.plan.tasks[i].name.clone()).collect();
-            if let Some(s) = &self.special {
-                stack.push(s.name.clone());
-            }
-            trace.push(TraceRow {
-                it: self.it,
-                t: self.it as f64 * self.plan.run.dt,
-                q: self.q.iter().copied().collect(),
-                qd: qd.iter().copied().collect(),
-                stack,
-                tasks: self
-                    .plan
-                    .tasks
-                    .iter()
-                    .zip(evals)
-                    .enumerate()
-                    .map(|(i, (t, e))| TaskRow {
-                        name: t.name.clone(),
-                        e: e.e.iter().copied().collect(),
-                        norm: e.e.norm(),
-                        in_stack: self.stack.contains(&i),
-                    })
-                    .collect(),
-                constraints: self
-                    .plan
-                    .constraints
-                    .iter()
-                    .zip(cevals)
-                    .map(|(c, e)| ConstraintRow { name: c.name.clone(), v: e.v })
-                    .collect(),
-                events: ev.clone(),
-            });
+    fn record(&mut self, snap: &Snapshot, qd: &DVector<f64>, ev: &[Event]) {
+        if self.sink.is_none() && self.kept.is_none() {
+            return;
         }
-        self.events.extend(ev);
+        let s = &self.state;
+        let row = TraceRow {
+            it: s.it,
+            t: s.t(),
+            q: s.q.iter().copied().collect(),
+            qd: qd.iter().copied().collect(),
+            stack: s.stack.names(),
+            tasks: self
+                .plan
+                .tasks
+                .iter()
+                .zip(&snap.tasks)
+                .enumerate()
+                .map(|(i, (t, e))| TaskRow {
+                    name: t.name.clone(),
+                    e: e.e.iter().copied().collect(),
+                    norm: e.e.norm(),
+                    in_stack: s.stack.contains(i),
+                })
+                .collect(),
+            constraints: self
+                .plan
+                .constraints
+                .iter()
+                .zip(&snap.constraints)
+                .map(|(c, e)| ConstraintRow { name: c.name.clone(), v: e.v })
+                .collect(),
+            events: ev.to_vec(),
+        };
+        if let Some(sink) = &mut self.sink {
+            if let Err(e) = sink.row(&row) {
+                self.trace_error = Some(e.to_string());
+                self.sink = None;
+            }
+        }
+        if let Some(kept) = &mut self.kept {
+            kept.push(row);
+        }
     }
+}
+
+/// The event of a scenario action the stack could not carry out.
+fn rejected(state: &State, plan: &Plan, action: &ActionPlan, e: &StackError) -> Event {
+    use super::events::EventKind;
+    let (kind, task) = match action {
+        ActionPlan::Push(i) => (EventKind::Push, Some(*i)),
+        ActionPlan::Pop(i) => (EventKind::Pop, Some(*i)),
+        ActionPlan::Swap(a, _) => (EventKind::Swap, Some(*a)),
+        _ => (EventKind::Set, None),
+    };
+    let c = state.clock();
+    Event::new(c.it, c.t, kind, task.map(|i| plan.tasks[i].name.clone()), format!("scenario: {e}"))
 }

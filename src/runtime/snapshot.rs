@@ -1,0 +1,80 @@
+//! What one iteration sees, read-only: every task's error and Jacobian (in or out of the
+//! stack), every constraint's cost, the image; and the view the layers decide from.
+
+use super::constraints::ConstraintEval;
+use super::fault::{Failure, Fault};
+use super::model::{Model, TaskEval};
+use super::state::State;
+use crate::compile::Plan;
+use crate::sim::scene::Scene;
+use crate::sim::world::Sensed;
+use nalgebra::DVector;
+
+/// The world at the current configuration.
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    /// The image and its Jacobians (None on a robot without a camera).
+    pub sensed: Option<Sensed>,
+    pub tasks: Vec<TaskEval>,
+    pub constraints: Vec<ConstraintEval>,
+}
+
+impl Snapshot {
+    /// Senses every task and constraint at `q`, reusing an image already computed there.
+    pub fn sense(
+        plan: &Plan,
+        model: &Model,
+        scene: &Scene,
+        q: &DVector<f64>,
+        cached: Option<Sensed>,
+    ) -> Result<Snapshot, Fault> {
+        let sensed = match cached {
+            Some(s) => Some(s),
+            None => model.sense(q).map_err(|f| match &plan.world {
+                Some(w) => f.at(w.span),
+                None => f,
+            })?,
+        };
+        let mut tasks = Vec::with_capacity(plan.tasks.len());
+        for t in &plan.tasks {
+            let e = model.task(t, q, sensed.as_ref()).map_err(|f| f.at(t.span))?;
+            if e.e.iter().chain(e.j.iter()).any(|x| !x.is_finite()) {
+                return Err(Fault::new(
+                    Failure::Numeric,
+                    format!("task `{}` has a non-finite error or Jacobian", t.name),
+                )
+                .at(t.span));
+            }
+            tasks.push(e);
+        }
+        let mut constraints = Vec::with_capacity(plan.constraints.len());
+        for c in &plan.constraints {
+            constraints.push(model.constraint(c, q, sensed.as_ref(), scene).map_err(|f| f.at(c.span))?);
+        }
+        Ok(Snapshot { sensed, tasks, constraints })
+    }
+}
+
+/// Everything a layer reads to decide; no layer changes anything through it.
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    pub plan: &'a Plan,
+    pub model: &'a Model,
+    pub scene: &'a Scene,
+    pub state: &'a State,
+    pub snap: &'a Snapshot,
+}
+
+impl View<'_> {
+    pub fn q(&self) -> &DVector<f64> {
+        &self.state.q
+    }
+
+    pub fn task(&self, i: usize) -> &TaskEval {
+        &self.snap.tasks[i]
+    }
+
+    pub fn task_name(&self, i: usize) -> &str {
+        &self.plan.tasks[i].name
+    }
+}
