@@ -210,7 +210,7 @@ fn run(
     }
     let out = match format {
         Format::Text => crate::report::text(&s.map, &run.plan, &run.result, &run.expects),
-        Format::Json => crate::report::json(&run.plan, &run.result, &run.expects) + "\n",
+        Format::Json => crate::report::json(&s.map, &run.plan, &run.result, &run.expects) + "\n",
     };
     let _ = std::io::stdout().write_all(out.as_bytes());
     code

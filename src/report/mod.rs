@@ -39,7 +39,7 @@ pub fn outcome_line(map: &SourceMap, r: &RunResult) -> String {
         }
         Outcome::Failed { reason, message, span } => {
             let at = span.map(|s| format!("\n  --> {}", map.locate(s))).unwrap_or_default();
-            format!("outcome: failed ({}): {message}{at}", reason.name())
+            format!("outcome: failed[{}] ({}): {message}{at}", reason.code(), reason.name())
         }
     }
 }
@@ -84,7 +84,15 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
 struct JsonSummary<'a> {
     outcome: &'static str,
     reason: Option<&'static str>,
+    /// The stable code of a failure (`R0101` …) and the declaration at fault.
+    code: Option<&'static str>,
     message: Option<&'a str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    file: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    line: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    column: Option<usize>,
     iterations: usize,
     t: f64,
     stack: Vec<&'a str>,
@@ -93,15 +101,20 @@ struct JsonSummary<'a> {
 }
 
 /// The one JSON object of `taskseq run --format json`.
-pub fn json(plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
-    let (reason, message) = match &r.outcome {
-        Outcome::Failed { reason, message, .. } => (Some(reason.name()), Some(message.as_str())),
-        _ => (None, None),
+pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
+    let (reason, message, span) = match &r.outcome {
+        Outcome::Failed { reason, message, span } => (Some(*reason), Some(message.as_str()), *span),
+        _ => (None, None, None),
     };
+    let at = span.map(|s| map.locate(s));
     let s = JsonSummary {
         outcome: r.outcome.name(),
-        reason,
+        reason: reason.map(|r| r.name()),
+        code: reason.map(|r| r.code()),
         message,
+        file: at.as_ref().map(|l| l.file.clone()),
+        line: at.as_ref().map(|l| l.line),
+        column: at.as_ref().map(|l| l.column),
         iterations: r.iterations,
         t: r.t,
         stack: r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect(),

@@ -38,10 +38,11 @@ impl Snapshot {
         let mut tasks = Vec::with_capacity(plan.tasks.len());
         for t in &plan.tasks {
             let e = model.task(t, q, sensed.as_ref()).map_err(|f| f.at(t.span))?;
-            if e.e.iter().chain(e.j.iter()).any(|x| !x.is_finite()) {
+            // The norm too: a finite error can still overflow when squared.
+            if e.e.iter().chain(e.j.iter()).any(|x| !x.is_finite()) || !e.e.norm().is_finite() {
                 return Err(Fault::new(
                     Failure::Numeric,
-                    format!("task `{}` has a non-finite error or Jacobian", t.name),
+                    format!("task `{}` has an error or Jacobian too large to be finite", t.name),
                 )
                 .at(t.span));
             }

@@ -75,6 +75,16 @@ pub enum Degenerate {
     NoThirdOrder,
 }
 
+impl std::fmt::Display for Degenerate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Degenerate::NoArea => "the dots coincide: no area",
+            Degenerate::NoOrientation => "the orientation is undefined (μ20 = μ02 and μ11 = 0)",
+            Degenerate::NoThirdOrder => "the third-order moments vanish",
+        })
+    }
+}
+
 /// A dual number over the seven moments: a value and its gradient.
 #[derive(Clone, Copy, Debug)]
 struct D {

@@ -106,7 +106,7 @@ impl Vision {
         let points: Vec<Vector2<f64>> = cam.iter().map(project).collect();
         let m = Moments::new(&points);
         let z = cam.iter().map(|p| p.z).sum::<f64>() / cam.len() as f64;
-        let bad = |d: Degenerate| err(SimFault::Degenerate, format!("the desired view is degenerate: {d:?}"));
+        let bad = |d: Degenerate| err(SimFault::Degenerate, format!("the desired view is degenerate: {d}"));
         let alpha2 = moments::orientation(&m, false).map_err(bad)?.s[0];
         let oriented = moments::axis_skewness(&m, alpha2).abs() > 1e-3 * m.area().powf(1.5);
         Ok(Vision {
@@ -151,7 +151,7 @@ impl Vision {
     /// `e = s − s*` and `J = L · cVe · eJe` of a feature.                        e: (m), J: (m, k)
     pub fn feature(&self, f: Feature, s: &Sensed) -> Result<(DVector<f64>, DMatrix<f64>), SimError> {
         let deg =
-            |d: Degenerate, what: &str| err(SimFault::Degenerate, format!("{what} is undefined in this image ({d:?})"));
+            |d: Degenerate, what: &str| err(SimFault::Degenerate, format!("{what} is undefined in this image: {d}"));
         let (e, l) = match f {
             Feature::Centroid => {
                 let v = moments::centroid(&s.moments);
