@@ -72,3 +72,18 @@ fn run_corpus() {
     }
     assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
 }
+
+/// Every runtime failure has a stable code, and a golden run shows it with the script place.
+#[test]
+fn every_runtime_failure_code_has_a_golden_run() {
+    let mut all = String::new();
+    for e in std::fs::read_dir(golden_dir("run")).unwrap() {
+        all.push_str(&std::fs::read_to_string(e.unwrap().path()).unwrap());
+    }
+    for f in taskseq::runtime::Failure::ALL {
+        let shown = format!("outcome: failed[{}] ({}): ", f.code(), f.name());
+        let at = all.find(&shown).unwrap_or_else(|| panic!("no golden run fails with {}", f.code()));
+        let line = all[at..].lines().nth(1).unwrap_or("");
+        assert!(line.trim_start().starts_with("--> "), "{} points at no script line: {line}", f.code());
+    }
+}
