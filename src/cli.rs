@@ -56,6 +56,15 @@ pub enum Command {
         #[arg(long)]
         steps: Option<usize>,
     },
+    /// Measure the convergence domain: run the script and its variants on the samples of
+    /// its `sweep { … }` (or `sweep merge DIR...`: combine shards).
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        merge: Option<SweepCommand>,
+        #[command(flatten)]
+        args: SweepArgs,
+    },
     /// Print the canonical formatting of a script.
     Fmt {
         file: String,
@@ -63,6 +72,49 @@ pub enum Command {
         #[arg(long)]
         write: bool,
     },
+}
+
+#[derive(Subcommand)]
+pub enum SweepCommand {
+    /// Combine the folders of a sweep's shards into the folder of the whole sweep.
+    Merge {
+        #[arg(required = true)]
+        dirs: Vec<String>,
+        /// Write the merged sweep's files here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<String>,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+}
+
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// The script to sweep.
+    file: Option<String>,
+    /// Number of samples (overrides the script's `samples:`).
+    #[arg(long)]
+    samples: Option<usize>,
+    /// Run this variant beside the base script (repeatable; default: the sweep's `variants:`).
+    #[arg(long = "variant", value_name = "V")]
+    variants: Vec<String>,
+    /// Seed of the samples (overrides the script's `seed:`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run the I-th of N disjoint parts of the samples (`--shard 2/8`).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Vary a quantity: `--vary 'q4: 150 deg .. 356 deg'` (repeatable; replaces the script's).
+    #[arg(long, value_name = "NAME: VALUES")]
+    vary: Vec<String>,
+    /// Override a `let` constant: `--set lambda=0.8` (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    sets: Vec<String>,
+    /// Write sweep.json, samples.jsonl, samples.csv, summary.json and map.svg here.
+    #[arg(long, value_name = "DIR")]
+    out: Option<String>,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
 }
 
 pub fn main_with(cli: Cli) -> ExitCode {
@@ -78,6 +130,10 @@ pub fn main_with(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Check { files, format } => check(&files, format, opts),
         Command::Fmt { file, write } => fmt(&file, write, opts),
+        Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out, format }), .. } => {
+            crate::cli_sweep::merge(&dirs, out.as_deref(), format == Format::Json)
+        }
+        Command::Sweep { merge: None, args } => sweep(args, opts),
         Command::Run { file, variant, format, trace, sets, steps } => {
             run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, opts)
         }
@@ -145,6 +201,41 @@ pub fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
     std::fs::rename(&tmp, p).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })
+}
+
+fn sweep(a: SweepArgs, opts: RenderOptions) -> ExitCode {
+    let Some(file) = a.file else {
+        eprintln!("error: taskseq sweep needs a script (or `taskseq sweep merge DIR...`)");
+        return ExitCode::from(2);
+    };
+    let mut sets = vec![];
+    for s in &a.sets {
+        match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => sets.push((k.trim().to_string(), v.to_string())),
+            _ => {
+                eprintln!("error: --set takes NAME=VALUE, got `{s}`");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    let shard = match a.shard.as_deref().map(crate::cli_sweep::parse_shard) {
+        None => None,
+        Some(Ok(s)) => Some(s),
+        Some(Err(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let sweep_opts = crate::sweep::SweepOptions {
+        samples: a.samples,
+        variants: a.variants,
+        seed: a.seed,
+        shard,
+        vary: a.vary,
+        sets,
+        progress: true,
+    };
+    crate::cli_sweep::run(&file, &sweep_opts, a.out.as_deref(), a.format == Format::Json, opts)
 }
 
 fn run(

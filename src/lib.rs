@@ -12,6 +12,7 @@
 
 pub mod check;
 pub mod cli;
+pub mod cli_sweep;
 pub mod compile;
 pub mod diag;
 pub mod math;
@@ -21,4 +22,5 @@ pub mod session;
 pub mod sim;
 pub mod source;
 pub mod stdlib;
+pub mod sweep;
 pub mod syntax;

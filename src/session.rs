@@ -69,6 +69,25 @@ impl Session {
         self.load_diags = diags;
     }
 
+    /// The name the root script was loaded under (its path, for a file).
+    pub fn root_name(&self) -> String {
+        self.root.and_then(|r| self.map.get(r)).map(|f| f.name.clone()).unwrap_or_default()
+    }
+
+    /// A new session of the script at `path` (a worker of a sweep keeps its own). A file
+    /// that cannot be read gives a session whose plans fail with that error.
+    pub fn reload(path: &str) -> Session {
+        let mut s = Session::new();
+        if let Err(e) = s.load_path(path) {
+            s.load_diags.push(Diagnostic::new(
+                Code::ImportNotFound,
+                Span::default(),
+                format!("cannot read `{path}`: {e}"),
+            ));
+        }
+        s
+    }
+
     pub fn root(&self) -> Option<SourceId> {
         self.root
     }
@@ -80,6 +99,16 @@ impl Session {
 
     /// Checks the base script, or one variant, with `--set NAME=VALUE` overrides.
     pub fn program(&mut self, variant: Option<&str>, overrides: &[(String, String)]) -> (Option<Program>, Diagnostics) {
+        self.program_with(variant, overrides, &[])
+    }
+
+    /// [`Session::program`], with sweep fields from the command line (`--vary NAME: VALUES`).
+    pub fn program_with(
+        &mut self,
+        variant: Option<&str>,
+        overrides: &[(String, String)],
+        vary: &[String],
+    ) -> (Option<Program>, Diagnostics) {
         let mut diags = self.load_diags.clone();
         if diags.has_errors() {
             diags.normalize();
@@ -97,10 +126,22 @@ impl Session {
                 ),
             }
         }
+        let mut fields = vec![];
+        for text in vary {
+            let id = self.map.add("--vary", text.clone());
+            match syntax::parse_sweep_field(id, text) {
+                Ok(f) => fields.push(f),
+                Err(d) => diags.push(
+                    Diagnostic::new(Code::BadOverride, d.span, format!("--vary: {}", d.message))
+                        .label(d.label)
+                        .help("write --vary 'NAME: VALUES', e.g. --vary 'q4: 150 deg .. 356 deg'"),
+                ),
+            }
+        }
         if diags.has_errors() {
             return (None, diags);
         }
-        let (p, d) = check::build(&self.files, variant, &parsed);
+        let (p, d) = check::build_with(&self.files, variant, &parsed, &fields);
         diags.extend(d);
         diags.normalize();
         (p, diags)
@@ -137,7 +178,17 @@ impl Session {
     /// Checks and compiles the base script or a variant, with `--set` overrides: the plan
     /// and the warnings, or every diagnostic.
     pub fn plan(&mut self, variant: Option<&str>, overrides: &[(String, String)]) -> Result<Planned, Diagnostics> {
-        let (program, diags) = self.program(variant, overrides);
+        self.plan_with(variant, overrides, &[])
+    }
+
+    /// [`Session::plan`], with sweep fields from the command line.
+    pub fn plan_with(
+        &mut self,
+        variant: Option<&str>,
+        overrides: &[(String, String)],
+        vary: &[String],
+    ) -> Result<Planned, Diagnostics> {
+        let (program, diags) = self.program_with(variant, overrides, vary);
         let Some(program) = program else {
             return Err(diags);
         };

@@ -12,6 +12,16 @@ use std::collections::BTreeMap;
 
 /// Builds the program for `variant` (`None`: the base script). `overrides` replace `let`s.
 pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]) -> (Option<Program>, Diagnostics) {
+    build_with(files, variant, overrides, &[])
+}
+
+/// [`build`], with sweep fields from the command line (`--vary`) over the script's sweep.
+pub fn build_with(
+    files: &[File],
+    variant: Option<&str>,
+    overrides: &[(String, Expr)],
+    vary: &[SweepField],
+) -> (Option<Program>, Diagnostics) {
     let mut diags = Diagnostics::default();
     let root = files.last().map(|f| f.source).unwrap_or_default();
     let root_span = Span::new(root, 0, 0);
@@ -276,7 +286,7 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
             constraints: &constraint_names,
             objects: &object_names,
             lets: lets.keys().map(String::as_str).collect(),
-            joint_dims,
+            joint_dims: joint_dims.clone(),
             dof,
         },
         diags: vec![],
@@ -362,10 +372,20 @@ pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]
         variant: chosen.map(|v| v.name.name.clone()),
         variants: variants.iter().map(|v| v.name.name.clone()).collect(),
         root_span,
+        sweep: None,
     };
     super::rules::stack_and_protect(&mut program, &layers, &task_names, &mut diags);
     super::rules::scenario(&mut program, &layers, &mut env, &mut cf, &mut diags);
     super::rules::expects(&mut program, &layers, chosen.is_some(), &mut env, &mut cf, &mut diags);
+    let scope = super::sweep::Scope {
+        gantry: model.as_deref() == Some("gantry"),
+        dof,
+        joint_dims: joint_dims.as_deref(),
+        objects: &object_names,
+        lets: lets.keys().map(String::as_str).collect(),
+        variants: &program.variants,
+    };
+    program.sweep = super::sweep::sweep(&layers, chosen.is_some(), vary, &scope, &mut env, &mut diags);
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
     let clean = !diags.has_errors();

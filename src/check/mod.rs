@@ -8,9 +8,10 @@ mod lints;
 pub mod loader;
 pub mod program;
 mod rules;
+pub mod sweep;
 pub mod value;
 
-pub use build::build;
+pub use build::{build, build_with};
 pub use conform::Args;
 pub use loader::{FsLoader, Loader, load};
 pub use program::*;

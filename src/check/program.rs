@@ -25,6 +25,8 @@ pub struct Program {
     pub variants: Vec<String>,
     /// Span of the root file's start, for run-level messages.
     pub root_span: Span,
+    /// What `taskseq sweep` varies, when the script (or `--vary`) says.
+    pub sweep: Option<super::sweep::SweepDecl>,
 }
 
 #[derive(Clone, Debug)]

@@ -1,6 +1,7 @@
 //! compile: checked [`Program`] → runtime [`Plan`] (numbers, indices, spans; no AST).
 
 pub mod plan;
+pub mod sweep;
 
 use crate::check::program::{ActionDecl, Declared, MeasureArg, PredDecl, Program};
 use crate::check::value::{Val, ValKind};
@@ -202,6 +203,7 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
         scenario,
         expects,
         variant: p.variant.clone(),
+        sweep: sweep::sweep(p),
         span: p.root_span,
     })
 }

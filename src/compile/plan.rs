@@ -25,6 +25,8 @@ pub struct Plan {
     pub scenario: Vec<TimedAction>,
     pub expects: Vec<ExpectPlan>,
     pub variant: Option<String>,
+    /// What `taskseq sweep` varies, if the script (or `--vary`) says.
+    pub sweep: Option<super::sweep::SweepPlan>,
     pub span: Span,
 }
 

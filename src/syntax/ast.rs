@@ -25,6 +25,7 @@ pub enum Item {
     Scenario(Scenario),
     Expect(Expect),
     Variant(Variant),
+    Sweep(Sweep),
 }
 
 impl Item {
@@ -39,6 +40,7 @@ impl Item {
             Item::Scenario(s) => s.span,
             Item::Expect(e) => e.span,
             Item::Variant(v) => v.span,
+            Item::Sweep(s) => s.span,
         }
     }
 }
@@ -295,4 +297,28 @@ pub enum ExprKind {
     Binary(BinOp, Box<Expr>, Box<Expr>),
     /// `( expr )`, kept so that `fmt` prints what the user wrote.
     Paren(Box<Expr>),
+}
+
+/// `sweep { … }`: the quantities a sweep varies and its settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    pub fields: Vec<SweepField>,
+    pub span: Span,
+}
+
+/// `q4: 150 deg .. 356 deg`, `pillar.x: within(2 cm)`, `samples: 200`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepField {
+    /// A name, or `object.coordinate` (`pillar.x`, `camera.z`).
+    pub name: Ident,
+    pub value: SweepValue,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum SweepValue {
+    /// `lo .. hi`
+    Range(Expr, Expr),
+    /// A list, a call (`within(2 cm)`, `normal(1 cm)`) or a setting's value.
+    Expr(Expr),
 }

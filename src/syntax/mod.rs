@@ -4,4 +4,4 @@ pub mod ast;
 mod parser;
 pub mod pretty;
 
-pub use parser::{MAX_DEPTH, MAX_LEN, parse_expr, parse_file};
+pub use parser::{MAX_DEPTH, MAX_LEN, parse_expr, parse_file, parse_sweep_field};

@@ -42,6 +42,20 @@ pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
     }
 }
 
+/// Parses one `NAME: VALUES` of a sweep (`taskseq sweep --vary`).
+pub fn parse_sweep_field(source: SourceId, text: &str) -> Result<SweepField, Diagnostic> {
+    bounds(source, text)?;
+    let mut pairs = Grammar::parse(Rule::sweep_field_only, text).map_err(|e| syntax_error(source, text, e))?;
+    let top = pairs.next().ok_or_else(|| internal(source))?;
+    let field = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
+    let cx = Cx { source, too_long: Default::default() };
+    let f = cx.sweep_field(field);
+    match cx.too_long.into_inner() {
+        Some(d) => Err(d),
+        None => Ok(f),
+    }
+}
+
 fn internal(source: SourceId) -> Diagnostic {
     Diagnostic::new(Code::Syntax, Span::new(source, 0, 0), "the parser produced no tree")
 }
@@ -309,8 +323,29 @@ impl Cx {
                 let name = self.ident(it.next().expect("grammar: variant name"));
                 Item::Variant(Variant { name, items: it.map(|x| self.item(x)).collect(), span })
             }
+            Rule::sweep_decl => Item::Sweep(Sweep {
+                fields: p.into_inner().filter(not_punct).skip(1).map(|f| self.sweep_field(f)).collect(),
+                span,
+            }),
             r => unreachable!("grammar: unexpected item rule {r:?}"),
         }
+    }
+
+    fn sweep_field(&self, p: Pair<Rule>) -> SweepField {
+        let span = self.span(&p);
+        let mut it = p.into_inner().filter(not_punct);
+        let name = self.ident(it.next().expect("grammar: sweep name"));
+        let v = it.next().expect("grammar: sweep value");
+        let value = match v.as_rule() {
+            Rule::range => {
+                let mut ends = v.into_inner().filter(not_punct).map(|e| self.expr(e));
+                let lo = ends.next().expect("grammar: range start");
+                let hi = ends.next().expect("grammar: range end");
+                SweepValue::Range(lo, hi)
+            }
+            _ => SweepValue::Expr(self.expr(v)),
+        };
+        SweepField { name, value, span }
     }
 
     fn timed(&self, p: Pair<Rule>) -> Timed {

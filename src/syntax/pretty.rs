@@ -169,6 +169,19 @@ impl Printer<'_> {
                 let not = if e.negated && matches!(e.predicate, Predicate::Event(..)) { "no " } else { not };
                 self.out.push_str(&format!("expect {not}{}", predicate(&e.predicate)));
             }
+            Item::Sweep(sw) => {
+                self.out.push_str("sweep {\n");
+                for f in &sw.fields {
+                    self.leading(f.span.start as usize, level + 1);
+                    self.indent(level + 1);
+                    self.out.push_str(&sweep_field(f));
+                    self.trailing(f.span.end as usize);
+                    self.out.push('\n');
+                }
+                self.leading(sw.span.end as usize - 1, level + 1);
+                self.indent(level);
+                self.out.push('}');
+            }
             Item::Variant(v) => {
                 self.out.push_str(&format!("variant {} {{\n", v.name.name));
                 self.items(&v.items, level + 1, v.span.end as usize - 1);
@@ -207,6 +220,14 @@ impl Printer<'_> {
                 self.out.push('}');
             }
         }
+    }
+}
+
+/// `q4: 150 deg .. 356 deg`
+pub fn sweep_field(f: &SweepField) -> String {
+    match &f.value {
+        SweepValue::Range(lo, hi) => format!("{}: {} .. {}", f.name.name, expr(lo), expr(hi)),
+        SweepValue::Expr(e) => format!("{}: {}", f.name.name, expr(e)),
     }
 }
 

@@ -1,0 +1,113 @@
+//! `taskseq sweep`: the same results whatever the threads or shards, shards that merge into
+//! the unsharded sweep byte for byte, outcomes that a user can check by hand.
+
+mod common;
+
+use common::taskseq;
+use taskseq::session::Session;
+use taskseq::sweep::{self, SweepOptions};
+
+/// A redundant generic robot: `reach` heads into joint 1's band, so layer 2 removes it,
+/// and the start decides whether the protected `hold` keeps enough room.
+const SCRIPT: &str = "robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
+let goal = 0.5
+task hold = joint(j: 2, target: 0) gain 1 tol 1e-3
+task reach = joint(j: 1, target: goal) gain 1 tol 1e-3
+stack [hold, reach]
+run { dt: 40 ms, max_steps: 300 }
+variant classical { remove off }
+sweep {
+  samples: 24
+  variants: [classical]
+  q1: -0.9 .. 0.9
+  q2: within(0.2)
+  goal: [0.3, 0.95, 1.2]
+}
+";
+
+fn dir() -> tempfile::TempDir {
+    tempfile::tempdir().expect("a temporary folder")
+}
+
+fn sweep_in(d: &std::path::Path, opts: &SweepOptions) -> sweep::SweepRun {
+    let path = d.join("s.task");
+    std::fs::write(&path, SCRIPT).unwrap();
+    let mut s = Session::new();
+    s.load_path(path.to_str().unwrap()).unwrap();
+    sweep::run(&mut s, "s.task", opts).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_threads() {
+    let d = dir();
+    let opts = SweepOptions::default();
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| sweep_in(d.path(), &opts));
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| sweep_in(d.path(), &opts));
+    assert_eq!(one, two);
+    assert_eq!(one.rows.len(), 48, "24 samples × (base + classical)");
+    // With no constraint declared, a goal past the limit (1.2) drives joint 1 across it;
+    // every other goal is reached, whatever the start.
+    for r in &one.rows {
+        let goal = r.values[2];
+        match goal {
+            g if g > 1.0 => {
+                assert_eq!((r.outcome.as_str(), r.reason.as_deref()), ("failed", Some("joint_limit")), "{r:?}")
+            }
+            _ => assert!(r.ok, "{r:?}"),
+        }
+    }
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_sweep_byte_for_byte() {
+    let d = dir();
+    let script = d.path().join("s.task");
+    std::fs::write(&script, SCRIPT).unwrap();
+    let s = script.to_str().unwrap();
+    let out = |name: &str| d.path().join(name).to_string_lossy().to_string();
+    let (code, table, err) = taskseq(&["sweep", s, "--out", &out("whole")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(table.contains("classical"), "{table}");
+    for i in 1..=3 {
+        let (code, _, err) = taskseq(&["sweep", s, "--shard", &format!("{i}/3"), "--out", &out(&format!("part{i}"))]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let (code, merged_table, err) =
+        taskseq(&["sweep", "merge", &out("part1"), &out("part2"), &out("part3"), "--out", &out("merged")]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(merged_table, table);
+    for f in ["sweep.json", "samples.jsonl", "samples.csv", "summary.json", "map.svg"] {
+        let a = std::fs::read(d.path().join("whole").join(f)).unwrap();
+        let b = std::fs::read(d.path().join("merged").join(f)).unwrap();
+        assert!(a == b, "{f} differs after merging");
+    }
+    // A missing shard is an error, not a smaller sweep.
+    let (code, _, err) = taskseq(&["sweep", "merge", &out("part1"), &out("part2")]);
+    assert_eq!(code, 2);
+    assert!(err.contains("a shard is missing"), "{err}");
+}
+
+#[test]
+fn the_command_line_varies_and_reports_json() {
+    let d = dir();
+    let script = d.path().join("s.task");
+    std::fs::write(&script, SCRIPT).unwrap();
+    let s = script.to_str().unwrap();
+    let (code, json, err) = taskseq(&["sweep", s, "--vary", "goal: [0.3]", "--samples", "5", "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).expect("valid JSON");
+    let base = &v["variants"][0];
+    assert_eq!(
+        (base["variant"].as_str(), base["runs"].as_u64(), base["ok"].as_u64()),
+        (Some("base"), Some(5), Some(5))
+    );
+    let ci = base["ci95"].as_array().unwrap();
+    assert!(ci[0].as_f64().unwrap() > 0.5 && ci[1].as_f64().unwrap() == 1.0, "Wilson interval of 5/5: {ci:?}");
+    // Bad input: a usage error with the reason.
+    let (code, _, err) = taskseq(&["sweep", s, "--shard", "4/3"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--shard takes I/N"), "{err}");
+    let (code, _, err) = taskseq(&["sweep", s, "--vary", "q7: 0 .. 1"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("the robot has no joint 7"), "{err}");
+}
