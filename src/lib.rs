@@ -15,6 +15,7 @@ pub mod cli;
 pub mod compile;
 pub mod diag;
 pub mod math;
+pub mod qp;
 pub mod report;
 pub mod runtime;
 pub mod session;

@@ -95,6 +95,23 @@ pub fn pinv_scaled(m: &DMatrix<f64>, tol: Tolerance, scale: Option<f64>) -> DMat
     out
 }
 
+/// An orthonormal basis of the null space of `m` (r, c): the right singular vectors whose
+/// singular value is at most `max(rel · scale, abs)`, `scale` defaulting to `σ_max(m)` as
+/// in [`pinv_scaled`], so that a direction [`pinv_scaled`] drops is a null direction here.  (c, c − rank)
+pub fn null_space(m: &DMatrix<f64>, tol: Tolerance, scale: Option<f64>) -> DMatrix<f64> {
+    let c = m.ncols();
+    if m.nrows() == 0 || c == 0 {
+        return DMatrix::identity(c, c);
+    }
+    // Jacobi on the columns of A: A V = W, σ_j = |w_j|, and v_j is a null direction when σ_j ≈ 0.
+    let (w, v) = jacobi(m.clone());
+    let sigma: Vec<f64> = (0..c).map(|j| w.column(j).norm()).collect();
+    let reference = scale.unwrap_or_else(|| sigma.iter().copied().fold(0.0, f64::max));
+    let cut = (tol.rel * reference).max(tol.abs);
+    let null: Vec<usize> = (0..c).filter(|&j| sigma[j] <= cut).collect();
+    DMatrix::from_fn(c, null.len(), |r, j| v[(r, null[j])])
+}
+
 /// Singular values of `m` (unordered).
 pub fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
     let (w, _) = jacobi(if m.nrows() <= m.ncols() { m.transpose() } else { m.clone() });

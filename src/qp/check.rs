@@ -1,0 +1,158 @@
+//! The QP check of the stack's command: `min ½‖qd − qd_sot‖²` subject to the rows of one
+//! period; no solve when `qd_sot` already meets them all.
+
+use super::clarabel::{PFill, Qp, Solver, Status};
+use super::{Bound, OneSided, Problem, QpError, Settings, check_finite};
+use nalgebra::{DMatrix, DVector};
+
+/// Weight of the total violation `Σ t` against `½‖qd − qd_sot‖²` in the relaxed solve of an
+/// infeasible period (an exact penalty for any multiplier below it).
+const RELAX_WEIGHT: f64 = 1e5;
+/// A slack above this (relative to the bounds) names a conflict.
+const CONFLICT_TOL: f64 = 1e-6;
+
+/// What the check found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// `qd_sot` meets every row.
+    Satisfied,
+    /// `qd_sot` breaks a row and `qd_qp` is the closest velocity that meets them all.
+    Corrected,
+    /// No velocity meets every row; `qd_qp` is the least-violating one (relaxed solve).
+    Infeasible,
+    /// The solver stopped short (iteration cap, numerical trouble); `qd_qp` is `qd_sot`.
+    Unsolved,
+}
+
+/// The result of one check.
+#[derive(Clone, Debug)]
+pub struct Check {
+    pub verdict: Verdict,
+    /// `qd_qp`.                                                             (k)
+    pub qd: DVector<f64>,
+    /// `‖qd_qp − qd_sot‖`.
+    pub distance: f64,
+    /// The limits `qd_sot` breaks.
+    pub broken: Vec<Bound>,
+    /// The limits `qd_qp` is on.
+    pub active: Vec<Bound>,
+    /// When infeasible: the limits that cannot hold together (the support of Clarabel's
+    /// infeasibility certificate and the rows the relaxed solve had to loosen).
+    pub conflict: Vec<Bound>,
+    /// Interior-point iterations (0 on the fast path).
+    pub iterations: u32,
+}
+
+impl Check {
+    /// Can every limit hold this period?
+    pub fn feasible(&self) -> bool {
+        self.verdict != Verdict::Infeasible
+    }
+}
+
+/// The QP check, with its solvers kept from one period to the next.
+pub struct Checker {
+    settings: Settings,
+    solver: Solver,
+    relaxed: Solver,
+}
+
+impl Checker {
+    pub fn new(settings: Settings) -> Checker {
+        Checker { settings, solver: Solver::new(settings), relaxed: Solver::new(settings) }
+    }
+
+    /// How many times each solver was built (once per problem shape).
+    pub fn builds(&self) -> (usize, usize) {
+        (self.solver.builds, self.relaxed.builds)
+    }
+
+    /// Checks `qd_sot` against `problem`, solving only when it breaks a row.
+    pub fn check(&mut self, problem: &Problem, qd_sot: &DVector<f64>) -> Result<Check, QpError> {
+        check_finite(problem)?;
+        if problem.holds(qd_sot, 0.0) {
+            return Ok(Check {
+                verdict: Verdict::Satisfied,
+                qd: qd_sot.clone(),
+                distance: 0.0,
+                broken: vec![],
+                active: vec![],
+                conflict: vec![],
+                iterations: 0,
+            });
+        }
+        self.solve(problem, qd_sot)
+    }
+
+    /// Solves the QP whatever `qd_sot` is (the check without its fast path).
+    pub fn solve(&mut self, problem: &Problem, qd_sot: &DVector<f64>) -> Result<Check, QpError> {
+        check_finite(problem)?;
+        let broken: Vec<Bound> = problem.excess(qd_sot).map(|(i, side, _)| problem.bound(i, side)).collect();
+        let rows = OneSided::new(problem, None, None, &[]);
+        let k = problem.dof();
+        let mut out = Check {
+            verdict: if broken.is_empty() { Verdict::Satisfied } else { Verdict::Corrected },
+            qd: qd_sot.clone(),
+            distance: 0.0,
+            broken,
+            active: vec![],
+            conflict: vec![],
+            iterations: 0,
+        };
+        if rows.len() == 0 {
+            return Ok(out);
+        }
+        let p = DMatrix::identity(k, k); //                                  (k, k)
+        let q = -qd_sot; //                                                  (k)
+        let keep = |r: usize, c: usize| rows.keeps(r, c);
+        let qp = Qp { p: &p, p_fill: PFill::Diagonal, q: &q, a: &rows.a, keep: &keep, b: &rows.b };
+        let sol = self.solver.solve(&qp);
+        out.iterations = sol.iterations;
+        match sol.status {
+            Status::Solved | Status::AlmostSolved => out.qd = sol.x,
+            Status::Infeasible => {
+                let (qd, conflict) = self.relax(problem, &rows, qd_sot);
+                out.verdict = Verdict::Infeasible;
+                out.qd = qd;
+                out.conflict = conflict;
+            }
+            Status::MaxIterations | Status::Failed => out.verdict = Verdict::Unsolved,
+        }
+        out.distance = (&out.qd - qd_sot).norm();
+        out.active = problem.at_bounds(&out.qd, self.settings.active_tol);
+        Ok(out)
+    }
+
+    /// The relaxed solve `min ½‖qd − qd_sot‖² + w Σ t  s.t.  â qd ≤ b̂ + t, t ≥ 0` over the
+    /// rows scaled to unit norm: the least-violating velocity, and the limits in conflict —
+    /// those that need slack and those that hold them back (multiplier of the order of `w`,
+    /// where a limit merely active has one of the order of `‖qd − qd_sot‖`).
+    fn relax(&mut self, problem: &Problem, rows: &OneSided, qd_sot: &DVector<f64>) -> (DVector<f64>, Vec<Bound>) {
+        let (k, m) = (problem.dof(), rows.len());
+        let n = k + m;
+        let p = DMatrix::from_fn(n, n, |r, c| if r == c && r < k { 1.0 } else { 0.0 }); //  (k + m, k + m)
+        let q = DVector::from_fn(n, |r, _| if r < k { -qd_sot[r] } else { RELAX_WEIGHT }); //  (k + m)
+        let mut a = DMatrix::zeros(2 * m, n); //                             (2m, k + m)
+        let mut b = DVector::zeros(2 * m);
+        for s in 0..m {
+            let norm = rows.a.row(s).norm().max(f64::MIN_POSITIVE);
+            a.view_mut((s, 0), (1, k)).copy_from(&(rows.a.row(s) / norm)); //  â qd − t ≤ b̂
+            a[(s, k + s)] = -1.0;
+            b[s] = rows.b[s] / norm;
+            a[(m + s, k + s)] = -1.0; //                                     −t ≤ 0
+        }
+        let keep = |r: usize, c: usize| if c >= k { c - k == r % m } else { r < m && rows.keeps(r, c) };
+        let qp = Qp { p: &p, p_fill: PFill::Diagonal, q: &q, a: &a, keep: &keep, b: &b };
+        let sol = self.relaxed.solve(&qp);
+        if !matches!(sol.status, Status::Solved | Status::AlmostSolved) {
+            // Clarabel's verdict stands; name every limit qd_sot breaks.
+            let conflict = problem.excess(qd_sot).map(|(i, side, _)| problem.bound(i, side)).collect();
+            return (qd_sot.clone(), conflict);
+        }
+        let conflict = (0..m)
+            .filter(|&s| sol.x[k + s] > CONFLICT_TOL * (1.0 + b.amax()) || sol.z[s] > 1e-3 * RELAX_WEIGHT)
+            .map(|s| problem.bound(rows.sides[s].0, rows.sides[s].1))
+            .collect();
+        (sol.x.rows(0, k).into_owned(), conflict)
+    }
+}
