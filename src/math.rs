@@ -95,21 +95,52 @@ pub fn pinv_scaled(m: &DMatrix<f64>, tol: Tolerance, scale: Option<f64>) -> DMat
     out
 }
 
-/// An orthonormal basis of the null space of `m` (r, c): the right singular vectors whose
+/// An orthonormal basis of the null space of `m` (r, c): the right singular directions whose
 /// singular value is at most `max(rel · scale, abs)`, `scale` defaulting to `σ_max(m)` as
 /// in [`pinv_scaled`], so that a direction [`pinv_scaled`] drops is a null direction here.  (c, c − rank)
 pub fn null_space(m: &DMatrix<f64>, tol: Tolerance, scale: Option<f64>) -> DMatrix<f64> {
-    let c = m.ncols();
-    if m.nrows() == 0 || c == 0 {
+    let (r, c) = m.shape();
+    if r == 0 || c == 0 {
         return DMatrix::identity(c, c);
     }
-    // Jacobi on the columns of A: A V = W, σ_j = |w_j|, and v_j is a null direction when σ_j ≈ 0.
-    let (w, v) = jacobi(m.clone());
-    let sigma: Vec<f64> = (0..c).map(|j| w.column(j).norm()).collect();
-    let reference = scale.unwrap_or_else(|| sigma.iter().copied().fold(0.0, f64::max));
-    let cut = (tol.rel * reference).max(tol.abs);
-    let null: Vec<usize> = (0..c).filter(|&j| sigma[j] <= cut).collect();
-    DMatrix::from_fn(c, null.len(), |r, j| v[(r, null[j])])
+    let cut =
+        |sigma: &[f64]| (tol.rel * scale.unwrap_or_else(|| sigma.iter().copied().fold(0.0, f64::max))).max(tol.abs);
+    if r >= c {
+        // Tall: A V = W, σ_j = |w_j|, and v_j is a null direction when σ_j ≈ 0.
+        let (w, v) = jacobi(m.clone());
+        let sigma: Vec<f64> = (0..c).map(|j| w.column(j).norm()).collect();
+        let cut = cut(&sigma);
+        let null: Vec<usize> = (0..c).filter(|&j| sigma[j] <= cut).collect();
+        return DMatrix::from_fn(c, null.len(), |i, j| v[(i, null[j])]);
+    }
+    // Wide: Aᵀ V = W (the short side, as `pinv` does); w_j / σ_j span the row space, and
+    // the null space is its orthogonal complement.
+    let (w, _) = jacobi(m.transpose());
+    let sigma: Vec<f64> = (0..r).map(|j| w.column(j).norm()).collect();
+    let cut = cut(&sigma);
+    let mut basis: Vec<DVector<f64>> = (0..r).filter(|&j| sigma[j] > cut).map(|j| w.column(j) / sigma[j]).collect();
+    let rank = basis.len();
+    // Complete with the unit vectors, most orthogonal first (Gram–Schmidt, twice).
+    let mut null = vec![];
+    while basis.len() < c {
+        let candidates = (0..c).map(|i| {
+            let mut e = DVector::zeros(c);
+            e[i] = 1.0;
+            for _ in 0..2 {
+                for b in &basis {
+                    let d = b.dot(&e);
+                    e.axpy(-d, b, 1.0);
+                }
+            }
+            e
+        });
+        let Some(best) = candidates.max_by(|a, b| a.norm().total_cmp(&b.norm())) else { break };
+        let unit = best.normalize();
+        basis.push(unit.clone());
+        null.push(unit);
+    }
+    debug_assert_eq!(null.len(), c - rank);
+    if null.is_empty() { DMatrix::zeros(c, 0) } else { DMatrix::from_columns(&null) }
 }
 
 /// Singular values of `m` (unordered).

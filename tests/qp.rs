@@ -133,7 +133,7 @@ fn a_joint_past_its_limit_that_its_speed_cannot_bring_back_names_the_conflict() 
     let names: Vec<String> = c.conflict.iter().map(|b| b.to_string()).collect();
     assert_eq!(names, ["q3 ≤ q_max", "qd3 ≥ −v_max"]);
     // The least-violating command: q3 back as fast as allowed, the rest kept.
-    assert!((c.qd[2] + 0.5).abs() < 1e-4 && (c.qd[0] - 0.1).abs() < 1e-4, "{:?}", c.qd);
+    assert!((c.qd[2] + 0.5).abs() < 1e-6 && (c.qd[0] - 0.1).abs() < 1e-6, "{:?}", c.qd);
 }
 
 #[test]
@@ -165,6 +165,20 @@ fn a_non_finite_row_is_an_error_that_names_it() {
     p.joint_positions(&[f64::NAN, 0.0], &[-1.0; 2], &[1.0; 2], 0.04);
     let err = Checker::new(Settings::default()).check(&p, &DVector::zeros(2)).expect_err("NaN row");
     assert_eq!(err.message, "the row of `q1 ≤ q_max` is not finite");
+}
+
+#[test]
+fn the_null_space_is_orthonormal_annihilated_and_of_the_right_dimension() {
+    let mut rng = Rng(99);
+    for case in 0..300 {
+        let (m, c) = (1 + rng.below(8), 1 + rng.below(8));
+        let r = 1 + rng.below(m.min(c));
+        let a = DMatrix::from_fn(m, r, |_, _| rng.normal()) * DMatrix::from_fn(r, c, |_, _| rng.normal());
+        let n = taskseq::math::null_space(&a, Tolerance::default(), None);
+        assert_eq!(n.ncols(), c - r, "case {case}: {m}×{c} of rank {r}");
+        assert!((&a * &n).norm() < 1e-9 * a.norm(), "case {case}: A N ≠ 0");
+        assert!((n.transpose() * &n - DMatrix::identity(c - r, c - r)).norm() < 1e-9, "case {case}: NᵀN ≠ I");
+    }
 }
 
 /// A random equality stack: full-rank and rank-deficient levels.
@@ -241,5 +255,5 @@ fn hqp_under_limits_that_cannot_all_hold_loosens_and_names_them() {
     let h = HqpSolver::new(Settings::default()).resolve(&rows, &levels, Tolerance::default()).expect("finite");
     let relaxed: Vec<String> = h.relaxed.iter().map(|b| b.to_string()).collect();
     assert_eq!(relaxed, ["q1 ≤ q_max", "qd1 ≥ −v_max"]);
-    assert!((h.qd[0] + 0.5).abs() < 1e-5 && (h.qd[1] - 0.3).abs() < 1e-6, "{}", h.qd);
+    assert!((h.qd[0] + 0.5).abs() < 1e-6 && (h.qd[1] - 0.3).abs() < 1e-6, "{}", h.qd);
 }

@@ -10,6 +10,8 @@ use nalgebra::{DMatrix, DVector};
 const RELAX_WEIGHT: f64 = 1e5;
 /// A slack above this (relative to the bounds) names a conflict.
 const CONFLICT_TOL: f64 = 1e-6;
+/// How much past the needed slack the polishing solve loosens a limit (relative to its bound).
+const POLISH_MARGIN: f64 = 1e-8;
 
 /// What the check found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,6 +52,12 @@ impl Check {
     }
 }
 
+/// In the relaxed solve the distance term, tiny beside the penalty, is what splits the slack
+/// between the rows of a conflict: that takes tolerances a thousand times tighter.
+fn relaxed_settings(s: Settings) -> Settings {
+    Settings { tol_feas: s.tol_feas * 1e-3, tol_gap: s.tol_gap * 1e-3, max_iter: 2 * s.max_iter, ..s }
+}
+
 /// The QP check, with its solvers kept from one period to the next.
 pub struct Checker {
     settings: Settings,
@@ -59,7 +67,7 @@ pub struct Checker {
 
 impl Checker {
     pub fn new(settings: Settings) -> Checker {
-        Checker { settings, solver: Solver::new(settings), relaxed: Solver::new(settings) }
+        Checker { settings, solver: Solver::new(settings), relaxed: Solver::new(relaxed_settings(settings)) }
     }
 
     /// How many times each solver was built (once per problem shape).
@@ -99,7 +107,7 @@ impl Checker {
             conflict: vec![],
             iterations: 0,
         };
-        if rows.len() == 0 {
+        if rows.is_empty() {
             return Ok(out);
         }
         let p = DMatrix::identity(k, k); //                                  (k, k)
@@ -149,10 +157,27 @@ impl Checker {
             let conflict = problem.excess(qd_sot).map(|(i, side, _)| problem.bound(i, side)).collect();
             return (qd_sot.clone(), conflict);
         }
-        let conflict = (0..m)
-            .filter(|&s| sol.x[k + s] > CONFLICT_TOL * (1.0 + b.amax()) || sol.z[s] > 1e-3 * RELAX_WEIGHT)
-            .map(|s| problem.bound(rows.sides[s].0, rows.sides[s].1))
+        let need: Vec<bool> =
+            (0..m).map(|s| sol.x[k + s] > CONFLICT_TOL * (1.0 + b.amax()) || sol.z[s] > 1e-3 * RELAX_WEIGHT).collect();
+        let conflict = (0..m).filter(|&s| need[s]).map(|s| problem.bound(rows.sides[s].0, rows.sides[s].1)).collect();
+        // Polish: the QP itself with the needed slack (and a little more, to keep an
+        // interior) is well scaled, so its solution is accurate where the relaxed one is not.
+        let widen: Vec<f64> = (0..m)
+            .map(|s| {
+                let t = sol.x[k + s].max(0.0) * rows.a.row(s).norm();
+                if t > CONFLICT_TOL * (1.0 + b.amax()) { t + POLISH_MARGIN * (1.0 + rows.b[s].abs()) } else { 0.0 }
+            })
             .collect();
-        (sol.x.rows(0, k).into_owned(), conflict)
+        let loose = OneSided::new(problem, None, None, &widen);
+        let p = DMatrix::identity(k, k);
+        let q = -qd_sot;
+        let keep = |r: usize, c: usize| loose.keeps(r, c);
+        let polished =
+            self.solver.solve(&Qp { p: &p, p_fill: PFill::Diagonal, q: &q, a: &loose.a, keep: &keep, b: &loose.b });
+        let qd = match polished.status {
+            Status::Solved | Status::AlmostSolved => polished.x,
+            _ => sol.x.rows(0, k).into_owned(),
+        };
+        (qd, conflict)
     }
 }

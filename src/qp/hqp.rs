@@ -88,7 +88,7 @@ impl HqpSolver {
             residual.gemv(-1.0, level.j, &qd, 1.0);
             let z = pinv_scaled(&jn, tol, scale) * &residual; //              (r)
             let candidate = &qd + &basis * &z;
-            let step = if top.len() == 0 || (self.closed_form && holds(&top, &candidate)) {
+            let step = if top.is_empty() || (self.closed_form && holds(&top, &candidate)) {
                 qd = candidate;
                 Step::Closed
             } else {
@@ -121,7 +121,11 @@ impl HqpSolver {
         let one = OneSided::new(rows, None, None, &[]);
         let over = &one.a * &check.qd - &one.b; //                            (m)
         // A little past the least slack keeps an interior for the levels below.
-        let widen = over.iter().map(|e| if *e > 0.0 { e * (1.0 + 1e-6) + 1e-9 } else { 0.0 }).collect();
+        let widen = over
+            .iter()
+            .zip(one.b.iter())
+            .map(|(e, b)| if *e > 0.0 { e + 1e-8 * (1.0 + b.abs()) } else { 0.0 })
+            .collect();
         Ok((widen, check.conflict))
     }
 

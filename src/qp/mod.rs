@@ -54,27 +54,21 @@ pub(crate) fn check_finite(problem: &Problem) -> Result<(), QpError> {
 /// The rows as one-sided inequalities `A x ≤ b` in the coordinates `x` of
 /// `qd = base + N x` (`N = I`, `base = 0` when `basis` is None): an upper side gives
 /// `a N x ≤ hi − a·base`, a lower side `−a N x ≤ a·base − lo`; infinite sides give no row.
+/// The rows of one joint (position and speed) become one box, its tighter sides, so the
+/// solver sees one pair per joint.
 #[derive(Clone, Debug, Default)]
-pub(crate) struct OneSided {
+pub struct OneSided {
     pub a: DMatrix<f64>, //                                                  (m, n)
     pub b: DVector<f64>, //                                                  (m)
     pub support: Vec<Support>,
-    /// Which row and side of the problem each inequality is.
+    /// Which row and side of the problem each inequality is (the tighter one of a joint box).
     pub sides: Vec<(usize, Side)>,
 }
 
 impl OneSided {
     /// `widen[i]` loosens inequality `i` (the slack of a relaxed solve), when given.
     pub fn new(problem: &Problem, base: Option<&DVector<f64>>, basis: Option<&DMatrix<f64>>, widen: &[f64]) -> Self {
-        let mut sides = vec![];
-        for (i, r) in problem.rows().iter().enumerate() {
-            if r.hi.is_finite() {
-                sides.push((i, Side::Upper));
-            }
-            if r.lo.is_finite() {
-                sides.push((i, Side::Lower));
-            }
-        }
+        let sides = sides(problem);
         let n = basis.map_or(problem.dof(), |nb| nb.ncols());
         let mut a = DMatrix::zeros(sides.len(), n);
         let mut b = DVector::zeros(sides.len());
@@ -103,6 +97,10 @@ impl OneSided {
         self.sides.len()
     }
 
+    pub fn is_empty(&self) -> bool {
+        self.sides.is_empty()
+    }
+
     /// Does inequality `r` involve `x_c` (the pattern the solver keeps)?
     pub fn keeps(&self, r: usize, c: usize) -> bool {
         match self.support[r] {
@@ -110,4 +108,35 @@ impl OneSided {
             Support::Joint(j) => j == c,
         }
     }
+}
+
+/// The one-sided rows: per joint the tighter upper and lower side of its rows (in joint
+/// order), then both finite sides of every other row (in row order).
+fn sides(problem: &Problem) -> Vec<(usize, Side)> {
+    let k = problem.dof();
+    let (mut upper, mut lower): (Vec<Option<usize>>, Vec<Option<usize>>) = (vec![None; k], vec![None; k]);
+    let mut dense = vec![];
+    let rows = problem.rows();
+    for (i, r) in rows.iter().enumerate() {
+        match r.support {
+            Support::Joint(j) => {
+                if r.hi.is_finite() && upper[j].is_none_or(|u| r.hi < rows[u].hi) {
+                    upper[j] = Some(i);
+                }
+                if r.lo.is_finite() && lower[j].is_none_or(|l| r.lo > rows[l].lo) {
+                    lower[j] = Some(i);
+                }
+            }
+            Support::All => {
+                if r.hi.is_finite() {
+                    dense.push((i, Side::Upper));
+                }
+                if r.lo.is_finite() {
+                    dense.push((i, Side::Lower));
+                }
+            }
+        }
+    }
+    let boxes = (0..k).flat_map(|j| [upper[j].map(|i| (i, Side::Upper)), lower[j].map(|i| (i, Side::Lower))]);
+    boxes.flatten().chain(dense).collect()
 }

@@ -122,12 +122,12 @@ impl Problem {
         self.coef.extend_from_slice(a);
     }
 
-    /// Adds `lo ≤ c·qd_j ≤ hi`.
-    fn push_joint(&mut self, name: RowName, j: usize, c: f64, lo: f64, hi: f64) {
+    /// Adds `lo ≤ qd_j ≤ hi`.
+    fn push_joint(&mut self, name: RowName, j: usize, lo: f64, hi: f64) {
         self.rows.push(Row { name, support: Support::Joint(j), lo, hi });
         let start = self.coef.len();
         self.coef.resize(start + self.k, 0.0);
-        self.coef[start + j] = c;
+        self.coef[start + j] = 1.0;
     }
 
     /// `q_min ≤ q + Δt·qd ≤ q_max`, i.e. `(q_min − q)/Δt ≤ qd ≤ (q_max − q)/Δt`, per joint;
@@ -136,7 +136,7 @@ impl Problem {
         for j in 0..self.k.min(q.len()) {
             let (lo, hi) = ((q_min[j] - q[j]) / dt, (q_max[j] - q[j]) / dt);
             if lo != f64::NEG_INFINITY || hi != f64::INFINITY {
-                self.push_joint(RowName::Joint(j), j, 1.0, lo, hi);
+                self.push_joint(RowName::Joint(j), j, lo, hi);
             }
         }
     }
@@ -145,7 +145,7 @@ impl Problem {
     pub fn joint_velocities(&mut self, v_max: &[f64]) {
         for (j, v) in v_max.iter().enumerate().take(self.k) {
             if v.is_finite() {
-                self.push_joint(RowName::Speed(j), j, 1.0, -v, *v);
+                self.push_joint(RowName::Speed(j), j, -v, *v);
             }
         }
     }
