@@ -144,6 +144,10 @@ fn clarabel_settings(s: &Settings) -> Option<DefaultSettings<f64>> {
         .tol_feas(s.tol_feas)
         .tol_gap_abs(s.tol_gap)
         .tol_gap_rel(s.tol_gap)
+        // Iterative refinement of each KKT solve costs 40 % of a gantry solve and changes
+        // nothing at the default tolerances (tests/qp.rs checks 1e-7 without it); only the
+        // thousandfold tighter relaxed solve needs it.
+        .iterative_refinement_enable(s.tol_feas < 1e-10)
         .build()
         .ok()
 }
