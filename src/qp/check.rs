@@ -38,8 +38,8 @@ pub struct Check {
     pub broken: Vec<Bound>,
     /// The limits `qd_qp` is on.
     pub active: Vec<Bound>,
-    /// When infeasible: the limits that cannot hold together (the support of Clarabel's
-    /// infeasibility certificate and the rows the relaxed solve had to loosen).
+    /// When infeasible (Clarabel's status): the limits that cannot hold together — the rows
+    /// a relaxed solve had to loosen and the rows holding them back.
     pub conflict: Vec<Bound>,
     /// Interior-point iterations (0 on the fast path).
     pub iterations: u32,
