@@ -23,6 +23,56 @@ pub enum Color {
     Never,
 }
 
+/// `--qp-check`: the QP check of the stack's command, over the script's `qp_check`.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum QpCheckArg {
+    Off,
+    Monitor,
+    Enforce,
+}
+
+/// `--resolution`: how layer 1 resolves the stack, over the script's `resolution`.
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ResolutionArg {
+    Paper,
+    Hqp,
+    #[value(name = "hqp_layers")]
+    HqpLayers,
+}
+
+/// What `taskseq run` and `taskseq sweep` take over the script's QP settings.
+#[derive(clap::Args, Clone, Copy)]
+pub struct QpArgs {
+    /// Check each command against the hard limits of the period (monitor: record; enforce:
+    /// apply the QP's command).
+    #[arg(long = "qp-check", value_enum, value_name = "MODE")]
+    qp_check: Option<QpCheckArg>,
+    /// Resolve the stack by the paper's law, or as a hierarchy of QPs (layers 2–4 off, or
+    /// kept with hqp_layers).
+    #[arg(long, value_enum, value_name = "METHOD")]
+    resolution: Option<ResolutionArg>,
+}
+
+impl QpArgs {
+    fn qp_check(self) -> Option<crate::compile::QpMode> {
+        use crate::compile::QpMode;
+        self.qp_check.map(|m| match m {
+            QpCheckArg::Off => QpMode::Off,
+            QpCheckArg::Monitor => QpMode::Monitor,
+            QpCheckArg::Enforce => QpMode::Enforce,
+        })
+    }
+
+    fn resolution(self) -> Option<crate::compile::Resolution> {
+        use crate::compile::Resolution;
+        self.resolution.map(|r| match r {
+            ResolutionArg::Paper => Resolution::Paper,
+            ResolutionArg::Hqp => Resolution::Hqp,
+            ResolutionArg::HqpLayers => Resolution::HqpLayers,
+        })
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
 pub enum Format {
     Text,
@@ -55,6 +105,8 @@ pub enum Command {
         /// Override the iteration budget.
         #[arg(long)]
         steps: Option<usize>,
+        #[command(flatten)]
+        qp: QpArgs,
     },
     /// Measure the convergence domain: run the script and its variants on the samples of
     /// its `sweep { … }` (or `sweep merge DIR...`: combine shards).
@@ -115,6 +167,8 @@ pub struct SweepArgs {
     out: Option<String>,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
+    #[command(flatten)]
+    qp: QpArgs,
 }
 
 pub fn main_with(cli: Cli) -> ExitCode {
@@ -134,8 +188,8 @@ pub fn main_with(cli: Cli) -> ExitCode {
             crate::cli_sweep::merge(&dirs, out.as_deref(), format == Format::Json)
         }
         Command::Sweep { merge: None, args } => sweep(args, opts),
-        Command::Run { file, variant, format, trace, sets, steps } => {
-            run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, opts)
+        Command::Run { file, variant, format, trace, sets, steps, qp } => {
+            run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, qp, opts)
         }
     }
 }
@@ -234,10 +288,13 @@ fn sweep(a: SweepArgs, opts: RenderOptions) -> ExitCode {
         vary: a.vary,
         sets,
         progress: true,
+        qp_check: a.qp.qp_check(),
+        resolution: a.qp.resolution(),
     };
     crate::cli_sweep::run(&file, &sweep_opts, a.out.as_deref(), a.format == Format::Json, opts)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run(
     path: &str,
     variant: Option<&str>,
@@ -245,6 +302,7 @@ fn run(
     trace: Option<&str>,
     sets: &[String],
     steps: Option<usize>,
+    qp: QpArgs,
     opts: RenderOptions,
 ) -> ExitCode {
     let mut overrides = vec![];
@@ -292,7 +350,14 @@ fn run(
             }
         },
     };
-    let run_opts = crate::runtime::RunOptions { max_steps: steps, ..Default::default() };
+    let run_opts = crate::runtime::RunOptions {
+        max_steps: steps,
+        qp_check: qp.qp_check(),
+        resolution: qp.resolution(),
+        ..Default::default()
+    };
+    // The report names the resolution and the check that ran, so the plan carries them.
+    let planned = crate::session::Planned { plan: crate::runtime::with_overrides(planned.plan, &run_opts), ..planned };
     let run = Session::run_plan(planned, &run_opts, sink);
     let mut code = ExitCode::from(u8::from(!run.passed()));
     if let (Some(p), Some(e)) = (trace, &run.result.trace_error) {

@@ -138,6 +138,13 @@ pub fn build_with(
         for i in *layer {
             let Item::Section(s) = i else { continue };
             let Some(key) = SECTIONS.iter().find(|k| **k == s.keyword.name) else {
+                if s.keyword.name == "qp" {
+                    diags.push(
+                        Diagnostic::new(Code::UnknownKind, s.keyword.span, "there is no `qp` block")
+                            .label("not a settings block")
+                            .help("the QP check is `qp_check { mode: monitor }` (or `enforce`)"),
+                    );
+                }
                 continue;
             };
             if let Some(prev) = seen_here.get(key) {

@@ -403,7 +403,17 @@ pub static BUILTINS: &[Builtin] = &[
     ),
 ];
 
-pub const EVENT_KINDS: &[&str] = &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap"];
+pub const EVENT_KINDS: &[&str] = &[
+    "remove",
+    "pushback",
+    "lookahead_start",
+    "lookahead_stop",
+    "push",
+    "pop",
+    "swap",
+    "qp_correct",
+    "qp_infeasible",
+];
 
 pub fn find(category: Category, name: &str) -> Option<&'static Builtin> {
     BUILTINS.iter().find(|b| b.category == category && b.name == name)
@@ -437,10 +447,14 @@ const PX: Ty = Ty::Quantity(Dim::PIXEL);
 const RATE: Ty = Ty::Quantity(Dim::RATE);
 
 pub const SECTIONS: &[&str] =
-    &["robot", "camera", "scene", "run", "solver", "transition", "avoidance", "remove", "pushback", "lookahead"];
+    &["robot", "camera", "scene", "run", "solver", "transition", "avoidance", "remove", "pushback", "lookahead", "qp_check", "resolution"];
 
 /// Sections that may be switched `off`.
-pub const SWITCHABLE: &[&str] = &["transition", "avoidance", "remove", "pushback", "lookahead"];
+pub const SWITCHABLE: &[&str] = &["transition", "avoidance", "remove", "pushback", "lookahead", "qp_check"];
+/// `qp_check { mode: … }`.
+pub const QP_MODES: &[&str] = &["monitor", "enforce"];
+/// `resolution { method: … }`: the paper's law, or a hierarchy of QPs.
+pub const RESOLUTIONS: &[&str] = &["paper", "hqp", "hqp_layers"];
 
 pub static SETTINGS: &[Setting] = &[
     sm("gantry", p("coupling", N, D::Required)),
@@ -487,6 +501,12 @@ pub static SETTINGS: &[Setting] = &[
     s("lookahead", pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
     s("lookahead", pr("epsilon", N, D::Num(1e-3), 0.0, POSINF, true)),
     s("lookahead", pr("min_duration", Ty::Count, D::Num(25.0), 0.0, 1e6, false)),
+    s("qp_check", p("mode", Ty::Word(QP_MODES), D::Optional)),
+    s("qp_check", pr("tol_feas", N, D::Optional, 0.0, 1.0, true)),
+    s("qp_check", pr("tol_gap", N, D::Optional, 0.0, 1.0, true)),
+    s("qp_check", pr("max_iter", Ty::Count, D::Optional, 1.0, 1e5, false)),
+    s("qp_check", pr("margin", L, D::Optional, 0.0, POSINF, false)),
+    s("resolution", p("method", Ty::Word(RESOLUTIONS), D::Optional)),
 ];
 
 pub fn settings(section: &str, model: &str) -> impl Iterator<Item = &'static Setting> {

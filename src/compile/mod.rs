@@ -107,6 +107,12 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
         abs_tol: field("solver", "abs_tol").unwrap_or(1e-10),
         damping: field("solver", "damping").unwrap_or(0.0),
     };
+    let qp_check = qp_check(p);
+    let resolution = match word("resolution", "method").as_str() {
+        "hqp" => Resolution::Hqp,
+        "hqp_layers" => Resolution::HqpLayers,
+        _ => Resolution::Paper,
+    };
     let scenario = p
         .scenario
         .iter()
@@ -199,6 +205,8 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
         pushback,
         lookahead,
         solver,
+        qp_check,
+        resolution,
         run,
         scenario,
         expects,
@@ -415,5 +423,25 @@ fn lookahead(p: &Program, dof: usize) -> LookaheadPlan {
         cycles: num("cycles", 3.0) as usize,
         epsilon: num("epsilon", 1e-3),
         min_duration: num("min_duration", 25.0) as usize,
+    }
+}
+
+/// The `qp_check` block: on when the script writes any of its fields (and not `off`).
+fn qp_check(p: &Program) -> QpCheckPlan {
+    let sec = p.section("qp_check");
+    let d = QpCheckPlan::default();
+    if sec.off || sec.fields.is_empty() {
+        return d;
+    }
+    let num = |k: &str| sec.fields.get(k).and_then(Val::num);
+    QpCheckPlan {
+        mode: match sec.fields.get("mode").and_then(Val::name) {
+            Some("enforce") => QpMode::Enforce,
+            _ => QpMode::Monitor,
+        },
+        tol_feas: num("tol_feas").unwrap_or(d.tol_feas),
+        tol_gap: num("tol_gap").unwrap_or(d.tol_gap),
+        max_iter: num("max_iter").map_or(d.max_iter, |n| n as u32),
+        margin: num("margin").unwrap_or(d.margin),
     }
 }

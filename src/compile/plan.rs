@@ -21,6 +21,10 @@ pub struct Plan {
     pub pushback: Option<PushbackPlan>,
     pub lookahead: Option<LookaheadPlan>,
     pub solver: SolverPlan,
+    /// The QP check of the stack's command (`qp_check { … }`, `--qp-check`).
+    pub qp_check: QpCheckPlan,
+    /// How layer 1 resolves the stack (`resolution { method: … }`, `--resolution`).
+    pub resolution: Resolution,
     pub run: RunPlan,
     pub scenario: Vec<TimedAction>,
     pub expects: Vec<ExpectPlan>,
@@ -205,6 +209,68 @@ pub struct SolverPlan {
     pub abs_tol: f64,
     /// Damped least squares near singularities, relative to each task's size (0: off).
     pub damping: f64,
+}
+
+/// What the QP check does with its verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum QpMode {
+    /// No check (the default).
+    Off,
+    /// Check and record; the stack's command is applied.
+    Monitor,
+    /// Check and apply the QP's command `qd_qp`.
+    Enforce,
+}
+
+/// The `qp_check { mode, tol_feas, tol_gap, max_iter, margin }` block.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct QpCheckPlan {
+    pub mode: QpMode,
+    pub tol_feas: f64,
+    pub tol_gap: f64,
+    pub max_iter: u32,
+    /// Clearance the camera keeps from every obstacle (metres).
+    pub margin: f64,
+}
+
+impl Default for QpCheckPlan {
+    fn default() -> Self {
+        QpCheckPlan { mode: QpMode::Off, tol_feas: 1e-9, tol_gap: 1e-9, max_iter: 50, margin: 0.01 }
+    }
+}
+
+impl QpMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            QpMode::Off => "off",
+            QpMode::Monitor => "monitor",
+            QpMode::Enforce => "enforce",
+        }
+    }
+}
+
+impl Resolution {
+    /// The script's word (`resolution { method: hqp }`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Resolution::Paper => "paper",
+            Resolution::Hqp => "hqp",
+            Resolution::HqpLayers => "hqp_layers",
+        }
+    }
+}
+
+/// How layer 1 resolves the stack.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Resolution {
+    /// The paper's law (6), (7) with removal, push-back and look-ahead.
+    #[default]
+    Paper,
+    /// A hierarchy of QPs, the hard limits above every task (`qp::HqpSolver`), in place of
+    /// the law and of layers 2–4 (removal, push-back and look-ahead are off).
+    Hqp,
+    /// The hierarchy of QPs in place of the law, layers 2–4 kept as the script sets them.
+    HqpLayers,
 }
 
 #[derive(Clone, Copy, Debug)]

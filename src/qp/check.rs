@@ -10,6 +10,9 @@ use nalgebra::{DMatrix, DVector};
 const RELAX_WEIGHT: f64 = 1e5;
 /// A slack above this (relative to the bounds) names a conflict.
 const CONFLICT_TOL: f64 = 1e-6;
+/// A command this close past a bound (velocity units) meets it: the rounding of a
+/// saturation `qd / ratio` leaves the fastest joint a few ulps over `v_max`.
+const FAST_TOL: f64 = 1e-12;
 /// How much past the needed slack the polishing solve loosens a limit (relative to its bound).
 const POLISH_MARGIN: f64 = 1e-8;
 
@@ -78,7 +81,7 @@ impl Checker {
     /// Checks `qd_sot` against `problem`, solving only when it breaks a row.
     pub fn check(&mut self, problem: &Problem, qd_sot: &DVector<f64>) -> Result<Check, QpError> {
         check_finite(problem)?;
-        if problem.holds(qd_sot, 0.0) {
+        if problem.holds(qd_sot, FAST_TOL) {
             return Ok(Check {
                 verdict: Verdict::Satisfied,
                 qd: qd_sot.clone(),
@@ -125,6 +128,9 @@ impl Checker {
                 out.conflict = conflict;
             }
             Status::MaxIterations | Status::Failed => out.verdict = Verdict::Unsolved,
+        }
+        if out.verdict != Verdict::Unsolved {
+            problem.clamp_boxes(&mut out.qd);
         }
         out.distance = (&out.qd - qd_sot).norm();
         out.active = problem.at_bounds(&out.qd, self.settings.active_tol);

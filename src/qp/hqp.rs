@@ -67,7 +67,24 @@ impl HqpSolver {
 
     /// Resolves `levels` (highest priority first) under the limits `rows`.
     pub fn resolve(&mut self, rows: &Problem, levels: &[Level], tol: Tolerance) -> Result<Hqp, QpError> {
+        self.resolve_toward(rows, levels, tol, None)
+    }
+
+    /// [`resolve`](Self::resolve) whose last level heads for `rest` in the freedom the
+    /// stack leaves (the smallest `‖qd − rest‖` among the optima) instead of the smallest
+    /// `qd`: with `rest = κ f` and no active limit that is the law with avoidance (23),
+    /// `qd_n + κ P_n f`.                                                        rest: (k)
+    pub fn resolve_toward(
+        &mut self,
+        rows: &Problem,
+        levels: &[Level],
+        tol: Tolerance,
+        rest: Option<&DVector<f64>>,
+    ) -> Result<Hqp, QpError> {
         let k = rows.dof();
+        if rest.is_some_and(|r| r.len() != k || r.iter().any(|x| !x.is_finite())) {
+            return Err(QpError { message: format!("the rest velocity is not {k} finite values") });
+        }
         check_finite(rows)?;
         check_levels(levels, k)?;
         let (widen, relaxed) = self.loosen(rows)?;
@@ -76,7 +93,7 @@ impl HqpSolver {
         let mut basis = DMatrix::identity(k, k); //                           (k, r)
         let mut steps = Vec::with_capacity(levels.len());
         let identity = DMatrix::identity(k, k);
-        let smallest = Level { j: &identity, ed: DVector::zeros(k) };
+        let smallest = Level { j: &identity, ed: rest.cloned().unwrap_or_else(|| DVector::zeros(k)) };
         for (i, level) in levels.iter().chain(std::iter::once(&smallest)).enumerate() {
             if basis.ncols() == 0 {
                 steps.push(Step::NoFreedom);
@@ -98,6 +115,7 @@ impl HqpSolver {
             basis = &basis * null_space(&jn, tol, scale); //                  (k, r')
         }
         steps.pop(); // the smallest-qd level is not one of the stack's
+        rows.clamp_boxes(&mut qd);
         let results = levels
             .iter()
             .zip(steps)

@@ -164,6 +164,20 @@ impl Problem {
         }
     }
 
+    /// Puts each joint velocity inside its per-joint rows (position and speed), where they
+    /// can hold together: an interior-point solution on a joint's bound may be past it by
+    /// the solver's tolerance, and a joint-position row is exact (the limit is linear in
+    /// `q`), so that much would cross the limit. Moves `qd` by at most that tolerance.
+    pub fn clamp_boxes(&self, qd: &mut DVector<f64>) {
+        for r in &self.rows {
+            if let Support::Joint(j) = r.support {
+                if r.lo <= r.hi {
+                    qd[j] = qd[j].clamp(r.lo, r.hi);
+                }
+            }
+        }
+    }
+
     /// The first row with a non-finite coefficient or a NaN bound, if any.
     pub fn non_finite(&self) -> Option<&Row> {
         self.rows.iter().enumerate().find_map(|(i, r)| {

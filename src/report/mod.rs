@@ -56,10 +56,25 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
         plan.run.max_steps,
         names.join(", ")
     );
+    if plan.resolution != crate::compile::Resolution::Paper {
+        let _ = writeln!(out, "resolution: {} (a hierarchy of QPs, the hard limits first)", plan.resolution.name());
+    }
     for e in &r.events {
         let _ = writeln!(out, "{}", event_line(e));
     }
     let _ = writeln!(out, "{}", outcome_line(map, r));
+    if let Some(q) = &r.qp {
+        let _ = writeln!(
+            out,
+            "qp check ({}): {} of {} commands broke a hard limit the QP could meet, {} infeasible, {} unsolved; max |qd_qp − qd_sot| = {:.3e}",
+            plan.qp_check.mode.name(),
+            q.corrected,
+            q.checked,
+            q.infeasible,
+            q.unsolved,
+            q.max_distance
+        );
+    }
     let fin: Vec<&str> = r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect();
     let _ = writeln!(out, "final stack: [{}]", fin.join(", "));
     for (i, t) in plan.tasks.iter().enumerate() {
@@ -98,6 +113,9 @@ struct JsonSummary<'a> {
     stack: Vec<&'a str>,
     events: &'a [Event],
     expects: &'a [ExpectResult],
+    /// The QP check's counts, when it was on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    qp: Option<&'a crate::runtime::outcome::QpStats>,
 }
 
 /// The one JSON object of `taskseq run --format json`.
@@ -120,6 +138,7 @@ pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
         stack: r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect(),
         events: &r.events,
         expects,
+        qp: r.qp.as_ref(),
     };
     serde_json::to_string_pretty(&s).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
 }

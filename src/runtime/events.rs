@@ -18,6 +18,10 @@ pub enum EventKind {
     Pushback,
     LookaheadStart,
     LookaheadStop,
+    /// The QP check: the stack's command breaks a hard limit the QP can meet (once per episode).
+    QpCorrect,
+    /// The QP check: no velocity meets every hard limit (once per episode).
+    QpInfeasible,
 }
 
 impl EventKind {
@@ -32,11 +36,13 @@ impl EventKind {
             EventKind::Pushback => "pushback",
             EventKind::LookaheadStart => "lookahead_start",
             EventKind::LookaheadStop => "lookahead_stop",
+            EventKind::QpCorrect => "qp_correct",
+            EventKind::QpInfeasible => "qp_infeasible",
         }
     }
 
     pub fn changes_stack(self) -> bool {
-        !matches!(self, EventKind::Set | EventKind::Move)
+        !matches!(self, EventKind::Set | EventKind::Move | EventKind::QpCorrect | EventKind::QpInfeasible)
     }
 }
 

@@ -15,6 +15,22 @@ pub struct RunOptions {
     pub max_steps: Option<usize>,
     /// Start from these joint positions instead of the script's (a sweep, a REPL reset).
     pub start: Option<Vec<f64>>,
+    /// Override the script's QP check (`--qp-check`).
+    pub qp_check: Option<crate::compile::QpMode>,
+    /// Override the script's resolution (`--resolution`).
+    pub resolution: Option<crate::compile::Resolution>,
+}
+
+/// Counts over a run (the summary's `qp` field).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct QpStats {
+    pub checked: usize,
+    /// Iterations where the stack's command broke a limit the QP could meet.
+    pub corrected: usize,
+    /// Iterations where nothing met every limit.
+    pub infeasible: usize,
+    pub unsolved: usize,
+    pub max_distance: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -64,6 +80,8 @@ pub struct RunResult {
     pub trace: Vec<TraceRow>,
     /// Why the trace sink stopped receiving rows, if it did.
     pub trace_error: Option<String>,
+    /// What the QP check counted, when it was on.
+    pub qp: Option<QpStats>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -1,18 +1,147 @@
 //! The slot of the QP check between layer 2 and the integration (control-law.md, "The
-//! order of one iteration", step 5). A pass-through until the Clarabel check lands: the
-//! command leaves it as it came.
+//! order of one iteration", step 5): the hard limits of the next period as rows, built from
+//! the snapshot, and the check of the stack's command against them (`src/qp`). `monitor`
+//! records, `enforce` applies `qd_qp`; off, the command leaves it as it came.
 
+use super::events::{Event, EventKind};
+use super::fault::{Failure, Fault};
+use super::outcome::QpStats;
 use super::snapshot::View;
-use nalgebra::DVector;
+use super::trace::QpTrace;
+use crate::compile::{ConstraintKind, QpCheckPlan, QpMode};
+use crate::qp::{Check, Checker, Problem, Settings, Verdict, Window};
+use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
 
 /// What the check did to the command.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Checked {
     /// The command to apply.                                                   (k)
     pub qd: DVector<f64>,
+    pub trace: Option<QpTrace>,
+    /// `qp_correct` or `qp_infeasible`, once per episode.
+    pub event: Option<Event>,
 }
 
-/// Checks the stack's command `qd` against the hard limits of the next period.
-pub fn check(_view: &View, qd: DVector<f64>) -> Checked {
-    Checked { qd }
+/// The check kept by the runner: one solver per problem shape, updated in place.
+pub struct Slot {
+    plan: QpCheckPlan,
+    checker: Checker,
+    problem: Problem,
+    /// The verdict of the last iteration (an episode lasts while it repeats).
+    last: Verdict,
+    pub stats: QpStats,
+}
+
+pub fn settings(p: &QpCheckPlan) -> Settings {
+    Settings { tol_feas: p.tol_feas, tol_gap: p.tol_gap, max_iter: p.max_iter, ..Settings::default() }
+}
+
+impl Slot {
+    pub fn new(plan: QpCheckPlan, k: usize) -> Slot {
+        let checker = Checker::new(settings(&plan));
+        Slot { plan, checker, problem: Problem::new(k), last: Verdict::Satisfied, stats: QpStats::default() }
+    }
+
+    /// Checks the stack's command `qd` (already saturated: the speed rows then hold, and a
+    /// correction means a position, clearance or image limit) against the next period.
+    pub fn check(&mut self, view: &View, qd: DVector<f64>) -> Result<Checked, Fault> {
+        rows(view, self.plan.margin, &mut self.problem);
+        let c = self.checker.check(&self.problem, &qd).map_err(|e| Fault::new(Failure::Numeric, e.message))?;
+        let trace = trace(&c);
+        let event = self.episode(view, &c);
+        self.count(&c);
+        let qd = if self.plan.mode == QpMode::Enforce && c.verdict != Verdict::Unsolved { c.qd } else { qd };
+        Ok(Checked { qd, trace: Some(trace), event })
+    }
+
+    fn count(&mut self, c: &Check) {
+        let s = &mut self.stats;
+        s.checked += 1;
+        match c.verdict {
+            Verdict::Satisfied => {}
+            Verdict::Corrected => s.corrected += 1,
+            Verdict::Infeasible => s.infeasible += 1,
+            Verdict::Unsolved => s.unsolved += 1,
+        }
+        s.max_distance = s.max_distance.max(c.distance);
+    }
+
+    /// One event when an episode of corrections or of infeasibility starts.
+    fn episode(&mut self, view: &View, c: &Check) -> Option<Event> {
+        let starts = c.verdict != self.last;
+        self.last = c.verdict;
+        if !starts {
+            return None;
+        }
+        let names = |b: &[crate::qp::Bound]| b.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(", ");
+        let clock = view.state.clock();
+        let applied = if self.plan.mode == QpMode::Enforce { "applied" } else { "not applied (monitor)" };
+        let (kind, why) = match c.verdict {
+            Verdict::Corrected => (
+                EventKind::QpCorrect,
+                format!(
+                    "the stack's command breaks {}; the QP meets every limit, |qd_qp − qd_sot| = {:.3e} ({applied})",
+                    names(&c.broken),
+                    c.distance
+                ),
+            ),
+            Verdict::Infeasible => {
+                (EventKind::QpInfeasible, format!("no velocity meets every limit: {} conflict", names(&c.conflict)))
+            }
+            _ => return None,
+        };
+        let mut e = Event::new(clock.it, clock.t, kind, None, why);
+        e.predicted = Some(c.distance);
+        Some(e)
+    }
+}
+
+fn trace(c: &Check) -> QpTrace {
+    let words = |b: &[crate::qp::Bound]| b.iter().map(|b| b.to_string()).collect();
+    QpTrace {
+        verdict: match c.verdict {
+            Verdict::Satisfied => "satisfied",
+            Verdict::Corrected => "corrected",
+            Verdict::Infeasible => "infeasible",
+            Verdict::Unsolved => "unsolved",
+        },
+        feasible: c.feasible(),
+        distance: c.distance,
+        active: words(&c.active),
+        broken: words(&c.broken),
+        conflict: words(&c.conflict),
+    }
+}
+
+/// The hard limits of the next period from the snapshot: joint positions and speeds,
+/// clearance to every object of an `obstacle` constraint (`phi[0] + Δt·dphi.row(0)·qd ≥
+/// margin`), every target dot inside the image (its velocity `L_i · J_c · qd`).
+pub fn rows(view: &View, margin: f64, problem: &mut Problem) {
+    let plan = view.plan;
+    let dt = plan.run.dt;
+    let q: Vec<f64> = view.q().iter().copied().collect();
+    problem.clear();
+    problem.joint_positions(&q, &view.model.q_min, &view.model.q_max, dt);
+    problem.joint_velocities(&plan.robot.v_max);
+    for (c, eval) in plan.constraints.iter().zip(&view.snap.constraints) {
+        if let ConstraintKind::Obstacle { object, .. } = c.kind {
+            let grad: Vec<f64> = eval.dphi.row(0).iter().copied().collect(); //     (k)
+            let name: Arc<str> = plan.objects[object].name.as_str().into();
+            problem.clearance(name, eval.phi[0], &grad, margin, dt);
+        }
+    }
+    let (Some(s), Some(v)) = (&view.snap.sensed, &view.model.vision) else {
+        return;
+    };
+    let cam = v.camera;
+    let w = Window {
+        x: [-cam.u0 / cam.px, (cam.width - cam.u0) / cam.px],
+        y: [-cam.v0 / cam.py, (cam.height - cam.v0) / cam.py],
+    };
+    let lj = &s.l_points * &s.jc; //                                             (2N, k)
+    for (i, p) in s.points.iter().enumerate() {
+        let rows: DMatrix<f64> = lj.rows(2 * i, 2).into_owned(); //                  (2, k)
+        problem.dot(i, [p.x, p.y], &rows, w, dt);
+    }
 }

@@ -16,8 +16,9 @@ use super::remove;
 use super::snapshot::{Snapshot, View};
 use super::stack::{Decision, Origin, Stack, StackError};
 use super::state::State;
-use super::trace::{ConstraintRow, TaskRow, TraceRow, TraceSink};
-use crate::compile::{ActionPlan, ConstraintKind, Plan};
+use super::trace::{ConstraintRow, QpTrace, TaskRow, TraceRow, TraceSink};
+use crate::compile::{ActionPlan, ConstraintKind, Plan, QpMode, Resolution};
+use crate::qp::{HqpSolver, Problem};
 use crate::sim::scene::Scene;
 use crate::sim::world::Sensed;
 use nalgebra::DVector;
@@ -52,6 +53,7 @@ pub fn run_with(plan: Arc<Plan>, opts: &RunOptions, sink: Option<Box<dyn TraceSi
                 violated: vec![false; m],
                 trace: vec![],
                 trace_error: None,
+                qp: None,
             }
         }
     }
@@ -89,13 +91,24 @@ pub struct Runner {
     done: Option<Outcome>,
     /// The image at the current `q`, computed by the last step's checks.
     cache: Option<Sensed>,
+    /// The QP check (`qp_check`), when on.
+    qp: Option<qp::Slot>,
+    /// The hierarchy of QPs in place of the law (`resolution { method: hqp }`).
+    hqp: Option<Hqp>,
+}
+
+/// The HQP resolution's solvers and rows, kept from one period to the next.
+struct Hqp {
+    solver: HqpSolver,
+    rows: Problem,
+    margin: f64,
 }
 
 impl Runner {
     /// Prepares a run. Fails when the world cannot be built (a degenerate desired view) or
     /// a start override has the wrong number of joints.
     pub fn new(plan: impl Into<Arc<Plan>>, opts: &RunOptions) -> Result<Runner, Fault> {
-        let plan: Arc<Plan> = plan.into();
+        let plan = with_overrides(plan.into(), opts);
         let k = plan.robot.dof();
         let start = opts.start.clone().unwrap_or_else(|| plan.start.clone());
         if start.len() != k || start.iter().any(|x| !x.is_finite()) {
@@ -130,6 +143,12 @@ impl Runner {
             trace_error: None,
             done: None,
             cache: None,
+            qp: (plan.qp_check.mode != QpMode::Off).then(|| qp::Slot::new(plan.qp_check, k)),
+            hqp: (plan.resolution != Resolution::Paper).then(|| Hqp {
+                solver: HqpSolver::new(qp::settings(&plan.qp_check)),
+                rows: Problem::new(k),
+                margin: plan.qp_check.margin,
+            }),
             plan,
         })
     }
@@ -206,6 +225,7 @@ impl Runner {
             violated: self.stats.violated,
             trace: self.kept.unwrap_or_default(),
             trace_error: self.trace_error,
+            qp: self.qp.map(|s| s.stats),
         }
     }
 
@@ -264,7 +284,7 @@ impl Runner {
             && stack.order().iter().all(|&i| snap.tasks[i].e.norm() < self.state.tols[i]);
         self.converged_for = if converged { self.converged_for + 1 } else { 0 };
         if self.converged_for >= self.plan.run.settle.max(1) {
-            self.record(&snap, &DVector::zeros(self.state.q.len()), &ev);
+            self.record(&snap, &DVector::zeros(self.state.q.len()), &ev, None);
             return self.end(Outcome::Converged, ev);
         }
 
@@ -297,8 +317,22 @@ impl Runner {
                 qd = self.law(&snap, t, true);
             }
         }
-        // 5. the QP check of the command (a pass-through until it lands)
-        let mut qd = qp::check(&self.view(&snap), qd).qd;
+        // 5. the QP check of the command (saturated first, so that a correction is about a
+        // position, clearance or image limit, not the speed the saturation takes care of)
+        saturate(&mut qd, &self.plan.robot.v_max);
+        let mut qp_row = None;
+        if let Some(mut slot) = self.qp.take() {
+            let checked = slot.check(&self.view(&snap), qd);
+            self.qp = Some(slot);
+            match checked {
+                Ok(c) => {
+                    qd = c.qd;
+                    qp_row = c.trace;
+                    ev.extend(c.event);
+                }
+                Err(f) => return self.fail(f, ev),
+            }
+        }
         saturate(&mut qd, &self.plan.robot.v_max);
         if qd.iter().any(|x| !x.is_finite()) {
             let f = self.numeric_culprit(&snap);
@@ -307,7 +341,7 @@ impl Runner {
         self.state.last_qd = qd.clone();
         // 6. apply qd for dt, log, check the hard limits at the new configuration
         let q_next = &self.state.q + &qd * self.plan.run.dt;
-        self.record(&snap, &qd, &ev);
+        self.record(&snap, &qd, &ev, qp_row);
         self.events.extend(ev.iter().cloned());
         self.state.it += 1;
         match self.advance(q_next, &qd) {
@@ -413,6 +447,14 @@ impl Runner {
     /// Layer 1: (6)/(7) over the stack (and the look-ahead task), avoidance (23), transition (17).
     fn law(&mut self, snap: &Snapshot, t: f64, changed: bool) -> DVector<f64> {
         let k = self.state.q.len();
+        if self.hqp.is_some() {
+            let qd_n = self.hqp_law(snap);
+            if changed {
+                let last = self.state.last_qd.clone();
+                self.state.transition.change(t, &last, &qd_n);
+            }
+            return qd_n + self.state.transition.term(t);
+        }
         let res = resolve(&self.levels(snap), k, self.plan.solver);
         let mut qd_n = res.qd;
         if let Some(v) = self.state.stack.lookahead().and_then(|l| l.open_loop.as_ref()) {
@@ -426,6 +468,26 @@ impl Runner {
             self.state.transition.change(t, &last, &qd_n);
         }
         qd_n + self.state.transition.term(t)
+    }
+
+    /// Layer 1 as a hierarchy of QPs under the hard limits of the period, the avoidance
+    /// force (23) as its last level (toward `κ f` in the freedom the stack leaves; no
+    /// open-loop look-ahead term, which needs the law's projector). A solver error gives a NaN command, which
+    /// the runner reports as a numeric failure.
+    fn hqp_law(&mut self, snap: &Snapshot) -> DVector<f64> {
+        let Some(mut h) = self.hqp.take() else {
+            return DVector::zeros(self.state.q.len());
+        };
+        qp::rows(&self.view(snap), h.margin, &mut h.rows);
+        let levels: Vec<crate::qp::Level> =
+            self.levels(snap).into_iter().map(|l| crate::qp::Level { j: l.j, ed: l.ed }).collect();
+        let rest = self.plan.kappa.map(|kappa| self.force(&snap.constraints) * kappa); //   (23)
+        let qd = match h.solver.resolve_toward(&h.rows, &levels, tolerance(self.plan.solver), rest.as_ref()) {
+            Ok(r) => r.qd,
+            Err(_) => DVector::from_element(self.state.q.len(), f64::NAN),
+        };
+        self.hqp = Some(h);
+        qd
     }
 
     /// The part of the law that gave a non-finite command: a level's pseudo-inverse, the
@@ -489,7 +551,7 @@ impl Runner {
         changed
     }
 
-    fn record(&mut self, snap: &Snapshot, qd: &DVector<f64>, ev: &[Event]) {
+    fn record(&mut self, snap: &Snapshot, qd: &DVector<f64>, ev: &[Event], qp: Option<QpTrace>) {
         if self.sink.is_none() && self.kept.is_none() {
             return;
         }
@@ -521,6 +583,7 @@ impl Runner {
                 .map(|(c, e)| ConstraintRow { name: c.name.clone(), v: e.v })
                 .collect(),
             events: ev.to_vec(),
+            qp,
         };
         if let Some(sink) = &mut self.sink {
             if let Err(e) = sink.row(&row) {
@@ -532,6 +595,23 @@ impl Runner {
             kept.push(row);
         }
     }
+}
+
+/// The plan with the command line's `--qp-check` and `--resolution`; the `hqp` resolution
+/// turns layers 2–4 off (it keeps the hard limits itself), `hqp_layers` keeps them.
+pub fn with_overrides(plan: Arc<Plan>, opts: &RunOptions) -> Arc<Plan> {
+    let mode = opts.qp_check.unwrap_or(plan.qp_check.mode);
+    let resolution = opts.resolution.unwrap_or(plan.resolution);
+    if mode == plan.qp_check.mode && resolution == plan.resolution && resolution != Resolution::Hqp {
+        return plan;
+    }
+    let mut p = (*plan).clone();
+    p.qp_check.mode = mode;
+    p.resolution = resolution;
+    if resolution == Resolution::Hqp {
+        (p.remove, p.pushback, p.lookahead) = (None, None, None);
+    }
+    Arc::new(p)
 }
 
 /// The event of a scenario action the stack could not carry out.

@@ -29,7 +29,30 @@ pub struct TraceRow {
     pub tasks: Vec<TaskRow>,
     pub constraints: Vec<ConstraintRow>,
     pub events: Vec<Event>,
+    /// The QP check of this iteration's command, when the check is on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qp: Option<QpTrace>,
 }
+
+/// What the check found this iteration (the trace row's optional `qp` field).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct QpTrace {
+    /// `satisfied`, `corrected`, `infeasible` or `unsolved`.
+    pub verdict: &'static str,
+    pub feasible: bool,
+    /// `‖qd_qp − qd_sot‖`.
+    pub distance: f64,
+    /// The limits `qd_qp` is on, by name.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub active: Vec<String>,
+    /// The limits the stack's command breaks.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub broken: Vec<String>,
+    /// When infeasible: the limits that cannot hold together.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub conflict: Vec<String>,
+}
+
 
 /// Where the rows of a run go: a file writer (`report::trace`), memory, anything.
 pub trait TraceSink {

@@ -34,6 +34,9 @@ pub struct SweepOptions {
     pub sets: Vec<(String, String)>,
     /// Show a progress bar (on a terminal).
     pub progress: bool,
+    /// `--qp-check`, `--resolution`: every run of the sweep with them.
+    pub qp_check: Option<crate::compile::QpMode>,
+    pub resolution: Option<crate::compile::Resolution>,
 }
 
 /// Everything that identifies a sweep: what merged shards must agree on.
@@ -49,6 +52,11 @@ pub struct Manifest {
     pub seed: u64,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub shard: Option<(usize, usize)>,
+    /// `--resolution` and `--qp-check` when given (every run of the sweep had them).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub resolution: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub qp_check: Option<String>,
 }
 
 /// One sample of one variant.
@@ -121,7 +129,7 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
             || has_let.then(|| Session::reload(&root)),
             |own, &(v, s)| {
                 let (name, planned) = &planned[v];
-                let row = one(own.as_mut(), name, planned, &spec, &opts.sets, &opts.vary, s, &values[s]);
+                let row = one(own.as_mut(), name, planned, &spec, opts, s, &values[s]);
                 bar.inc(1);
                 row
             },
@@ -136,6 +144,8 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
         sampling: format!("{:?}", spec.sampling).to_lowercase(),
         seed,
         shard: opts.shard,
+        resolution: opts.resolution.map(|r| r.name().to_string()),
+        qp_check: opts.qp_check.map(|m| m.name().to_string()),
     };
     Ok(SweepRun { manifest, rows })
 }
@@ -184,8 +194,7 @@ fn one(
     variant: &str,
     planned: &Planned,
     spec: &SweepPlan,
-    sets: &[(String, String)],
-    vary: &[String],
+    opts: &SweepOptions,
     index: usize,
     values: &[f64],
 ) -> Row {
@@ -199,7 +208,7 @@ fn one(
         iterations: 0,
         ok: false,
     };
-    let plan = match apply(own, variant, planned, spec, sets, vary, values) {
+    let plan = match apply(own, variant, planned, spec, &opts.sets, &opts.vary, values) {
         Ok(p) => p,
         Err(why) => {
             row.reason = Some(why);
@@ -207,7 +216,8 @@ fn one(
         }
     };
     let start = plan.start.clone();
-    let result = crate::runtime::run_with(plan.clone(), &RunOptions { start: Some(start), ..Default::default() }, None);
+    let run = RunOptions { start: Some(start), qp_check: opts.qp_check, resolution: opts.resolution, ..Default::default() };
+    let result = crate::runtime::run_with(plan.clone(), &run, None);
     row.iterations = result.iterations;
     row.outcome = result.outcome.name().to_string();
     if let Outcome::Failed { reason, .. } = &result.outcome {
