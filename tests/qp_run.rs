@@ -1,0 +1,143 @@
+//! The QP check and the HQP resolution in a run: settings, events once per episode, the
+//! trace field, enforce keeping a limit the stack's command crosses, the HQP as the law.
+
+mod common;
+
+use common::taskseq;
+use taskseq::compile::{QpMode, Resolution};
+use taskseq::diag::Code;
+use taskseq::runtime::{EventKind, Failure, Outcome, RunOptions};
+use taskseq::session::{Run, Session};
+
+fn run_with(script: &str, opts: RunOptions) -> Run {
+    let mut s = Session::new();
+    s.load_text("qp.task", script);
+    s.run(None, &[], &RunOptions { trace: true, ..opts }).unwrap_or_else(|d| panic!("{:?}", d.0))
+}
+
+fn run(script: &str) -> Run {
+    run_with(script, RunOptions::default())
+}
+
+/// Joint 1 is sent past its upper limit 1; joint 2 to a reachable value.
+const PAST_THE_LIMIT: &str = "robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
+    task t1 = joint(j: 1, target: 1.5) gain 2 tol 1e-4
+    task t2 = joint(j: 2, target: 0.5) gain 2 tol 1e-4
+    stack [t1, t2]
+    remove off
+    pushback off
+    lookahead off
+    run { dt: 40 ms, max_steps: 100 }
+    QP";
+
+#[test]
+fn monitor_names_the_limit_once_and_the_run_still_crosses_it() {
+    let r = run(&PAST_THE_LIMIT.replace("QP", "qp_check { mode: monitor }"));
+    assert!(matches!(r.result.outcome, Outcome::Failed { reason: Failure::JointLimit, .. }), "{:?}", r.result.outcome);
+    let qp: Vec<_> = r.result.events.iter().filter(|e| e.kind == EventKind::QpCorrect).collect();
+    assert_eq!(qp.len(), 1, "one event for the episode: {qp:?}");
+    assert!(qp[0].why.contains("`q1 ≤ q_max`"), "{}", qp[0].why);
+    let stats = r.result.qp.as_ref().expect("the check's counts");
+    assert_eq!(stats.corrected, 1, "{stats:?}");
+    // Monitor applies the stack's command: the trace's qd is the law's, the QP's differs.
+    let last = r.result.trace.last().unwrap();
+    let row = last.qp.as_ref().expect("a qp field when the check is on");
+    assert_eq!(row.verdict, "corrected");
+    assert!(row.feasible && row.distance > 0.0);
+    assert!(row.active.iter().any(|a| a == "q1 ≤ q_max"), "{:?}", row.active);
+}
+
+#[test]
+fn enforce_keeps_the_limit_and_the_other_task_converges() {
+    let r = run(&PAST_THE_LIMIT.replace("QP", "qp_check { mode: enforce }"));
+    assert_eq!(r.result.outcome, Outcome::BudgetExhausted, "t1 cannot converge, nothing is crossed");
+    assert!(r.result.final_q[0] <= 1.0 && r.result.final_q[0] > 0.999, "{:?}", r.result.final_q);
+    assert!((r.result.final_q[1] - 0.5).abs() < 1e-3, "{:?}", r.result.final_q);
+    let n = r.result.events.iter().filter(|e| e.kind == EventKind::QpCorrect).count();
+    assert_eq!(n, 1, "the episode lasts from the first correction to the end");
+    assert!(r.result.qp.as_ref().unwrap().corrected > 10);
+}
+
+#[test]
+fn the_command_line_overrides_the_script() {
+    let script = PAST_THE_LIMIT.replace("QP", "");
+    let off = run(&script);
+    assert!(off.result.qp.is_none() && off.result.trace.iter().all(|r| r.qp.is_none()));
+    let on = run_with(&script, RunOptions { qp_check: Some(QpMode::Enforce), ..Default::default() });
+    assert_eq!(on.result.outcome, Outcome::BudgetExhausted);
+    // Until the limit is near, monitor and off apply the same command, bit for bit.
+    let mon = run_with(&script, RunOptions { qp_check: Some(QpMode::Monitor), ..Default::default() });
+    assert_eq!(mon.result.iterations, off.result.iterations);
+    for (a, b) in mon.result.trace.iter().zip(&off.result.trace) {
+        assert_eq!(a.qd, b.qd, "it {}", a.it);
+    }
+}
+
+/// A redundant robot far from its limits: three tasks on four joints.
+const FREE: &str = "robot generic { dof: 4, q_min: [-9, -9, -9, -9], q_max: [9, 9, 9, 9], start: [0.1, 0.2, 0.3, 0.4] }
+    task sum = linear(A: [[1, 1, 1, 1]], b: [1.0]) gain 1 tol 1e-6
+    task diff = linear(A: [[1, -1, 0, 0]], b: [0.2]) gain 1 tol 1e-6
+    task last = joint(j: 4, target: 0.1) gain 1 tol 1e-6
+    constraint limits = joint_limits(rho: 0.1) threshold 1
+    stack [sum, diff, last]
+    remove off
+    pushback off
+    lookahead off
+    run { dt: 40 ms, max_steps: 400 }
+    RES";
+
+#[test]
+fn with_no_active_limit_the_hqp_resolution_is_the_law() {
+    let paper = run(&FREE.replace("RES", ""));
+    let hqp = run(&FREE.replace("RES", "resolution { method: hqp }"));
+    assert_eq!(hqp.plan.resolution, Resolution::Hqp);
+    assert_eq!(paper.result.outcome, Outcome::Converged);
+    assert_eq!(hqp.result.iterations, paper.result.iterations);
+    for (a, b) in hqp.result.trace.iter().zip(&paper.result.trace) {
+        for (x, y) in a.qd.iter().zip(&b.qd) {
+            assert!((x - y).abs() < 1e-6, "it {}: {:?} vs {:?}", a.it, a.qd, b.qd);
+        }
+    }
+}
+
+#[test]
+fn the_hqp_resolution_keeps_the_limit_the_law_crosses() {
+    let script = PAST_THE_LIMIT.replace("QP", "");
+    let hqp = run_with(&script, RunOptions { resolution: Some(Resolution::Hqp), ..Default::default() });
+    assert_eq!(hqp.result.outcome, Outcome::BudgetExhausted, "{:?}", hqp.result.outcome);
+    assert!(hqp.result.final_q[0] <= 1.0);
+    assert!((hqp.result.final_q[1] - 0.5).abs() < 1e-3, "t2 still converges: {:?}", hqp.result.final_q);
+}
+
+#[test]
+fn settings_compile_and_the_old_qp_block_points_at_qp_check() {
+    let with = |block: &str| {
+        let mut s = Session::new();
+        s.load_text("qp.task", &FREE.replace("RES", block));
+        s.plan(None, &[])
+    };
+    let p = with("qp_check { mode: enforce, margin: 2 cm, max_iter: 80, tol_feas: 1e-8 }").unwrap().plan;
+    assert_eq!(p.qp_check.mode, QpMode::Enforce);
+    assert!((p.qp_check.margin - 0.02).abs() < 1e-12);
+    assert_eq!((p.qp_check.max_iter, p.qp_check.tol_feas, p.qp_check.tol_gap), (80, 1e-8, 1e-9));
+    assert_eq!(with("").unwrap().plan.qp_check.mode, QpMode::Off);
+    assert_eq!(with("qp_check { margin: 5 mm }").unwrap().plan.qp_check.mode, QpMode::Monitor);
+    assert_eq!(with("resolution { method: hqp_layers }").unwrap().plan.resolution, Resolution::HqpLayers);
+    let Err(bad) = with("qp_check { mode: sometimes }") else { panic!("an unknown mode checks") };
+    assert!(bad.0.iter().any(|d| d.code == Code::WrongType || d.code == Code::UnknownKind), "{:?}", bad.0);
+    let Err(old) = with("qp { tol: 1e-6 }") else { panic!("the qp block checks") };
+    let d = old.0.iter().find(|d| d.code == Code::UnknownKind).expect("an error for `qp`");
+    assert!(d.help.as_deref().unwrap_or("").contains("qp_check"), "{d:?}");
+}
+
+#[test]
+fn the_flags_of_run_and_the_summary() {
+    let (code, out, err) = taskseq(&["run", "scripts/generic_limits.task", "--qp-check", "monitor", "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["qp"]["checked"], v["iterations"]);
+    let (code, out, _) = taskseq(&["run", "scripts/generic_limits.task", "--resolution", "hqp"]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("resolution: hqp"), "{out}");
+    assert_eq!(taskseq(&["run", "scripts/generic_limits.task", "--qp-check", "sometimes"]).0, 2);
+}
