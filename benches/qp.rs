@@ -61,10 +61,16 @@ fn qp_check(c: &mut Criterion) {
         c0.iterations
     );
     assert_eq!(checker.check(&problem, &qd_good).expect("finite").verdict, Verdict::Satisfied);
+    eprintln!("the active-set guess settled it: {}", checker.guessed > 0);
 
     let mut g = c.benchmark_group("qp check (gantry, k = 6)");
     g.bench_function("ours, solve needed (solver updated in place)", |b| {
         b.iter(|| checker.check(black_box(&problem), black_box(&qd_bad)).expect("finite"))
+    });
+    let mut without_guess = Checker::new(settings);
+    without_guess.active_set = false;
+    g.bench_function("ours, solve needed, Clarabel only (no active-set guess)", |b| {
+        b.iter(|| without_guess.check(black_box(&problem), black_box(&qd_bad)).expect("finite"))
     });
     let rows = OneSided::new(&problem, None, None, &[]);
     let p = DMatrix::identity(6, 6);

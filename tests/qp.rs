@@ -83,6 +83,29 @@ fn the_qp_meets_every_limit_and_is_the_closest_velocity_on_500_random_problems()
 }
 
 #[test]
+fn the_active_set_guess_agrees_with_clarabel_on_500_random_problems() {
+    let mut rng = Rng(0xAC7_1FE);
+    let mut guess = Checker::new(Settings::default());
+    let mut clarabel = Checker::new(Settings::default());
+    clarabel.active_set = false;
+    let mut corrected = 0;
+    for case in 0..500 {
+        let k = 1 + rng.below(10);
+        let (p, x0) = random_problem(&mut rng, k);
+        let qd_sot = &x0 + DVector::from_fn(k, |_, _| 2.0 * rng.normal());
+        let (g, c) = (guess.check(&p, &qd_sot).expect("finite"), clarabel.check(&p, &qd_sot).expect("finite"));
+        assert_eq!(g.verdict, c.verdict, "case {case}");
+        assert!(p.holds(&g.qd, 1e-7), "case {case}: the guess breaks {:?}", p.excess(&g.qd).collect::<Vec<_>>());
+        assert!((&g.qd - &c.qd).norm() < 1e-6 * (1.0 + c.qd.norm()), "case {case}: {} vs {}", g.qd, c.qd);
+        corrected += usize::from(c.verdict == Verdict::Corrected);
+    }
+    assert!(corrected > 200, "{corrected} corrections");
+    eprintln!("the guess settled {} of {corrected} corrections", guess.guessed);
+    assert!(guess.guessed > 100, "the guess settles many of them ({} of {corrected})", guess.guessed);
+    assert!(guess.guessed < corrected, "and leaves some to Clarabel ({} of {corrected})", guess.guessed);
+}
+
+#[test]
 fn when_no_limit_is_active_the_qp_returns_the_stacks_command() {
     let mut rng = Rng(7);
     let mut checker = Checker::new(Settings::default());
@@ -103,6 +126,7 @@ fn when_no_limit_is_active_the_qp_returns_the_stacks_command() {
 fn the_solver_is_built_once_per_shape_and_updated_after() {
     let mut rng = Rng(11);
     let mut checker = Checker::new(Settings::default());
+    checker.active_set = false; // the guess would settle these boxes without the solver
     for _ in 0..50 {
         let mut p = Problem::new(3);
         let q = [rng.normal(), rng.normal(), rng.normal()];

@@ -1,6 +1,7 @@
 //! The QP check of the stack's command: `min ½‖qd − qd_sot‖²` subject to the rows of one
 //! period; no solve when `qd_sot` already meets them all.
 
+use super::active;
 use super::clarabel::{PFill, Qp, Solver, Status};
 use super::{Bound, OneSided, Problem, QpError, Settings, check_finite};
 use nalgebra::{DMatrix, DVector};
@@ -63,6 +64,10 @@ fn relaxed_settings(s: Settings) -> Settings {
 
 /// The QP check, with its solvers kept from one period to the next.
 pub struct Checker {
+    /// Try the active-set guess ([`active::guess`]) before Clarabel (on by default).
+    pub active_set: bool,
+    /// How many checks the guess settled (without Clarabel).
+    pub guessed: usize,
     settings: Settings,
     solver: Solver,
     relaxed: Solver,
@@ -70,7 +75,13 @@ pub struct Checker {
 
 impl Checker {
     pub fn new(settings: Settings) -> Checker {
-        Checker { settings, solver: Solver::new(settings), relaxed: Solver::new(relaxed_settings(settings)) }
+        Checker {
+            active_set: true,
+            guessed: 0,
+            settings,
+            solver: Solver::new(settings),
+            relaxed: Solver::new(relaxed_settings(settings)),
+        }
     }
 
     /// How many times each solver was built (once per problem shape).
@@ -78,7 +89,8 @@ impl Checker {
         (self.solver.builds, self.relaxed.builds)
     }
 
-    /// Checks `qd_sot` against `problem`, solving only when it breaks a row.
+    /// Checks `qd_sot` against `problem`, solving only when it breaks a row: first the
+    /// active-set guess, then Clarabel when the guess does not meet the KKT conditions.
     pub fn check(&mut self, problem: &Problem, qd_sot: &DVector<f64>) -> Result<Check, QpError> {
         check_finite(problem)?;
         if problem.holds(qd_sot, FAST_TOL) {
@@ -91,6 +103,22 @@ impl Checker {
                 conflict: vec![],
                 iterations: 0,
             });
+        }
+        if self.active_set {
+            let rows = OneSided::new(problem, None, None, &[]);
+            if let Some(mut qd) = active::guess(&rows, qd_sot) {
+                self.guessed += 1;
+                problem.clamp_boxes(&mut qd);
+                return Ok(Check {
+                    verdict: Verdict::Corrected,
+                    distance: (&qd - qd_sot).norm(),
+                    broken: problem.excess(qd_sot).map(|(i, side, _)| problem.bound(i, side)).collect(),
+                    active: problem.at_bounds(&qd, self.settings.active_tol),
+                    conflict: vec![],
+                    iterations: 0,
+                    qd,
+                });
+            }
         }
         self.solve(problem, qd_sot)
     }

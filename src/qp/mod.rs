@@ -5,6 +5,7 @@
 //!
 //! Below the runtime, beside `math`: it imports `math` and nothing else of the crate.
 
+pub mod active;
 pub mod check;
 pub mod clarabel;
 pub mod hqp;
