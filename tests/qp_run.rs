@@ -132,7 +132,8 @@ fn settings_compile_and_the_old_qp_block_points_at_qp_check() {
 
 #[test]
 fn the_flags_of_run_and_the_summary() {
-    let (code, out, err) = taskseq(&["run", "scripts/generic_limits.task", "--qp-check", "monitor", "--format", "json"]);
+    let (code, out, err) =
+        taskseq(&["run", "scripts/generic_limits.task", "--qp-check", "monitor", "--format", "json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["qp"]["checked"], v["iterations"]);

@@ -403,17 +403,8 @@ pub static BUILTINS: &[Builtin] = &[
     ),
 ];
 
-pub const EVENT_KINDS: &[&str] = &[
-    "remove",
-    "pushback",
-    "lookahead_start",
-    "lookahead_stop",
-    "push",
-    "pop",
-    "swap",
-    "qp_correct",
-    "qp_infeasible",
-];
+pub const EVENT_KINDS: &[&str] =
+    &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap", "qp_correct", "qp_infeasible"];
 
 pub fn find(category: Category, name: &str) -> Option<&'static Builtin> {
     BUILTINS.iter().find(|b| b.category == category && b.name == name)
@@ -446,8 +437,20 @@ const T: Ty = Ty::Quantity(Dim::TIME);
 const PX: Ty = Ty::Quantity(Dim::PIXEL);
 const RATE: Ty = Ty::Quantity(Dim::RATE);
 
-pub const SECTIONS: &[&str] =
-    &["robot", "camera", "scene", "run", "solver", "transition", "avoidance", "remove", "pushback", "lookahead", "qp_check", "resolution"];
+pub const SECTIONS: &[&str] = &[
+    "robot",
+    "camera",
+    "scene",
+    "run",
+    "solver",
+    "transition",
+    "avoidance",
+    "remove",
+    "pushback",
+    "lookahead",
+    "qp_check",
+    "resolution",
+];
 
 /// Sections that may be switched `off`.
 pub const SWITCHABLE: &[&str] = &["transition", "avoidance", "remove", "pushback", "lookahead", "qp_check"];

@@ -53,7 +53,6 @@ pub struct QpTrace {
     pub conflict: Vec<String>,
 }
 
-
 /// Where the rows of a run go: a file writer (`report::trace`), memory, anything.
 pub trait TraceSink {
     /// Receives one row; an error stops the trace (the run goes on and reports it).

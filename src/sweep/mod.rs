@@ -76,6 +76,9 @@ pub struct Row {
     pub iterations: usize,
     /// Converged with nothing violated.
     pub ok: bool,
+    /// With `--qp-check`: iterations whose command broke a hard limit the QP could meet.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub qp_corrected: Option<usize>,
 }
 
 /// A finished sweep (or shard of one).
@@ -207,6 +210,7 @@ fn one(
         violated: vec![],
         iterations: 0,
         ok: false,
+        qp_corrected: None,
     };
     let plan = match apply(own, variant, planned, spec, &opts.sets, &opts.vary, values) {
         Ok(p) => p,
@@ -216,9 +220,11 @@ fn one(
         }
     };
     let start = plan.start.clone();
-    let run = RunOptions { start: Some(start), qp_check: opts.qp_check, resolution: opts.resolution, ..Default::default() };
+    let run =
+        RunOptions { start: Some(start), qp_check: opts.qp_check, resolution: opts.resolution, ..Default::default() };
     let result = crate::runtime::run_with(plan.clone(), &run, None);
     row.iterations = result.iterations;
+    row.qp_corrected = result.qp.as_ref().map(|q| q.corrected);
     row.outcome = result.outcome.name().to_string();
     if let Outcome::Failed { reason, .. } = &result.outcome {
         row.reason = Some(reason.name().to_string());

@@ -1,7 +1,7 @@
 //! Per variant: the share of samples that converged with nothing violated and its 95 %
 //! Wilson interval, failures by reason, budget exhausted, mean iterations to converge.
 
-use super::{Row, SweepRun};
+use super::{Manifest, Row, SweepRun};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -33,6 +33,9 @@ pub struct Summary {
     pub seed: u64,
     pub axes: Vec<String>,
     pub variants: Vec<VariantSummary>,
+    /// `--resolution` and `--qp-check`, when the sweep was run with them.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub run_with: Option<String>,
 }
 
 /// The Wilson score interval of `k` successes in `n` trials at z = 1.96.
@@ -74,6 +77,7 @@ pub fn summarize(run: &SweepRun) -> Summary {
     let m = &run.manifest;
     Summary {
         script: m.script.clone(),
+        run_with: run_with(m),
         samples: m.samples,
         sampling: m.sampling.clone(),
         seed: m.seed,
@@ -84,6 +88,14 @@ pub fn summarize(run: &SweepRun) -> Summary {
             .map(|v| variant(v, &run.rows.iter().filter(|r| &r.variant == v).collect::<Vec<_>>()))
             .collect(),
     }
+}
+
+fn run_with(m: &Manifest) -> Option<String> {
+    let parts: Vec<String> = [("resolution", &m.resolution), ("qp check", &m.qp_check)]
+        .iter()
+        .filter_map(|(k, v)| v.as_ref().map(|v| format!("{k} {v}")))
+        .collect();
+    (!parts.is_empty()).then(|| parts.join(", "))
 }
 
 /// The table `taskseq sweep` prints.
@@ -99,6 +111,9 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
         s.seed,
         s.axes.join(", ")
     );
+    if let Some(w) = &s.run_with {
+        let _ = writeln!(out, "every run with: {w}");
+    }
     let _ = writeln!(
         out,
         "{:<18} {:>5} {:>5} {:>7}  {:<15} {:>6} {:>9}  {:<28} mean it",
