@@ -114,9 +114,16 @@ fn trace(c: &Check) -> QpTrace {
     }
 }
 
+/// **Choice**: the image rows keep every dot this far inside the border (pixels). A dot
+/// held on the border by the linearised row ends a period a rounding or a second-order
+/// term past it (experiment C, classical, enforce: dot 1 at (12, −0) px); 2 px is far
+/// above that error at the gantry's speeds.
+const IMAGE_MARGIN_PX: f64 = 2.0;
+
 /// The hard limits of the next period from the snapshot: joint positions and speeds,
 /// clearance to every object of an `obstacle` constraint (`phi[0] + Δt·dphi.row(0)·qd ≥
-/// margin`), every target dot inside the image (its velocity `L_i · J_c · qd`).
+/// margin`), every target dot inside the image, [`IMAGE_MARGIN_PX`] from its border (its
+/// velocity `L_i · J_c · qd`).
 pub fn rows(view: &View, margin: f64, problem: &mut Problem) {
     let plan = view.plan;
     let dt = plan.run.dt;
@@ -135,9 +142,10 @@ pub fn rows(view: &View, margin: f64, problem: &mut Problem) {
         return;
     };
     let cam = v.camera;
+    let m = IMAGE_MARGIN_PX;
     let w = Window {
-        x: [-cam.u0 / cam.px, (cam.width - cam.u0) / cam.px],
-        y: [-cam.v0 / cam.py, (cam.height - cam.v0) / cam.py],
+        x: [(m - cam.u0) / cam.px, (cam.width - m - cam.u0) / cam.px],
+        y: [(m - cam.v0) / cam.py, (cam.height - m - cam.v0) / cam.py],
     };
     let lj = &s.l_points * &s.jc; //                                             (2N, k)
     for (i, p) in s.points.iter().enumerate() {
