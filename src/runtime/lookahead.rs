@@ -131,11 +131,15 @@ fn special_task(v: &View, m: &mut Memory, strategy: &Strategy, watched: usize) -
     let what = match strategy {
         Strategy::OppositeJointLimit { gain } => {
             let (q_min, q_max) = (&v.model.q_min, &v.model.q_max);
-            // The joint that blocks: the one closest to a limit, relative to its range.
-            let j = (0..k)
-                .filter(|&i| (q_max[i] - q_min[i]).is_finite())
-                .min_by(|&a, &b| closeness(v, a).total_cmp(&closeness(v, b)))
-                .unwrap_or(0);
+            // The joint that blocks (49): the one whose limit the prediction crossed when the
+            // watched subtask was last removed; else the one closest to a limit.
+            let crossed = v.state.stack.removals().iter().rev().find(|r| r.task == watched).and_then(|r| r.joint);
+            let j = crossed.unwrap_or_else(|| {
+                (0..k)
+                    .filter(|&i| (q_max[i] - q_min[i]).is_finite())
+                    .min_by(|&a, &b| closeness(v, a).total_cmp(&closeness(v, b)))
+                    .unwrap_or(0)
+            });
             let near_upper = q_max[j] - q[j] < q[j] - q_min[j];
             let goal = if near_upper { q_min[j] } else { q_max[j] };
             task.select = DMatrix::from_fn(1, k, |_, c| if c == j { 1.0 } else { 0.0 });

@@ -146,6 +146,16 @@ impl Model {
         }
     }
 
+    /// A constraint at any `q`, sensing the image there when it needs one (the removal
+    /// criteria at the predicted configuration).
+    pub fn constraint_at(&self, c: &ConstraintPlan, q: &DVector<f64>, scene: &Scene) -> Result<ConstraintEval, Fault> {
+        let sensed = match c.kind {
+            ConstraintKind::JointLimits { .. } => None,
+            _ => self.sense(q)?,
+        };
+        self.constraint(c, q, sensed.as_ref(), scene)
+    }
+
     /// `V` by the full model at `q` (layer 2's prediction, push-back's `full` option).
     pub fn cost(&self, c: &ConstraintPlan, q: &DVector<f64>, scene: &Scene) -> Result<f64, Fault> {
         match &c.kind {

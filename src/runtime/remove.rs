@@ -5,7 +5,7 @@ use super::events::Criteria;
 use super::law::{pinv, tolerance};
 use super::snapshot::View;
 use super::stack::Decision;
-use crate::compile::Criterion;
+use crate::compile::{ConstraintKind, Criterion};
 use nalgebra::{DMatrix, DVector};
 
 /// Predicts `q̂ = q + Δt_p qd` (24); if a constraint would exceed its threshold, decides
@@ -36,7 +36,14 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
         );
         return Some(Decision::NothingToRemove { by: c, predicted, threshold, why });
     };
-    let f = v.snap.constraints[c].force(tolerance(v.plan.solver)) * v.state.weights[c]; //     (k)
+    // The violated constraint's force where the violation is predicted, q̂ (revised: at
+    // the current q a joint-limit force is still zero, and every candidate would score 0).
+    let at_hat = v.model.constraint_at(&v.plan.constraints[c], &q_hat, v.scene);
+    let eval = at_hat.as_ref().unwrap_or(&v.snap.constraints[c]);
+    let f = eval.force(tolerance(v.plan.solver)) * v.state.weights[c]; //                 (k)
+    let joint = matches!(v.plan.constraints[c].kind, ConstraintKind::JointLimits { .. })
+        .then(|| eval.grad.iamax())
+        .filter(|&j| eval.grad[j] != 0.0);
     let criteria = criteria(v, &f, plan.criterion);
     let task = criteria
         .iter()
@@ -52,7 +59,7 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
         why,
         criteria: criteria.into_iter().map(|(_, x)| x).collect(),
         error: v.task(task).e.norm(),
-        joint: None,
+        joint,
     })
 }
 
@@ -66,8 +73,12 @@ fn criteria(v: &View, f: &DVector<f64>, criterion: Criterion) -> Vec<(usize, Cri
         .map(|&i| {
             let (e, j) = (&v.task(i).e, &v.task(i).j);
             let jp = pinv(j, v.plan.solver); //                                          (k, m)
-            let n = e.norm();
-            let c1 = if n > 1e-12 { (&jp * e).dot(f) / n } else { 0.0 }; //               (26)
+            // (26), read as the paper's "only based on the velocity direction": the cosine
+            // between J⁺e and f (J⁺e/‖e‖ would still scale with ‖J⁺‖, so a subtask with small
+            // singular values would win whatever its direction).
+            let dq = &jp * e; //                                                         (k)
+            let n = dq.norm() * f.norm();
+            let c1 = if n > 1e-12 { dq.dot(f) / n } else { 0.0 }; //                    (26)
             let c2 = ((DMatrix::identity(k, k) - &jp * j) * f).norm(); //                (27)
             let protected = stack.is_protected(i);
             (i, Criteria { task: v.task_name(i).to_string(), c1, c2, rank: 0.0, protected })
