@@ -146,6 +146,8 @@ pub const CRITERIA: &[&str] = &["c1", "c2", "both"];
 pub const DETECTORS: &[&str] = &["local_minimum", "deadlock"];
 pub const PREDICTORS: &[&str] = &["linear", "full"];
 pub const STOP_RULES: &[&str] = &["safe", "decreasing"];
+/// C1′ as printed, `⟨J⁺e, f⟩ / ‖e‖`, or its direction-only reading, the cosine.
+pub const C1_FORMS: &[&str] = &["printed", "cosine"];
 pub const ROBOT_MODELS: &[&str] = &["gantry", "generic"];
 
 pub static BUILTINS: &[Builtin] = &[
@@ -476,17 +478,19 @@ pub static SETTINGS: &[Setting] = &[
     s("avoidance", pr("kappa", N, D::Num(0.5), 0.0, POSINF, true)),
     s("remove", pr("horizon", T, D::Num(0.08), 0.0, POSINF, true)),
     s("remove", p("criterion", Ty::Word(CRITERIA), D::Word("both"))),
+    s("remove", p("c1", Ty::Word(C1_FORMS), D::Word("printed"))),
     s("pushback", pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false)),
     s("pushback", p("predict", Ty::Word(PREDICTORS), D::Word("linear"))),
-    s("pushback", pr("delay", Ty::Count, D::Num(10.0), 0.0, 1e6, false)),
+    s("pushback", pr("delay", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),
+    s("pushback", pr("hysteresis", N, D::Num(0.25), 0.0, 1.0, false)),
     s("lookahead", p("when", Ty::Words(DETECTORS), D::Word("local_minimum"))),
     s("lookahead", p("strategy", Ty::Call(C::Strategy), D::Word("opposite_joint_limit"))),
-    s("lookahead", p("stop", Ty::Word(STOP_RULES), D::Word("safe"))),
+    s("lookahead", p("stop", Ty::Word(STOP_RULES), D::Word("decreasing"))),
     s("lookahead", pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false)),
     s("lookahead", pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false)),
     s("lookahead", pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
     s("lookahead", pr("epsilon", N, D::Num(1e-3), 0.0, POSINF, true)),
-    s("lookahead", pr("min_duration", Ty::Count, D::Num(25.0), 0.0, 1e6, false)),
+    s("lookahead", pr("min_duration", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),
 ];
 
 pub fn settings(section: &str, model: &str) -> impl Iterator<Item = &'static Setting> {

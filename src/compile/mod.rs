@@ -84,6 +84,7 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
     let kappa = on("avoidance").then(|| field("avoidance", "kappa").unwrap_or(0.5));
     let remove = on("remove").then(|| RemovePlan {
         horizon: field("remove", "horizon").unwrap_or(0.08),
+        cosine: word("remove", "c1") == "cosine",
         criterion: match word("remove", "criterion").as_str() {
             "c1" => Criterion::C1,
             "c2" => Criterion::C2,
@@ -94,6 +95,7 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
         samples: field("pushback", "samples").unwrap_or(20.0) as usize,
         full_model: word("pushback", "predict") == "full",
         delay: field("pushback", "delay").unwrap_or(0.0) as usize,
+        hysteresis: field("pushback", "hysteresis").unwrap_or(0.25),
     });
     let lookahead = on("lookahead").then(|| lookahead(p, dof));
     let run = RunPlan {
@@ -409,11 +411,11 @@ fn lookahead(p: &Program, dof: usize) -> LookaheadPlan {
         local_minimum: when.iter().any(|w| w == "local_minimum"),
         deadlock: when.iter().any(|w| w == "deadlock"),
         strategy,
-        stop_when_safe: s.fields.get("stop").and_then(Val::name) != Some("decreasing"),
+        stop_when_safe: s.fields.get("stop").and_then(Val::name) == Some("safe"),
         window: num("window", 5.0) as usize,
         settle: num("settle", 10.0) as usize,
         cycles: num("cycles", 3.0) as usize,
         epsilon: num("epsilon", 1e-3),
-        min_duration: num("min_duration", 25.0) as usize,
+        min_duration: num("min_duration", 0.0) as usize,
     }
 }

@@ -164,6 +164,8 @@ pub enum Criterion {
 #[derive(Clone, Debug)]
 pub struct RemovePlan {
     pub horizon: f64,
+    /// C1′ as the cosine between J⁺e and f (`c1: cosine`) instead of (26) as printed.
+    pub cosine: bool,
     pub criterion: Criterion,
 }
 
@@ -171,8 +173,11 @@ pub struct RemovePlan {
 pub struct PushbackPlan {
     pub samples: usize,
     pub full_model: bool,
-    /// Iterations a removed task stays out before a push-back is tried.
+    /// Iterations a removed task stays out before a push-back is tried (0: none).
     pub delay: usize,
+    /// A subtask goes back only while its segment stays under `(1 − h)·V_max`: the band
+    /// between that and the removal threshold keeps removal and push-back from alternating.
+    pub hysteresis: f64,
 }
 
 #[derive(Clone, Debug)]

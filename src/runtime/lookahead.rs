@@ -83,6 +83,7 @@ fn running(v: &View, la: &LookaheadPlan, task: &LookaheadTask, m: &mut Memory) -
 /// No look-ahead runs: start one at a local minimum or a dead-lock.
 fn start(v: &View, la: &LookaheadPlan, m: &mut Memory) -> Option<Decision> {
     let stack = &v.state.stack;
+    // The subtask that blocks: the first one still out (later removals follow from it).
     let Some(blocked) = stack.out().last().cloned() else {
         m.stalled_for = 0;
         return None;

@@ -10,7 +10,11 @@ use super::stack::{Decision, Out};
 /// **Choice**: "last out, first in" holds per constraint — a subtask removed for the joint
 /// limits does not wait for one removed for an occlusion. The subtask the look-ahead
 /// watches stays out until the look-ahead stops.
-pub fn decide(v: &View) -> Vec<Decision> {
+///
+/// `predicted(order, c)` is constraint `c`'s cost predicted by (24) with the stack `order`:
+/// a subtask goes back only if layer 2 would not remove it again at once — the stack with
+/// it back keeps the prediction under the band too.
+pub fn decide(v: &View, predicted: &dyn Fn(&[usize], usize) -> f64) -> Vec<Decision> {
     let Some(plan) = v.plan.pushback.as_ref() else {
         return vec![];
     };
@@ -25,12 +29,22 @@ pub fn decide(v: &View) -> Vec<Decision> {
         // Last out, first in — per constraint: a subtask waits for those the same
         // constraint removed after it and that are still out.
         let waits = remaining[k + 1..].iter().any(|o| o.by == out.by);
-        if waits || v.state.it < out.since + plan.delay.max(1) || Some(out.task) == watched {
+        if waits || v.state.it < out.since + plan.delay || Some(out.task) == watched {
             continue;
         }
-        let threshold = v.state.thresholds[out.by];
-        let worst = segment_cost(v, out.task, out.by);
+        // (33) with a hysteresis band under the removal threshold.
+        let threshold = (1.0 - plan.hysteresis) * v.state.thresholds[out.by];
+        let worst = segment_cost_under(v, out.task, out.by, threshold);
         if worst >= threshold {
+            continue;
+        }
+        let mut order = stack.order().to_vec();
+        order.extend(decisions.iter().filter_map(|d| match d {
+            Decision::PushBack { task, .. } => Some(*task),
+            _ => None,
+        }));
+        order.push(out.task);
+        if predicted(&order, out.by) >= threshold {
             continue;
         }
         remaining.remove(k);
@@ -47,12 +61,16 @@ pub fn decide(v: &View) -> Vec<Decision> {
 /// (32), sampled; by the linearisation in Φ (default) or the full model. Stops early once
 /// the threshold is reached.
 pub fn segment_cost(v: &View, task: usize, by: usize) -> f64 {
+    segment_cost_under(v, task, by, v.state.thresholds[by])
+}
+
+/// [`segment_cost`], stopping once `threshold` is reached.
+fn segment_cost_under(v: &View, task: usize, by: usize, threshold: f64) -> f64 {
     let Some(plan) = v.plan.pushback.as_ref() else { return f64::INFINITY };
     let (e, j) = (&v.task(task).e, &v.task(task).j);
     let dq = -(pinv(j, v.plan.solver) * e); //                                        (k)
     let c = &v.plan.constraints[by];
     let eval = &v.snap.constraints[by];
-    let threshold = v.state.thresholds[by];
     let mut worst: f64 = 0.0;
     for s in 0..=plan.samples {
         let step = &dq * (s as f64 / plan.samples as f64); //                         (k)

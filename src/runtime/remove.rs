@@ -44,7 +44,7 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     let joint = matches!(v.plan.constraints[c].kind, ConstraintKind::JointLimits { .. })
         .then(|| eval.grad.iamax())
         .filter(|&j| eval.grad[j] != 0.0);
-    let criteria = criteria(v, &f, plan.criterion);
+    let criteria = criteria(v, &f, plan.criterion, plan.cosine);
     let task = criteria
         .iter()
         .filter(|(_, x)| !x.protected)
@@ -64,7 +64,7 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
 }
 
 /// C1' (25), (26) and C2 (27) of every subtask in the stack, ranked for `criterion`.
-fn criteria(v: &View, f: &DVector<f64>, criterion: Criterion) -> Vec<(usize, Criteria)> {
+fn criteria(v: &View, f: &DVector<f64>, criterion: Criterion, cosine: bool) -> Vec<(usize, Criteria)> {
     let k = v.q().len();
     let stack = &v.state.stack;
     let mut out: Vec<(usize, Criteria)> = stack
@@ -73,11 +73,11 @@ fn criteria(v: &View, f: &DVector<f64>, criterion: Criterion) -> Vec<(usize, Cri
         .map(|&i| {
             let (e, j) = (&v.task(i).e, &v.task(i).j);
             let jp = pinv(j, v.plan.solver); //                                          (k, m)
-            // (26), read as the paper's "only based on the velocity direction": the cosine
-            // between J⁺e and f (J⁺e/‖e‖ would still scale with ‖J⁺‖, so a subtask with small
-            // singular values would win whatever its direction).
+            // (26) as printed, ⟨J⁺e, f⟩/‖e‖; or, with `c1: cosine`, the paper's "only based on
+            // the velocity direction": J⁺e/‖e‖ still scales with ‖J⁺‖, so a subtask with
+            // small singular values wins whatever its direction.
             let dq = &jp * e; //                                                         (k)
-            let n = dq.norm() * f.norm();
+            let n = if cosine { dq.norm() * f.norm() } else { e.norm() };
             let c1 = if n > 1e-12 { dq.dot(f) / n } else { 0.0 }; //                    (26)
             let c2 = ((DMatrix::identity(k, k) - &jp * j) * f).norm(); //                (27)
             let protected = stack.is_protected(i);

@@ -273,7 +273,8 @@ impl Runner {
         let decided = lookahead::decide(&self.view(&snap), &mut memory);
         self.lookahead = memory;
         let decided = self.apply(decided, &mut ev).and_then(|()| {
-            let back = pushback::decide(&self.view(&snap));
+            let predicted = |order: &[usize], c: usize| self.predicted(&snap, order, c);
+            let back = pushback::decide(&self.view(&snap), &predicted);
             self.apply(back, &mut ev)
         });
         if let Err(f) = decided {
@@ -387,13 +388,13 @@ impl Runner {
 
     /// The levels of (6): the stack in order, then the look-ahead task (unless open loop).
     fn levels<'a>(&'a self, snap: &'a Snapshot) -> Vec<Level<'a>> {
+        self.levels_of(snap, self.state.stack.order())
+    }
+
+    fn levels_of<'a>(&'a self, snap: &'a Snapshot, order: &[usize]) -> Vec<Level<'a>> {
         let s = &self.state;
-        let mut levels: Vec<Level> = s
-            .stack
-            .order()
-            .iter()
-            .map(|&i| Level { j: &snap.tasks[i].j, ed: &snap.tasks[i].e * -s.gains[i] })
-            .collect();
+        let mut levels: Vec<Level> =
+            order.iter().map(|&i| Level { j: &snap.tasks[i].j, ed: &snap.tasks[i].e * -s.gains[i] }).collect();
         if let Some(l) = s.stack.lookahead().filter(|l| l.open_loop.is_none()) {
             let e = &l.select * &s.q - &l.target;
             levels.push(Level { j: &l.select, ed: e * -l.gain });
@@ -426,6 +427,24 @@ impl Runner {
             self.state.transition.change(t, &last, &qd_n);
         }
         qd_n + self.state.transition.term(t)
+    }
+
+    /// Constraint `c`'s cost predicted by (24) if the stack were `order`: the law's target
+    /// velocity (no transient), saturated, over layer 2's horizon. Zero without layer 2.
+    fn predicted(&self, snap: &Snapshot, order: &[usize], c: usize) -> f64 {
+        let Some(remove) = &self.plan.remove else { return 0.0 };
+        let k = self.state.q.len();
+        let res = resolve(&self.levels_of(snap, order), k, self.plan.solver);
+        let mut qd = res.qd;
+        if let Some(v) = self.state.stack.lookahead().and_then(|l| l.open_loop.as_ref()) {
+            qd += &res.p * v;
+        }
+        if let Some(kappa) = self.plan.kappa {
+            qd += &res.p * self.force(&snap.constraints) * kappa; //                        (23)
+        }
+        saturate(&mut qd, &self.plan.robot.v_max);
+        let q_hat = &self.state.q + qd * remove.horizon; //                                (24)
+        self.model.cost(&self.plan.constraints[c], &q_hat, &self.scene).unwrap_or(f64::INFINITY)
     }
 
     /// The part of the law that gave a non-finite command: a level's pseudo-inverse, the
