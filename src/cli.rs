@@ -1,4 +1,4 @@
-//! The command line: `taskseq check | fmt | run`, exit codes and output formats.
+//! The command line: `taskseq check | fmt | run | plot`, exit codes and output formats.
 
 use crate::diag::{self, RenderOptions};
 use crate::session::Session;
@@ -55,6 +55,24 @@ pub enum Command {
         /// Override the iteration budget.
         #[arg(long)]
         steps: Option<usize>,
+    },
+    /// Draw the paper's figures of a run (a script, run in memory, or a JSON Lines trace):
+    /// one SVG per figure and an index.html.
+    Plot {
+        /// A script (`FILE.task`) or a trace written by `run --trace` (`TRACE.jsonl`).
+        input: String,
+        /// Run this variant of the script.
+        #[arg(long)]
+        variant: Option<String>,
+        /// Override a `let` constant of the script (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        sets: Vec<String>,
+        /// Override the script's iteration budget.
+        #[arg(long)]
+        steps: Option<usize>,
+        /// The folder to write into [default: plots/NAME or plots/NAME-VARIANT].
+        #[arg(long, value_name = "DIR")]
+        out: Option<String>,
     },
     /// Measure the convergence domain: run the script and its variants on the samples of
     /// its `sweep { … }` (or `sweep merge DIR...`: combine shards).
@@ -137,6 +155,9 @@ pub fn main_with(cli: Cli) -> ExitCode {
         Command::Run { file, variant, format, trace, sets, steps } => {
             run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, opts)
         }
+        Command::Plot { input, variant, sets, steps, out } => {
+            plot(&input, variant.as_deref(), &sets, steps, out.as_deref(), opts)
+        }
     }
 }
 
@@ -203,6 +224,107 @@ pub fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
     })
 }
 
+/// `--set NAME=VALUE` pairs, or the usage error.
+fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, ExitCode> {
+    let mut overrides = vec![];
+    for s in sets {
+        match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => overrides.push((k.trim().to_string(), v.to_string())),
+            _ => {
+                eprintln!("error: --set takes NAME=VALUE, got `{s}`");
+                return Err(ExitCode::from(2));
+            }
+        }
+    }
+    Ok(overrides)
+}
+
+/// Loads, checks and compiles a script; the diagnostics and the exit code when it cannot run.
+fn plan(
+    s: &mut Session,
+    path: &str,
+    variant: Option<&str>,
+    overrides: &[(String, String)],
+    opts: RenderOptions,
+) -> Result<crate::session::Planned, ExitCode> {
+    if let Err(e) = s.load_path(path) {
+        return Err(read_error(path, &e));
+    }
+    match s.plan(variant, overrides) {
+        Ok(p) => {
+            if !p.warnings.0.is_empty() {
+                eprint!("{}", diag::render_all(&s.map, &p.warnings, opts));
+            }
+            Ok(p)
+        }
+        Err(diags) => {
+            eprint!("{}", diag::render_all(&s.map, &diags, opts));
+            let usage = diags
+                .0
+                .iter()
+                .any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
+            Err(ExitCode::from(if usage { 2 } else { 1 }))
+        }
+    }
+}
+
+/// The trace to draw: read from a `.jsonl` file, or the script run in memory.
+fn plot_trace(
+    input: &str,
+    variant: Option<&str>,
+    sets: &[String],
+    steps: Option<usize>,
+    opts: RenderOptions,
+) -> Result<crate::plot::Trace, ExitCode> {
+    let parsed = if input.ends_with(".jsonl") {
+        if variant.is_some() || !sets.is_empty() || steps.is_some() {
+            eprintln!("error: --variant, --set and --steps apply to a script, not to a trace");
+            return Err(ExitCode::from(2));
+        }
+        let text = std::fs::read_to_string(input).map_err(|e| read_error(input, &e))?;
+        crate::plot::parse(&text)
+    } else {
+        let overrides = parse_sets(sets)?;
+        let planned = plan(&mut Session::new(), input, variant, &overrides, opts)?;
+        let run_opts = crate::runtime::RunOptions { trace: true, max_steps: steps, ..Default::default() };
+        crate::plot::trace_of(input, &Session::run_plan(planned, &run_opts, None))
+    };
+    parsed.map_err(|e| {
+        eprintln!("error: cannot read the trace `{input}`: {e}");
+        ExitCode::from(1)
+    })
+}
+
+fn plot(
+    input: &str,
+    variant: Option<&str>,
+    sets: &[String],
+    steps: Option<usize>,
+    out: Option<&str>,
+    opts: RenderOptions,
+) -> ExitCode {
+    let trace = match plot_trace(input, variant, sets, steps, opts) {
+        Ok(t) => t,
+        Err(code) => return code,
+    };
+    let dir = out.map_or_else(|| crate::plot::default_dir(&trace), std::path::PathBuf::from);
+    match crate::plot::write(&trace, &dir) {
+        Ok(files) => {
+            let mut text = format!("{}\n", crate::plot::html::title(&trace));
+            for f in files {
+                text.push_str(&format!("wrote {}\n", f.display()));
+            }
+            // A closed stdout (`| head`) is not an error of the plot.
+            let _ = std::io::stdout().write_all(text.as_bytes());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn sweep(a: SweepArgs, opts: RenderOptions) -> ExitCode {
     let Some(file) = a.file else {
         eprintln!("error: taskseq sweep needs a script (or `taskseq sweep merge DIR...`)");
@@ -247,44 +369,32 @@ fn run(
     steps: Option<usize>,
     opts: RenderOptions,
 ) -> ExitCode {
-    let mut overrides = vec![];
-    for s in sets {
-        match s.split_once('=') {
-            Some((k, v)) if !k.trim().is_empty() => overrides.push((k.trim().to_string(), v.to_string())),
-            _ => {
-                eprintln!("error: --set takes NAME=VALUE, got `{s}`");
-                return ExitCode::from(2);
-            }
-        }
-    }
-    let mut s = Session::new();
-    if let Err(e) = s.load_path(path) {
-        return read_error(path, &e);
-    }
-    let planned = match s.plan(variant, &overrides) {
-        Ok(p) => p,
-        Err(diags) => {
-            eprint!("{}", diag::render_all(&s.map, &diags, opts));
-            let usage = diags
-                .0
-                .iter()
-                .any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
-            return ExitCode::from(if usage { 2 } else { 1 });
-        }
+    let overrides = match parse_sets(sets) {
+        Ok(o) => o,
+        Err(code) => return code,
     };
-    if !planned.warnings.0.is_empty() {
-        eprint!("{}", diag::render_all(&s.map, &planned.warnings, opts));
-    }
+    let mut s = Session::new();
+    let planned = match plan(&mut s, path, variant, &overrides, opts) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
     let sink: Option<Box<dyn crate::runtime::TraceSink + Send>> = match trace {
         None => None,
         Some(p) => match std::fs::File::create(p) {
             Ok(f) => {
                 let w = std::io::BufWriter::new(f);
-                Some(if p.ends_with(".csv") {
-                    Box::new(crate::report::trace::CsvSink::new(w))
+                if p.ends_with(".csv") {
+                    Some(Box::new(crate::report::trace::CsvSink::new(w)))
                 } else {
-                    Box::new(crate::report::trace::JsonlSink::new(w))
-                })
+                    let header = crate::report::trace::header(&planned.plan, path);
+                    match crate::report::trace::JsonlSink::new(w, &header) {
+                        Ok(sink) => Some(Box::new(sink)),
+                        Err(e) => {
+                            eprintln!("error: cannot write the trace `{p}`: {e}");
+                            return ExitCode::from(2);
+                        }
+                    }
+                }
             }
             Err(e) => {
                 eprintln!("error: cannot write the trace `{p}`: {e}");

@@ -1,24 +1,146 @@
 //! The per-iteration trace as JSON Lines or CSV (schema in the README), written row by row
 //! as the run produces them.
 
-use crate::runtime::{TraceRow, TraceSink};
+use crate::compile::{ConstraintKind, Plan, RobotModel};
+use crate::runtime::trace::TraceEnd;
+use crate::runtime::{RunResult, TraceRow, TraceSink};
+use serde::Serialize;
 use std::io::Write;
 
-/// One JSON object per iteration.
+/// The version of the JSON Lines layout; the first line of a trace carries it.
+pub const SCHEMA: u32 = 2;
+
+/// The first line of a JSON Lines trace: what the rows refer to.
+#[derive(Clone, Debug, Serialize)]
+pub struct Header {
+    pub schema: u32,
+    /// The script as it was named on the command line, and the variant run.
+    pub script: String,
+    pub variant: Option<String>,
+    /// `gantry` or `generic`.
+    pub robot: &'static str,
+    /// The period (s).
+    pub dt: f64,
+    pub joints: Joints,
+    /// The activation bands of the joint-limit constraint (43): `[q_min, q_min + ρΔq]` and
+    /// `[q_max − ρΔq, q_max]`; none without a joint-limit constraint.
+    pub rho: Option<f64>,
+    pub tasks: Vec<TaskHead>,
+    pub constraints: Vec<ConstraintHead>,
+    /// The scene objects, in the order of each row's `occluder`.
+    pub objects: Vec<String>,
+    /// The initial stack, highest priority first.
+    pub stack: Vec<String>,
+    pub camera: Option<CameraHead>,
+}
+
+/// The joint limits (`null` where a joint has none) and which joints are prismatic (m).
+#[derive(Clone, Debug, Serialize)]
+pub struct Joints {
+    pub q_min: Vec<Option<f64>>,
+    pub q_max: Vec<Option<f64>>,
+    pub prismatic: Vec<bool>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TaskHead {
+    pub name: String,
+    pub rows: usize,
+    pub tol: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ConstraintHead {
+    pub name: String,
+    /// `joint_limits`, `occlusion` or `obstacle`.
+    pub kind: &'static str,
+    pub threshold: f64,
+}
+
+/// The image size and the desired view.
+#[derive(Clone, Debug, Serialize)]
+pub struct CameraHead {
+    pub width: f64,
+    pub height: f64,
+    /// The desired camera pose in the target frame, `[x, y, z, rx, ry, rz]`.
+    pub desired: [f64; 6],
+    /// The dots in the desired image, px.
+    pub desired_image: Vec<[f64; 2]>,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// The header of a run of `plan`, loaded from `script`.
+pub fn header(plan: &Plan, script: &str) -> Header {
+    let kind = |k: &ConstraintKind| match k {
+        ConstraintKind::JointLimits { .. } => "joint_limits",
+        ConstraintKind::Occlusion { .. } => "occlusion",
+        ConstraintKind::Obstacle { .. } => "obstacle",
+    };
+    let rho = plan.constraints.iter().find_map(|c| match c.kind {
+        ConstraintKind::JointLimits { rho } => Some(rho),
+        _ => None,
+    });
+    let vision = crate::runtime::model::Model::new(plan).ok().and_then(|m| m.vision);
+    let camera = plan.world.as_ref().zip(vision.as_ref()).map(|(w, v)| CameraHead {
+        width: w.image[0],
+        height: w.image[1],
+        desired: w.desired,
+        desired_image: v.pixels(&v.desired.points),
+    });
+    Header {
+        schema: SCHEMA,
+        script: script.to_string(),
+        variant: plan.variant.clone(),
+        robot: if matches!(plan.robot.model, RobotModel::Gantry { .. }) { "gantry" } else { "generic" },
+        dt: plan.run.dt,
+        joints: Joints {
+            q_min: plan.robot.q_min.iter().map(|&x| finite(x)).collect(),
+            q_max: plan.robot.q_max.iter().map(|&x| finite(x)).collect(),
+            prismatic: plan.robot.prismatic.clone(),
+        },
+        rho,
+        tasks: plan.tasks.iter().map(|t| TaskHead { name: t.name.clone(), rows: t.rows, tol: t.tol }).collect(),
+        constraints: plan
+            .constraints
+            .iter()
+            .map(|c| ConstraintHead { name: c.name.clone(), kind: kind(&c.kind), threshold: c.threshold })
+            .collect(),
+        objects: plan.objects.iter().map(|o| o.name.clone()).collect(),
+        stack: plan.stack.iter().map(|&i| plan.tasks[i].name.clone()).collect(),
+        camera,
+    }
+}
+
+/// The header line, one JSON object per iteration, and the outcome line
+/// `{"end": {outcome, reason, message, iterations, t}}`.
 pub struct JsonlSink<W: Write> {
     out: W,
 }
 
 impl<W: Write> JsonlSink<W> {
-    pub fn new(out: W) -> Self {
-        JsonlSink { out }
+    /// A sink that has written the header line.
+    pub fn new(mut out: W, header: &Header) -> std::io::Result<Self> {
+        line(&mut out, header)?;
+        Ok(JsonlSink { out })
     }
+}
+
+/// One value as one JSON line.
+fn line<T: Serialize>(out: &mut impl Write, v: &T) -> std::io::Result<()> {
+    serde_json::to_writer(&mut *out, v).map_err(std::io::Error::other)?;
+    out.write_all(b"\n")
 }
 
 impl<W: Write> TraceSink for JsonlSink<W> {
     fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
-        serde_json::to_writer(&mut self.out, row).map_err(std::io::Error::other)?;
-        self.out.write_all(b"\n")
+        line(&mut self.out, row)
+    }
+
+    fn end(&mut self, end: &TraceEnd) -> std::io::Result<()> {
+        line(&mut self.out, &serde_json::json!({ "end": end }))
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
@@ -54,11 +176,18 @@ impl<W: Write> TraceSink for CsvSink<W> {
     }
 }
 
-/// Writes rows already in memory as JSON Lines.
-pub fn write_jsonl(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> {
-    let mut sink = JsonlSink::new(out);
-    rows.iter().try_for_each(|r| sink.row(r))?;
-    sink.finish()
+/// A finished run kept in memory ([`RunOptions::trace`](crate::runtime::RunOptions)) as
+/// JSON Lines text: what `run --trace` writes.
+pub fn jsonl(header: &Header, run: &RunResult) -> String {
+    let mut buf = vec![];
+    // Writing into a Vec cannot fail.
+    let _ = (|| {
+        let mut sink = JsonlSink::new(&mut buf, header)?;
+        run.trace.iter().try_for_each(|r| sink.row(r))?;
+        sink.end(&run.outcome.trace_end(run.iterations, run.t))?;
+        sink.finish()
+    })();
+    String::from_utf8_lossy(&buf).into_owned()
 }
 
 /// Writes rows already in memory as CSV.

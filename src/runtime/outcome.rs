@@ -39,6 +39,15 @@ impl Outcome {
         }
     }
 
+    /// The last line of a trace: this outcome after `iterations`, at `t`.
+    pub fn trace_end(&self, iterations: usize, t: f64) -> super::trace::TraceEnd {
+        let (reason, message) = match self {
+            Outcome::Failed { reason, message, .. } => (Some(reason.name()), Some(message.clone())),
+            _ => (None, None),
+        };
+        super::trace::TraceEnd { outcome: self.name(), reason, message, iterations, t }
+    }
+
     /// The failed outcome of a fault at iteration `it`, time `t`: the message names the
     /// culprit and the iteration.
     pub fn failed(f: Fault, it: usize, t: f64) -> Outcome {

@@ -16,7 +16,7 @@ use super::remove;
 use super::snapshot::{Snapshot, View};
 use super::stack::{Decision, Origin, Stack, StackError};
 use super::state::State;
-use super::trace::{ConstraintRow, TaskRow, TraceRow, TraceSink};
+use super::trace::{ConstraintRow, LookaheadRow, TaskRow, TraceRow, TraceSink};
 use crate::compile::{ActionPlan, ConstraintKind, Plan};
 use crate::sim::scene::Scene;
 use crate::sim::world::Sensed;
@@ -187,13 +187,15 @@ impl Runner {
     }
 
     pub fn finish(mut self) -> RunResult {
+        let outcome = self.done.clone().unwrap_or(Outcome::BudgetExhausted);
         if let Some(sink) = &mut self.sink {
-            if let Err(e) = sink.finish() {
+            let end = outcome.trace_end(self.state.it, self.state.t());
+            if let Err(e) = sink.end(&end).and_then(|()| sink.finish()) {
                 self.trace_error.get_or_insert(e.to_string());
             }
         }
         RunResult {
-            outcome: self.done.clone().unwrap_or(Outcome::BudgetExhausted),
+            outcome,
             iterations: self.state.it,
             t: self.state.t(),
             start_q: self.stats.start_q,
@@ -494,6 +496,7 @@ impl Runner {
             return;
         }
         let s = &self.state;
+        let view = self.model.vision.as_ref().zip(snap.sensed.as_ref()).map(|(v, x)| v.view(x, &self.scene));
         let row = TraceRow {
             it: s.it,
             t: s.t(),
@@ -521,6 +524,13 @@ impl Runner {
                 .map(|(c, e)| ConstraintRow { name: c.name.clone(), v: e.v })
                 .collect(),
             events: ev.to_vec(),
+            camera: view.as_ref().map(|v| v.camera),
+            image: view.as_ref().map(|v| v.image.clone()),
+            occluder: view.map(|v| v.objects),
+            lookahead: s
+                .stack
+                .lookahead()
+                .map(|l| LookaheadRow { name: l.name.clone(), norm: (&l.select * &s.q - &l.target).norm() }),
         };
         if let Some(sink) = &mut self.sink {
             if let Err(e) = sink.row(&row) {

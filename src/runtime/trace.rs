@@ -29,12 +29,45 @@ pub struct TraceRow {
     pub tasks: Vec<TaskRow>,
     pub constraints: Vec<ConstraintRow>,
     pub events: Vec<Event>,
+    /// Camera pose in the target frame `[x, y, z, rx, ry, rz]` (gantry only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera: Option<[f64; 6]>,
+    /// The dots in the image, `[[u, v], …]` px (gantry only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub image: Option<Vec<[f64; 2]>>,
+    /// Per scene object, its outline in the image, `[[u, v], …]` px (gantry only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub occluder: Option<Vec<Vec<[f64; 2]>>>,
+    /// The look-ahead task, while one is active.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lookahead: Option<LookaheadRow>,
+}
+
+/// The look-ahead task of a trace row: its name and error norm.
+#[derive(Clone, Debug, Serialize)]
+pub struct LookaheadRow {
+    pub name: String,
+    pub norm: f64,
+}
+
+/// How the run ended, for the last line of a trace.
+#[derive(Clone, Debug, Serialize)]
+pub struct TraceEnd {
+    pub outcome: &'static str,
+    pub reason: Option<&'static str>,
+    pub message: Option<String>,
+    pub iterations: usize,
+    pub t: f64,
 }
 
 /// Where the rows of a run go: a file writer (`report::trace`), memory, anything.
 pub trait TraceSink {
     /// Receives one row; an error stops the trace (the run goes on and reports it).
     fn row(&mut self, row: &TraceRow) -> std::io::Result<()>;
+    /// The run ended so (called once, before [`TraceSink::finish`]).
+    fn end(&mut self, _end: &TraceEnd) -> std::io::Result<()> {
+        Ok(())
+    }
     /// The run is over: flush.
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())

@@ -7,4 +7,5 @@ pub mod geometry;
 pub mod image2d;
 pub mod moments;
 pub mod scene;
+pub mod view;
 pub mod world;

@@ -1,0 +1,201 @@
+//! A trace as the figures read it: the header line, one row per iteration, the outcome line
+//! (the JSON Lines schema of the README), parsed into the plot module's own types.
+
+use serde::{Deserialize, Serialize};
+
+/// The schema this module reads (the first line's `schema`).
+pub const SCHEMA: u32 = 2;
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct Header {
+    pub schema: u32,
+    pub script: String,
+    pub variant: Option<String>,
+    pub robot: String,
+    pub dt: f64,
+    pub joints: Joints,
+    pub rho: Option<f64>,
+    pub tasks: Vec<TaskHead>,
+    pub constraints: Vec<ConstraintHead>,
+    #[serde(default)]
+    pub objects: Vec<String>,
+    pub stack: Vec<String>,
+    pub camera: Option<CameraHead>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct Joints {
+    pub q_min: Vec<Option<f64>>,
+    pub q_max: Vec<Option<f64>>,
+    pub prismatic: Vec<bool>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct TaskHead {
+    pub name: String,
+    pub rows: usize,
+    pub tol: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct ConstraintHead {
+    pub name: String,
+    pub kind: String,
+    pub threshold: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct CameraHead {
+    pub width: f64,
+    pub height: f64,
+    pub desired: [f64; 6],
+    pub desired_image: Vec<[f64; 2]>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct Row {
+    pub it: usize,
+    pub t: f64,
+    pub q: Vec<f64>,
+    pub stack: Vec<String>,
+    pub tasks: Vec<TaskRow>,
+    pub constraints: Vec<ConstraintRow>,
+    #[serde(default)]
+    pub events: Vec<Event>,
+    pub camera: Option<[f64; 6]>,
+    pub image: Option<Vec<[f64; 2]>>,
+    pub occluder: Option<Vec<Vec<[f64; 2]>>>,
+    pub lookahead: Option<Lookahead>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct TaskRow {
+    pub name: String,
+    pub norm: f64,
+    pub in_stack: bool,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct ConstraintRow {
+    pub name: String,
+    pub v: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct Lookahead {
+    pub name: String,
+    pub norm: f64,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct Event {
+    pub it: usize,
+    pub t: f64,
+    pub kind: String,
+    pub task: Option<String>,
+    pub by: Option<String>,
+    pub why: String,
+    #[serde(default)]
+    pub criteria: Vec<Criteria>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct Criteria {
+    pub task: String,
+    pub c1: f64,
+    pub c2: f64,
+    pub protected: bool,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub struct End {
+    pub outcome: String,
+    pub reason: Option<String>,
+    pub message: Option<String>,
+    pub iterations: usize,
+    pub t: f64,
+}
+
+#[derive(Deserialize)]
+struct EndLine {
+    end: End,
+}
+
+/// A whole trace.
+#[derive(Clone, Debug)]
+pub struct Trace {
+    pub header: Header,
+    pub rows: Vec<Row>,
+    pub end: End,
+}
+
+/// Why a trace cannot be read; `line` counts from 1.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TraceError {
+    #[error("the trace is empty")]
+    Empty,
+    #[error(
+        "line 1 is not a trace header: this trace was written before schema {SCHEMA} (no header line); \
+         write it again with `taskseq run FILE --trace PATH.jsonl`"
+    )]
+    NoHeader,
+    #[error("line 1: trace schema {0}, this taskseq reads schema {SCHEMA}")]
+    Schema(u32),
+    #[error("line {line}: {message}")]
+    Line { line: usize, message: String },
+    #[error("the trace has no final `end` line (a run cut short?)")]
+    NoEnd,
+}
+
+impl Trace {
+    /// The events of every row, in order.
+    pub fn events(&self) -> impl Iterator<Item = &Event> {
+        self.rows.iter().flat_map(|r| r.events.iter())
+    }
+
+    /// The time at the end of the run (s), never zero.
+    pub fn t_end(&self) -> f64 {
+        let last = self.rows.last().map_or(0.0, |r| r.t);
+        last.max(self.end.t).max(self.header.dt)
+    }
+
+    /// The outcome in a few words: `converged at it 627 (t 25.08 s)`.
+    pub fn outcome_text(&self) -> String {
+        let e = &self.end;
+        match (e.outcome.as_str(), &e.reason) {
+            ("failed", Some(r)) => format!("failed ({r}) at it {} (t {:.2} s)", e.iterations, e.t),
+            (o, _) => format!("{} at it {} (t {:.2} s)", o.replace('_', " "), e.iterations, e.t),
+        }
+    }
+}
+
+/// Parses a JSON Lines trace: the header, the rows, the `end` line.
+pub fn parse(text: &str) -> Result<Trace, TraceError> {
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let (_, first) = lines.next().ok_or(TraceError::Empty)?;
+    let value: serde_json::Value =
+        serde_json::from_str(first).map_err(|e| TraceError::Line { line: 1, message: e.to_string() })?;
+    let schema = match value.get("schema").and_then(serde_json::Value::as_u64) {
+        Some(s) => s,
+        None => return Err(TraceError::NoHeader),
+    };
+    if schema != u64::from(SCHEMA) {
+        return Err(TraceError::Schema(u32::try_from(schema).unwrap_or(u32::MAX)));
+    }
+    let header: Header =
+        serde_json::from_value(value).map_err(|e| TraceError::Line { line: 1, message: e.to_string() })?;
+    let mut rows = vec![];
+    let mut end = None;
+    for (i, l) in lines {
+        let bad = |e: serde_json::Error| TraceError::Line { line: i + 1, message: e.to_string() };
+        if end.is_some() {
+            return Err(TraceError::Line { line: i + 1, message: "a line after the `end` line".into() });
+        }
+        if l.trim_start().starts_with("{\"end\"") {
+            end = Some(serde_json::from_str::<EndLine>(l).map_err(bad)?.end);
+        } else {
+            rows.push(serde_json::from_str::<Row>(l).map_err(bad)?);
+        }
+    }
+    Ok(Trace { header, rows, end: end.ok_or(TraceError::NoEnd)? })
+}

@@ -1,0 +1,108 @@
+//! `taskseq plot`: the paper's figures from a trace, as SVG (plotters' SVG backend, text as
+//! SVG `<text>`, no font files), and an `index.html` that shows them with the event table.
+//!
+//! Every figure is a pure function of the parsed [`Trace`]; a script is run, its trace
+//! written as JSON Lines and parsed back ([`trace_of`]), so the figures drawn from a script
+//! and from its trace file are the same bytes.
+
+mod activation;
+mod camera;
+mod costs;
+mod criteria;
+pub mod data;
+mod errors;
+pub mod html;
+mod image;
+mod joints;
+mod style;
+
+pub use data::{Trace, TraceError, parse};
+use std::path::{Path, PathBuf};
+
+/// One figure: its file stem, its title and the paper's figures it stands beside.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Figure {
+    pub name: &'static str,
+    pub title: &'static str,
+    pub paper: &'static str,
+    pub svg: String,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("{0}")]
+    Trace(#[from] TraceError),
+    #[error("cannot draw the {figure} figure: {message}")]
+    Draw { figure: &'static str, message: String },
+    #[error("cannot write `{path}`: {source}")]
+    Io { path: String, source: std::io::Error },
+}
+
+type Drawer = fn(&Trace, &[style::Mark]) -> Result<String, String>;
+
+/// The figures, in the order of the report; the camera and image figures need a camera.
+const FIGURES: [(&str, &str, &str, bool, Drawer); 7] = [
+    ("activation", "Activation graph and events", "10, 16, 21", false, activation::draw),
+    ("errors", "Task errors", "14, 20, 23", false, errors::draw),
+    ("joints", "Joint trajectories normalised by their ranges", "13, 22", false, joints::draw),
+    ("costs", "Constraint costs and thresholds", "15", false, costs::draw),
+    ("criteria", "Removal criteria at each removal", "11, 19, 24", false, criteria::draw),
+    ("camera", "Camera trajectory", "12, 18", true, camera::draw),
+    ("image", "The camera image: dots and occluder", "9, 17", true, image::draw),
+];
+
+/// Every figure the trace has the data for.
+pub fn figures(trace: &Trace) -> Result<Vec<Figure>, PlotError> {
+    let marks = style::marks(trace);
+    let has_camera = trace.header.camera.is_some() && trace.rows.iter().any(|r| r.camera.is_some());
+    FIGURES
+        .iter()
+        .filter(|f| !f.3 || has_camera)
+        .map(|&(name, title, paper, _, draw)| {
+            let svg = draw(trace, &marks).map_err(|message| PlotError::Draw { figure: name, message })?;
+            Ok(Figure { name, title, paper, svg })
+        })
+        .collect()
+}
+
+/// The report page: the title (script, variant, outcome), every figure, the event table.
+pub fn index_html(trace: &Trace, figures: &[Figure]) -> String {
+    html::index(trace, &style::marks(trace), figures)
+}
+
+/// The trace of a finished run, through its JSON Lines text (what `run --trace` writes).
+pub fn trace_of(script: &str, run: &crate::session::Run) -> Result<Trace, TraceError> {
+    let header = crate::report::trace::header(&run.plan, script);
+    parse(&crate::report::trace::jsonl(&header, &run.result))
+}
+
+/// The documented default folder: `plots/NAME` or `plots/NAME-VARIANT`, NAME the script's
+/// file stem.
+pub fn default_dir(trace: &Trace) -> PathBuf {
+    let stem = Path::new(&trace.header.script).file_stem().map(|s| s.to_string_lossy().into_owned());
+    let mut name = stem.unwrap_or_else(|| "trace".into());
+    if let Some(v) = &trace.header.variant {
+        name = format!("{name}-{v}");
+    }
+    Path::new("plots").join(name)
+}
+
+/// Writes every figure and `index.html` into `dir` (created); returns the files written.
+pub fn write(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    let figs = figures(trace)?;
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| PlotError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut written = vec![];
+    for f in &figs {
+        let p = dir.join(format!("{}.svg", f.name));
+        std::fs::write(&p, &f.svg).map_err(io(&p))?;
+        written.push(p);
+    }
+    let p = dir.join("index.html");
+    std::fs::write(&p, index_html(trace, &figs)).map_err(io(&p))?;
+    written.push(p);
+    Ok(written)
+}
