@@ -56,8 +56,19 @@ fn traces_load_as_json_lines_and_as_csv() {
     assert_eq!(code, 0);
     let iterations = serde_json::from_str::<serde_json::Value>(&out).unwrap()["iterations"].as_u64().unwrap() as usize;
     let text = std::fs::read_to_string(&jl).unwrap();
-    let rows: Vec<serde_json::Value> =
+    let mut lines: Vec<serde_json::Value> =
         text.lines().map(|l| serde_json::from_str(l).expect("one JSON object per line")).collect();
+    // A header line first, the outcome last.
+    let header = lines.remove(0);
+    assert_eq!(header["schema"], 2);
+    assert_eq!(header["script"], "scripts/experiment_c.task");
+    assert_eq!(header["stack"], serde_json::json!(["eG", "eAlpha", "eR", "eZ"]));
+    assert_eq!(header["joints"]["q_min"].as_array().unwrap().len(), 6);
+    assert_eq!(header["rho"].as_f64(), Some(0.05));
+    let end = lines.pop().unwrap();
+    assert_eq!(end["end"]["outcome"], "converged");
+    assert_eq!(end["end"]["iterations"].as_u64(), Some(iterations as u64));
+    let rows = lines;
     // One row per iteration, and the final (converged) state.
     assert_eq!(rows.len(), iterations + 1);
     for (i, r) in rows.iter().enumerate() {
@@ -66,9 +77,13 @@ fn traces_load_as_json_lines_and_as_csv() {
             assert!(!r[key].is_null(), "row {i} has no `{key}`");
         }
         assert_eq!(r["q"].as_array().unwrap().len(), 6);
+        assert_eq!(r["camera"].as_array().unwrap().len(), 6, "row {i}: the camera pose");
+        assert_eq!(r["image"].as_array().unwrap().len(), 4, "row {i}: the four dots in the image");
         assert!(r["tasks"].as_array().unwrap().iter().all(|t| t["norm"].as_f64().is_some_and(f64::is_finite)));
     }
     assert!(rows.iter().any(|r| r["events"].as_array().unwrap().iter().any(|e| e["kind"] == "lookahead_start")));
+    let looking = rows.iter().filter(|r| r["lookahead"]["norm"].as_f64().is_some()).count();
+    assert!(looking > 10, "the look-ahead task's error while it runs ({looking} rows)");
     let removal =
         rows.iter().flat_map(|r| r["events"].as_array().unwrap().clone()).find(|e| e["kind"] == "remove").unwrap();
     assert!(removal["criteria"].as_array().unwrap().len() >= 2, "a removal carries the criteria of every candidate");

@@ -8,6 +8,9 @@ use plotters::element::EmptyElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
+/// Which criterion a panel shows.
+type Pick = fn(&Criteria) -> f64;
+
 /// The removals that carry criteria, each with the number of its event marker.
 fn removals<'a>(trace: &'a Trace, marks: &[Mark]) -> Vec<(&'a Event, usize)> {
     trace
@@ -30,7 +33,7 @@ fn plot(root: &style::Area, trace: &Trace, marks: &[Mark]) -> Draw {
         return Ok(());
     }
     let panels = root.split_evenly((2, 1));
-    let pick: [(&str, fn(&Criteria) -> f64); 2] = [("C1′", |c| c.c1), ("C2", |c| c.c2)];
+    let pick: [(&str, Pick); 2] = [("C1′", |c| c.c1), ("C2", |c| c.c2)];
     for (k, ((name, value), area)) in pick.iter().zip(&panels).enumerate() {
         panel(area, trace, &list, name, *value, k == 0)?;
     }
@@ -42,7 +45,7 @@ fn panel(
     trace: &Trace,
     list: &[(&Event, usize)],
     name: &str,
-    value: fn(&Criteria) -> f64,
+    value: Pick,
     with_legend: bool,
 ) -> Draw {
     let tasks = &trace.header.tasks;

@@ -47,7 +47,7 @@ pub fn index(trace: &Trace, marks: &[Mark], figures: &[Figure]) -> String {
     }
     let _ = writeln!(
         out,
-        "<h2>Events</h2>\n<table>\n<tr><th>marker</th><th>it</th><th>t (s)</th><th>kind</th><th>task</th><th>by</th><th>why</th></tr>"
+        "<h2 id=\"events\">Events</h2>\n<table>\n<tr><th>marker</th><th>it</th><th>t (s)</th><th>kind</th><th>task</th><th>by</th><th>why</th></tr>"
     );
     for (i, e) in trace.events().enumerate() {
         let n = marks.iter().find(|m| m.events.contains(&i)).map_or(String::new(), |m| m.n.to_string());

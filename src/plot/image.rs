@@ -101,6 +101,10 @@ fn plot(root: &style::Area, trace: &Trace, _marks: &[Mark]) -> Draw {
     style::legend(&mut chart, SeriesLabelPosition::UpperRight)
 }
 
+/// A row where an object is in view: its index, the outline's centre (plotted), the outline
+/// clipped to the image.
+type Seen = (usize, (f64, f64), Vec<[f64; 2]>);
+
 /// Each object's outline at [`SNAPSHOTS`] instants while it is in the image (darker
 /// later), and the path of its outline's centre.
 fn objects(chart: &mut style::Chart, trace: &Trace, w: f64, h: f64) -> Draw {
@@ -108,7 +112,7 @@ fn objects(chart: &mut style::Chart, trace: &Trace, w: f64, h: f64) -> Draw {
     for (o, name) in trace.header.objects.iter().enumerate() {
         let c = color(7 + o);
         // Per row: the outline's centre and its part inside the image (none when out of it).
-        let seen: Vec<(usize, (f64, f64), Vec<[f64; 2]>)> = trace
+        let seen: Vec<Seen> = trace
             .rows
             .iter()
             .enumerate()

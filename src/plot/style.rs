@@ -155,27 +155,29 @@ pub fn marks(trace: &Trace) -> Vec<Mark> {
     }
     let mut groups: Vec<Group> = vec![];
     for (i, e) in trace.events().enumerate() {
-        let subject = e.task.clone().or_else(|| e.by.clone()).unwrap_or_default();
         if let Some(g) = groups.last_mut().filter(|g| g.kind == e.kind && g.by == e.by && e.t - g.last <= gap) {
-            if !g.subjects.contains(&subject) {
-                g.subjects.push(subject);
+            if let Some(t) = e.task.as_ref().filter(|t| !g.subjects.contains(t)) {
+                g.subjects.push(t.clone());
             }
             g.last = e.t;
             g.events.end = i + 1;
             continue;
         }
         let (kind, by) = (e.kind.clone(), e.by.clone());
-        groups.push(Group { t: e.t, it: e.it, kind, by, subjects: vec![subject], last: e.t, events: i..i + 1 });
+        let subjects = e.task.iter().cloned().collect();
+        groups.push(Group { t: e.t, it: e.it, kind, by, subjects, last: e.t, events: i..i + 1 });
     }
     groups
         .into_iter()
         .enumerate()
         .map(|(i, g)| {
-            let cause = match &g.by {
-                Some(b) if !g.subjects.contains(b) => format!(" ({b})"),
-                _ => String::new(),
+            // `remove eR, eZ (occ)`; `move blocker` when no task is involved.
+            let what = match (&g.by, g.subjects.is_empty()) {
+                (Some(b), true) => b.clone(),
+                (Some(b), false) => format!("{} ({b})", g.subjects.join(", ")),
+                (None, _) => g.subjects.join(", "),
             };
-            let label = format!("({}) {} {}{cause}", i + 1, g.kind, g.subjects.join(", "));
+            let label = format!("({}) {} {what}", i + 1, g.kind);
             Mark { n: i + 1, t: g.t, it: g.it, kind: g.kind, label, events: g.events }
         })
         .collect()

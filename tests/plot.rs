@@ -1,0 +1,220 @@
+//! `taskseq plot`: every figure of experiments A, B and C is drawn, is well-formed SVG with
+//! one series per task or joint and labelled axes; a trace file draws the same bytes as its
+//! script; an old trace is refused clearly; the README's figures under docs/ are current.
+
+mod common;
+
+use common::taskseq;
+use std::path::{Path, PathBuf};
+use taskseq::plot::{self, Figure, Trace};
+use taskseq::runtime::RunOptions;
+use taskseq::session::Session;
+
+const FIGURES: [&str; 7] = ["activation", "errors", "joints", "costs", "criteria", "camera", "image"];
+/// Where the README's figures live, and the command that writes them.
+const DOCS: &str = "docs/experiment_c";
+const DOCS_COMMAND: &str = "cargo run --release -- plot scripts/experiment_c.task --out docs/experiment_c";
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("taskseq-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn trace(script: &str) -> Trace {
+    let mut s = Session::new();
+    s.load_path(script).unwrap();
+    let run =
+        s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap_or_else(|d| panic!("{:?}", d.0));
+    plot::trace_of(script, &run).expect("the trace parses back")
+}
+
+/// Every `<text>` of an SVG, and the number of polylines of width 2 with more than 10 points
+/// (the data series; legend samples have two points).
+fn inspect(svg: &str) -> (Vec<String>, usize) {
+    let doc = roxmltree::Document::parse(svg).unwrap_or_else(|e| panic!("not well-formed XML: {e}"));
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    let texts = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| n.text().unwrap_or("").trim().to_string())
+        .collect();
+    let series = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke-width") == Some("2"))
+        .filter(|n| n.attribute("points").is_some_and(|p| p.split_whitespace().count() > 10))
+        .count();
+    (texts, series)
+}
+
+fn has(texts: &[String], want: &str, figure: &str) {
+    assert!(texts.iter().any(|t| t.contains(want)), "{figure}: no text `{want}` in {texts:?}");
+}
+
+fn check_figures(script: &str) {
+    let trace = trace(script);
+    let figs = plot::figures(&trace).unwrap();
+    let names: Vec<&str> = figs.iter().map(|f| f.name).collect();
+    assert_eq!(names, FIGURES, "{script}");
+    let tasks: Vec<&str> = trace.header.tasks.iter().map(|t| t.name.as_str()).collect();
+    for f in &figs {
+        let what = format!("{script} {}", f.name);
+        let (texts, series) = inspect(&f.svg);
+        match f.name {
+            "activation" => {
+                has(&texts, "time (s)", &what);
+                tasks.iter().for_each(|t| has(&texts, t, &what));
+                has(&texts, "(1) ", &what);
+            }
+            "errors" => {
+                has(&texts, "time (s)", &what);
+                has(&texts, "error norm", &what);
+                tasks.iter().for_each(|t| has(&texts, t, &what));
+                let looks = usize::from(trace.rows.iter().any(|r| r.lookahead.is_some()));
+                assert!(series >= tasks.len() + looks, "{what}: {series} series");
+                has(&texts, "remove", &what);
+            }
+            "joints" => {
+                has(&texts, "(q − q_min) / (q_max − q_min)", &what);
+                (1..=6).for_each(|j| has(&texts, &format!("q{j} ∈"), &what));
+                if trace.header.rho.is_some() {
+                    has(&texts, "activation bands", &what);
+                }
+                assert_eq!(series, 6, "{what}: one series per joint");
+            }
+            "costs" => {
+                for c in &trace.header.constraints {
+                    has(&texts, &format!("V of {}", c.name), &what);
+                    has(&texts, &format!("threshold {}", c.threshold), &what);
+                }
+                has(&texts, "cost V", &what);
+                assert_eq!(series, trace.header.constraints.len(), "{what}: one series per constraint");
+            }
+            "criteria" => {
+                has(&texts, "C1′ (no unit)", &what);
+                has(&texts, "C2 (no unit)", &what);
+                tasks.iter().for_each(|t| has(&texts, t, &what));
+            }
+            "camera" => ["X (m)", "Y (m)", "Z (m)", "desired"].iter().for_each(|t| has(&texts, t, &what)),
+            "image" => {
+                ["u (px)", "v (px)", "desired dots"].iter().for_each(|t| has(&texts, t, &what));
+                (1..=4).for_each(|d| has(&texts, &format!("dot {d}"), &what));
+                assert_eq!(series, 4, "{what}: one series per dot");
+                trace.header.objects.iter().for_each(|o| has(&texts, o, &what));
+            }
+            other => panic!("unexpected figure {other}"),
+        }
+    }
+    let html = plot::index_html(&trace, &figs);
+    assert!(html.contains(&format!("<title>{script}, the base script: converged at it")), "{html}");
+    assert!(FIGURES.iter().all(|f| html.contains(&format!("<img src=\"{f}.svg\""))));
+    assert_eq!(html.matches("<tr><td class=\"n\">").count(), trace.events().count(), "one table row per event");
+}
+
+#[test]
+fn experiment_a_draws_every_figure() {
+    check_figures("scripts/experiment_a.task");
+}
+
+#[test]
+fn experiment_b_draws_every_figure() {
+    check_figures("scripts/experiment_b.task");
+}
+
+#[test]
+fn experiment_c_draws_every_figure() {
+    check_figures("scripts/experiment_c.task");
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
+        .collect();
+    out.sort();
+    out
+}
+
+#[test]
+fn a_trace_file_draws_the_same_bytes_as_its_script() {
+    let jl = tmp("b.jsonl").to_string_lossy().to_string();
+    let (from_trace, from_script) = (tmp("from-trace"), tmp("from-script"));
+    let script = "scripts/experiment_b.task";
+    assert_eq!(taskseq(&["run", script, "--variant", "classical", "--trace", &jl]).0, 0);
+    let (code, out, err) = taskseq(&["plot", &jl, "--out", &from_trace.to_string_lossy()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("scripts/experiment_b.task, variant classical: failed ("), "{out}");
+    let args = ["plot", script, "--variant", "classical", "--out", &from_script.to_string_lossy()];
+    assert_eq!(taskseq(&args).0, 0);
+    let (a, b) = (files(&from_trace), files(&from_script));
+    assert_eq!(a.len(), 8, "7 figures and index.html");
+    let names: Vec<&String> = a.iter().map(|f| &f.0).collect();
+    assert_eq!(names, b.iter().map(|f| &f.0).collect::<Vec<_>>());
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{name} differs between the trace and the script");
+    }
+}
+
+#[test]
+fn an_old_trace_without_a_header_is_refused_clearly() {
+    let old = tmp("old.jsonl");
+    let row = r#"{"it":0,"t":0.0,"q":[0.0],"qd":[0.0],"stack":["a"],"tasks":[],"constraints":[],"events":[]}"#;
+    std::fs::write(&old, format!("{row}\n")).unwrap();
+    let (code, _, err) = taskseq(&["plot", &old.to_string_lossy(), "--out", &tmp("old").to_string_lossy()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("no header line") && err.contains("taskseq run FILE --trace"), "{err}");
+    assert_eq!(plot::parse(row).unwrap_err(), plot::TraceError::NoHeader);
+    assert_eq!(plot::parse("").unwrap_err(), plot::TraceError::Empty);
+    let cut = format!("{}\n", trace_text("scripts/generic_limits.task").lines().next().unwrap());
+    assert_eq!(plot::parse(&cut).unwrap_err(), plot::TraceError::NoEnd);
+}
+
+fn trace_text(script: &str) -> String {
+    let mut s = Session::new();
+    s.load_path(script).unwrap();
+    let run = s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap();
+    let header = taskseq::report::trace::header(&run.plan, script);
+    taskseq::report::trace::jsonl(&header, &run.result)
+}
+
+#[test]
+fn a_generic_robot_draws_the_figures_it_has_data_for_into_the_default_folder() {
+    let dir = tmp("default");
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = std::fs::canonicalize("scripts/generic_limits.task").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq"))
+        .args(["plot", &script.to_string_lossy()])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let written: Vec<String> = files(&dir.join("plots/generic_limits")).into_iter().map(|f| f.0).collect();
+    assert_eq!(written, ["activation.svg", "costs.svg", "criteria.svg", "errors.svg", "index.html", "joints.svg"]);
+}
+
+/// The README's figures: what `DOCS_COMMAND` writes. `UPDATE_GOLDEN=1` rewrites them.
+#[test]
+fn the_readme_figures_of_experiment_c_are_up_to_date() {
+    let trace = trace("scripts/experiment_c.task");
+    let figs: Vec<Figure> = plot::figures(&trace).unwrap();
+    let mut want: Vec<(String, String)> = figs.iter().map(|f| (format!("{}.svg", f.name), f.svg.clone())).collect();
+    want.push(("index.html".into(), plot::index_html(&trace, &figs)));
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        plot::write(&trace, Path::new(DOCS)).unwrap();
+    }
+    let stale: Vec<&str> = want
+        .iter()
+        .filter(|(name, text)| std::fs::read_to_string(Path::new(DOCS).join(name)).ok().as_ref() != Some(text))
+        .map(|(name, _)| name.as_str())
+        .collect();
+    assert!(
+        stale.is_empty(),
+        "{DOCS}: {stale:?} out of date; run `{DOCS_COMMAND}` (or UPDATE_GOLDEN=1 cargo test --test plot)"
+    );
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    assert!(readme.contains(DOCS_COMMAND), "the README gives the command that draws {DOCS}");
+    for f in ["activation", "joints", "image"] {
+        assert!(readme.contains(&format!("({DOCS}/{f}.svg)")), "the README shows {f}.svg");
+    }
+}
