@@ -140,7 +140,11 @@ impl<W: Write> TraceSink for JsonlSink<W> {
     }
 
     fn end(&mut self, end: &TraceEnd) -> std::io::Result<()> {
-        line(&mut self.out, &serde_json::json!({ "end": end }))
+        #[derive(Serialize)]
+        struct EndLine<'a> {
+            end: &'a TraceEnd,
+        }
+        line(&mut self.out, &EndLine { end })
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
