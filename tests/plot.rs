@@ -218,3 +218,30 @@ fn the_readme_figures_of_experiment_c_are_up_to_date() {
         assert!(readme.contains(&format!("({DOCS}/{f}.svg)")), "the README shows {f}.svg");
     }
 }
+
+/// A damaged trace is an error naming the line, or figures; never a panic.
+#[test]
+fn damaged_traces_give_a_line_numbered_error_or_figures_never_a_panic() {
+    let text = trace_text("scripts/experiment_a.task");
+    let lines: Vec<&str> = text.lines().collect();
+    let mut broken = lines.clone();
+    broken[5] = r#"{"it": 4, "t": "soon"}"#;
+    match plot::parse(&broken.join("\n")) {
+        Err(plot::TraceError::Line { line, .. }) => assert_eq!(line, 6),
+        other => panic!("expected an error at line 6, got {:?}", other.map(|t| t.rows.len())),
+    }
+    let after_end = format!("{text}{}\n", lines[1]);
+    assert!(matches!(plot::parse(&after_end), Err(plot::TraceError::Line { .. })));
+    // A number no run writes, that no axis could scale to.
+    let huge = text.replacen("\"norm\":", "\"norm\":1e308,\"was\":", 40);
+    match plot::parse(&huge) {
+        Err(plot::TraceError::Line { line, message }) => assert!(line == 2 && message.contains("beyond"), "{message}"),
+        other => panic!("expected an error at line 2, got {:?}", other.map(|t| t.rows.len())),
+    }
+    let no_period = text.replacen("\"dt\":0.04", "\"dt\":0", 1);
+    assert!(matches!(plot::parse(&no_period), Err(plot::TraceError::Line { line: 1, .. })));
+    // Rows that do not match the header: drawn from what is there.
+    let short = text.replace("\"q\":[", "\"q\":[0.1],\"was\":[").replace("\"image\":[", "\"image\":[],\"was\":[");
+    let trace = plot::parse(&short).expect("still a trace");
+    assert_eq!(plot::figures(&trace).unwrap().len(), 7);
+}

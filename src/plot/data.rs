@@ -197,5 +197,48 @@ pub fn parse(text: &str) -> Result<Trace, TraceError> {
             rows.push(serde_json::from_str::<Row>(l).map_err(bad)?);
         }
     }
-    Ok(Trace { header, rows, end: end.ok_or(TraceError::NoEnd)? })
+    let trace = Trace { header, rows, end: end.ok_or(TraceError::NoEnd)? };
+    in_range(&trace)?;
+    Ok(trace)
+}
+
+/// The largest magnitude a figure's axis can hold; no run writes more.
+const LIMIT: f64 = 1e12;
+
+fn ok(xs: impl IntoIterator<Item = f64>) -> bool {
+    xs.into_iter().all(|x| x.abs() <= LIMIT)
+}
+
+/// Every number a figure scales by is within ±[`LIMIT`]; else the line that holds one.
+fn in_range(trace: &Trace) -> Result<(), TraceError> {
+    let h = &trace.header;
+    let limits = h.joints.q_min.iter().chain(&h.joints.q_max).flatten().copied();
+    let header = limits.chain(h.constraints.iter().map(|c| c.threshold)).chain([h.dt]);
+    let camera = h
+        .camera
+        .iter()
+        .flat_map(|c| c.desired_image.iter().flatten().chain(&c.desired).chain([&c.width, &c.height]).copied());
+    let positive = h.dt > 0.0 && h.camera.as_ref().is_none_or(|c| c.width >= 1.0 && c.height >= 1.0);
+    if !positive {
+        return Err(TraceError::Line { line: 1, message: "dt and the image size must be > 0".into() });
+    }
+    if !ok(header.chain(camera)) {
+        return Err(TraceError::Line { line: 1, message: format!("a number beyond ±{LIMIT:e}") });
+    }
+    for (i, r) in trace.rows.iter().enumerate() {
+        let points = r.image.iter().flatten().chain(r.occluder.iter().flatten().flatten()).flatten().copied();
+        let all = [r.t]
+            .into_iter()
+            .chain(r.q.iter().copied())
+            .chain(r.tasks.iter().map(|t| t.norm))
+            .chain(r.constraints.iter().map(|c| c.v))
+            .chain(r.lookahead.iter().map(|l| l.norm))
+            .chain(r.camera.iter().flatten().copied())
+            .chain(points)
+            .chain(r.events.iter().flat_map(|e| e.criteria.iter().flat_map(|c| [c.c1, c.c2])));
+        if !ok(all) {
+            return Err(TraceError::Line { line: i + 2, message: format!("a number beyond ±{LIMIT:e}") });
+        }
+    }
+    Ok(())
 }

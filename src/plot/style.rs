@@ -65,7 +65,8 @@ pub fn with_label_strip(lo: f64, hi: f64, plot_px: f64) -> std::ops::Range<f64> 
     let span = if hi - lo > 1e-12 { hi - lo } else { 1.0 };
     let data_px = (plot_px - LABEL_STRIP).max(0.3 * plot_px);
     let lo = lo - 0.03 * span;
-    lo..hi + (hi - lo) * (plot_px - data_px) / data_px
+    let hi = hi + (hi - lo) * (plot_px - data_px) / data_px;
+    if lo.is_finite() && hi.is_finite() { lo..hi } else { 0.0..1.0 }
 }
 
 /// A chart with time (s) on x and the data `lo..hi` on y under the label strip; returns the
