@@ -5,7 +5,7 @@
 mod common;
 
 use common::taskseq;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use taskseq::plot::{self, Figure, Trace};
 use taskseq::runtime::RunOptions;
 use taskseq::session::Session;
@@ -14,12 +14,6 @@ const FIGURES: [&str; 7] = ["activation", "errors", "joints", "costs", "criteria
 /// Where the README's figures live, and the command that writes them.
 const DOCS: &str = "docs/experiment_c";
 const DOCS_COMMAND: &str = "cargo run --release -- plot scripts/experiment_c.task --out docs/experiment_c";
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("taskseq-plot-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 fn trace(script: &str) -> Trace {
     let mut s = Session::new();
@@ -138,8 +132,9 @@ fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn a_trace_file_draws_the_same_bytes_as_its_script() {
-    let jl = tmp("b.jsonl").to_string_lossy().to_string();
-    let (from_trace, from_script) = (tmp("from-trace"), tmp("from-script"));
+    let tmp = tempfile::tempdir().unwrap();
+    let jl = tmp.path().join("b.jsonl").to_string_lossy().to_string();
+    let (from_trace, from_script) = (tmp.path().join("from-trace"), tmp.path().join("from-script"));
     let script = "scripts/experiment_b.task";
     assert_eq!(taskseq(&["run", script, "--variant", "classical", "--trace", &jl]).0, 0);
     let (code, out, err) = taskseq(&["plot", &jl, "--out", &from_trace.to_string_lossy()]);
@@ -158,10 +153,11 @@ fn a_trace_file_draws_the_same_bytes_as_its_script() {
 
 #[test]
 fn an_old_trace_without_a_header_is_refused_clearly() {
-    let old = tmp("old.jsonl");
+    let tmp = tempfile::tempdir().unwrap();
+    let old = tmp.path().join("old.jsonl");
     let row = r#"{"it":0,"t":0.0,"q":[0.0],"qd":[0.0],"stack":["a"],"tasks":[],"constraints":[],"events":[]}"#;
     std::fs::write(&old, format!("{row}\n")).unwrap();
-    let (code, _, err) = taskseq(&["plot", &old.to_string_lossy(), "--out", &tmp("old").to_string_lossy()]);
+    let (code, _, err) = taskseq(&["plot", &old.to_string_lossy(), "--out", &tmp.path().join("old").to_string_lossy()]);
     assert_eq!(code, 1);
     assert!(err.contains("no header line") && err.contains("taskseq run FILE --trace"), "{err}");
     assert_eq!(plot::parse(row).unwrap_err(), plot::TraceError::NoHeader);
@@ -180,12 +176,12 @@ fn trace_text(script: &str) -> String {
 
 #[test]
 fn a_generic_robot_draws_the_figures_it_has_data_for_into_the_default_folder() {
-    let dir = tmp("default");
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let script = std::fs::canonicalize("scripts/generic_limits.task").unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq"))
         .args(["plot", &script.to_string_lossy()])
-        .current_dir(&dir)
+        .current_dir(dir)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
