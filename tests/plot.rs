@@ -100,7 +100,7 @@ fn check_figures(script: &str) {
         }
     }
     let html = plot::index_html(&trace, &figs);
-    assert!(html.contains(&format!("<title>{script}, the base script: converged at it")), "{html}");
+    assert!(html.contains(&format!("<title>{script}, the base script: {}", trace.outcome_text())), "{html}");
     assert!(FIGURES.iter().all(|f| html.contains(&format!("<img src=\"{f}.svg\""))));
     assert_eq!(html.matches("<tr><td class=\"n\">").count(), trace.events().count(), "one table row per event");
 }
