@@ -16,7 +16,7 @@ use super::remove;
 use super::snapshot::{Snapshot, View};
 use super::stack::{Decision, Origin, Stack, StackError};
 use super::state::State;
-use super::trace::{ConstraintRow, QpTrace, TaskRow, TraceRow, TraceSink};
+use super::trace::{ConstraintRow, LookaheadRow, QpTrace, TaskRow, TraceRow, TraceSink};
 use crate::compile::{ActionPlan, ConstraintKind, Plan, QpMode, Resolution};
 use crate::qp::{HqpSolver, Problem};
 use crate::sim::scene::Scene;
@@ -206,13 +206,15 @@ impl Runner {
     }
 
     pub fn finish(mut self) -> RunResult {
+        let outcome = self.done.clone().unwrap_or(Outcome::BudgetExhausted);
         if let Some(sink) = &mut self.sink {
-            if let Err(e) = sink.finish() {
+            let end = outcome.trace_end(self.state.it, self.state.t());
+            if let Err(e) = sink.end(&end).and_then(|()| sink.finish()) {
                 self.trace_error.get_or_insert(e.to_string());
             }
         }
         RunResult {
-            outcome: self.done.clone().unwrap_or(Outcome::BudgetExhausted),
+            outcome,
             iterations: self.state.it,
             t: self.state.t(),
             start_q: self.stats.start_q,
@@ -293,7 +295,8 @@ impl Runner {
         let decided = lookahead::decide(&self.view(&snap), &mut memory);
         self.lookahead = memory;
         let decided = self.apply(decided, &mut ev).and_then(|()| {
-            let back = pushback::decide(&self.view(&snap));
+            let predicted = |order: &[usize], c: usize| self.predicted(&snap, order, c);
+            let back = pushback::decide(&self.view(&snap), &predicted);
             self.apply(back, &mut ev)
         });
         if let Err(f) = decided {
@@ -421,13 +424,13 @@ impl Runner {
 
     /// The levels of (6): the stack in order, then the look-ahead task (unless open loop).
     fn levels<'a>(&'a self, snap: &'a Snapshot) -> Vec<Level<'a>> {
+        self.levels_of(snap, self.state.stack.order())
+    }
+
+    fn levels_of<'a>(&'a self, snap: &'a Snapshot, order: &[usize]) -> Vec<Level<'a>> {
         let s = &self.state;
-        let mut levels: Vec<Level> = s
-            .stack
-            .order()
-            .iter()
-            .map(|&i| Level { j: &snap.tasks[i].j, ed: &snap.tasks[i].e * -s.gains[i] })
-            .collect();
+        let mut levels: Vec<Level> =
+            order.iter().map(|&i| Level { j: &snap.tasks[i].j, ed: &snap.tasks[i].e * -s.gains[i] }).collect();
         if let Some(l) = s.stack.lookahead().filter(|l| l.open_loop.is_none()) {
             let e = &l.select * &s.q - &l.target;
             levels.push(Level { j: &l.select, ed: e * -l.gain });
@@ -488,6 +491,24 @@ impl Runner {
         };
         self.hqp = Some(h);
         qd
+    }
+
+    /// Constraint `c`'s cost predicted by (24) if the stack were `order`: the law's target
+    /// velocity (no transient), saturated, over layer 2's horizon. Zero without layer 2.
+    fn predicted(&self, snap: &Snapshot, order: &[usize], c: usize) -> f64 {
+        let Some(remove) = &self.plan.remove else { return 0.0 };
+        let k = self.state.q.len();
+        let res = resolve(&self.levels_of(snap, order), k, self.plan.solver);
+        let mut qd = res.qd;
+        if let Some(v) = self.state.stack.lookahead().and_then(|l| l.open_loop.as_ref()) {
+            qd += &res.p * v;
+        }
+        if let Some(kappa) = self.plan.kappa {
+            qd += &res.p * self.force(&snap.constraints) * kappa; //                        (23)
+        }
+        saturate(&mut qd, &self.plan.robot.v_max);
+        let q_hat = &self.state.q + qd * remove.horizon; //                                (24)
+        self.model.cost(&self.plan.constraints[c], &q_hat, &self.scene).unwrap_or(f64::INFINITY)
     }
 
     /// The part of the law that gave a non-finite command: a level's pseudo-inverse, the
@@ -556,6 +577,7 @@ impl Runner {
             return;
         }
         let s = &self.state;
+        let view = self.model.vision.as_ref().zip(snap.sensed.as_ref()).map(|(v, x)| v.view(x, &self.scene));
         let row = TraceRow {
             it: s.it,
             t: s.t(),
@@ -583,6 +605,13 @@ impl Runner {
                 .map(|(c, e)| ConstraintRow { name: c.name.clone(), v: e.v })
                 .collect(),
             events: ev.to_vec(),
+            camera: view.as_ref().map(|v| v.camera),
+            image: view.as_ref().map(|v| v.image.clone()),
+            occluder: view.map(|v| v.objects),
+            lookahead: s
+                .stack
+                .lookahead()
+                .map(|l| LookaheadRow { name: l.name.clone(), norm: (&l.select * &s.q - &l.target).norm() }),
             qp,
         };
         if let Some(sink) = &mut self.sink {
