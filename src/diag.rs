@@ -79,6 +79,13 @@ codes! {
     ConstraintInert = "W0004", "taskseq::check::constraint_inert", "a constraint no controller can act on";
     UnusedLet = "W0005", "taskseq::check::unused_let", "a constant nothing uses";
     GainTooHigh = "W0006", "taskseq::check::gain_too_high", "a gain so high for the period that the discrete law overshoots";
+    ImportAbsolute = "E0403", "taskseq::check::import_absolute", "an import by an absolute path";
+    ImportEscapes = "E0404", "taskseq::check::import_escapes", "an import whose `..` leaves the allowed folders";
+    ImportOutside = "E0405", "taskseq::check::import_outside", "an import through a symlink that resolves outside the allowed folders";
+    ImportNotFile = "E0406", "taskseq::check::import_not_file", "an import of something that is not a regular file (a folder, FIFO, device)";
+    ImportTooLarge = "E0407", "taskseq::check::import_too_large", "an import over 1 MiB, or imports over 8 MiB in all";
+    ImportLimit = "E0408", "taskseq::check::import_limit", "more than 256 imported files, or an import chain more than 64 deep";
+    LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
 }
 
 impl Code {

@@ -1,6 +1,6 @@
 //! The one session API behind the CLI, the tests and the REPL: load, check, compile, run.
 
-use crate::check::{self, FsLoader, Loader, Program};
+use crate::check::{self, FsLoader, Limits, Loader, Program, Sandbox};
 use crate::compile::Plan;
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::runtime::{RunOptions, Runner, TraceSink};
@@ -33,6 +33,9 @@ pub struct Planned {
 pub struct Session {
     pub map: SourceMap,
     loader: Box<dyn Loader>,
+    /// Library folders imports may read besides the root script's folder tree.
+    allowed: Vec<std::path::PathBuf>,
+    limits: Limits,
     root: Option<SourceId>,
     files: Vec<File>,
     load_diags: Diagnostics,
@@ -50,20 +53,45 @@ impl Session {
     }
 
     pub fn with_loader(loader: Box<dyn Loader>) -> Session {
-        Session { map: SourceMap::new(), loader, root: None, files: vec![], load_diags: Diagnostics::default() }
+        Session {
+            map: SourceMap::new(),
+            loader,
+            allowed: vec![],
+            limits: Limits::default(),
+            root: None,
+            files: vec![],
+            load_diags: Diagnostics::default(),
+        }
+    }
+
+    /// Lets imports read `dir` and below (`--allow-import DIR`), for the next load.
+    pub fn allow_import(&mut self, dir: impl Into<std::path::PathBuf>) {
+        self.allowed.push(dir.into());
+    }
+
+    /// Changes the size and count limits of the next load (tests).
+    pub fn set_limits(&mut self, limits: Limits) {
+        self.limits = limits;
     }
 
     /// Reads a script from disk. An unreadable file is an I/O error, not a diagnostic.
     pub fn load_path(&mut self, path: &str) -> std::io::Result<()> {
-        let text = self.loader.read(std::path::Path::new(path))?;
+        let text = self.loader.read_root(std::path::Path::new(path), &self.limits)?;
         self.load_text(path, &text);
         Ok(())
     }
 
-    /// Loads a script from text, as if it were the file `name`.
+    /// Loads a script from text, as if it were the file `name`: its imports may read the
+    /// folder of `name` and below, and the allowed library folders.
     pub fn load_text(&mut self, name: &str, text: &str) {
         let id = self.map.add(name, text);
-        let (files, diags) = check::load(&mut self.map, self.loader.as_ref(), id);
+        let mut sandbox = Sandbox::new(self.limits);
+        sandbox.allow(std::path::Path::new(name).parent().unwrap_or(std::path::Path::new("")));
+        for d in &self.allowed {
+            sandbox.allow(d);
+        }
+        let (files, diags) = check::load(&mut self.map, self.loader.as_ref(), &sandbox, id);
+
         self.root = Some(id);
         self.files = files;
         self.load_diags = diags;
@@ -86,6 +114,16 @@ impl Session {
             ));
         }
         s
+    }
+
+    /// The files on disk this load read (the root and its imports), resolved: what a run's
+    /// outputs must never overwrite.
+    pub fn input_paths(&self) -> Vec<std::path::PathBuf> {
+        (0..self.map.len() as u32)
+            .filter_map(|i| self.map.get(SourceId(i)))
+            .filter(|f| !f.name.starts_with("std/") && !f.name.starts_with("--"))
+            .filter_map(|f| std::fs::canonicalize(&f.name).ok())
+            .collect()
     }
 
     pub fn root(&self) -> Option<SourceId> {

@@ -1,42 +1,82 @@
-//! Import resolution: `std.NAME` from the embedded stdlib, quoted paths relative to the file.
+//! Import resolution: `std.NAME` from the embedded stdlib, quoted paths relative to the
+//! file, read only inside the [`Sandbox`] and within its [`Limits`].
 
+pub use super::sandbox::{Limits, Refusal, Sandbox};
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
-use crate::source::{SourceId, SourceMap};
+use crate::source::{SourceId, SourceMap, Span};
 use crate::stdlib;
-use crate::syntax::ast::{File, ImportPath, Item};
+use crate::syntax::ast::{File, Import, ImportPath, Item};
 use crate::syntax::parse_file;
 use std::path::{Path, PathBuf};
 
-/// Where imported files come from (the filesystem, or memory in tests and the REPL).
+/// Where files come from (the filesystem, or memory in tests and the REPL).
 pub trait Loader {
-    fn read(&self, path: &Path) -> std::io::Result<String>;
+    /// The script a user names: any readable file, read up to the limits.
+    fn read_root(&self, path: &Path, limits: &Limits) -> std::io::Result<String>;
+    /// An import whose name is inside the sandbox: refused when it resolves outside it, is
+    /// not a regular file, or is over the limits (`budget`: bytes left of the total).
+    fn read_import(&self, path: &Path, sandbox: &Sandbox, budget: u64) -> Result<String, Refusal>;
 }
 
 pub struct FsLoader;
 
 impl Loader for FsLoader {
-    fn read(&self, path: &Path) -> std::io::Result<String> {
-        std::fs::read_to_string(path)
+    fn read_root(&self, path: &Path, limits: &Limits) -> std::io::Result<String> {
+        let file = std::fs::File::open(path)?;
+        if file.metadata()?.is_dir() {
+            return Err(std::io::Error::other("it is a folder"));
+        }
+        super::sandbox::read_to_limit(file, limits.file_bytes, limits.total_bytes).map_err(|r| match r {
+            Refusal::Io(e) => e,
+            r => std::io::Error::other(r.to_string()),
+        })
+    }
+
+    fn read_import(&self, path: &Path, sandbox: &Sandbox, budget: u64) -> Result<String, Refusal> {
+        let resolved = std::fs::canonicalize(path).map_err(Refusal::Io)?;
+        if !sandbox.contains_resolved(&resolved) {
+            return Err(Refusal::Outside(resolved));
+        }
+        super::sandbox::read_bounded(&resolved, sandbox.limits.file_bytes, budget)
     }
 }
 
 /// Parses `root` and everything it imports. Files come back imports-first, root last,
-/// each once; syntax errors, missing files and cycles are reported, never followed.
-pub fn load(map: &mut SourceMap, loader: &dyn Loader, root: SourceId) -> (Vec<File>, Diagnostics) {
-    let mut st = State { files: vec![], diags: Diagnostics::default(), stack: vec![], done: vec![] };
-    st.visit(map, loader, root);
+/// each once; syntax errors, refused or missing files and cycles are reported, never followed.
+pub fn load(map: &mut SourceMap, loader: &dyn Loader, sandbox: &Sandbox, root: SourceId) -> (Vec<File>, Diagnostics) {
+    let read = map.get(root).map_or(0, |f| f.text.len() as u64);
+    let mut st = State {
+        loader,
+        sandbox,
+        files: vec![],
+        diags: Diagnostics::default(),
+        stack: vec![],
+        done: vec![],
+        read,
+        imported: 0,
+        over_count: false,
+    };
+    st.visit(map, root);
     (st.files, st.diags)
 }
 
-struct State {
+struct State<'a> {
+    loader: &'a dyn Loader,
+    sandbox: &'a Sandbox,
     files: Vec<File>,
     diags: Diagnostics,
+    /// The chain from the root to the file being visited (its length is bounded by
+    /// `limits.depth`, so the recursion is too).
     stack: Vec<SourceId>,
     done: Vec<SourceId>,
+    /// Bytes read so far, the root included.
+    read: u64,
+    imported: usize,
+    over_count: bool,
 }
 
-impl State {
-    fn visit(&mut self, map: &mut SourceMap, loader: &dyn Loader, id: SourceId) {
+impl State<'_> {
+    fn visit(&mut self, map: &mut SourceMap, id: SourceId) {
         self.stack.push(id);
         let text = map.get(id).map(|f| f.text.clone()).unwrap_or_default();
         let file = match parse_file(id, &text) {
@@ -48,7 +88,7 @@ impl State {
                 return;
             }
         };
-        let imports: Vec<_> = file
+        let imports: Vec<Import> = file
             .items
             .iter()
             .filter_map(|i| match i {
@@ -57,55 +97,7 @@ impl State {
             })
             .collect();
         for imp in imports {
-            let (name, text) = match &imp.path {
-                ImportPath::Std(n) => match stdlib::get(n) {
-                    Some(t) => (format!("std/{n}.task"), Ok(t.to_string())),
-                    None => {
-                        let hint = did_you_mean(n, stdlib::FILES.iter().map(|(n, _)| *n))
-                            .map(|c| format!("did you mean `std.{c}`?"))
-                            .unwrap_or_else(|| {
-                                let all: Vec<String> = stdlib::FILES.iter().map(|(n, _)| format!("std.{n}")).collect();
-                                format!("the standard library has {}", all.join(", "))
-                            });
-                        self.diags.push(
-                            Diagnostic::new(
-                                Code::ImportNotFound,
-                                imp.path_span,
-                                format!("no standard module `std.{n}`"),
-                            )
-                            .label("not in the standard library")
-                            .help(hint),
-                        );
-                        continue;
-                    }
-                },
-                ImportPath::Relative(p) => {
-                    let base = map.get(id).map(|f| f.name.clone()).unwrap_or_default();
-                    let path = relative_to(&base, p);
-                    let shown = path.to_string_lossy().to_string();
-                    match map.find(&shown) {
-                        Some(_) => (shown, Ok(String::new())),
-                        None => {
-                            let r = loader.read(&path);
-                            (shown, r)
-                        }
-                    }
-                }
-            };
-            let target = match map.find(&name) {
-                Some(existing) => existing,
-                None => match text {
-                    Ok(t) => map.add(name.clone(), t),
-                    Err(e) => {
-                        self.diags.push(
-                            Diagnostic::new(Code::ImportNotFound, imp.path_span, format!("cannot read `{name}`: {e}"))
-                                .label("imported here")
-                                .help("paths are relative to the folder of the importing file"),
-                        );
-                        continue;
-                    }
-                },
-            };
+            let Some(target) = self.resolve(map, id, &imp) else { continue };
             if let Some(pos) = self.stack.iter().position(|s| *s == target) {
                 let chain: Vec<String> = self.stack[pos..]
                     .iter()
@@ -120,32 +112,124 @@ impl State {
                 continue;
             }
             if !self.done.contains(&target) {
-                self.visit(map, loader, target);
+                self.visit(map, target);
             }
         }
         self.stack.pop();
         self.done.push(id);
         self.files.push(file);
     }
-}
 
-fn relative_to(importer: &str, path: &str) -> PathBuf {
-    let p = Path::new(path);
-    if p.is_absolute() || importer.starts_with("std/") {
-        return p.to_path_buf();
-    }
-    let dir = Path::new(importer).parent().unwrap_or(Path::new(""));
-    let joined = dir.join(p);
-    // Normalise `a/./b` and `a/x/../b` so one file has one name.
-    let mut out = PathBuf::new();
-    for c in joined.components() {
-        match c {
-            std::path::Component::CurDir => {}
-            std::path::Component::ParentDir if out.file_name().is_some() => {
-                out.pop();
+    /// The loaded file an import names, reading it when it is new; `None` (and a
+    /// diagnostic) when it cannot or may not be read.
+    fn resolve(&mut self, map: &mut SourceMap, importer: SourceId, imp: &Import) -> Option<SourceId> {
+        let (name, text) = match &imp.path {
+            ImportPath::Std(n) => match stdlib::get(n) {
+                Some(t) => (format!("std/{n}.task"), t.to_string()),
+                None => {
+                    self.diags.push(unknown_std(n, imp.path_span));
+                    return None;
+                }
+            },
+            ImportPath::Relative(p) => {
+                let base = map.get(importer).map(|f| f.name.clone()).unwrap_or_default();
+                let path = self.allowed_path(&base, p, imp.path_span)?;
+                let shown = path.to_string_lossy().to_string();
+                if let Some(existing) = map.find(&shown) {
+                    return Some(existing);
+                }
+                let text = self.read(&path, &shown, imp.path_span)?;
+                (shown, text)
             }
-            c => out.push(c),
+        };
+        Some(map.find(&name).unwrap_or_else(|| map.add(name, text)))
+    }
+
+    /// The import's path joined to its importer's folder, when its name stays inside the
+    /// allowed folders.
+    fn allowed_path(&mut self, importer: &str, p: &str, at: Span) -> Option<PathBuf> {
+        let help = "imports read the root script's folder tree; add a library folder with --allow-import DIR";
+        if Path::new(p).is_absolute() || importer.starts_with("std/") {
+            let d = Diagnostic::new(Code::ImportAbsolute, at, format!("import of `{p}` by an absolute path"))
+                .label("absolute path")
+                .help("write the path relative to the importing file; ".to_string() + help);
+            self.diags.push(d);
+            return None;
+        }
+        let dir = Path::new(importer).parent().unwrap_or(Path::new(""));
+        let path = super::sandbox::normalise(&dir.join(p));
+        if !self.sandbox.contains_lexically(&path) {
+            let msg = format!("import of `{p}` leaves the allowed folders (it names `{}`)", path.display());
+            self.diags.push(Diagnostic::new(Code::ImportEscapes, at, msg).label("outside the allowed folders").help(help));
+            return None;
+        }
+        Some(path)
+    }
+
+    /// Reads a new import within the limits of number, depth and size.
+    fn read(&mut self, path: &Path, shown: &str, at: Span) -> Option<String> {
+        let limits = self.sandbox.limits;
+        if self.stack.len() > limits.depth {
+            let msg = format!("import of `{shown}` is more than {} files deep", limits.depth);
+            let d = Diagnostic::new(Code::ImportLimit, at, msg)
+                .label("too deep")
+                .help("flatten the chain: import the files from one place");
+            self.diags.push(d);
+            return None;
+        }
+        if self.imported >= limits.imports {
+            if !std::mem::replace(&mut self.over_count, true) {
+                let msg = format!("more than {} imported files (`{shown}` and the rest are not read)", limits.imports);
+                let d = Diagnostic::new(Code::ImportLimit, at, msg)
+                    .label("one import too many")
+                    .help("merge small files into fewer ones");
+                self.diags.push(d);
+            }
+            return None;
+        }
+        let budget = limits.total_bytes.saturating_sub(self.read);
+        match self.loader.read_import(path, self.sandbox, budget) {
+            Ok(text) => {
+                self.read += text.len() as u64;
+                self.imported += 1;
+                Some(text)
+            }
+            Err(r) => {
+                self.diags.push(refused(shown, &r, at));
+                None
+            }
         }
     }
-    out
+}
+
+fn refused(shown: &str, r: &Refusal, at: Span) -> Diagnostic {
+    let (code, label, help) = match r {
+        Refusal::Io(_) => (Code::ImportNotFound, "imported here", "paths are relative to the folder of the importing file"),
+        Refusal::Outside(_) => (
+            Code::ImportOutside,
+            "a symlink out of the allowed folders",
+            "imports read the root script's folder tree; add a library folder with --allow-import DIR",
+        ),
+        Refusal::NotRegular(_) => (Code::ImportNotFile, "not a regular file", "import a `.task` file"),
+        Refusal::TooLarge(..) | Refusal::TotalTooLarge(..) => {
+            (Code::ImportTooLarge, "too large", "a file may have 1 MiB, a script and its imports 8 MiB in all")
+        }
+    };
+    let msg = match r {
+        Refusal::Io(e) => format!("cannot read `{shown}`: {e}"),
+        r => format!("cannot import `{shown}`: {r}"),
+    };
+    Diagnostic::new(code, at, msg).label(label).help(help)
+}
+
+fn unknown_std(n: &str, at: Span) -> Diagnostic {
+    let hint = did_you_mean(n, stdlib::FILES.iter().map(|(n, _)| *n))
+        .map(|c| format!("did you mean `std.{c}`?"))
+        .unwrap_or_else(|| {
+            let all: Vec<String> = stdlib::FILES.iter().map(|(n, _)| format!("std.{n}")).collect();
+            format!("the standard library has {}", all.join(", "))
+        });
+    Diagnostic::new(Code::ImportNotFound, at, format!("no standard module `std.{n}`"))
+        .label("not in the standard library")
+        .help(hint)
 }

@@ -8,10 +8,11 @@ mod lints;
 pub mod loader;
 pub mod program;
 mod rules;
+mod sandbox;
 pub mod sweep;
 pub mod value;
 
 pub use build::{build, build_with};
 pub use conform::Args;
-pub use loader::{FsLoader, Loader, load};
+pub use loader::{FsLoader, Limits, Loader, Refusal, Sandbox, load};
 pub use program::*;

@@ -21,6 +21,9 @@ pub fn directive(text: &str, key: &str) -> Option<String> {
 /// What `taskseq check` prints for a case (with its directives applied).
 pub fn check_output(path: &str, text: &str) -> String {
     let mut s = Session::new();
+    if let Some(l) = directive(text, "limits") {
+        s.set_limits(limits(&l));
+    }
     s.load_path(path).expect("golden case readable");
     let variant = directive(text, "variant");
     let sets: Vec<(String, String)> = directive(text, "set")
@@ -30,6 +33,23 @@ pub fn check_output(path: &str, text: &str) -> String {
     let diags =
         if variant.is_some() || !sets.is_empty() { s.program(variant.as_deref(), &sets).1 } else { s.check_all() };
     diag::render_all(&s.map, &diags, RenderOptions { color: false, width: 100 })
+}
+
+/// `//! limits: file_bytes=200 imports=1 depth=1`: lowered import limits for a case.
+fn limits(text: &str) -> taskseq::check::Limits {
+    let mut l = taskseq::check::Limits::default();
+    for kv in text.split_whitespace() {
+        let (k, v) = kv.split_once('=').expect("limits: KEY=VALUE");
+        let n: u64 = v.parse().expect("limits: a number");
+        match k {
+            "file_bytes" => l.file_bytes = n,
+            "total_bytes" => l.total_bytes = n,
+            "imports" => l.imports = n as usize,
+            "depth" => l.depth = n as usize,
+            _ => panic!("unknown limit {k}"),
+        }
+    }
+    l
 }
 
 /// Runs `produce` on every `.task` of a stage and compares with `NAME.<ext>`.
