@@ -88,6 +88,7 @@ impl State<'_> {
                 return;
             }
         };
+        super::durations::lint(&file).into_iter().for_each(|d| self.diags.push(d));
         let imports: Vec<Import> = file
             .items
             .iter()

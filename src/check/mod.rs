@@ -3,6 +3,7 @@
 mod build;
 pub mod builtins;
 mod conform;
+mod durations;
 mod eval;
 mod lints;
 pub mod loader;
