@@ -1,9 +1,9 @@
 //! `taskseq sweep` and `taskseq sweep merge` on the command line: output and exit codes.
 
+use crate::cli::Out;
 use crate::diag::{self, RenderOptions};
 use crate::session::Session;
 use crate::sweep::{self, SweepError, SweepOptions, SweepRun, output, summary};
-use std::io::Write;
 use std::process::ExitCode;
 
 /// `I/N` with 1 ≤ I ≤ N.
@@ -17,53 +17,56 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((i, n))
 }
 
-pub fn run(path: &str, opts: &SweepOptions, out: Option<&str>, json: bool, render: RenderOptions) -> ExitCode {
+pub fn run(
+    path: &str,
+    opts: &SweepOptions,
+    dir: Option<&str>,
+    json: bool,
+    render: RenderOptions,
+    out: &mut Out,
+) -> ExitCode {
     let mut s = Session::new();
     if let Err(e) = s.load_path(path) {
-        eprintln!("error: cannot read `{path}`: {e}");
+        out.stderr(&format!("error: cannot read `{path}`: {e}\n"));
         return ExitCode::from(2);
     }
     match sweep::run(&mut s, path, opts) {
-        Ok(r) => report(&r, out, json),
+        Ok(r) => report(&r, dir, json, out),
         Err(SweepError::Diagnostics(d)) => {
-            eprint!("{}", diag::render_all(&s.map, &d, render));
+            out.stderr(&diag::render_all(&s.map, &d, render));
             let usage = d.0.iter().any(|x| matches!(x.code, diag::Code::UnknownVariant | diag::Code::BadOverride));
             ExitCode::from(if usage { 2 } else { 1 })
         }
         Err(SweepError::Usage(m)) => {
-            eprintln!("error: {m}");
+            out.stderr(&format!("error: {m}\n"));
             ExitCode::from(2)
         }
     }
 }
 
-pub fn merge(dirs: &[String], out: Option<&str>, json: bool) -> ExitCode {
+pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, out: &mut Out) -> ExitCode {
     let parts: Result<Vec<SweepRun>, String> = dirs.iter().map(|d| output::read_dir(std::path::Path::new(d))).collect();
     match parts.and_then(|p| output::merge(&p)) {
-        Ok(r) => report(&r, out, json),
+        Ok(r) => report(&r, dir, json, out),
         Err(e) => {
-            eprintln!("error: {e}");
+            out.stderr(&format!("error: {e}\n"));
             ExitCode::from(2)
         }
     }
 }
 
 /// Prints the table (or JSON) and writes the folder.
-fn report(r: &SweepRun, out: Option<&str>, json: bool) -> ExitCode {
-    if let Some(dir) = out {
+/// Prints the table (or JSON) through `out` (a closed pipe is quiet, any other failure
+/// exit 2) and writes the folder.
+fn report(r: &SweepRun, dir: Option<&str>, json: bool, out: &mut Out) -> ExitCode {
+    if let Some(dir) = dir {
         if let Err(e) = output::write_dir(r, std::path::Path::new(dir)) {
-            eprintln!("error: cannot write the sweep into `{dir}`: {e}");
+            out.stderr(&format!("error: cannot write the sweep into `{dir}`: {e}\n"));
             return ExitCode::from(2);
         }
     }
     let s = summary::summarize(r);
     let text = if json { output::summary_json(&s) + "\n" } else { summary::text(&s, r.manifest.shard) };
-    match std::io::stdout().write_all(text.as_bytes()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: cannot write the report: {e}");
-            ExitCode::from(2)
-        }
-    }
+    out.stdout(&text);
+    ExitCode::SUCCESS
 }

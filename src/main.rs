@@ -1,8 +1,6 @@
-//! The `taskseq` binary: parses the command line and hands over to [`taskseq::cli`].
+//! The `taskseq` binary: hands the command line over to [`taskseq::cli`].
 #![forbid(unsafe_code)]
 
-use clap::Parser;
-
 fn main() -> std::process::ExitCode {
-    taskseq::cli::main_with(taskseq::cli::Cli::parse())
+    taskseq::cli::main()
 }

@@ -68,9 +68,13 @@ fn bare(e: &Expr, what: &str, out: &mut Vec<Diagnostic>) {
     if let ExprKind::Number { value, unit: None, text } = &e.kind {
         if *value > MINUTE {
             out.push(
-                Diagnostic::new(Code::LongBareDuration, e.span, format!("{what} `{text}` has no unit: it is {value} s"))
-                    .label("read in seconds")
-                    .help(format!("write the unit: `{text} ms`, or `{text} s` if you mean more than a minute")),
+                Diagnostic::new(
+                    Code::LongBareDuration,
+                    e.span,
+                    format!("{what} `{text}` has no unit: it is {value} s"),
+                )
+                .label("read in seconds")
+                .help(format!("write the unit: `{text} ms`, or `{text} s` if you mean more than a minute")),
             );
         }
     }

@@ -161,7 +161,8 @@ impl State<'_> {
         let path = super::sandbox::normalise(&dir.join(p));
         if !self.sandbox.contains_lexically(&path) {
             let msg = format!("import of `{p}` leaves the allowed folders (it names `{}`)", path.display());
-            self.diags.push(Diagnostic::new(Code::ImportEscapes, at, msg).label("outside the allowed folders").help(help));
+            self.diags
+                .push(Diagnostic::new(Code::ImportEscapes, at, msg).label("outside the allowed folders").help(help));
             return None;
         }
         Some(path)
@@ -205,7 +206,9 @@ impl State<'_> {
 
 fn refused(shown: &str, r: &Refusal, at: Span) -> Diagnostic {
     let (code, label, help) = match r {
-        Refusal::Io(_) => (Code::ImportNotFound, "imported here", "paths are relative to the folder of the importing file"),
+        Refusal::Io(_) => {
+            (Code::ImportNotFound, "imported here", "paths are relative to the folder of the importing file")
+        }
         Refusal::Outside(_) => (
             Code::ImportOutside,
             "a symlink out of the allowed folders",

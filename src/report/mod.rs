@@ -21,7 +21,7 @@ pub fn event_line(e: &Event) -> String {
                 if c.protected {
                     format!("{} protected", c.task)
                 } else {
-                    format!("{} C1'={:.3} C2={:.3}", c.task, c.c1, c.c2)
+                    format!("{} C1'={} C2={}", c.task, fixed(c.c1), fixed(c.c2))
                 }
             })
             .collect();
@@ -36,6 +36,9 @@ pub fn outcome_line(map: &SourceMap, r: &RunResult) -> String {
         Outcome::Converged => format!("outcome: converged at it {} (t {:.2} s)", r.iterations, r.t),
         Outcome::BudgetExhausted => {
             format!("outcome: budget exhausted after {} iterations (t {:.2} s)", r.iterations, r.t)
+        }
+        Outcome::Interrupted => {
+            format!("outcome: interrupted after {} iterations (t {:.2} s)", r.iterations, r.t)
         }
         Outcome::Failed { reason, message, span } => {
             let at = span.map(|s| format!("\n  --> {}", map.locate(s))).unwrap_or_default();
@@ -63,14 +66,12 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
     let fin: Vec<&str> = r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect();
     let _ = writeln!(out, "final stack: [{}]", fin.join(", "));
     for (i, t) in plan.tasks.iter().enumerate() {
-        let _ = writeln!(
-            out,
-            "  {:<10} |e| = {:.3e}  (tol {:.0e}, max {:.3e})",
-            t.name, r.final_error[i], t.tol, r.max_error[i]
-        );
+        let (e, max) = (sci(r.final_error[i]), sci(r.max_error[i]));
+        let _ = writeln!(out, "  {:<10} |e| = {e}  (tol {:.0e}, max {max})", t.name, t.tol);
     }
     for (i, c) in plan.constraints.iter().enumerate() {
-        let _ = writeln!(out, "  {:<10} max V = {:.4}  (threshold {})", c.name, r.max_cost[i], c.threshold);
+        let v = if r.max_cost[i].is_finite() { format!("{:.4}", r.max_cost[i]) } else { NOT_FINITE.into() };
+        let _ = writeln!(out, "  {:<10} max V = {v}  (threshold {})", c.name, c.threshold);
     }
     let passed = expects.iter().filter(|e| e.pass).count();
     for e in expects {
@@ -78,6 +79,17 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
     }
     let _ = writeln!(out, "{} passed, {} failed", passed, expects.len() - passed);
     out
+}
+
+/// What the text report shows for a number that overflowed (never `inf` or `NaN`).
+const NOT_FINITE: &str = "not finite";
+
+fn fixed(x: f64) -> String {
+    if x.is_finite() { format!("{x:.3}") } else { NOT_FINITE.into() }
+}
+
+fn sci(x: f64) -> String {
+    if x.is_finite() { format!("{x:.3e}") } else { NOT_FINITE.into() }
 }
 
 #[derive(serde::Serialize)]
@@ -94,14 +106,16 @@ struct JsonSummary<'a> {
     #[serde(skip_serializing_if = "Option::is_none")]
     column: Option<usize>,
     iterations: usize,
+    #[serde(serialize_with = "crate::runtime::finite::num")]
     t: f64,
     stack: Vec<&'a str>,
     events: &'a [Event],
     expects: &'a [ExpectResult],
 }
 
-/// The one JSON object of `taskseq run --format json`.
-pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> String {
+/// The one JSON object of `taskseq run --format json`; an error when a number in it is
+/// not finite (never a `null` in its place).
+pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult]) -> serde_json::Result<String> {
     let (reason, message, span) = match &r.outcome {
         Outcome::Failed { reason, message, span } => (Some(*reason), Some(message.as_str()), *span),
         _ => (None, None, None),
@@ -121,5 +135,5 @@ pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
         events: &r.events,
         expects,
     };
-    serde_json::to_string_pretty(&s).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    serde_json::to_string_pretty(&s)
 }

@@ -40,6 +40,7 @@ impl<W: Write> CsvSink<W> {
 
 impl<W: Write> TraceSink for CsvSink<W> {
     fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        finite(row)?;
         if !std::mem::replace(&mut self.header, true) {
             writeln!(self.out, "{}", csv_header(row).join(","))?;
         }
@@ -66,6 +67,16 @@ pub fn write_csv(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> 
     let mut sink = CsvSink::new(out);
     rows.iter().try_for_each(|r| sink.row(r))?;
     sink.finish()
+}
+
+/// A CSV cell holds no `inf` or `NaN`: a row with one is an error, as in JSON.
+fn finite(r: &TraceRow) -> std::io::Result<()> {
+    let tasks = r.tasks.iter().flat_map(|t| t.e.iter().chain([&t.norm]));
+    let mut all = [&r.t].into_iter().chain(&r.q).chain(&r.qd).chain(tasks).chain(r.constraints.iter().map(|c| &c.v));
+    match all.find(|x| !x.is_finite()) {
+        Some(x) => Err(std::io::Error::other(format!("a non-finite number ({x}) where a number belongs"))),
+        None => Ok(()),
+    }
 }
 
 fn csv_field(s: &str) -> String {

@@ -44,16 +44,21 @@ impl EventKind {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Criteria {
     pub task: String,
+    #[serde(serialize_with = "super::finite::num")]
     pub c1: f64,
+    #[serde(serialize_with = "super::finite::num")]
     pub c2: f64,
-    /// Sum of ranks when the criterion is `both` (lower is removed first).
-    pub rank: f64,
+    /// Sum of ranks when the criterion is `both` (lower is removed first); none for a
+    /// protected subtask, which is no candidate.
+    #[serde(skip_serializing_if = "Option::is_none", serialize_with = "super::finite::opt")]
+    pub rank: Option<f64>,
     pub protected: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Event {
     pub it: usize,
+    #[serde(serialize_with = "super::finite::num")]
     pub t: f64,
     pub kind: EventKind,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -63,9 +68,9 @@ pub struct Event {
     pub by: Option<String>,
     /// One line saying why, for the timeline.
     pub why: String,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none", serialize_with = "super::finite::opt")]
     pub predicted: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none", serialize_with = "super::finite::opt")]
     pub threshold: Option<f64>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub criteria: Vec<Criteria>,

@@ -6,7 +6,7 @@
 //! Imports between the files go one way (a file imports only those above it here):
 //!
 //! ```text
-//! fault, events, law, constraints, trace   (leaves)
+//! fault, finite, law, constraints   (leaves)      events, trace → finite
 //! stack → events                  model → constraints, fault
 //! state → stack, law              snapshot → model, state, fault
 //! remove, pushback → snapshot, stack, law          lookahead → pushback
@@ -19,6 +19,7 @@ pub mod constraints;
 pub mod events;
 pub mod expect;
 pub mod fault;
+pub mod finite;
 pub mod law;
 pub mod lookahead;
 pub mod model;

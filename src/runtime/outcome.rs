@@ -15,6 +15,9 @@ pub struct RunOptions {
     pub max_steps: Option<usize>,
     /// Start from these joint positions instead of the script's (a sweep, a REPL reset).
     pub start: Option<Vec<f64>>,
+    /// Set from outside (a signal handler) to end the run before its next iteration, as
+    /// [`Outcome::Interrupted`].
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -22,6 +25,8 @@ pub struct RunOptions {
 pub enum Outcome {
     Converged,
     BudgetExhausted,
+    /// The stop flag of [`RunOptions::stop`] was set (SIGINT, SIGTERM).
+    Interrupted,
     Failed {
         reason: Failure,
         message: String,
@@ -35,6 +40,7 @@ impl Outcome {
         match self {
             Outcome::Converged => "converged",
             Outcome::BudgetExhausted => "budget_exhausted",
+            Outcome::Interrupted => "interrupted",
             Outcome::Failed { .. } => "failed",
         }
     }

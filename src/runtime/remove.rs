@@ -28,11 +28,12 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     let (c, predicted, _) = worst?;
     let threshold = thresholds[c];
     let cname = &v.plan.constraints[c].name;
+    let shown = if predicted.is_finite() { format!("{predicted:.4}") } else { "unbounded".to_string() };
     let stack = &v.state.stack;
     let candidates: Vec<usize> = stack.order().iter().copied().filter(|&i| !stack.is_protected(i)).collect();
     let Some(&first) = candidates.first() else {
         let why = format!(
-            "{cname} predicted violated (V {predicted:.4} > {threshold:.4}) but every subtask in the stack is protected"
+            "{cname} predicted violated (V {shown} > {threshold:.4}) but every subtask in the stack is protected"
         );
         return Some(Decision::NothingToRemove { by: c, predicted, threshold, why });
     };
@@ -48,9 +49,9 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     let task = criteria
         .iter()
         .filter(|(_, x)| !x.protected)
-        .min_by(|(_, a), (_, b)| a.rank.total_cmp(&b.rank).then(b.c1.total_cmp(&a.c1)))
+        .min_by(|(_, a), (_, b)| rank(a).total_cmp(&rank(b)).then(b.c1.total_cmp(&a.c1)))
         .map_or(first, |(i, _)| *i);
-    let why = format!("{cname} predicted V {predicted:.4} > {threshold:.4} in {:.0} ms", plan.horizon * 1000.0);
+    let why = format!("{cname} predicted V {shown} > {threshold:.4} in {:.0} ms", plan.horizon * 1000.0);
     Some(Decision::Remove {
         task,
         by: c,
@@ -81,7 +82,7 @@ fn criteria(v: &View, f: &DVector<f64>, criterion: Criterion) -> Vec<(usize, Cri
             let c1 = if n > 1e-12 { dq.dot(f) / n } else { 0.0 }; //                    (26)
             let c2 = ((DMatrix::identity(k, k) - &jp * j) * f).norm(); //                (27)
             let protected = stack.is_protected(i);
-            (i, Criteria { task: v.task_name(i).to_string(), c1, c2, rank: 0.0, protected })
+            (i, Criteria { task: v.task_name(i).to_string(), c1, c2, rank: None, protected })
         })
         .collect();
     let cand: Vec<usize> = (0..out.len()).filter(|&x| !out[x].1.protected).collect();
@@ -97,11 +98,18 @@ fn criteria(v: &View, f: &DVector<f64>, criterion: Criterion) -> Vec<(usize, Cri
     let r1 = rank_of(&|c: &Criteria| -c.c1, &out); // largest C1' first
     let r2 = rank_of(&|c: &Criteria| c.c2, &out); //   smallest C2 first
     for (x, (_, c)) in out.iter_mut().enumerate() {
-        c.rank = match criterion {
+        let r = match criterion {
             Criterion::C1 => r1[x],
             Criterion::C2 => r2[x],
             Criterion::Both => r1[x] + r2[x],
         };
+        // A protected subtask is no candidate: it has no rank.
+        c.rank = (!c.protected).then_some(r);
     }
     out
+}
+
+/// The rank of a candidate (protected subtasks, with none, come last).
+fn rank(c: &Criteria) -> f64 {
+    c.rank.unwrap_or(f64::INFINITY)
 }

@@ -39,7 +39,7 @@ pub fn run_with(plan: Arc<Plan>, opts: &RunOptions, sink: Option<Box<dyn TraceSi
             let (n, m) = (plan.tasks.len(), plan.constraints.len());
             let start = opts.start.clone().unwrap_or_else(|| plan.start.clone());
             RunResult {
-                outcome: Outcome::Failed { reason: f.reason, message: f.message, span: f.span },
+                outcome: Outcome::failed(f, 0, 0.0),
                 iterations: 0,
                 t: 0.0,
                 start_q: start.clone(),
@@ -89,6 +89,8 @@ pub struct Runner {
     done: Option<Outcome>,
     /// The image at the current `q`, computed by the last step's checks.
     cache: Option<Sensed>,
+    /// Checked at the start of every step: set, the run ends as interrupted.
+    stop: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Runner {
@@ -106,6 +108,9 @@ impl Runner {
             .at(plan.robot.span));
         }
         let model = Model::new(&plan)?;
+        if let Some(f) = outside_limits(&model, &start) {
+            return Err(f.at(plan.robot.span));
+        }
         let (n, m) = (plan.tasks.len(), plan.constraints.len());
         Ok(Runner {
             model,
@@ -130,6 +135,7 @@ impl Runner {
             trace_error: None,
             done: None,
             cache: None,
+            stop: opts.stop.clone(),
             plan,
         })
     }
@@ -241,6 +247,10 @@ impl Runner {
     pub fn step(&mut self) -> Step {
         if let Some(o) = &self.done {
             return Step { status: StepStatus::Done(o.clone()), events: vec![] };
+        }
+        if self.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst)) {
+            let ev = std::mem::take(&mut self.pending);
+            return self.end(Outcome::Interrupted, ev);
         }
         if self.state.it >= self.max_steps {
             return self.end(Outcome::BudgetExhausted, vec![]);
@@ -532,6 +542,16 @@ impl Runner {
             kept.push(row);
         }
     }
+}
+
+/// A start outside the joint limits: no cost, prediction or criterion is defined there.
+fn outside_limits(model: &Model, start: &[f64]) -> Option<Fault> {
+    let (j, lim, upper) = model.crossed_limit(&DVector::from_column_slice(start))?;
+    let side = if upper { "above its upper" } else { "below its lower" };
+    Some(Fault::new(
+        Failure::JointLimit,
+        format!("the start puts joint {} at {:.4}, {side} limit {lim:.4}", j + 1, start[j]),
+    ))
 }
 
 /// The event of a scenario action the stack could not carry out.

@@ -329,7 +329,9 @@ impl Stack {
                 self.edited();
                 let mut e = self.event(c, EventKind::Remove, Some(task), why);
                 e.by = Some(self.constraints[by].clone());
-                (e.predicted, e.threshold, e.criteria) = (Some(predicted), Some(threshold), criteria);
+                // An unbounded prediction (a point behind the camera) is told in `why`, not as a number.
+                (e.predicted, e.threshold, e.criteria) =
+                    (Some(predicted).filter(|p| p.is_finite()), Some(threshold), criteria);
                 Ok(Some(e))
             }
             Decision::NothingToRemove { by, predicted, threshold, why } => {
@@ -338,7 +340,7 @@ impl Stack {
                 }
                 let mut e = self.event(c, EventKind::Remove, None, why);
                 e.by = Some(self.constraints[by].clone());
-                (e.predicted, e.threshold) = (Some(predicted), Some(threshold));
+                (e.predicted, e.threshold) = (Some(predicted).filter(|p| p.is_finite()), Some(threshold));
                 Ok(Some(e))
             }
             Decision::PushBack { task, worst, threshold, why } => {

@@ -7,7 +7,9 @@ use serde::Serialize;
 #[derive(Clone, Debug, Serialize)]
 pub struct TaskRow {
     pub name: String,
+    #[serde(serialize_with = "super::finite::list")]
     pub e: Vec<f64>,
+    #[serde(serialize_with = "super::finite::num")]
     pub norm: f64,
     pub in_stack: bool,
 }
@@ -15,6 +17,7 @@ pub struct TaskRow {
 #[derive(Clone, Debug, Serialize)]
 pub struct ConstraintRow {
     pub name: String,
+    #[serde(serialize_with = "super::finite::num")]
     pub v: f64,
 }
 
@@ -22,8 +25,11 @@ pub struct ConstraintRow {
 #[derive(Clone, Debug, Serialize)]
 pub struct TraceRow {
     pub it: usize,
+    #[serde(serialize_with = "super::finite::num")]
     pub t: f64,
+    #[serde(serialize_with = "super::finite::list")]
     pub q: Vec<f64>,
+    #[serde(serialize_with = "super::finite::list")]
     pub qd: Vec<f64>,
     pub stack: Vec<String>,
     pub tasks: Vec<TaskRow>,

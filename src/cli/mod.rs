@@ -1,0 +1,366 @@
+//! The command line: `taskseq check | fmt | run`, exit codes and output formats.
+
+mod files;
+mod out;
+mod signals;
+
+pub use files::write_atomic;
+pub use out::Out;
+
+use crate::diag::{self, RenderOptions};
+use crate::runtime::Outcome;
+use crate::session::Session;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "taskseq", version, about = "Script stack-of-tasks robot controllers")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    /// Colour diagnostics (auto: when stderr is a terminal and NO_COLOR is unset).
+    #[arg(long, global = true, value_enum, default_value_t = Color::Auto)]
+    pub color: Color,
+    /// Let imports read this folder and below, besides the script's own folder (repeatable).
+    #[arg(long = "allow-import", global = true, value_name = "DIR")]
+    pub allow_import: Vec<std::path::PathBuf>,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Color {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum Format {
+    Text,
+    Json,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Parse and check scripts; print every diagnostic.
+    Check {
+        #[arg(required = true)]
+        files: Vec<String>,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+    /// Run a script: the event timeline, the outcome and every `expect`.
+    Run {
+        file: String,
+        /// Run this variant of the script (`variant NAME { ... }`).
+        #[arg(long)]
+        variant: Option<String>,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+        /// Write the whole run: JSON Lines, or CSV when PATH ends in `.csv`.
+        #[arg(long, value_name = "PATH")]
+        trace: Option<String>,
+        /// Override a `let` constant: `--set lambda=0.8` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        sets: Vec<String>,
+        /// Override the iteration budget.
+        #[arg(long)]
+        steps: Option<usize>,
+    },
+    /// Measure the convergence domain: run the script and its variants on the samples of
+    /// its `sweep { … }` (or `sweep merge DIR...`: combine shards).
+    #[command(args_conflicts_with_subcommands = true)]
+    Sweep {
+        #[command(subcommand)]
+        merge: Option<SweepCommand>,
+        #[command(flatten)]
+        args: SweepArgs,
+    },
+    /// Print the canonical formatting of a script.
+    Fmt {
+        file: String,
+        /// Rewrite the file in place (through a temporary file and a rename; a symlink is
+        /// written through to its target).
+        #[arg(long)]
+        write: bool,
+    },
+}
+
+#[derive(Subcommand)]
+pub enum SweepCommand {
+    /// Combine the folders of a sweep's shards into the folder of the whole sweep.
+    Merge {
+        #[arg(required = true)]
+        dirs: Vec<String>,
+        /// Write the merged sweep's files here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<String>,
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+}
+
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// The script to sweep.
+    file: Option<String>,
+    /// Number of samples (overrides the script's `samples:`).
+    #[arg(long)]
+    samples: Option<usize>,
+    /// Run this variant beside the base script (repeatable; default: the sweep's `variants:`).
+    #[arg(long = "variant", value_name = "V")]
+    variants: Vec<String>,
+    /// Seed of the samples (overrides the script's `seed:`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run the I-th of N disjoint parts of the samples (`--shard 2/8`).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Vary a quantity: `--vary 'q4: 150 deg .. 356 deg'` (repeatable; replaces the script's).
+    #[arg(long, value_name = "NAME: VALUES")]
+    vary: Vec<String>,
+    /// Override a `let` constant: `--set lambda=0.8` (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    sets: Vec<String>,
+    /// Write sweep.json, samples.jsonl, samples.csv, summary.json and map.svg here.
+    #[arg(long, value_name = "DIR")]
+    out: Option<String>,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+}
+
+/// Parses the command line and runs it; usage errors and `--help` go through [`Out`] too.
+pub fn main() -> ExitCode {
+    match Cli::try_parse() {
+        Ok(cli) => main_with(cli),
+        Err(e) => {
+            let mut out = Out::default();
+            let text = e.render().to_string();
+            if e.use_stderr() {
+                out.stderr(&text);
+            } else {
+                out.stdout(&text);
+            }
+            out.finish(ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2)))
+        }
+    }
+}
+
+pub fn main_with(cli: Cli) -> ExitCode {
+    let color = match cli.color {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => {
+            use std::io::IsTerminal;
+            std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
+        }
+    };
+    let opts = RenderOptions { color, width: 100 };
+    let mut out = Out::default();
+    let ctx = Ctx { opts, allow: &cli.allow_import };
+    let code = match cli.command {
+        Command::Check { files, format } => check(&ctx, &files, format, &mut out),
+        Command::Fmt { file, write } => fmt(&ctx, &file, write, &mut out),
+        Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out: dir, format }), .. } => {
+            crate::cli_sweep::merge(&dirs, dir.as_deref(), format == Format::Json, &mut out)
+        }
+        Command::Sweep { merge: None, args } => sweep(&ctx, args, &mut out),
+        Command::Run { file, variant, format, trace, sets, steps } => {
+            let args = RunArgs { path: &file, variant: variant.as_deref(), format, trace: trace.as_deref(), steps };
+            run(&ctx, &args, &sets, &mut out)
+        }
+    };
+    out.finish(code)
+}
+
+/// What every command shares: the rendering of diagnostics and the allowed import folders.
+struct Ctx<'a> {
+    opts: RenderOptions,
+    allow: &'a [std::path::PathBuf],
+}
+
+impl Ctx<'_> {
+    fn session(&self) -> Session {
+        let mut s = Session::new();
+        for d in self.allow {
+            s.allow_import(d);
+        }
+        s
+    }
+}
+
+fn fail(out: &mut Out, line: String) -> ExitCode {
+    out.stderr(&format!("error: {line}\n"));
+    ExitCode::from(2)
+}
+
+fn read_error(out: &mut Out, path: &str, e: &std::io::Error) -> ExitCode {
+    fail(out, format!("cannot read `{path}`: {e}"))
+}
+
+fn check(ctx: &Ctx, files: &[String], format: Format, out: &mut Out) -> ExitCode {
+    let mut any_error = false;
+    let mut json = vec![];
+    for path in files {
+        let mut s = ctx.session();
+        if let Err(e) = s.load_path(path) {
+            return read_error(out, path, &e);
+        }
+        let diags = s.check_all();
+        any_error |= diags.has_errors();
+        match format {
+            Format::Text => out.stderr(&diag::render_all(&s.map, &diags, ctx.opts)),
+            Format::Json => json.extend(diags.0.iter().map(|d| diag::to_json(&s.map, d))),
+        }
+    }
+    if format == Format::Json {
+        match serde_json::to_string_pretty(&json) {
+            Ok(text) => out.stdout(&(text + "\n")),
+            Err(e) => return fail(out, format!("cannot write the diagnostics as JSON: {e}")),
+        }
+    }
+    ExitCode::from(u8::from(any_error))
+}
+
+fn fmt(ctx: &Ctx, path: &str, write: bool, out: &mut Out) -> ExitCode {
+    // Refused before reading: a FIFO would block, a device would never end.
+    if write && !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
+        return fail(out, format!("cannot rewrite `{path}`: it is not a regular file"));
+    }
+    let mut s = ctx.session();
+    if let Err(e) = s.load_path(path) {
+        return read_error(out, path, &e);
+    }
+    match s.format() {
+        Err(d) => {
+            out.stderr(&diag::render(&s.map, &d, ctx.opts));
+            ExitCode::from(1)
+        }
+        Ok(text) if write => match write_atomic(std::path::Path::new(path), &text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(out, format!("cannot write `{path}`: {e}")),
+        },
+        Ok(text) => {
+            out.stdout(&text);
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn sweep(ctx: &Ctx, a: SweepArgs, out: &mut Out) -> ExitCode {
+    let Some(file) = a.file else {
+        return fail(out, "taskseq sweep needs a script (or `taskseq sweep merge DIR...`)".into());
+    };
+    let sets = match overrides(&a.sets) {
+        Ok(s) => s,
+        Err(e) => return fail(out, e),
+    };
+    let shard = match a.shard.as_deref().map(crate::cli_sweep::parse_shard).transpose() {
+        Ok(s) => s,
+        Err(e) => return fail(out, e),
+    };
+    let sweep_opts = crate::sweep::SweepOptions {
+        samples: a.samples,
+        variants: a.variants,
+        seed: a.seed,
+        shard,
+        vary: a.vary,
+        sets,
+        progress: true,
+    };
+    crate::cli_sweep::run(&file, &sweep_opts, a.out.as_deref(), a.format == Format::Json, ctx.opts, out)
+}
+
+struct RunArgs<'a> {
+    path: &'a str,
+    variant: Option<&'a str>,
+    format: Format,
+    trace: Option<&'a str>,
+    steps: Option<usize>,
+}
+
+fn overrides(sets: &[String]) -> Result<Vec<(String, String)>, String> {
+    sets.iter()
+        .map(|s| match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
+            _ => Err(format!("--set takes NAME=VALUE, got `{s}`")),
+        })
+        .collect()
+}
+
+fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
+    let overrides = match overrides(sets) {
+        Ok(o) => o,
+        Err(e) => return fail(out, e),
+    };
+    let mut s = ctx.session();
+    if let Err(e) = s.load_path(a.path) {
+        return read_error(out, a.path, &e);
+    }
+    let planned = match s.plan(a.variant, &overrides) {
+        Ok(p) => p,
+        Err(diags) => {
+            out.stderr(&diag::render_all(&s.map, &diags, ctx.opts));
+            let usage = diags
+                .0
+                .iter()
+                .any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
+            return ExitCode::from(if usage { 2 } else { 1 });
+        }
+    };
+    if !planned.warnings.0.is_empty() {
+        out.stderr(&diag::render_all(&s.map, &planned.warnings, ctx.opts));
+    }
+    let trace = match a.trace.map(|p| files::TraceFile::create(p, &s.input_paths())).transpose() {
+        Ok(t) => t,
+        Err(e) => return fail(out, format!("cannot write the trace `{}`: {e}", a.trace.unwrap_or_default())),
+    };
+    let sink = match trace.as_ref().map(files::TraceFile::sink).transpose() {
+        Ok(sink) => sink,
+        Err(e) => return fail(out, format!("cannot write the trace `{}`: {e}", a.trace.unwrap_or_default())),
+    };
+    let signals = signals::Signals::install();
+    let run_opts =
+        crate::runtime::RunOptions { max_steps: a.steps, stop: Some(signals.stop.clone()), ..Default::default() };
+    let run = Session::run_plan(planned, &run_opts, sink);
+    let mut code = ExitCode::from(u8::from(!run.passed()));
+    let report = match a.format {
+        Format::Text => Ok(crate::report::text(&s.map, &run.plan, &run.result, &run.expects)),
+        Format::Json => crate::report::json(&s.map, &run.plan, &run.result, &run.expects).map(|j| j + "\n"),
+    };
+    if let Some(t) = trace {
+        let why = incomplete(&run.result, &signals);
+        let closed = t.close(why.as_ref());
+        let p = a.trace.unwrap_or_default();
+        if let Some(e) = &run.result.trace_error {
+            code = fail(out, format!("cannot write the trace `{p}`: {e} (the rows before are kept)"));
+        } else if let Err(e) = closed {
+            code = fail(out, format!("cannot write the trace `{p}`: {e}"));
+        }
+    }
+    match report {
+        Ok(text) => out.stdout(&text),
+        Err(e) => code = fail(out, format!("cannot write the report as JSON: {e}")),
+    }
+    match signals.exit_code() {
+        Some(c) if run.result.outcome == Outcome::Interrupted => ExitCode::from(c),
+        _ => code,
+    }
+}
+
+/// Why a trace ends early, for its last line: a signal, a failed run, a write error.
+fn incomplete(r: &crate::runtime::RunResult, signals: &signals::Signals) -> Option<files::Incomplete> {
+    if let Some(e) = &r.trace_error {
+        return Some(files::Incomplete { reason: "write_error", message: e.clone() });
+    }
+    match &r.outcome {
+        Outcome::Interrupted => Some(files::Incomplete {
+            reason: "interrupted",
+            message: format!("{} after {} iterations", signals.name(), r.iterations),
+        }),
+        Outcome::Failed { reason, message, .. } => Some(files::Incomplete {
+            reason: "failed",
+            message: format!("failed[{}] ({}): {message}", reason.code(), reason.name()),
+        }),
+        _ => None,
+    }
+}
