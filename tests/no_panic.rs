@@ -1,5 +1,6 @@
-//! Parse + check never panic: seeded mutations of every script, random token soup, and
-//! pathological sizes. Every reported span lies inside its input.
+//! Parse, check, fmt and run never panic: seeded mutations of every script, random token
+//! soup, and pathological sizes. Every reported span lies inside its input; every output of
+//! a run (report, JSON, traces) holds only finite numbers.
 
 use taskseq::session::Session;
 
@@ -118,20 +119,41 @@ fn check_spans(text: &str) -> bool {
             assert!(n.span.end as usize <= nf.text.len());
         }
     }
-    let _ = s.format();
+    // `fmt`: the canonical text is a fixed point.
+    if let Ok(once) = s.format() {
+        let mut again = Session::new();
+        again.load_text("fuzz.task", &once);
+        assert_eq!(again.format().ok().as_deref(), Some(once.as_str()), "fmt is not a fixed point for {text:?}");
+    }
     if diags.has_errors() {
         return false;
     }
     let opts = taskseq::runtime::RunOptions { trace: true, max_steps: Some(15), ..Default::default() };
     if let Ok(run) = s.run(None, &[], &opts) {
-        for row in &run.result.trace {
-            let finite = row.q.iter().chain(&row.qd).all(|x| x.is_finite())
-                && row.tasks.iter().all(|t| t.norm.is_finite())
-                && row.constraints.iter().all(|c| c.v.is_finite() || c.v == f64::INFINITY);
-            assert!(finite, "a NaN in the trace of {text:?}");
-        }
+        outputs_are_finite(&s, &run, text);
     }
     true
+}
+
+/// `run`: the text report, the JSON summary and both trace formats, as the CLI writes
+/// them; none may hold a non-finite number (the JSON ones fail loudly if one would).
+fn outputs_are_finite(s: &Session, run: &taskseq::session::Run, input: &str) {
+    let report = taskseq::report::text(&s.map, &run.plan, &run.result, &run.expects);
+    let bad = report.split(|c: char| c.is_whitespace() || ",()[]=".contains(c)).find(|w| {
+        let w = w.trim_start_matches(['-', '+']);
+        w.eq_ignore_ascii_case("inf") || w.eq_ignore_ascii_case("nan")
+    });
+    assert!(bad.is_none(), "the report shows {bad:?} for {input:?}:\n{report}");
+    if let Err(e) = taskseq::report::json(&s.map, &run.plan, &run.result, &run.expects) {
+        panic!("the JSON summary of {input:?}: {e}");
+    }
+    let mut jsonl = vec![];
+    let mut csv = vec![];
+    if let Err(e) = taskseq::report::trace::write_jsonl(&run.result.trace, &mut jsonl)
+        .and_then(|()| taskseq::report::trace::write_csv(&run.result.trace, &mut csv))
+    {
+        panic!("the trace of {input:?}: {e}");
+    }
 }
 
 fn corpus() -> Vec<String> {
@@ -220,5 +242,35 @@ fn deep_nesting_and_huge_inputs_are_refused_with_an_error() {
         s.load_text("deep.task", &text);
         let d = s.check_all();
         assert!(d.has_errors(), "no error for a pathological input of {} bytes", text.len());
+    }
+}
+
+/// How many cases the proptest fuzz target runs: `TASKSEQ_FUZZ_CASES` (default 200, for
+/// CI); a long run outside CI: `TASKSEQ_FUZZ_CASES=1000000 cargo test --release --test
+/// no_panic fuzz`.
+fn fuzz_cases() -> u32 {
+    std::env::var("TASKSEQ_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(200)
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: fuzz_cases(), ..Default::default() })]
+
+    /// The fuzz target: a seeded run of mutations (1 to 8 rounds) of a corpus script, or
+    /// token soup, through check, fmt and a short run with every output.
+    #[test]
+    fn fuzz(seed in proptest::prelude::any::<u64>(), pick in 0usize..1000, rounds in 1usize..8, soup in proptest::prelude::any::<bool>()) {
+        let corpus = corpus();
+        let mut rng = Rng(seed | 1);
+        let text = if soup {
+            let n = rng.below(80);
+            (0..n).map(|_| TOKENS[rng.below(TOKENS.len())]).collect::<Vec<_>>().join(" ")
+        } else {
+            let mut t = corpus[pick % corpus.len()].clone();
+            for _ in 0..rounds {
+                t = mutate(&mut rng, &t);
+            }
+            t
+        };
+        check_spans(&text);
     }
 }

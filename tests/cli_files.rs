@@ -1,0 +1,212 @@
+//! What `fmt --write` and `run --trace` write, and what they refuse: every file here is made
+//! in a temporary folder.
+
+mod common;
+
+use common::taskseq;
+use std::os::unix::fs::PermissionsExt;
+use std::path::Path;
+
+const MESSY: &str = "import std.moments\nstack[eG,eZ,eAlpha,eR] // order\n";
+const TIDY: &str = "import std.moments\nstack [eG, eZ, eAlpha, eR]  // order\n";
+
+fn s(p: &Path) -> String {
+    p.to_string_lossy().to_string()
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    v.sort();
+    v
+}
+
+fn mkfifo(p: &Path) {
+    assert!(std::process::Command::new("mkfifo").arg(p).status().expect("mkfifo runs").success());
+}
+
+#[test]
+fn fmt_write_keeps_the_mode_and_leaves_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("a.task");
+    std::fs::write(&f, MESSY).unwrap();
+    std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o640)).unwrap();
+    assert_eq!(taskseq(&["fmt", "--write", &s(&f)]).0, 0);
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), TIDY);
+    assert_eq!(std::fs::metadata(&f).unwrap().permissions().mode() & 0o777, 0o640, "mode reset");
+    assert_eq!(names(dir.path()), vec!["a.task"], "a temporary file is left behind");
+}
+
+#[test]
+fn fmt_write_writes_through_a_symlink_and_keeps_the_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let real = dir.path().join("real.task");
+    let link = dir.path().join("link.task");
+    std::fs::write(&real, MESSY).unwrap();
+    std::os::unix::fs::symlink("real.task", &link).unwrap();
+    assert_eq!(taskseq(&["fmt", "--write", &s(&link)]).0, 0);
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link was replaced");
+    assert_eq!(std::fs::read_to_string(&real).unwrap(), TIDY);
+}
+
+#[test]
+fn fmt_write_refuses_what_is_not_a_regular_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.task");
+    mkfifo(&fifo);
+    let (code, _, err) = taskseq(&["fmt", "--write", &s(&fifo)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(), "the FIFO was replaced");
+}
+
+#[test]
+fn fmt_write_follows_no_planted_symlink_in_the_folder() {
+    // The old temporary name was predictable (`.a.task.taskseq-tmp-PID`); plant links at
+    // likely names pointing at a victim: none may be written through.
+    let dir = tempfile::tempdir().unwrap();
+    let victim = tempfile::tempdir().unwrap();
+    let target = victim.path().join("victim.txt");
+    std::fs::write(&target, "precious").unwrap();
+    let f = dir.path().join("a.task");
+    std::fs::write(&f, MESSY).unwrap();
+    for pid in 0..64 {
+        std::os::unix::fs::symlink(&target, dir.path().join(format!(".a.task.taskseq-tmp-{pid}"))).unwrap();
+    }
+    assert_eq!(taskseq(&["fmt", "--write", &s(&f)]).0, 0);
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious");
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), TIDY);
+}
+
+#[test]
+fn a_trace_may_not_overwrite_an_input_of_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("x.task");
+    std::fs::copy("scripts/generic_limits.task", &script).unwrap();
+    let lib = dir.path().join("lib.task");
+    let text = std::fs::read_to_string(&script).unwrap();
+    std::fs::write(&lib, "let unused_here = 1\n").unwrap();
+    std::fs::write(&script, format!("import \"lib.task\"\n{text}")).unwrap();
+    let before = std::fs::read_to_string(&script).unwrap();
+    let dotted = s(&dir.path().join("sub/../x.task"));
+    std::fs::create_dir(dir.path().join("sub")).unwrap();
+    for trace in [s(&script), dotted, s(&lib)] {
+        let (code, out, err) = taskseq(&["run", &s(&script), "--trace", &trace]);
+        assert_eq!(code, 2, "{out}{err}");
+        assert!(err.contains("is an input of the run"), "{err}");
+    }
+    assert_eq!(std::fs::read_to_string(&script).unwrap(), before, "the script was touched");
+    assert_eq!(std::fs::read_to_string(&lib).unwrap(), "let unused_here = 1\n");
+}
+
+#[test]
+fn a_trace_path_that_is_a_symlink_or_a_fifo_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let link = dir.path().join("t.jsonl");
+    std::os::unix::fs::symlink(&victim, &link).unwrap();
+    let (code, _, err) = taskseq(&["run", "scripts/generic_limits.task", "--trace", &s(&link)]);
+    assert_eq!(code, 2);
+    assert!(err.contains("symlink"), "{err}");
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    let fifo = dir.path().join("p.jsonl");
+    mkfifo(&fifo);
+    let (code, _, err) = taskseq(&["run", "scripts/generic_limits.task", "--trace", &s(&fifo)]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a regular file"), "{err}");
+}
+
+#[test]
+fn a_trace_replaces_the_old_one_whole_and_leaves_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("t.jsonl");
+    std::fs::write(&t, "old trace\n").unwrap();
+    let (code, out, _) = taskseq(&["run", "scripts/generic_limits.task", "--trace", &s(&t)]);
+    assert_eq!(code, 0, "{out}");
+    let text = std::fs::read_to_string(&t).unwrap();
+    assert!(!text.contains("old trace"));
+    assert!(text.lines().all(|l| serde_json::from_str::<serde_json::Value>(l).is_ok()));
+    assert!(!text.contains("incomplete"), "a converged run's trace is complete");
+    assert_eq!(names(dir.path()), vec!["t.jsonl"]);
+}
+
+#[test]
+fn a_failed_run_keeps_its_trace_with_a_last_line_saying_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("t.jsonl");
+    let (code, out, _) =
+        taskseq(&["run", "scripts/experiment_c.task", "--variant", "classical", "--trace", &s(&t)]);
+    assert_eq!(code, 0, "the variant expects the failure: {out}");
+    assert!(out.contains("outcome: failed[R0101]"), "the report is printed: {out}");
+    let text = std::fs::read_to_string(&t).unwrap();
+    let last: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(last["incomplete"], true);
+    assert_eq!(last["reason"], "failed");
+    assert!(last["message"].as_str().unwrap().contains("R0101"), "{last}");
+    let csv = dir.path().join("t.csv");
+    taskseq(&["run", "scripts/experiment_c.task", "--variant", "classical", "--trace", &s(&csv)]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.lines().last().unwrap().starts_with("# incomplete (failed): failed[R0101]"), "{text}");
+}
+
+/// A run that never ends by itself: `b` fights `a` for the same joint.
+const ENDLESS: &str = "robot generic { dof: 2 q_min: [-2, -2] q_max: [2, 2] start: [0, 0] }
+task a = joint(j: 1, target: 0.5) gain 1
+task b = joint(j: 1, target: -0.5) gain 1
+stack [a, b]
+run { dt: 10 ms, max_steps: 1000000 }
+";
+
+/// Starts an endless run with a trace, waits for rows in its temporary file, sends
+/// `signal`: the exit code, the report and the trace's lines.
+fn interrupt(signal: &str) -> (i32, String, Vec<serde_json::Value>) {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("endless.task");
+    std::fs::write(&script, ENDLESS).unwrap();
+    let t = dir.path().join("t.jsonl");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq"))
+        .args(["run", &s(&script), "--steps", "1000000000000", "--trace", &s(&t)])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait (without a time limit of our own) until the streamed rows reach the disk.
+    loop {
+        let grown = names(dir.path()).iter().any(|n| {
+            n.ends_with(".partial") && std::fs::metadata(dir.path().join(n)).is_ok_and(|m| m.len() > 100_000)
+        });
+        if grown {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let sent = std::process::Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let out = child.wait_with_output().unwrap();
+    let text = std::fs::read_to_string(&t).expect("the trace is kept");
+    let rows = text.lines().map(|l| serde_json::from_str(l).expect("every line is whole")).collect();
+    assert_eq!(names(dir.path()), vec!["endless.task", "t.jsonl"], "no temporary file is left");
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).to_string(), rows)
+}
+
+#[test]
+fn sigint_ends_the_run_with_its_trace_and_report() {
+    let (code, out, rows) = interrupt("-INT");
+    assert_eq!(code, 130, "{out}");
+    assert!(out.contains("outcome: interrupted after"), "{out}");
+    let last = rows.last().unwrap();
+    assert_eq!(last["incomplete"], true);
+    assert_eq!(last["reason"], "interrupted");
+    assert!(last["message"].as_str().unwrap().starts_with("SIGINT"));
+    assert!(rows.len() > 100, "the rows so far are kept");
+}
+
+#[test]
+fn sigterm_ends_the_run_with_exit_143() {
+    let (code, out, rows) = interrupt("-TERM");
+    assert_eq!(code, 143, "{out}");
+    assert!(out.contains("outcome: interrupted"), "{out}");
+    assert!(rows.last().unwrap()["message"].as_str().unwrap().starts_with("SIGTERM"));
+}

@@ -1,0 +1,155 @@
+//! Imports read only the script's folder tree and `--allow-import` folders, within their
+//! limits; every hostile file is made here, in a temporary folder.
+
+mod common;
+
+use common::taskseq;
+use std::path::Path;
+use taskseq::diag::{Code, RenderOptions};
+use taskseq::session::Session;
+
+/// A whole script (it checks clean), with a line that must never be shown when refused.
+const SECRET: &str = "import std.gantry\nimport std.moments\nstack [eG, eAlpha, eR, eZ] // TOP-SECRET-TEXT\n";
+
+fn write(p: &Path, text: &str) {
+    std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+    std::fs::write(p, text).unwrap();
+}
+
+/// `root/main.task` with `text`, and `secret.task` beside `root/` (outside it).
+fn layout(text: &str) -> (tempfile::TempDir, String) {
+    let dir = tempfile::tempdir().unwrap();
+    write(&dir.path().join("secret.task"), SECRET);
+    let main = dir.path().join("root/main.task");
+    write(&main, text);
+    (dir, main.to_string_lossy().to_string())
+}
+
+/// The codes `check` reports for a script, and everything it would print.
+fn check(path: &str, allow: &[&Path]) -> (Vec<Code>, String) {
+    let mut s = Session::new();
+    for a in allow {
+        s.allow_import(*a);
+    }
+    s.load_path(path).unwrap();
+    let d = s.check_all();
+    let shown = taskseq::diag::render_all(&s.map, &d, RenderOptions { color: false, width: 100 });
+    (d.0.iter().map(|x| x.code).collect(), shown)
+}
+
+#[test]
+fn an_absolute_import_is_refused_and_its_text_never_shown() {
+    let dir = tempfile::tempdir().unwrap();
+    let secret = dir.path().join("secret.task");
+    write(&secret, "not a script: TOP-SECRET-TEXT");
+    let main = dir.path().join("main.task");
+    write(&main, &format!("import \"{}\"\n", secret.display()));
+    let (codes, shown) = check(&main.to_string_lossy(), &[]);
+    assert_eq!(codes, vec![Code::ImportAbsolute]);
+    assert!(shown.contains(&secret.display().to_string()), "the diagnostic names the path:\n{shown}");
+    assert!(!shown.contains("TOP-SECRET"), "a refused file's text is shown:\n{shown}");
+}
+
+#[test]
+fn dot_dot_out_of_the_folder_is_refused_unless_allowed() {
+    let (dir, main) = layout("import \"../secret.task\"\n");
+    let (codes, shown) = check(&main, &[]);
+    assert_eq!(codes, vec![Code::ImportEscapes]);
+    assert!(shown.contains("../secret.task") && !shown.contains("TOP-SECRET"), "{shown}");
+    // `--allow-import DIR` makes the folder a library: then it is read.
+    let (codes, _) = check(&main, &[dir.path()]);
+    assert_eq!(codes, vec![], "the allowed import is read");
+    let (code, _, err) = taskseq(&["check", "--color", "never", &main]);
+    assert_eq!(code, 1, "{err}");
+    let lib = dir.path().to_string_lossy().to_string();
+    let (code, _, err) = taskseq(&["check", "--allow-import", &lib, &main]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn a_symlink_out_of_the_folder_is_refused() {
+    let (dir, main) = layout("import \"link.task\"\n");
+    std::os::unix::fs::symlink(dir.path().join("secret.task"), dir.path().join("root/link.task")).unwrap();
+    let (codes, shown) = check(&main, &[]);
+    assert_eq!(codes, vec![Code::ImportOutside]);
+    assert!(shown.contains("link.task") && !shown.contains("TOP-SECRET"), "{shown}");
+    // A symlink that stays inside the folder is fine.
+    std::fs::rename(dir.path().join("secret.task"), dir.path().join("root/real.task")).unwrap();
+    std::fs::remove_file(dir.path().join("root/link.task")).unwrap();
+    std::os::unix::fs::symlink("real.task", dir.path().join("root/link.task")).unwrap();
+    assert_eq!(check(&main, &[]).0, vec![]);
+}
+
+#[test]
+fn a_fifo_or_a_folder_is_refused_without_blocking() {
+    let (dir, main) = layout("import \"pipe.task\"\nimport \"sub\"\n");
+    let fifo = dir.path().join("root/pipe.task");
+    let made = std::process::Command::new("mkfifo").arg(&fifo).status().expect("mkfifo runs");
+    assert!(made.success());
+    std::fs::create_dir(dir.path().join("root/sub")).unwrap();
+    let (codes, shown) = check(&main, &[]);
+    assert_eq!(codes, vec![Code::ImportNotFile, Code::ImportNotFile], "{shown}");
+    assert!(shown.contains("a FIFO") && shown.contains("a folder"), "{shown}");
+}
+
+#[test]
+fn sizes_are_checked_before_reading() {
+    // One file over 1 MiB.
+    let (dir, main) = layout("import \"big.task\"\n");
+    write(&dir.path().join("root/big.task"), &"// padding\n".repeat(200_000));
+    let (codes, shown) = check(&main, &[]);
+    assert_eq!(codes, vec![Code::ImportTooLarge], "{shown}");
+    // Nine files just under 1 MiB: over 8 MiB in all, the ninth is refused.
+    let imports: String = (0..9).map(|i| format!("import \"part{i}.task\"\n")).collect();
+    write(Path::new(&main), &imports);
+    let part = "// padding\n".repeat(95_000);
+    for i in 0..9 {
+        write(&dir.path().join(format!("root/part{i}.task")), &part);
+    }
+    let (codes, shown) = check(&main, &[]);
+    assert_eq!(codes, vec![Code::ImportTooLarge], "{shown}");
+    assert!(shown.contains("part8.task"), "{shown}");
+}
+
+#[test]
+fn five_thousand_imports_stop_at_256() {
+    let (dir, main) = layout("");
+    let mut imports = String::new();
+    for i in 0..5_000 {
+        write(&dir.path().join(format!("root/m{i}.task")), "");
+        imports.push_str(&format!("import \"m{i}.task\"\n"));
+    }
+    write(Path::new(&main), &imports);
+    let mut s = Session::new();
+    s.load_path(&main).unwrap();
+    let d = s.check_all();
+    let codes: Vec<Code> = d.0.iter().map(|x| x.code).collect();
+    assert_eq!(codes, vec![Code::ImportLimit], "one diagnostic for the lot");
+    assert_eq!(s.map.len(), 1 + 256, "the root and 256 imports are read, no more");
+}
+
+#[test]
+fn a_chain_thirty_thousand_deep_stops_at_64_without_a_false_syntax_error() {
+    let (dir, main) = layout("import \"c0.task\"\n");
+    for i in 0..30_000 {
+        write(&dir.path().join(format!("root/c{i}.task")), &format!("import \"c{}.task\"\n", i + 1));
+    }
+    let mut s = Session::new();
+    s.load_path(&main).unwrap();
+    let d = s.check_all();
+    let codes: Vec<Code> = d.0.iter().map(|x| x.code).collect();
+    assert_eq!(codes, vec![Code::ImportLimit]);
+    assert!(d.0[0].message.contains("more than 64 files deep"), "{}", d.0[0].message);
+    assert_eq!(s.map.len(), 1 + 64);
+}
+
+#[test]
+fn a_root_script_that_never_ends_is_cut_at_the_limit() {
+    // The root may be anything the user names (a pipe, `<(…)`), but is read within 1 MiB.
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.task");
+    write(&big, &"// padding\n".repeat(200_000));
+    let (code, _, err) = taskseq(&["check", &big.to_string_lossy()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot read") && err.contains("bytes"), "{err}");
+}
