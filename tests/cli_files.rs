@@ -136,8 +136,7 @@ fn a_trace_replaces_the_old_one_whole_and_leaves_no_temporary_file() {
 fn a_failed_run_keeps_its_trace_with_a_last_line_saying_why() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("t.jsonl");
-    let (code, out, _) =
-        taskseq(&["run", "scripts/experiment_c.task", "--variant", "classical", "--trace", &s(&t)]);
+    let (code, out, _) = taskseq(&["run", "scripts/experiment_c.task", "--variant", "classical", "--trace", &s(&t)]);
     assert_eq!(code, 0, "the variant expects the failure: {out}");
     assert!(out.contains("outcome: failed[R0101]"), "the report is printed: {out}");
     let text = std::fs::read_to_string(&t).unwrap();
@@ -174,9 +173,9 @@ fn interrupt(signal: &str) -> (i32, String, Vec<serde_json::Value>) {
         .unwrap();
     // Wait (without a time limit of our own) until the streamed rows reach the disk.
     loop {
-        let grown = names(dir.path()).iter().any(|n| {
-            n.ends_with(".partial") && std::fs::metadata(dir.path().join(n)).is_ok_and(|m| m.len() > 100_000)
-        });
+        let grown = names(dir.path())
+            .iter()
+            .any(|n| n.ends_with(".partial") && std::fs::metadata(dir.path().join(n)).is_ok_and(|m| m.len() > 100_000));
         if grown {
             break;
         }
@@ -209,4 +208,24 @@ fn sigterm_ends_the_run_with_exit_143() {
     assert_eq!(code, 143, "{out}");
     assert!(out.contains("outcome: interrupted"), "{out}");
     assert!(rows.last().unwrap()["message"].as_str().unwrap().starts_with("SIGTERM"));
+}
+
+/// A sink that fails after two rows, as a full disk would.
+struct FailingSink(usize);
+
+impl taskseq::runtime::TraceSink for FailingSink {
+    fn row(&mut self, _: &taskseq::runtime::TraceRow) -> std::io::Result<()> {
+        self.0 += 1;
+        if self.0 > 2 { Err(std::io::Error::other("No space left on device")) } else { Ok(()) }
+    }
+}
+
+#[test]
+fn a_trace_write_failure_keeps_the_run_going_and_is_reported() {
+    let mut s = taskseq::session::Session::new();
+    s.load_path("scripts/generic_limits.task").unwrap();
+    let planned = s.plan(None, &[]).unwrap();
+    let run = taskseq::session::Session::run_plan(planned, &Default::default(), Some(Box::new(FailingSink(0))));
+    assert_eq!(run.result.trace_error.as_deref(), Some("No space left on device"));
+    assert!(run.passed(), "the run itself goes on to its end");
 }

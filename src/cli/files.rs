@@ -138,3 +138,30 @@ fn cut_to_last_line(mut f: &File) -> std::io::Result<()> {
     }
     f.set_len(0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_cut_by_a_write_error_is_dropped_before_the_last_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.jsonl");
+        let t = TraceFile::create(&path.to_string_lossy(), &[]).unwrap();
+        t.tmp.as_file().write_all(b"{\"it\":0}\n{\"it\":1,\"q\":[0.1").unwrap();
+        let why = Incomplete { reason: "write_error", message: "No space left on device".into() };
+        t.close(Some(&why)).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "{\"it\":0}");
+        assert_eq!(lines[1], r#"{"incomplete":true,"message":"No space left on device","reason":"write_error"}"#);
+        assert_eq!(lines.len(), 2);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "the temporary file was renamed");
+    }
+
+    #[test]
+    fn fmt_write_refuses_a_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(write_atomic(dir.path(), "x").is_err());
+    }
+}

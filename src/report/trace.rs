@@ -17,8 +17,10 @@ impl<W: Write> JsonlSink<W> {
 
 impl<W: Write> TraceSink for JsonlSink<W> {
     fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
-        serde_json::to_writer(&mut self.out, row).map_err(std::io::Error::other)?;
-        self.out.write_all(b"\n")
+        // Serialised whole first: a row that cannot be (a non-finite number) writes nothing.
+        let mut line = serde_json::to_vec(row).map_err(std::io::Error::other)?;
+        line.push(b'\n');
+        self.out.write_all(&line)
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
