@@ -73,7 +73,9 @@ pub fn index_html(trace: &Trace, figures: &[Figure]) -> String {
 /// The trace of a finished run, through its JSON Lines text (what `run --trace` writes).
 pub fn trace_of(script: &str, run: &crate::session::Run) -> Result<Trace, TraceError> {
     let header = crate::report::trace::header(&run.plan, script);
-    parse(&crate::report::trace::jsonl(&header, &run.result))
+    let text = crate::report::trace::jsonl(&header, &run.result)
+        .map_err(|e| TraceError::Line { line: 0, message: e.to_string() })?;
+    parse(&text)
 }
 
 /// The documented default folder: `plots/NAME` or `plots/NAME-VARIANT`, NAME the script's

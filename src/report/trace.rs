@@ -16,6 +16,7 @@ pub struct Header {
     pub schema: u32,
     /// The script as it was named on the command line, and the variant run.
     pub script: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub variant: Option<String>,
     /// `gantry` or `generic`.
     pub robot: &'static str,
@@ -128,10 +129,12 @@ impl<W: Write> JsonlSink<W> {
     }
 }
 
-/// One value as one JSON line.
+/// One value as one JSON line, serialised whole first: a value that cannot be (a
+/// non-finite number) writes nothing.
 fn line<T: Serialize>(out: &mut impl Write, v: &T) -> std::io::Result<()> {
-    serde_json::to_writer(&mut *out, v).map_err(std::io::Error::other)?;
-    out.write_all(b"\n")
+    let mut text = serde_json::to_vec(v).map_err(std::io::Error::other)?;
+    text.push(b'\n');
+    out.write_all(&text)
 }
 
 impl<W: Write> TraceSink for JsonlSink<W> {
@@ -166,6 +169,7 @@ impl<W: Write> CsvSink<W> {
 
 impl<W: Write> TraceSink for CsvSink<W> {
     fn row(&mut self, row: &TraceRow) -> std::io::Result<()> {
+        all_finite(row)?;
         if !std::mem::replace(&mut self.header, true) {
             writeln!(self.out, "{}", csv_header(row).join(","))?;
         }
@@ -182,16 +186,14 @@ impl<W: Write> TraceSink for CsvSink<W> {
 
 /// A finished run kept in memory ([`RunOptions::trace`](crate::runtime::RunOptions)) as
 /// JSON Lines text: what `run --trace` writes.
-pub fn jsonl(header: &Header, run: &RunResult) -> String {
+/// Fails only on a number that is not finite (never written as `null`).
+pub fn jsonl(header: &Header, run: &RunResult) -> std::io::Result<String> {
     let mut buf = vec![];
-    // Writing into a Vec cannot fail.
-    let _ = (|| {
-        let mut sink = JsonlSink::new(&mut buf, header)?;
-        run.trace.iter().try_for_each(|r| sink.row(r))?;
-        sink.end(&run.outcome.trace_end(run.iterations, run.t))?;
-        sink.finish()
-    })();
-    String::from_utf8_lossy(&buf).into_owned()
+    let mut sink = JsonlSink::new(&mut buf, header)?;
+    run.trace.iter().try_for_each(|r| sink.row(r))?;
+    sink.end(&run.outcome.trace_end(run.iterations, run.t))?;
+    sink.finish()?;
+    Ok(String::from_utf8_lossy(&buf).into_owned())
 }
 
 /// Writes rows already in memory as CSV.
@@ -199,6 +201,16 @@ pub fn write_csv(rows: &[TraceRow], out: &mut dyn Write) -> std::io::Result<()> 
     let mut sink = CsvSink::new(out);
     rows.iter().try_for_each(|r| sink.row(r))?;
     sink.finish()
+}
+
+/// A CSV cell holds no `inf` or `NaN`: a row with one is an error, as in JSON.
+fn all_finite(r: &TraceRow) -> std::io::Result<()> {
+    let tasks = r.tasks.iter().flat_map(|t| t.e.iter().chain([&t.norm]));
+    let mut all = [&r.t].into_iter().chain(&r.q).chain(&r.qd).chain(tasks).chain(r.constraints.iter().map(|c| &c.v));
+    match all.find(|x| !x.is_finite()) {
+        Some(x) => Err(std::io::Error::other(format!("a non-finite number ({x}) where a number belongs"))),
+        None => Ok(()),
+    }
 }
 
 fn csv_field(s: &str) -> String {
