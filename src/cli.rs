@@ -1,4 +1,4 @@
-//! The command line: `taskseq check | fmt | run`, exit codes and output formats.
+//! The command line: `taskseq check | fmt | run | repl`, exit codes and output formats.
 
 use crate::diag::{self, RenderOptions};
 use crate::session::Session;
@@ -64,6 +64,13 @@ pub enum Command {
         merge: Option<SweepCommand>,
         #[command(flatten)]
         args: SweepArgs,
+    },
+    /// Edit the stack while the robot moves: an interactive session over a script.
+    Repl {
+        file: Option<String>,
+        /// With piped input: print each input after `> ` before its output (transcripts).
+        #[arg(long)]
+        echo: bool,
     },
     /// Print the canonical formatting of a script.
     Fmt {
@@ -134,6 +141,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
             crate::cli_sweep::merge(&dirs, out.as_deref(), format == Format::Json)
         }
         Command::Sweep { merge: None, args } => sweep(args, opts),
+        Command::Repl { file, echo } => repl(file.as_deref(), echo, cli.color),
         Command::Run { file, variant, format, trace, sets, steps } => {
             run(&file, variant.as_deref(), format, trace.as_deref(), &sets, steps, opts)
         }
@@ -305,4 +313,39 @@ fn run(
     };
     let _ = std::io::stdout().write_all(out.as_bytes());
     code
+}
+
+/// `taskseq repl [FILE]`: rustyline on a terminal; piped input line by line, plain output.
+/// Piped, the exit code is 1 when an input failed.
+fn repl(file: Option<&str>, echo: bool, color: Color) -> ExitCode {
+    use std::io::IsTerminal;
+    let tty = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
+    let color = match color {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => tty && std::env::var_os("NO_COLOR").is_none(),
+    };
+    let opts = RenderOptions { color, width: 100 };
+    let (mut r, opened) = match file {
+        Some(path) => crate::repl::Repl::open(path, opts),
+        None => (crate::repl::Repl::new(opts), crate::repl::Reply { text: String::new(), ok: true, quit: false }),
+    };
+    if tty {
+        return match crate::repl::terminal::interactive(&mut r, &opened.text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: the terminal failed: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(opened.text.as_bytes());
+    match crate::repl::terminal::piped(&mut r, std::io::stdin().lock(), &mut out, echo) {
+        Ok(ok) => ExitCode::from(u8::from(!(ok && opened.ok))),
+        Err(e) => {
+            eprintln!("error: cannot read the input: {e}");
+            ExitCode::from(2)
+        }
+    }
 }

@@ -5,7 +5,7 @@
 //!  (syntax)          (syntax::ast)  (check)              (compile)     (runtime ◀── sim)
 //! ```
 //!
-//! The CLI, the tests and (later) the REPL all drive the same [`session::Session`].
+//! The CLI, the tests and the REPL ([`repl`]) all drive the same [`session::Session`].
 #![forbid(unsafe_code)]
 // Nested `if`s read better than long let-chains in the checker.
 #![allow(clippy::collapsible_if)]
@@ -17,6 +17,7 @@ pub mod compile;
 pub mod diag;
 pub mod math;
 pub mod qp;
+pub mod repl;
 pub mod report;
 pub mod runtime;
 pub mod session;

@@ -18,6 +18,7 @@ pub struct TaskEval {
     pub j: DMatrix<f64>, //                                                  (m, k)
 }
 
+#[derive(Clone)]
 pub struct Model {
     pub q_min: Vec<f64>,
     pub q_max: Vec<f64>,

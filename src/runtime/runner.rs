@@ -160,6 +160,11 @@ impl Runner {
         self.sink = sink;
     }
 
+    /// Takes the trace sink away (to finish it, or hand it to another runner).
+    pub fn take_sink(&mut self) -> Option<Box<dyn TraceSink + Send>> {
+        self.sink.take()
+    }
+
     /// The current snapshot, as the next step will see it (a REPL's `:show`).
     pub fn snapshot(&self) -> Result<Snapshot, Fault> {
         Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, self.cache.clone())
@@ -178,6 +183,53 @@ impl Runner {
     /// Protects a subtask from layer 2, or lifts the protection.
     pub fn protect(&mut self, task: usize, on: bool) -> Result<(), StackError> {
         self.state.stack.protect(task, on)
+    }
+
+    /// Raises a subtask one level, as a user (`:up`): through the [`Stack`], with the
+    /// same clock, event and transition as [`Runner::act`].
+    pub fn up(&mut self, task: usize) -> Result<Event, StackError> {
+        let e = self.state.stack.up(task, Origin::User, self.state.clock())?;
+        Ok(self.user_edit(e))
+    }
+
+    /// Lowers a subtask one level, as a user (`:down`); see [`Runner::up`].
+    pub fn down(&mut self, task: usize) -> Result<Event, StackError> {
+        let e = self.state.stack.down(task, Origin::User, self.state.clock())?;
+        Ok(self.user_edit(e))
+    }
+
+    fn user_edit(&mut self, e: Event) -> Event {
+        self.pending_change = true;
+        self.pending.push(e.clone());
+        e
+    }
+
+    /// A copy of the run as it stands, without its trace sink (a REPL's `:undo`).
+    pub fn fork(&self) -> Runner {
+        Runner {
+            plan: self.plan.clone(),
+            model: self.model.clone(),
+            scene: self.scene.clone(),
+            state: self.state.clone(),
+            lookahead: self.lookahead.clone(),
+            max_steps: self.max_steps,
+            next_action: self.next_action,
+            converged_for: self.converged_for,
+            events: self.events.clone(),
+            pending: self.pending.clone(),
+            pending_change: self.pending_change,
+            stats: self.stats.clone(),
+            sink: None,
+            kept: self.kept.clone(),
+            trace_error: self.trace_error.clone(),
+            done: self.done.clone(),
+            cache: self.cache.clone(),
+        }
+    }
+
+    /// The iteration budget of this run.
+    pub fn max_steps(&self) -> usize {
+        self.max_steps
     }
 
     /// Runs to the end and returns the result.

@@ -73,6 +73,7 @@ pub struct Desired {
     pub moments3: DVector<f64>,
 }
 
+#[derive(Clone)]
 pub struct Vision {
     pub gantry: Gantry,
     pub camera: Intrinsics,

@@ -1,0 +1,156 @@
+//! The two ways to drive a [`Repl`]: a terminal (rustyline: completion, hints, history,
+//! multi-line input while a bracket is open) or piped lines (plain output, no prompt).
+
+use super::Repl;
+use super::complete::{self, Words};
+use rustyline::completion::{Completer, FilenameCompleter, Pair};
+use rustyline::error::ReadlineError;
+use rustyline::highlight::Highlighter;
+use rustyline::hint::Hinter;
+use rustyline::validate::{ValidationContext, ValidationResult, Validator};
+use rustyline::{Context, Editor, Helper};
+use std::borrow::Cow;
+use std::cell::RefCell;
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+use std::rc::Rc;
+
+/// The environment variable that names the history file (tests point it into a temporary
+/// folder).
+pub const HISTORY_VAR: &str = "TASKSEQ_HISTORY";
+
+/// Where the history is kept: `$TASKSEQ_HISTORY`, else `$XDG_STATE_HOME/taskseq/history`,
+/// else `~/.local/state/taskseq/history`. `None` when there is no home to keep it in.
+pub fn history_path() -> Option<PathBuf> {
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    var(HISTORY_VAR)
+        .or_else(|| var("XDG_STATE_HOME").map(|d| d.join("taskseq/history")))
+        .or_else(|| var("HOME").map(|h| h.join(".local/state/taskseq/history")))
+}
+
+/// Reads piped lines until the end; an input whose brackets are still open goes on to the
+/// next line. `echo` prints each input after `> ` (the golden transcripts). Returns
+/// whether every input succeeded.
+pub fn piped(repl: &mut Repl, input: impl BufRead, out: &mut dyn Write, echo: bool) -> std::io::Result<bool> {
+    let mut all_ok = true;
+    let mut buffer = String::new();
+    let mut lines = input.lines();
+    loop {
+        let line = lines.next().transpose()?;
+        let end = line.is_none();
+        if let Some(l) = line {
+            if !buffer.is_empty() {
+                buffer.push('\n');
+            }
+            buffer.push_str(&l);
+            if !complete::complete_input(&buffer) {
+                continue;
+            }
+        }
+        if !buffer.trim().is_empty() {
+            if echo {
+                for (i, l) in buffer.lines().enumerate() {
+                    writeln!(out, "{} {l}", if i == 0 { ">" } else { "." })?;
+                }
+            }
+            let reply = repl.exec(&buffer);
+            out.write_all(reply.text.as_bytes())?;
+            all_ok &= reply.ok;
+            if reply.quit {
+                break;
+            }
+        }
+        buffer.clear();
+        if end {
+            break;
+        }
+    }
+    repl.exec(":quit");
+    Ok(all_ok)
+}
+
+/// The rustyline helper: completion, hints, and "unfinished while a bracket is open".
+pub struct PromptHelper {
+    words: Rc<RefCell<Words>>,
+    files: FilenameCompleter,
+}
+
+impl Completer for PromptHelper {
+    type Candidate = Pair;
+
+    fn complete(&self, line: &str, pos: usize, ctx: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
+        let cmd = line.trim_start();
+        if [":trace ", ":save ", ":load "].iter().any(|c| cmd.starts_with(c)) {
+            return self.files.complete(line, pos, ctx);
+        }
+        let (start, words) = complete::complete(line, pos, &self.words.borrow());
+        Ok((start, words.into_iter().map(|w| Pair { display: w.clone(), replacement: w }).collect()))
+    }
+}
+
+impl Hinter for PromptHelper {
+    type Hint = String;
+
+    fn hint(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> Option<String> {
+        complete::hint(line, pos)
+    }
+}
+
+impl Highlighter for PromptHelper {
+    fn highlight_hint<'h>(&self, hint: &'h str) -> Cow<'h, str> {
+        Cow::Owned(format!("\x1b[2m{hint}\x1b[0m"))
+    }
+}
+
+impl Validator for PromptHelper {
+    fn validate(&self, ctx: &mut ValidationContext) -> rustyline::Result<ValidationResult> {
+        Ok(if complete::complete_input(ctx.input()) { ValidationResult::Valid(None) } else { ValidationResult::Incomplete })
+    }
+}
+
+impl Helper for PromptHelper {}
+
+/// The interactive loop. Ctrl-C cancels the line, Ctrl-D (or `:quit`) leaves.
+pub fn interactive(repl: &mut Repl, banner: &str) -> rustyline::Result<()> {
+    let config = rustyline::Config::builder()
+        .auto_add_history(true)
+        .history_ignore_dups(true)?
+        .completion_type(rustyline::CompletionType::List)
+        .build();
+    let mut rl: Editor<PromptHelper, rustyline::history::DefaultHistory> = Editor::with_config(config)?;
+    let words = Rc::new(RefCell::new(repl.words()));
+    rl.set_helper(Some(PromptHelper { words: words.clone(), files: FilenameCompleter::new() }));
+    let history = history_path();
+    if let Some(h) = &history {
+        // No history yet is the normal first start.
+        let _ = rl.load_history(h);
+    }
+    print!("{banner}");
+    println!("Type :help for the commands, Tab to complete, Ctrl-D to leave.");
+    loop {
+        match rl.readline("taskseq> ") {
+            Ok(line) => {
+                let reply = repl.exec(&line);
+                print!("{}", reply.text);
+                let _ = std::io::stdout().flush();
+                *words.borrow_mut() = repl.words();
+                if reply.quit {
+                    break;
+                }
+            }
+            Err(ReadlineError::Interrupted) => continue,
+            Err(ReadlineError::Eof) => break,
+            Err(e) => return Err(e),
+        }
+    }
+    repl.exec(":quit");
+    if let Some(h) = &history {
+        if let Some(dir) = h.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        if let Err(e) = rl.save_history(h) {
+            eprintln!("warning: cannot keep the history in {}: {e}", h.display());
+        }
+    }
+    Ok(())
+}
