@@ -246,6 +246,11 @@ pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
         Some(f) => (f.name.clone(), f.text.clone()),
         None => ("<unknown>".to_string(), String::new()),
     };
+    // miette pads labels with a width argument, which must fit in a u16: a label far out
+    // on a very long line is shown without its snippet.
+    if line_len(&text, d.span.start as usize) > MAX_SNIPPET_LINE {
+        return plain(map, d);
+    }
     let view = MietteView { diag: d, source: miette::NamedSource::new(name, text) };
     let mut theme =
         if opts.color { miette::GraphicalTheme::unicode() } else { miette::GraphicalTheme::unicode_nocolor() };
@@ -265,6 +270,27 @@ pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
         if n.span.file != d.span.file {
             let _ = writeln!(out, "  note: {} at {}", n.label, map.locate(n.span));
         }
+    }
+    out
+}
+
+/// The longest source line shown as a snippet.
+const MAX_SNIPPET_LINE: usize = 10_000;
+
+/// The length in bytes of the line around byte `at`.
+fn line_len(text: &str, at: usize) -> usize {
+    let b = text.as_bytes();
+    let at = at.min(b.len());
+    let start = b[..at].iter().rposition(|&c| c == b'\n').map_or(0, |i| i + 1);
+    let end = b[at..].iter().position(|&c| c == b'\n').map_or(b.len(), |i| at + i);
+    end - start
+}
+
+/// A diagnostic without its snippet: the header, the place, the help.
+fn plain(map: &SourceMap, d: &Diagnostic) -> String {
+    let mut out = format!("{}[{}]: {}\n  --> {}\n", severity_word(d), d.code.as_str(), d.message, map.locate(d.span));
+    if let Some(h) = &d.help {
+        let _ = writeln!(out, "  help: {h}");
     }
     out
 }

@@ -189,3 +189,15 @@ fn readme_examples_run_and_every_code_is_documented() {
         assert!(readme.contains(&format!("| {} |", c.as_str())), "README does not document {}", c.as_str());
     }
 }
+
+/// A diagnostic far out on a very long line (miette cannot pad that far) is shown without
+/// its snippet, never a panic.
+#[test]
+fn a_diagnostic_on_a_very_long_line_renders() {
+    let mut s = Session::new();
+    s.load_text("long.task", &format!("import std.moments\nstack [{}eZZ]\n", " ".repeat(70_000)));
+    let d = s.check_all();
+    let shown = taskseq::diag::render_all(&s.map, &d, Default::default());
+    assert!(shown.contains("error[E0102]: unknown task `eZZ`"), "{shown}");
+    assert!(shown.contains("--> long.task:2:"), "{shown}");
+}

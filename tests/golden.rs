@@ -87,3 +87,60 @@ fn every_runtime_failure_code_has_a_golden_run() {
         assert!(line.trim_start().starts_with("--> "), "{} points at no script line: {line}", f.code());
     }
 }
+
+/// The REPL transcripts: `tests/golden/repl/NAME.in` piped into `taskseq repl --echo
+/// [FILE]` (FILE from a `//! file:` line), beside `NAME.out`.
+#[test]
+fn repl_transcripts() {
+    let update = std::env::var_os("UPDATE_GOLDEN").is_some();
+    let mut cases: Vec<std::path::PathBuf> = std::fs::read_dir(golden_dir("repl"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "in"))
+        .collect();
+    cases.sort();
+    assert!(cases.len() >= 2, "expected at least two transcripts, found {cases:?}");
+    let mut failures = vec![];
+    for case in &cases {
+        let input = std::fs::read_to_string(case).unwrap();
+        let mut args = vec!["repl".to_string(), "--echo".to_string()];
+        args.extend(common::directive(&input, "file"));
+        let got = format!("{}\n{}", common::REPL_HEADER, common::taskseq_stdin(&args, &input).1);
+        let expected = case.with_extension("out");
+        if update {
+            std::fs::write(&expected, &got).unwrap();
+            continue;
+        }
+        match std::fs::read_to_string(&expected) {
+            Ok(want) if want == got => {}
+            Ok(want) => failures.push(format!("{}: differs\n--- expected\n{want}\n--- got\n{got}", case.display())),
+            Err(_) => failures.push(format!("{}: no {}", case.display(), expected.display())),
+        }
+    }
+    assert!(failures.is_empty(), "{} transcript mismatches:\n{}", failures.len(), failures.join("\n"));
+}
+
+#[test]
+fn the_experiment_a_transcript_edits_the_stack_and_converges() {
+    let out = std::fs::read_to_string(golden_dir("repl").join("experiment_a_edit.out")).unwrap();
+    assert!(out.contains("user: swapped with eR"), "no user swap in the transcript");
+    assert!(out.contains("user: gain = 0.5"), "no user gain change in the transcript");
+    assert!(out.contains("outcome: converged"), "the edited run does not converge");
+    assert!(out.contains("7 passed, 0 failed"), "an expect of experiment A fails after the edits");
+}
+
+#[test]
+fn the_errors_transcript_shows_every_kind_of_error() {
+    let out = std::fs::read_to_string(golden_dir("repl").join("errors.out")).unwrap();
+    for k in taskseq::repl::Kind::ALL {
+        assert!(out.contains(&format!("error[{}]", k.name())), "errors.out shows no `{}` error", k.name());
+    }
+    // Every REPL error says what to do (a help line, or the checker's diagnostics).
+    let mut lines = out.lines().peekable();
+    while let Some(l) = lines.next() {
+        if l.starts_with("error[") && !l.starts_with("error[E") {
+            let next = lines.peek().copied().unwrap_or("");
+            assert!(next.starts_with("  help: ") || next.starts_with("error[E"), "unexplained: {l} / {next}");
+        }
+    }
+}

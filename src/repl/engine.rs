@@ -52,6 +52,8 @@ pub struct Repl {
     undo: Vec<Undo>,
     /// The session a `:load` replaced, for the undo record of that command.
     replaced: Option<Session>,
+    /// The command changed nothing (an input of comments): nothing to undo.
+    unchanged: bool,
     next_input: usize,
     trace: Option<String>,
     opts: RenderOptions,
@@ -70,7 +72,7 @@ impl Repl {
     /// A session with nothing loaded.
     pub fn new(opts: RenderOptions) -> Repl {
         Repl {
-            session: Session::new(),
+            session: Session::with_loader(Box::new(script::GuardedLoader)),
             state: State {
                 script: Script::default(),
                 planned: None,
@@ -81,6 +83,7 @@ impl Repl {
             },
             undo: vec![],
             replaced: None,
+            unchanged: false,
             next_input: 1,
             trace: None,
             opts,
@@ -140,7 +143,9 @@ impl Repl {
     /// Runs `f`; on success its previous state can be undone, on failure it is restored.
     fn transaction(&mut self, label: &str, f: impl FnOnce(&mut Repl) -> Out) -> Out {
         let before = self.state.fork();
+        self.unchanged = false;
         match f(self) {
+            Ok(out) if std::mem::take(&mut self.unchanged) => Ok(out),
             Ok(out) => {
                 if self.undo.len() >= UNDO_DEPTH {
                     self.undo.remove(0);
@@ -411,10 +416,13 @@ impl Repl {
             Ok(f) => f.items,
             Err(d) => {
                 let detail = script::render(&self.session, &crate::diag::Diagnostics(vec![d]), self.opts);
-                return Err(ReplError::new(Kind::Declaration, "the input does not parse").detail(detail));
+                return Err(ReplError::new(Kind::Declaration, "not added: the input does not parse")
+                    .help("a line without `:` is a declaration of the language; `:help` lists the commands")
+                    .detail(detail));
             }
         };
         if items.is_empty() {
+            self.unchanged = true;
             return Ok(String::new());
         }
         let mut candidate = self.state.script.clone();
@@ -430,6 +438,10 @@ impl Repl {
     fn replan(&mut self, candidate: Script, force: bool) -> Out {
         let checked = candidate.check(&mut self.session)?;
         let (errors, warnings) = script::fresh(&self.session, &checked.diags, &self.state.errors);
+        // What the whole script lacks (a robot, a stack) is said at the synthetic root: it
+        // keeps the script from running, but no input is refused for it.
+        let (missing, errors): (Vec<_>, Vec<_>) = errors.0.into_iter().partition(|d| self.at_root(d));
+        let errors = crate::diag::Diagnostics(errors);
         let (_, new_warnings) = script::fresh(&self.session, &warnings, &self.state.warnings);
         let mut out = String::new();
         if !errors.0.is_empty() && !force {
@@ -441,6 +453,19 @@ impl Repl {
         if !errors.0.is_empty() {
             out += &script::render(&self.session, &errors, self.opts);
         }
+        if checked.planned.is_none() {
+            let lacks: Vec<String> = checked
+                .diags
+                .0
+                .iter()
+                .filter(|d| d.is_error() && self.at_root(d))
+                .map(|d| d.message.clone())
+                .collect();
+            if !lacks.is_empty() {
+                out += &format!("note: {}\n", lacks.join("; "));
+            }
+        }
+        let _ = missing;
         if !new_warnings.0.is_empty() {
             out += &script::render(&self.session, &new_warnings, self.opts);
         }
@@ -457,7 +482,7 @@ impl Repl {
             return Ok(out);
         };
         let mut runner = Session::runner(planned, &RunOptions::default())
-            .map_err(|f| ReplError::new(Kind::NotRunnable, format!("the run cannot start: {}", f.message)))?;
+            .map_err(cannot_start)?;
         journal::replay(&mut runner, &self.state.journal)?;
         if let Some(s) = old.and_then(|mut o| o.take_sink()) {
             runner.set_sink(Some(s));
@@ -469,10 +494,14 @@ impl Repl {
         Ok(out)
     }
 
+    fn at_root(&self, d: &crate::diag::Diagnostic) -> bool {
+        self.session.map.get(d.span.file).is_some_and(|f| f.name == script::ROOT)
+    }
+
     fn reset(&mut self) -> Out {
         let planned = self.state.planned.clone().ok_or_else(|| self.not_runnable())?;
         let mut runner = Session::runner(&planned, &RunOptions::default())
-            .map_err(|f| ReplError::new(Kind::NotRunnable, format!("the run cannot start: {}", f.message)))?;
+            .map_err(cannot_start)?;
         if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
             runner.set_sink(Some(s));
         }
@@ -485,12 +514,12 @@ impl Repl {
     /// Loads a script as the session's base (`force`: even when it does not check). The
     /// session starts over: no typed declarations, no journal.
     fn load(&mut self, path: &str, force: bool) -> Out {
-        if let Err(e) = std::fs::read_to_string(path) {
+        if let Err(e) = script::readable(std::path::Path::new(path)) {
             return Err(ReplError::new(Kind::Io, format!("cannot read `{path}`: {e}"))
                 .help("paths are relative to the folder the REPL was started in"));
         }
         // A fresh session, so that a file loaded again is read again; `:undo` gets the old one back.
-        let old = std::mem::take(&mut self.session);
+        let old = std::mem::replace(&mut self.session, Session::with_loader(Box::new(script::GuardedLoader)));
         self.state.journal.clear();
         self.state.errors.clear();
         self.state.warnings.clear();
@@ -522,7 +551,10 @@ impl Repl {
         }
         self.need_runner()?;
         let f = std::fs::File::create(path)
-            .map_err(|e| ReplError::new(Kind::Io, format!("cannot write the trace `{path}`: {e}")))?;
+            .map_err(|e| {
+                ReplError::new(Kind::Io, format!("cannot write the trace `{path}`: {e}"))
+                    .help("the folder must exist; a path ending in .csv writes CSV, any other JSON Lines")
+            })?;
         let w = std::io::BufWriter::new(f);
         let sink: Box<dyn TraceSink + Send> = if path.ends_with(".csv") {
             Box::new(crate::report::trace::CsvSink::new(w))
@@ -546,7 +578,9 @@ impl Repl {
     fn save(&mut self, path: &str) -> Out {
         let runner = self.need_runner()?;
         let (text, notes) = super::save::script(&self.session, &self.state.script, &self.state.journal, runner, path)?;
-        std::fs::write(path, &text).map_err(|e| ReplError::new(Kind::Io, format!("cannot write `{path}`: {e}")))?;
+        std::fs::write(path, &text).map_err(|e| {
+            ReplError::new(Kind::Io, format!("cannot write `{path}`: {e}")).help("the folder must exist and be writable")
+        })?;
         let mut out = format!("saved to {path}\n");
         for n in notes {
             out += &format!("note: {n}\n");
@@ -570,6 +604,11 @@ impl Repl {
         let note = if self.trace.is_some() { " (the trace file keeps the rows already written)" } else { "" };
         Ok(format!("undid `{}`{note}: {at}\n", u.label))
     }
+}
+
+fn cannot_start(f: crate::runtime::Fault) -> ReplError {
+    ReplError::new(Kind::NotRunnable, format!("the run cannot start: {}", f.message))
+        .help("change the start or the desired view of the script")
 }
 
 fn run_over(outcome: &str) -> ReplError {

@@ -86,7 +86,7 @@ impl Edit {
     /// line saying what changed).
     pub fn apply(&self, runner: &mut Runner) -> Result<String, ReplError> {
         let plan = runner.plan().clone();
-        let stack_err = |e: crate::runtime::StackError| ReplError::new(Kind::Stack, e.to_string());
+        let stack_err = stack_error;
         let event = |e: Event| crate::report::event_line(&e);
         let act = |runner: &mut Runner, a: ActionPlan| runner.act(&a).map(event).map_err(stack_err);
         match self {
@@ -116,6 +116,7 @@ impl Edit {
             Edit::SetConstraint(c, field, value) => {
                 let i = constraint(&plan, c).ok_or_else(|| {
                     ReplError::new(Kind::UnknownName, format!("unknown constraint `{c}`"))
+                        .help("`:show NAME` tells what a name is")
                 })?;
                 act(runner, ActionPlan::SetConstraint { constraint: i, field: *field, value: *value })
             }
@@ -168,4 +169,18 @@ pub fn replay(runner: &mut Runner, journal: &[Done]) -> Result<(), ReplError> {
         }
     }
     Ok(())
+}
+
+/// A stack edit the stack refused, with what to do instead.
+fn stack_error(e: crate::runtime::StackError) -> ReplError {
+    use crate::runtime::StackError as S;
+    let help = match &e {
+        S::AlreadyIn(_) => "`:stack` shows its level; `:up`, `:down` and `:swap` move it",
+        S::NotIn(_) => "`:push` puts it in the stack; `:stack` shows what is in and out",
+        S::AtTop(_) => "`:down` lowers it",
+        S::AtBottom(_) => "`:up` raises it",
+        S::Protected(_) => "`:protect NAME off` lifts the protection",
+        _ => "`:stack` shows the stack",
+    };
+    ReplError::new(Kind::Stack, e.to_string()).help(help)
 }

@@ -147,14 +147,17 @@ fn declarations(session: &Session, script: &Script) -> (Vec<String>, Vec<Merged>
 /// The base script's path as the saved file imports it: relative to the saved file's
 /// folder when both resolve, absolute otherwise.
 fn import_path(base: &str, saved: &str) -> Result<String, ReplError> {
-    let io = |e: std::io::Error, what: &str| ReplError::new(Kind::Io, format!("cannot save: {what}: {e}"));
+    let io = |e: std::io::Error, what: &str| {
+        ReplError::new(Kind::Io, format!("cannot save: {what}: {e}")).help("save into a folder that exists")
+    };
     let base = std::fs::canonicalize(base).map_err(|e| io(e, &format!("cannot find `{base}`")))?;
     let dir = Path::new(saved).parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let dir = std::fs::canonicalize(dir).map_err(|e| io(e, &format!("no folder `{}`", dir.display())))?;
     let rel = relative(&dir, &base);
     let text = rel.to_string_lossy().to_string();
     if text.contains(['"', '\n']) {
-        return Err(ReplError::new(Kind::Io, format!("cannot save: the path `{text}` has a quote or a newline")));
+        return Err(ReplError::new(Kind::Io, format!("cannot save: the path `{text}` has a quote or a newline"))
+            .help("save elsewhere, or move the script to a plain path"));
     }
     Ok(text)
 }

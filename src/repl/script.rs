@@ -11,6 +11,32 @@ use crate::diag::{self, Diagnostic, Diagnostics, RenderOptions, Severity};
 use crate::session::{Planned, Session};
 use crate::syntax::ast::{Item, SectionBody};
 
+/// The largest script the REPL reads (a guard against `import "/dev/zero"`).
+pub const MAX_FILE: u64 = 8 << 20;
+
+/// Reads regular files of at most [`MAX_FILE`] bytes: a device, a folder or a huge file is
+/// an error, not a hang.
+pub struct GuardedLoader;
+
+impl crate::check::Loader for GuardedLoader {
+    fn read(&self, path: &std::path::Path) -> std::io::Result<String> {
+        readable(path)?;
+        std::fs::read_to_string(path)
+    }
+}
+
+/// Whether `path` is a regular file the REPL may read.
+pub fn readable(path: &std::path::Path) -> std::io::Result<()> {
+    let m = std::fs::metadata(path)?;
+    if !m.is_file() {
+        return Err(std::io::Error::other("not a regular file"));
+    }
+    if m.len() > MAX_FILE {
+        return Err(std::io::Error::other(format!("larger than {} MiB", MAX_FILE >> 20)));
+    }
+    Ok(())
+}
+
 /// The name of the synthetic root file.
 pub const ROOT: &str = "<repl>";
 
@@ -42,7 +68,7 @@ impl Script {
         for p in self.base.iter().chain(self.entries.iter().map(|e| &e.name)) {
             if p.contains(['"', '\n']) {
                 return Err(ReplError::new(Kind::Io, format!("cannot load `{p}`: its name has a quote or a newline"))
-                    .help("rename the file"));
+                    .help("rename the file, or copy it to a plain name"));
             }
             out.push_str(&format!("import \"{p}\"\n"));
         }

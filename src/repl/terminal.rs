@@ -38,29 +38,37 @@ pub fn piped(repl: &mut Repl, input: impl BufRead, out: &mut dyn Write, echo: bo
     loop {
         let line = lines.next().transpose()?;
         let end = line.is_none();
+        let mut next = None;
         if let Some(l) = line {
-            if !buffer.is_empty() {
-                buffer.push('\n');
-            }
-            buffer.push_str(&l);
-            if !complete::complete_input(&buffer) {
-                continue;
+            // A command ends an unfinished declaration (its error says what is open).
+            if !buffer.is_empty() && l.trim_start().starts_with(':') {
+                next = Some(l);
+            } else {
+                if !buffer.is_empty() {
+                    buffer.push('\n');
+                }
+                buffer.push_str(&l);
+                if !complete::complete_input(&buffer) {
+                    continue;
+                }
             }
         }
-        if !buffer.trim().is_empty() {
+        for input in [Some(std::mem::take(&mut buffer)), next].into_iter().flatten() {
+            if input.trim().is_empty() {
+                continue;
+            }
             if echo {
-                for (i, l) in buffer.lines().enumerate() {
+                for (i, l) in input.lines().enumerate() {
                     writeln!(out, "{} {l}", if i == 0 { ">" } else { "." })?;
                 }
             }
-            let reply = repl.exec(&buffer);
+            let reply = repl.exec(&input);
             out.write_all(reply.text.as_bytes())?;
             all_ok &= reply.ok;
             if reply.quit {
-                break;
+                return Ok(all_ok);
             }
         }
-        buffer.clear();
         if end {
             break;
         }
