@@ -158,12 +158,25 @@ impl Rng {
 
 fn random_line(rng: &mut Rng, dir: &str) -> String {
     const CMDS: &[&str] = &[
-        "stack", "push", "remove", "swap", "up", "down", "protect", "set", "step", "run", "until", "reset",
-        "events", "show", "trace", "save", "load", "undo", "help", "stak", "", "::", "quit!",
+        "stack", "push", "remove", "swap", "up", "down", "protect", "set", "step", "run", "until", "reset", "events",
+        "show", "trace", "save", "load", "undo", "help", "stak", "", "::", "quit!",
     ];
     const NAMES: &[&str] = &["a", "j1", "j4", "j2", "limits", "nope", "", "a.gain", "j1.tol", "x.y.z", "é", "\"", "{"];
-    const VALUES: &[&str] =
-        &["0.5", "2", "-1", "0", "abc", "1e308", "NaN", "inf", "1e-300", "3 cm", "off", "[1, 2]", "99999999999999999999"];
+    const VALUES: &[&str] = &[
+        "0.5",
+        "2",
+        "-1",
+        "0",
+        "abc",
+        "1e308",
+        "NaN",
+        "inf",
+        "1e-300",
+        "3 cm",
+        "off",
+        "[1, 2]",
+        "99999999999999999999",
+    ];
     const DECLS: &[&str] = &[
         "task j2 = joint(j: 2, target: 0.1) gain 1",
         "task j3 = joint(j: 3, target: 9) gain 1e9",
@@ -192,9 +205,9 @@ fn random_line(rng: &mut Rng, dir: &str) -> String {
                     "until" => rng.pick(&["remove", "push", "done", "swap", "nope"]).to_string(),
                     "set" => format!("{} {}", rng.pick(NAMES), rng.pick(VALUES)),
                     "save" | "trace" => format!("{dir}/{}", rng.pick(&["s.task", "t.csv", "t.jsonl", "no/such"])),
-                    "load" => rng
-                        .pick(&["scripts/generic_stack_change.task", "/dev/zero", "/", "nope.task", ""])
-                        .to_string(),
+                    "load" => {
+                        rng.pick(&["scripts/generic_stack_change.task", "/dev/zero", "/", "nope.task", ""]).to_string()
+                    }
                     _ => rng.pick(NAMES).to_string(),
                 };
                 line.push(' ');

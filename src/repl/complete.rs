@@ -13,9 +13,37 @@ pub struct Words {
 
 /// The language's keywords and the words of its settings and actions.
 pub const KEYWORDS: &[&str] = &[
-    "let", "task", "constraint", "object", "stack", "protect", "scenario", "expect", "variant", "import", "at", "off",
-    "gain", "tol", "weight", "threshold", "push", "remove", "swap", "set", "move", "to", "over", "not", "no", "never",
-    "violated", "event", "final_stack", "std.gantry", "std.moments",
+    "let",
+    "task",
+    "constraint",
+    "object",
+    "stack",
+    "protect",
+    "scenario",
+    "expect",
+    "variant",
+    "import",
+    "at",
+    "off",
+    "gain",
+    "tol",
+    "weight",
+    "threshold",
+    "push",
+    "remove",
+    "swap",
+    "set",
+    "move",
+    "to",
+    "over",
+    "not",
+    "no",
+    "never",
+    "violated",
+    "event",
+    "final_stack",
+    "std.gantry",
+    "std.moments",
 ];
 
 /// What `:until` waits for.
@@ -141,7 +169,7 @@ pub fn hint(line: &str, pos: usize) -> Option<String> {
             let rest = &c.name[cmd.len()..];
             Some(if c.args.is_empty() { rest.to_string() } else { format!("{rest} {}", c.args) })
         }
-        Some((name, args)) if args.is_empty() => find(name).map(|c| c.args.to_string()).filter(|a| !a.is_empty()),
+        Some((name, "")) => find(name).map(|c| c.args.to_string()).filter(|a| !a.is_empty()),
         _ => None,
     }
 }

@@ -401,7 +401,9 @@ impl Repl {
                 Some(c) => format!("did you mean `{c}.{field}`?"),
                 None => "`:set` takes TASK.gain|tol, CONSTRAINT.weight|threshold or SECTION.FIELD".into(),
             };
-            return Err(ReplError::new(Kind::UnknownName, format!("no task, constraint or section `{target}`")).help(help));
+            return Err(
+                ReplError::new(Kind::UnknownName, format!("no task, constraint or section `{target}`")).help(help)
+            );
         };
         self.transaction(label, |r| r.edit(edit))
     }
@@ -454,13 +456,8 @@ impl Repl {
             out += &script::render(&self.session, &errors, self.opts);
         }
         if checked.planned.is_none() {
-            let lacks: Vec<String> = checked
-                .diags
-                .0
-                .iter()
-                .filter(|d| d.is_error() && self.at_root(d))
-                .map(|d| d.message.clone())
-                .collect();
+            let lacks: Vec<String> =
+                checked.diags.0.iter().filter(|d| d.is_error() && self.at_root(d)).map(|d| d.message.clone()).collect();
             if !lacks.is_empty() {
                 out += &format!("note: {}\n", lacks.join("; "));
             }
@@ -481,8 +478,7 @@ impl Repl {
             self.state.journal.clear();
             return Ok(out);
         };
-        let mut runner = Session::runner(planned, &RunOptions::default())
-            .map_err(cannot_start)?;
+        let mut runner = Session::runner(planned, &RunOptions::default()).map_err(cannot_start)?;
         journal::replay(&mut runner, &self.state.journal)?;
         if let Some(s) = old.and_then(|mut o| o.take_sink()) {
             runner.set_sink(Some(s));
@@ -500,8 +496,7 @@ impl Repl {
 
     fn reset(&mut self) -> Out {
         let planned = self.state.planned.clone().ok_or_else(|| self.not_runnable())?;
-        let mut runner = Session::runner(&planned, &RunOptions::default())
-            .map_err(cannot_start)?;
+        let mut runner = Session::runner(&planned, &RunOptions::default()).map_err(cannot_start)?;
         if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
             runner.set_sink(Some(s));
         }
@@ -550,11 +545,10 @@ impl Repl {
             });
         }
         self.need_runner()?;
-        let f = std::fs::File::create(path)
-            .map_err(|e| {
-                ReplError::new(Kind::Io, format!("cannot write the trace `{path}`: {e}"))
-                    .help("the folder must exist; a path ending in .csv writes CSV, any other JSON Lines")
-            })?;
+        let f = std::fs::File::create(path).map_err(|e| {
+            ReplError::new(Kind::Io, format!("cannot write the trace `{path}`: {e}"))
+                .help("the folder must exist; a path ending in .csv writes CSV, any other JSON Lines")
+        })?;
         let w = std::io::BufWriter::new(f);
         let sink: Box<dyn TraceSink + Send> = if path.ends_with(".csv") {
             Box::new(crate::report::trace::CsvSink::new(w))
@@ -579,7 +573,8 @@ impl Repl {
         let runner = self.need_runner()?;
         let (text, notes) = super::save::script(&self.session, &self.state.script, &self.state.journal, runner, path)?;
         std::fs::write(path, &text).map_err(|e| {
-            ReplError::new(Kind::Io, format!("cannot write `{path}`: {e}")).help("the folder must exist and be writable")
+            ReplError::new(Kind::Io, format!("cannot write `{path}`: {e}"))
+                .help("the folder must exist and be writable")
         })?;
         let mut out = format!("saved to {path}\n");
         for n in notes {
@@ -628,7 +623,9 @@ fn unknown_field(target: &str, field: &str, fields: &[&str]) -> ReplError {
 fn positive(value: &str) -> Result<f64, ReplError> {
     match value.parse::<f64>() {
         Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(v) => Err(ReplError::new(Kind::Value, format!("{v} is not a finite value > 0")).help("gains, tolerances, weights and thresholds are > 0")),
-        Err(_) => Err(ReplError::new(Kind::Value, format!("`{value}` is not a number")).help("write a plain number, e.g. `:set eZ.gain 0.8`")),
+        Ok(v) => Err(ReplError::new(Kind::Value, format!("{v} is not a finite value > 0"))
+            .help("gains, tolerances, weights and thresholds are > 0")),
+        Err(_) => Err(ReplError::new(Kind::Value, format!("`{value}` is not a number"))
+            .help("write a plain number, e.g. `:set eZ.gain 0.8`")),
     }
 }

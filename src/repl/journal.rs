@@ -154,7 +154,11 @@ pub fn replay(runner: &mut Runner, journal: &[Done]) -> Result<(), ReplError> {
                 if runner.state().it != *it {
                     return Err(ReplError::new(
                         Kind::Replay,
-                        format!("with this change the run ends at it {} before `{}` (it {it})", runner.state().it, edit.command()),
+                        format!(
+                            "with this change the run ends at it {} before `{}` (it {it})",
+                            runner.state().it,
+                            edit.command()
+                        ),
                     )
                     .help("`:reset` first, then make the change"));
                 }

@@ -71,7 +71,10 @@ pub fn stack(runner: &Runner) -> String {
     for i in 0..plan.tasks.len() {
         let line = match st.status(i) {
             Status::TakenOut { origin, since } => {
-                format!("taken out by the {} at it {since}", if origin == crate::runtime::Origin::User { "user" } else { "scenario" })
+                format!(
+                    "taken out by the {} at it {since}",
+                    if origin == crate::runtime::Origin::User { "user" } else { "scenario" }
+                )
             }
             Status::NeverPushed => "never pushed".into(),
             _ => continue,
@@ -123,7 +126,13 @@ pub fn show(map: &SourceMap, runner: &Runner, name: &str) -> Result<String, Repl
         return Ok(out);
     }
     if let Some(o) = plan.objects.iter().find(|o| o.name == name) {
-        return Ok(format!("{}\n  centre at the start [{:.3}, {:.3}, {:.3}] m\n", map.snippet(o.span).trim(), o.center[0], o.center[1], o.center[2]));
+        return Ok(format!(
+            "{}\n  centre at the start [{:.3}, {:.3}, {:.3}] m\n",
+            map.snippet(o.span).trim(),
+            o.center[0],
+            o.center[1],
+            o.center[2]
+        ));
     }
     let all = plan
         .tasks
@@ -181,9 +190,11 @@ fn show_task(map: &SourceMap, runner: &Runner, i: usize) -> String {
             let _ = writeln!(out, "  cannot sense the task here: {}", f.message);
         }
     }
-    let last = runner.events().iter().rev().find(|e| {
-        e.kind == EventKind::Remove && e.criteria.iter().any(|c| c.task == t.name)
-    });
+    let last = runner
+        .events()
+        .iter()
+        .rev()
+        .find(|e| e.kind == EventKind::Remove && e.criteria.iter().any(|c| c.task == t.name));
     if let Some(e) = last {
         if let Some(c) = e.criteria.iter().find(|c| c.task == t.name) {
             let by = e.by.as_deref().unwrap_or("?");
