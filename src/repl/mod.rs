@@ -10,6 +10,7 @@
 //! [`ReplError`] and leaves the session as it was.
 
 pub mod command;
+mod commands;
 pub mod complete;
 mod engine;
 pub mod error;
