@@ -61,11 +61,11 @@ impl Repl {
             "set" => self.set(&p, &label),
             "step" => {
                 let n = p.count()?.unwrap_or(1);
-                self.transaction(&label, |r| r.steps(n, |_| false, false))
+                self.transaction(&label, |r| r.steps(n, |_| false))
             }
             "run" => {
                 let n = p.count()?;
-                self.transaction(&label, |r| r.steps(n.unwrap_or(usize::MAX), |_| false, n.is_none()))
+                self.transaction(&label, |r| r.steps(n.unwrap_or(usize::MAX), |_| false))
             }
             "until" => self.until(&p, &label),
             "reset" => {
@@ -123,7 +123,7 @@ impl Repl {
     }
 
     /// Steps up to `n` periods, until `stop` says so or the run ends.
-    fn steps(&mut self, n: usize, stop: impl Fn(&[Event]) -> bool, report: bool) -> Out {
+    fn steps(&mut self, n: usize, stop: impl Fn(&[Event]) -> bool) -> Out {
         let e = self.not_runnable();
         let map = &self.session.map;
         let runner = self.state.runner.as_mut().ok_or(e)?;
@@ -141,10 +141,7 @@ impl Repl {
                 break;
             }
         }
-        let mut out = view::steps(&events, map, runner, &last);
-        if report && last == StepStatus::Running {
-            out.push_str("(the run goes on)\n");
-        }
+        let out = view::steps(&events, map, runner, &last);
         // The journal counts calls to `step`, so that a replay ends where this did.
         match self.state.journal.last_mut() {
             Some(Done::Steps(k)) => *k += calls,
@@ -172,7 +169,7 @@ impl Repl {
         let matches = move |ev: &[Event]| {
             ev.iter().any(|e| e.kind.name() == kind && task.as_ref().is_none_or(|t| e.task.as_ref() == Some(t)))
         };
-        self.transaction(label, |r| r.steps(usize::MAX, matches, false))
+        self.transaction(label, |r| r.steps(usize::MAX, matches))
     }
 
     fn set(&mut self, p: &Parsed, label: &str) -> Out {
