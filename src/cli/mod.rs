@@ -1,4 +1,4 @@
-//! The command line: `taskseq check | fmt | run | plot | sweep`, exit codes and output formats.
+//! The command line: `taskseq check | fmt | run | plot | sweep | repl`, exit codes and output formats.
 
 mod files;
 mod out;
@@ -93,6 +93,13 @@ pub enum Command {
         #[command(flatten)]
         args: SweepArgs,
     },
+    /// Edit the stack while the robot moves: an interactive session over a script.
+    Repl {
+        file: Option<String>,
+        /// With piped input: print each input after `> ` before its output (transcripts).
+        #[arg(long)]
+        echo: bool,
+    },
     /// Print the canonical formatting of a script.
     Fmt {
         file: String,
@@ -186,6 +193,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
             let args = RunArgs { path: &file, variant: variant.as_deref(), format, trace: trace.as_deref(), steps };
             run(&ctx, &args, &sets, &mut out)
         }
+        Command::Repl { file, echo } => repl(file.as_deref(), echo, cli.color, &mut out),
         Command::Plot { input, variant, sets, steps, out: dir } => {
             plot(&ctx, &input, variant.as_deref(), &sets, steps, dir.as_deref(), &mut out)
         }
@@ -454,5 +462,36 @@ fn incomplete(r: &crate::runtime::RunResult, signals: &signals::Signals) -> Opti
             message: format!("failed[{}] ({}): {message}", reason.code(), reason.name()),
         }),
         _ => None,
+    }
+}
+
+/// `taskseq repl [FILE]`: rustyline on a terminal; piped input line by line, plain output.
+/// Piped, the exit code is 1 when an input failed.
+fn repl(file: Option<&str>, echo: bool, color: Color, out: &mut Out) -> ExitCode {
+    use std::io::IsTerminal;
+    let tty = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
+    let color = match color {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => tty && std::env::var_os("NO_COLOR").is_none(),
+    };
+    let opts = RenderOptions { color, width: 100 };
+    let (mut r, opened) = match file {
+        Some(path) => crate::repl::Repl::open(path, opts),
+        None => (crate::repl::Repl::new(opts), crate::repl::Reply { text: String::new(), ok: true, quit: false }),
+    };
+    if tty {
+        return match crate::repl::terminal::interactive(&mut r, &opened.text) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(out, format!("the terminal failed: {e}")),
+        };
+    }
+    let mut text = Vec::new();
+    let piped = crate::repl::terminal::piped(&mut r, std::io::stdin().lock(), &mut text, echo);
+    out.stdout(&opened.text);
+    out.stdout(&String::from_utf8_lossy(&text));
+    match piped {
+        Ok(ok) => ExitCode::from(u8::from(!(ok && opened.ok))),
+        Err(e) => fail(out, format!("cannot read the input: {e}")),
     }
 }
