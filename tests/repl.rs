@@ -24,7 +24,7 @@ fn save_then_run_gives_the_same_stack_and_outcome() {
     let args = vec!["repl".to_string(), "scripts/experiment_a.task".to_string()];
     let (code, repl_out, _) = common::taskseq_stdin(&args, &input);
     assert_eq!(code, 0, "the session failed:\n{repl_out}");
-    let (_, run_out, err) = common::taskseq(&["run", &saved.to_string_lossy()]);
+    let (_, run_out, err) = common::taskseq(&["run", &saved.to_string_lossy(), "--allow-import", &scripts_dir()]);
     assert!(err.is_empty() || !err.contains("error"), "the saved script does not check:\n{err}");
     for prefix in ["outcome:", "final stack:", "pass ", "FAIL "] {
         assert_eq!(lines_with(&repl_out, prefix), lines_with(&run_out, prefix), "`{prefix}` lines differ");
@@ -59,7 +59,7 @@ fn typed_declarations_and_settings_are_saved() {
     let text = std::fs::read_to_string(&saved).unwrap();
     assert!(text.contains("task j2 = joint(j: 2, target: 0.1)"), "{text}");
     assert!(text.contains("transition { mu: 20 }"), "{text}");
-    let (_, out, _) = common::taskseq(&["run", &saved.to_string_lossy()]);
+    let (_, out, _) = common::taskseq(&["run", &saved.to_string_lossy(), "--allow-import", &scripts_dir()]);
     let stack = r.runner().unwrap().stack().names().join(", ");
     assert!(out.contains(&format!("final stack: [{stack}]")), "run of the saved script:\n{out}");
 }
@@ -263,4 +263,10 @@ fn ten_thousand_random_lines_never_crash_and_every_error_is_explained() {
         }
     }
     assert!(failed > 1000 && succeeded > 1000, "{succeeded} succeeded, {failed} failed: the mix is off");
+}
+
+/// The saved script lives in a temporary folder and imports the repository's script: a
+/// library folder the import sandbox must be told about.
+fn scripts_dir() -> String {
+    std::fs::canonicalize("scripts").expect("scripts/").to_string_lossy().to_string()
 }
