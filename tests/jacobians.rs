@@ -183,3 +183,27 @@ fn obstacle_frame_jacobian_and_cost_gradient_match_finite_differences() {
         assert_close("obstacle ∇_Φ V", &DMatrix::from_row_slice(1, 3, eval.grad.as_slice()), &g, 1e-5);
     }
 }
+
+#[test]
+fn field_of_view_jacobian_and_gradient_match_finite_differences() {
+    let v = vision();
+    let mut rng = Rng(17);
+    let margin = 230.0; // a narrow band (u ∈ [230, 410], v ∈ [230, 250]): most dots are past it
+    let mut active = 0;
+    for _ in 0..CONFIGS {
+        let q = config(&mut rng);
+        let s = v.sense(&q).unwrap();
+        let c = v.field_of_view(margin, &s);
+        // ∂Φ/∂q: the dots' pixel coordinates
+        let num = fd(&q, 1e-6, |x| v.field_of_view(margin, &v.sense(x).unwrap()).phi);
+        assert_close("field of view ∂Φ/∂q", &c.dphi, &num, 1e-6);
+        // ∇_q V = (∂Φ/∂q)ᵀ ∇_Φ V against finite differences of V(q)
+        let num = fd(&q, 1e-7, |x| DVector::from_element(1, v.field_of_view(margin, &v.sense(x).unwrap()).v));
+        assert_close("field of view ∇V", &DMatrix::from_row_slice(1, 6, c.gradient_q().as_slice()), &num, 1e-5);
+        // V(Φ) as layer 3's linear prediction sees it
+        let cam = v.camera;
+        assert_eq!(taskseq::sim::fov::fov_cost(&c.phi, &cam, margin, None), c.v);
+        active += usize::from(c.v > 0.0);
+    }
+    assert!(active >= CONFIGS / 2, "only {active} of {CONFIGS} configurations had a dot past the band");
+}

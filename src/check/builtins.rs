@@ -212,6 +212,14 @@ pub static BUILTINS: &[Builtin] = &[
         Robots::Vision,
         "obstacle cost (47)–(48) with a rotational part",
     ),
+    b(
+        "field_of_view",
+        C::Constraint,
+        &[pr("margin", Ty::Quantity(Dim::PIXEL), D::Num(40.0), 0.0, POSINF, false)],
+        Rows::None,
+        Robots::Vision,
+        "field-of-view cost: (43) on every dot's pixel coordinates, band `margin` px inside the image",
+    ),
     // ---- object shapes -----------------------------------------------------------------
     b(
         "ball",

@@ -53,6 +53,7 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
                 ConstraintKind::JointLimits { rho: num("rho") }
             }
             "occlusion" => ConstraintKind::Occlusion { object: obj(c), beta: num("beta") },
+            "field_of_view" => ConstraintKind::FieldOfView { margin: num("margin") },
             _ => ConstraintKind::Obstacle { object: obj(c), n_bar: num("n_bar"), k1: num("k1"), k2: num("k2") },
         };
         constraints.push(ConstraintPlan {

@@ -125,9 +125,23 @@ pub struct ConstraintPlan {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ConstraintKind {
-    JointLimits { rho: f64 },
-    Occlusion { object: usize, beta: f64 },
-    Obstacle { object: usize, n_bar: f64, k1: f64, k2: f64 },
+    JointLimits {
+        rho: f64,
+    },
+    Occlusion {
+        object: usize,
+        beta: f64,
+    },
+    Obstacle {
+        object: usize,
+        n_bar: f64,
+        k1: f64,
+        k2: f64,
+    },
+    /// Every dot's pixel coordinates kept `margin` px inside the image (beyond the paper).
+    FieldOfView {
+        margin: f64,
+    },
 }
 
 #[derive(Clone, Debug)]

@@ -74,11 +74,13 @@ pub struct Fault {
     pub message: String,
     /// The declaration at fault (task, constraint, object), when known.
     pub span: Option<Span>,
+    /// A dot left the image (an occlusion failure that also violates a field of view).
+    pub left_image: bool,
 }
 
 impl Fault {
     pub fn new(reason: Failure, message: impl Into<String>) -> Fault {
-        Fault { reason, message: message.into(), span: None }
+        Fault { reason, message: message.into(), span: None, left_image: false }
     }
 
     /// Points at a declaration, unless a more precise one is already known.

@@ -5,6 +5,7 @@ use super::constraints::{ConstraintEval, joint_limit_cost, joint_limits};
 use super::fault::{Failure, Fault};
 use crate::compile::{ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan};
 use crate::sim::camera::Intrinsics;
+use crate::sim::fov::fov_cost;
 use crate::sim::gantry::Gantry;
 use crate::sim::geometry::Shape;
 use crate::sim::scene::Scene;
@@ -33,7 +34,7 @@ impl From<SimError> for Fault {
             SimFault::Degenerate => Failure::Degenerate,
             SimFault::Singular => Failure::Singular,
         };
-        Fault::new(reason, e.message)
+        Fault { left_image: e.kind == SimFault::OutOfImage, ..Fault::new(reason, e.message) }
     }
 }
 
@@ -44,7 +45,7 @@ pub fn violates(kind: &ConstraintKind, f: &Fault) -> bool {
         (ConstraintKind::JointLimits { .. }, Failure::JointLimit)
             | (ConstraintKind::Occlusion { .. }, Failure::Occlusion)
             | (ConstraintKind::Obstacle { .. }, Failure::Collision)
-    )
+    ) || matches!(kind, ConstraintKind::FieldOfView { .. }) && f.left_image
 }
 
 pub fn scene(objects: &[ObjectPlan]) -> Scene {
@@ -142,6 +143,7 @@ impl Model {
             (ConstraintKind::Obstacle { object, n_bar, k1, k2 }, Some(s), Some(v)) => {
                 Ok(v.obstacle(&scene.objects[*object], *n_bar, *k1, *k2, s, &scene.camera_velocity)?)
             }
+            (ConstraintKind::FieldOfView { margin }, Some(s), Some(v)) => Ok(v.field_of_view(*margin, s)),
             _ => Err(Fault::new(Failure::Numeric, format!("constraint `{}` needs a camera", c.name))),
         }
     }
@@ -186,6 +188,9 @@ impl Model {
             ConstraintKind::JointLimits { rho } => joint_limit_cost(phi, &self.q_min, &self.q_max, *rho, None),
             ConstraintKind::Occlusion { beta, .. } => occlusion_cost(phi, *beta),
             ConstraintKind::Obstacle { n_bar, k1, k2, .. } => obstacle_cost(phi, *n_bar, *k1, *k2),
+            ConstraintKind::FieldOfView { margin } => {
+                self.vision.as_ref().map_or(f64::INFINITY, |v| fov_cost(phi, &v.camera, *margin, None))
+            }
         }
     }
 

@@ -2,6 +2,7 @@
 //! Knows nothing of the language; the runtime drives it.
 
 pub mod camera;
+pub mod fov;
 pub mod gantry;
 pub mod geometry;
 pub mod image2d;
