@@ -78,6 +78,7 @@ pub fn header(plan: &Plan, script: &str) -> Header {
         ConstraintKind::JointLimits { .. } => "joint_limits",
         ConstraintKind::Occlusion { .. } => "occlusion",
         ConstraintKind::Obstacle { .. } => "obstacle",
+        ConstraintKind::FieldOfView { .. } => "field_of_view",
     };
     let rho = plan.constraints.iter().find_map(|c| match c.kind {
         ConstraintKind::JointLimits { rho } => Some(rho),

@@ -39,6 +39,8 @@ impl From<SimError> for Fault {
 }
 
 /// Does a failure count as a violation of this constraint (for `expect never violated`)?
+/// A dot leaving the image violates an occlusion and a field of view; a hidden one only
+/// the occlusion.
 pub fn violates(kind: &ConstraintKind, f: &Fault) -> bool {
     matches!(
         (kind, f.reason),
