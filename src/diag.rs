@@ -79,6 +79,13 @@ codes! {
     ConstraintInert = "W0004", "taskseq::check::constraint_inert", "a constraint no controller can act on";
     UnusedLet = "W0005", "taskseq::check::unused_let", "a constant nothing uses";
     GainTooHigh = "W0006", "taskseq::check::gain_too_high", "a gain so high for the period that the discrete law overshoots";
+    ImportAbsolute = "E0403", "taskseq::check::import_absolute", "an import by an absolute path";
+    ImportEscapes = "E0404", "taskseq::check::import_escapes", "an import whose `..` leaves the allowed folders";
+    ImportOutside = "E0405", "taskseq::check::import_outside", "an import through a symlink that resolves outside the allowed folders";
+    ImportNotFile = "E0406", "taskseq::check::import_not_file", "an import of something that is not a regular file (a folder, FIFO, device)";
+    ImportTooLarge = "E0407", "taskseq::check::import_too_large", "an import over 1 MiB, or imports over 8 MiB in all";
+    ImportLimit = "E0408", "taskseq::check::import_limit", "more than 256 imported files, or an import chain more than 64 deep";
+    LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
 }
 
 impl Code {
@@ -246,6 +253,11 @@ pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
         Some(f) => (f.name.clone(), f.text.clone()),
         None => ("<unknown>".to_string(), String::new()),
     };
+    // miette pads labels with a width argument, which must fit in a u16: a label far out
+    // on a very long line is shown without its snippet.
+    if line_len(&text, d.span.start as usize) > MAX_SNIPPET_LINE {
+        return plain(map, d);
+    }
     let view = MietteView { diag: d, source: miette::NamedSource::new(name, text) };
     let mut theme =
         if opts.color { miette::GraphicalTheme::unicode() } else { miette::GraphicalTheme::unicode_nocolor() };
@@ -265,6 +277,27 @@ pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
         if n.span.file != d.span.file {
             let _ = writeln!(out, "  note: {} at {}", n.label, map.locate(n.span));
         }
+    }
+    out
+}
+
+/// The longest source line shown as a snippet.
+const MAX_SNIPPET_LINE: usize = 10_000;
+
+/// The length in bytes of the line around byte `at`.
+fn line_len(text: &str, at: usize) -> usize {
+    let b = text.as_bytes();
+    let at = at.min(b.len());
+    let start = b[..at].iter().rposition(|&c| c == b'\n').map_or(0, |i| i + 1);
+    let end = b[at..].iter().position(|&c| c == b'\n').map_or(b.len(), |i| at + i);
+    end - start
+}
+
+/// A diagnostic without its snippet: the header, the place, the help.
+fn plain(map: &SourceMap, d: &Diagnostic) -> String {
+    let mut out = format!("{}[{}]: {}\n  --> {}\n", severity_word(d), d.code.as_str(), d.message, map.locate(d.span));
+    if let Some(h) = &d.help {
+        let _ = writeln!(out, "  help: {h}");
     }
     out
 }

@@ -171,7 +171,7 @@ fn trace_text(script: &str) -> String {
     s.load_path(script).unwrap();
     let run = s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap();
     let header = taskseq::report::trace::header(&run.plan, script);
-    taskseq::report::trace::jsonl(&header, &run.result)
+    taskseq::report::trace::jsonl(&header, &run.result).expect("finite numbers")
 }
 
 #[test]

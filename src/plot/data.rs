@@ -10,6 +10,7 @@ pub const SCHEMA: u32 = 2;
 pub struct Header {
     pub schema: u32,
     pub script: String,
+    #[serde(default)]
     pub variant: Option<String>,
     pub robot: String,
     pub dt: f64,
@@ -188,6 +189,10 @@ pub fn parse(text: &str) -> Result<Trace, TraceError> {
     let mut end = None;
     for (i, l) in lines {
         let bad = |e: serde_json::Error| TraceError::Line { line: i + 1, message: e.to_string() };
+        // A trace cut short says so on its last line (README, "Trace schema").
+        if l.trim_start().starts_with("{\"incomplete\"") {
+            continue;
+        }
         if end.is_some() {
             return Err(TraceError::Line { line: i + 1, message: "a line after the `end` line".into() });
         }

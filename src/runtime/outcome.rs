@@ -19,6 +19,9 @@ pub struct RunOptions {
     pub qp_check: Option<crate::compile::QpMode>,
     /// Override the script's resolution (`--resolution`).
     pub resolution: Option<crate::compile::Resolution>,
+    /// Set from outside (a signal handler) to end the run before its next iteration, as
+    /// [`Outcome::Interrupted`].
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// Counts over a run (the summary's `qp` field).
@@ -38,6 +41,8 @@ pub struct QpStats {
 pub enum Outcome {
     Converged,
     BudgetExhausted,
+    /// The stop flag of [`RunOptions::stop`] was set (SIGINT, SIGTERM).
+    Interrupted,
     Failed {
         reason: Failure,
         message: String,
@@ -51,6 +56,7 @@ impl Outcome {
         match self {
             Outcome::Converged => "converged",
             Outcome::BudgetExhausted => "budget_exhausted",
+            Outcome::Interrupted => "interrupted",
             Outcome::Failed { .. } => "failed",
         }
     }

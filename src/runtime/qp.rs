@@ -55,6 +55,12 @@ impl Slot {
         Ok(Checked { qd, trace: Some(trace), event })
     }
 
+    /// A copy for a forked run (a REPL's `:undo`): the counts and the episode kept, the
+    /// solver built afresh at the next check.
+    pub fn fork(&self) -> Slot {
+        Slot { last: self.last, stats: self.stats.clone(), ..Slot::new(self.plan, self.problem.dof()) }
+    }
+
     fn count(&mut self, c: &Check) {
         let s = &mut self.stats;
         s.checked += 1;

@@ -40,7 +40,7 @@ pub fn run_with(plan: Arc<Plan>, opts: &RunOptions, sink: Option<Box<dyn TraceSi
             let (n, m) = (plan.tasks.len(), plan.constraints.len());
             let start = opts.start.clone().unwrap_or_else(|| plan.start.clone());
             RunResult {
-                outcome: Outcome::Failed { reason: f.reason, message: f.message, span: f.span },
+                outcome: Outcome::failed(f, 0, 0.0),
                 iterations: 0,
                 t: 0.0,
                 start_q: start.clone(),
@@ -95,6 +95,8 @@ pub struct Runner {
     qp: Option<qp::Slot>,
     /// The hierarchy of QPs in place of the law (`resolution { method: hqp }`).
     hqp: Option<Hqp>,
+    /// Checked at the start of every step: set, the run ends as interrupted.
+    stop: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// The HQP resolution's solvers and rows, kept from one period to the next.
@@ -119,6 +121,9 @@ impl Runner {
             .at(plan.robot.span));
         }
         let model = Model::new(&plan)?;
+        if let Some(f) = outside_limits(&model, &start) {
+            return Err(f.at(plan.robot.span));
+        }
         let (n, m) = (plan.tasks.len(), plan.constraints.len());
         Ok(Runner {
             model,
@@ -149,6 +154,7 @@ impl Runner {
                 rows: Problem::new(k),
                 margin: plan.qp_check.margin,
             }),
+            stop: opts.stop.clone(),
             plan,
         })
     }
@@ -179,6 +185,11 @@ impl Runner {
         self.sink = sink;
     }
 
+    /// Takes the trace sink away (to finish it, or hand it to another runner).
+    pub fn take_sink(&mut self) -> Option<Box<dyn TraceSink + Send>> {
+        self.sink.take()
+    }
+
     /// The current snapshot, as the next step will see it (a REPL's `:show`).
     pub fn snapshot(&self) -> Result<Snapshot, Fault> {
         Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, self.cache.clone())
@@ -197,6 +208,60 @@ impl Runner {
     /// Protects a subtask from layer 2, or lifts the protection.
     pub fn protect(&mut self, task: usize, on: bool) -> Result<(), StackError> {
         self.state.stack.protect(task, on)
+    }
+
+    /// Raises a subtask one level, as a user (`:up`): through the [`Stack`], with the
+    /// same clock, event and transition as [`Runner::act`].
+    pub fn up(&mut self, task: usize) -> Result<Event, StackError> {
+        let e = self.state.stack.up(task, Origin::User, self.state.clock())?;
+        Ok(self.user_edit(e))
+    }
+
+    /// Lowers a subtask one level, as a user (`:down`); see [`Runner::up`].
+    pub fn down(&mut self, task: usize) -> Result<Event, StackError> {
+        let e = self.state.stack.down(task, Origin::User, self.state.clock())?;
+        Ok(self.user_edit(e))
+    }
+
+    fn user_edit(&mut self, e: Event) -> Event {
+        self.pending_change = true;
+        self.pending.push(e.clone());
+        e
+    }
+
+    /// A copy of the run as it stands, without its trace sink (a REPL's `:undo`).
+    pub fn fork(&self) -> Runner {
+        Runner {
+            plan: self.plan.clone(),
+            model: self.model.clone(),
+            scene: self.scene.clone(),
+            state: self.state.clone(),
+            lookahead: self.lookahead.clone(),
+            max_steps: self.max_steps,
+            next_action: self.next_action,
+            converged_for: self.converged_for,
+            events: self.events.clone(),
+            pending: self.pending.clone(),
+            pending_change: self.pending_change,
+            qp: self.qp.as_ref().map(qp::Slot::fork),
+            hqp: self.hqp.as_ref().map(|h| Hqp {
+                solver: HqpSolver::new(qp::settings(&self.plan.qp_check)),
+                rows: Problem::new(h.rows.dof()),
+                margin: h.margin,
+            }),
+            stats: self.stats.clone(),
+            sink: None,
+            stop: self.stop.clone(),
+            kept: self.kept.clone(),
+            trace_error: self.trace_error.clone(),
+            done: self.done.clone(),
+            cache: self.cache.clone(),
+        }
+    }
+
+    /// The iteration budget of this run.
+    pub fn max_steps(&self) -> usize {
+        self.max_steps
     }
 
     /// Runs to the end and returns the result.
@@ -263,6 +328,10 @@ impl Runner {
     pub fn step(&mut self) -> Step {
         if let Some(o) = &self.done {
             return Step { status: StepStatus::Done(o.clone()), events: vec![] };
+        }
+        if self.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst)) {
+            let ev = std::mem::take(&mut self.pending);
+            return self.end(Outcome::Interrupted, ev);
         }
         if self.state.it >= self.max_steps {
             return self.end(Outcome::BudgetExhausted, vec![]);
@@ -641,6 +710,16 @@ pub fn with_overrides(plan: Arc<Plan>, opts: &RunOptions) -> Arc<Plan> {
         (p.remove, p.pushback, p.lookahead) = (None, None, None);
     }
     Arc::new(p)
+}
+
+/// A start outside the joint limits: no cost, prediction or criterion is defined there.
+fn outside_limits(model: &Model, start: &[f64]) -> Option<Fault> {
+    let (j, lim, upper) = model.crossed_limit(&DVector::from_column_slice(start))?;
+    let side = if upper { "above its upper" } else { "below its lower" };
+    Some(Fault::new(
+        Failure::JointLimit,
+        format!("the start puts joint {} at {:.4}, {side} limit {lim:.4}", j + 1, start[j]),
+    ))
 }
 
 /// The event of a scenario action the stack could not carry out.
