@@ -10,9 +10,8 @@ use taskseq::session::Session;
 /// A 10,000-line script on a 6-DOF generic robot: constants with units, joint tasks that
 /// use them, a stack and a scenario over them, and expects.
 fn big_script() -> String {
-    let mut s = String::from(
-        "robot generic {\n  dof: 6\n  q_min: [-2, -2, -2, -2, -2, -2]\n  q_max: [2, 2, 2, 2, 2, 2]\n}\n",
-    );
+    let mut s =
+        String::from("robot generic {\n  dof: 6\n  q_min: [-2, -2, -2, -2, -2, -2]\n  q_max: [2, 2, 2, 2, 2, 2]\n}\n");
     let n = 2_500;
     for i in 0..n {
         let _ = writeln!(s, "let c{i} = {} deg + {} deg", i % 40, i % 7);

@@ -1,10 +1,10 @@
 //! Builds a [`Program`] from parsed files: merge, resolve, type-check, fill defaults.
 
-use super::builtins::{self, Category, Robots, SECTIONS, SWITCHABLE};
+use super::builtins::{self, Category, SECTIONS, SWITCHABLE};
 use super::conform::{Args, Conform, Scope};
 use super::eval::Env;
 use super::program::*;
-use super::value::{Dim, Val};
+use super::value::{Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
 use crate::source::Span;
 use crate::syntax::ast::*;
@@ -117,7 +117,16 @@ pub fn build_with(
             }
         }
     }
+    let declared: std::collections::HashSet<&str> = layers
+        .iter()
+        .flat_map(|l| l.iter())
+        .filter_map(|i| match i {
+            Item::Decl(d) => Some(d.name.name.as_str()),
+            _ => None,
+        })
+        .collect();
     let mut env = Env::new(&lets);
+    env.check_names(|n| declared.contains(n) || builtins::is_word(n));
     env.eval_all();
     diags.0.append(&mut env.diags);
 
@@ -138,6 +147,7 @@ pub fn build_with(
         for i in *layer {
             let Item::Section(s) = i else { continue };
             let Some(key) = SECTIONS.iter().find(|k| **k == s.keyword.name) else {
+                diags.push(unknown_section(&s.keyword));
                 continue;
             };
             if let Some(prev) = seen_here.get(key) {
@@ -288,6 +298,7 @@ pub fn build_with(
             lets: lets.keys().map(String::as_str).collect(),
             joint_dims: joint_dims.clone(),
             dof,
+            vision: model.as_deref().map(|m| m == "gantry"),
         },
         diags: vec![],
     };
@@ -303,21 +314,10 @@ pub fn build_with(
         let Some(callv) = env.eval(&Expr { kind: ExprKind::Call(d.call.clone()), span: d.call.span }) else {
             continue;
         };
-        let Some((kind, args)) = cf.call(&callv, cat) else {
+        let Some((kind, Val { kind: ValKind::Bound(bound), .. })) = cf.call(&callv, cat) else {
             continue;
         };
-        if kind.robots == Robots::Vision && model.as_deref() == Some("generic") {
-            cf.diags.push(
-                Diagnostic::new(
-                    Code::Unavailable,
-                    d.call.name.span,
-                    format!("`{}` is not available on this robot", kind.name),
-                )
-                .label("needs a camera")
-                .help("vision features, occlusion and obstacles need the gantry world: `import std.gantry`"),
-            );
-            continue;
-        }
+        let args = bound.args;
         let mods = modifiers(&mut cf, &mut env, d);
         let Some(modifiers) = mods else { continue };
         let item = Declared { name: d.name.name.clone(), name_span: d.name.span, kind, args, modifiers, span: d.span };
@@ -374,7 +374,8 @@ pub fn build_with(
         root_span,
         sweep: None,
     };
-    super::rules::stack_and_protect(&mut program, &layers, &task_names, &mut diags);
+    let root_items = files.last().map(|f| f.items.as_slice()).unwrap_or_default();
+    super::rules::stack_and_protect(&mut program, &layers, &task_names, root_items, &mut diags);
     super::rules::scenario(&mut program, &layers, &mut env, &mut cf, &mut diags);
     super::rules::expects(&mut program, &layers, chosen.is_some(), &mut env, &mut cf, &mut diags);
     let scope = super::sweep::Scope {
@@ -421,6 +422,16 @@ fn modifiers(cf: &mut Conform, env: &mut Env, d: &Decl) -> Option<Args> {
         pairs.push((Some((m.keyword.name.clone(), m.keyword.span)), v));
     }
     cf.bind(&d.name.name, params, &pairs, d.name.span.join(d.call.span), "modifier")
+}
+
+/// `qp { … }`, `solvr { … }`: a block no stage would read.
+fn unknown_section(keyword: &Ident) -> Diagnostic {
+    let hint = did_you_mean(&keyword.name, SECTIONS.iter().copied())
+        .map(|c| format!("did you mean `{c}`?"))
+        .unwrap_or_else(|| format!("settings blocks: {}", SECTIONS.join(", ")));
+    Diagnostic::new(Code::UnknownKind, keyword.span, format!("unknown settings block `{}`", keyword.name))
+        .label("not a settings block")
+        .help(hint)
 }
 
 pub(super) fn dup(name: &Ident, prev: Span, what: &str) -> Diagnostic {

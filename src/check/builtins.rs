@@ -12,8 +12,10 @@ pub enum Ty {
     Quantity(Dim),
     /// A positive integer.
     Count,
-    /// A 1-based index (of a joint, a dot).
+    /// A 1-based index (of a dot).
     Index,
+    /// A 1-based joint number, at most the robot's DOF.
+    Joint,
     /// One of these words.
     Word(&'static [&'static str]),
     /// A list of these words.
@@ -75,6 +77,8 @@ pub enum Dflt {
     Word(&'static str),
     /// Absent unless given (an optional filter, an optional alternative).
     Optional,
+    /// The value of another setting, `(section, field)`: compile reads it from there.
+    Inherit(&'static str, &'static str),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -161,7 +165,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "joint",
         C::Feature,
-        &[p("j", Ty::Index, D::Required), p("target", Ty::JointValue, D::Required)],
+        &[p("j", Ty::Joint, D::Required), p("target", Ty::JointValue, D::Required)],
         Rows::Fixed(1),
         Robots::Any,
         "one joint to a value: e = q_j − target",
@@ -328,13 +332,13 @@ pub static BUILTINS: &[Builtin] = &[
         "random",
         C::Strategy,
         &[
-            p("seed", Ty::Count, D::Num(1.0)),
+            p("seed", Ty::Count, D::Inherit("run", "seed")),
             pr("amplitude", Ty::Quantity(Dim::NONE), D::Num(0.2), 0.0, POSINF, true),
             pr("duration", Ty::Quantity(Dim::TIME), D::Num(2.0), 0.0, POSINF, true),
         ],
         Rows::None,
         Robots::Any,
-        "an open-loop random joint displacement (seeded)",
+        "an open-loop random joint displacement (seeded; the seed defaults to the run's)",
     ),
     // ---- events, outcomes and measures for `expect` ---------------------------------------
     b(
@@ -381,7 +385,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "travel",
         C::Measure,
-        &[p("joint", Ty::Index, D::Required)],
+        &[p("joint", Ty::Joint, D::Required)],
         Rows::None,
         Robots::Any,
         "final minus start value of a joint",
@@ -389,7 +393,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "final_joint",
         C::Measure,
-        &[p("joint", Ty::Index, D::Required)],
+        &[p("joint", Ty::Joint, D::Required)],
         Rows::None,
         Robots::Any,
         "the final value of a joint",
@@ -414,6 +418,14 @@ pub static BUILTINS: &[Builtin] = &[
 ];
 
 pub const EVENT_KINDS: &[&str] = &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap"];
+
+/// Whether a bare name is a word of the language: a built-in or one of the choices.
+pub fn is_word(name: &str) -> bool {
+    BUILTINS.iter().any(|b| b.name == name)
+        || [FAILURES, CRITERIA, DETECTORS, PREDICTORS, STOP_RULES, ROBOT_MODELS, EVENT_KINDS]
+            .iter()
+            .any(|words| words.contains(&name))
+}
 
 pub fn find(category: Category, name: &str) -> Option<&'static Builtin> {
     BUILTINS.iter().find(|b| b.category == category && b.name == name)
@@ -465,7 +477,8 @@ pub static SETTINGS: &[Setting] = &[
     sm("generic", p("q_min", Ty::Joints, D::Optional)),
     sm("generic", p("q_max", Ty::Joints, D::Optional)),
     sm("generic", pr("v_max", N, D::Num(POSINF), 0.0, POSINF, true)),
-    sm("generic", p("start", Ty::Joints, D::Optional)),
+    // Absent limits: unlimited joints.
+    sm("generic", p("start", Ty::Joints, D::Num(0.0))),
     s("camera", pr("px", PX, D::Required, 0.0, POSINF, true)),
     s("camera", pr("py", PX, D::Required, 0.0, POSINF, true)),
     s("camera", p("u0", PX, D::Required)),

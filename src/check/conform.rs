@@ -1,13 +1,11 @@
 //! Checks values against the built-in table: argument binding, types, units, ranges.
 
-use super::builtins::{self, Builtin, Category, Dflt, Param, Ty};
-use super::value::{CallVal, Dim, Val, ValKind};
+use super::builtins::{self, Builtin, Category, Dflt, Param, Robots, Ty};
+pub use super::value::Args;
+use super::value::{Bound, CallVal, Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, did_you_mean};
 use crate::source::Span;
 use std::collections::BTreeMap;
-
-/// Bound arguments of a call or fields of a block, defaults filled in.
-pub type Args = BTreeMap<String, Val>;
 
 /// What the conformance checks need to know about the rest of the program.
 pub struct Scope<'a> {
@@ -18,6 +16,8 @@ pub struct Scope<'a> {
     /// Dimension of each joint (length or angle); `None` when any unit is accepted.
     pub joint_dims: Option<Vec<Dim>>,
     pub dof: Option<usize>,
+    /// Whether the robot has the camera and scene of the gantry world (`None`: unknown).
+    pub vision: Option<bool>,
 }
 
 pub struct Conform<'a> {
@@ -33,7 +33,7 @@ impl Conform<'_> {
     /// Binds a call's arguments to a built-in's parameters.
     pub fn bind_call(&mut self, b: &Builtin, call: &CallVal, call_span: Span) -> Option<Args> {
         if b.variadic {
-            // `joints(a, b, c)`: the call itself is the value; elements checked by the user.
+            // `joints(a, b, c)`: the elements are checked by the caller, as a vector.
             if let Some((Some((_, s)), _)) = call.args.iter().find(|(n, _)| n.is_some()) {
                 self.err(
                     Diagnostic::new(Code::UnknownArgument, *s, format!("`{}` takes only positional values", b.name))
@@ -110,10 +110,11 @@ impl Conform<'_> {
                 continue;
             }
             seen.insert(param.name, at);
-            if self.value(val, &param.ty, param.range, &out) {
-                out.insert(param.name.to_string(), val.clone());
-            } else {
-                ok = false;
+            match self.conform(val, &param.ty, param.range, &out) {
+                Some(v) => {
+                    out.insert(param.name.to_string(), v);
+                }
+                None => ok = false,
             }
         }
         for p in params {
@@ -138,12 +139,26 @@ impl Conform<'_> {
                         Ty::Quantity(d) => d,
                         _ => Dim::NONE,
                     };
-                    out.insert(p.name.into(), Val { kind: ValKind::Num(v, d), span });
+                    let x = Val { kind: ValKind::Num(v, d), span };
+                    if p.ty == Ty::Joints {
+                        // Every joint at this value.
+                        if let Some(k) = self.scope.dof {
+                            out.insert(p.name.into(), Val { kind: ValKind::List(vec![x; k]), span });
+                        }
+                    } else {
+                        out.insert(p.name.into(), x);
+                    }
                 }
                 Dflt::Word(w) => {
-                    out.insert(p.name.into(), Val { kind: ValKind::Name(w.into()), span });
+                    let word = Val { kind: ValKind::Name(w.into()), span };
+                    let v = match p.ty {
+                        Ty::Words(_) => Val { kind: ValKind::List(vec![word]), span },
+                        Ty::Call(cat) => self.call(&word, cat).map(|(_, v)| v).unwrap_or(word),
+                        _ => word,
+                    };
+                    out.insert(p.name.into(), v);
                 }
-                Dflt::Optional => {}
+                Dflt::Optional | Dflt::Inherit(..) => {}
             }
         }
         ok.then_some(out)
@@ -151,29 +166,22 @@ impl Conform<'_> {
 
     /// Checks one value against a type and range. `sibling` holds the arguments bound so far.
     pub fn value(&mut self, v: &Val, ty: &Ty, range: Option<(f64, f64, bool)>, sibling: &Args) -> bool {
-        match *ty {
+        self.conform(v, ty, range, sibling).is_some()
+    }
+
+    /// Checks one value and returns it in the form later stages read: calls bound to their
+    /// built-in, vectors (`joints(…)` too) as lists, a single word of a word list as a list.
+    pub fn conform(&mut self, v: &Val, ty: &Ty, range: Option<(f64, f64, bool)>, sibling: &Args) -> Option<Val> {
+        let ok = match *ty {
             Ty::Quantity(d) => self.quantity(v, d, range),
-            Ty::Count | Ty::Index => {
-                if !self.quantity(v, Dim::NONE, range) {
-                    return false;
-                }
-                let x = v.num().unwrap_or(0.0);
-                let lo = if *ty == Ty::Count { 0.0 } else { 1.0 };
-                if x.fract() != 0.0 || x < lo {
-                    let what = if *ty == Ty::Count { "a whole number ≥ 0" } else { "an index (1, 2, …)" };
-                    self.err(
-                        Diagnostic::new(Code::OutOfRange, v.span, format!("expected {what}, found {x}"))
-                            .label("not allowed here"),
-                    );
-                    return false;
-                }
-                true
-            }
+            Ty::Count | Ty::Index | Ty::Joint => self.index(v, ty, range),
             Ty::Word(words) => self.word(v, words),
-            Ty::Words(words) => match &v.kind {
-                ValKind::List(items) => items.iter().all(|i| self.word(i, words)),
-                _ => self.word(v, words),
-            },
+            Ty::Words(words) => {
+                return match &v.kind {
+                    ValKind::List(items) => items.iter().all(|i| self.word(i, words)).then(|| v.clone()),
+                    _ => self.word(v, words).then(|| Val { kind: ValKind::List(vec![v.clone()]), span: v.span }),
+                };
+            }
             Ty::Point3 => self.vector(v, Some(3), |_| Some(Dim::LENGTH)),
             Ty::Numbers => self.vector(v, None, |_| None),
             Ty::Matrix => match &v.kind {
@@ -183,41 +191,90 @@ impl Conform<'_> {
                 }
                 _ => self.wrong_type(v, "a list of rows, like [[1, 0], [0, 1]]"),
             },
-            Ty::Joints => {
-                let dims = self.scope.joint_dims.clone();
-                let n = self.scope.dof;
-                self.vector(v, n, |i| dims.as_ref().and_then(|d| d.get(i).copied()))
-            }
-            Ty::JointPath => match &v.kind {
-                ValKind::List(items) if !items.is_empty() => {
-                    items.iter().all(|i| self.value(i, &Ty::Joints, None, sibling))
-                }
-                _ => self.wrong_type(v, "a list of joint vectors"),
-            },
-            Ty::JointValue => {
-                let j = sibling.get("j").and_then(Val::num).map(|x| x as usize);
-                let dim = match (&self.scope.joint_dims, j) {
-                    (Some(d), Some(j)) if j >= 1 && j <= d.len() => Some(d[j - 1]),
-                    _ => None,
+            Ty::Joints => self.joints(v),
+            Ty::JointPath => {
+                return match &v.kind {
+                    ValKind::List(items) if !items.is_empty() => {
+                        let rows: Option<Vec<Val>> =
+                            items.iter().map(|i| self.conform(i, &Ty::Joints, None, sibling)).collect();
+                        Some(Val { kind: ValKind::List(rows?), span: v.span })
+                    }
+                    _ => {
+                        self.wrong_type(v, "a list of joint vectors");
+                        None
+                    }
                 };
-                match dim {
-                    Some(d) => self.quantity(v, d, None),
-                    None => match v.kind {
-                        ValKind::Num(..) => true,
-                        _ => self.wrong_type(v, "a joint value"),
-                    },
-                }
             }
+            Ty::JointValue => self.joint_value(v, sibling),
             Ty::Task => self.reference(v, "task", self.scope.tasks, Code::UnknownTask),
             Ty::Constraint => self.reference(v, "constraint", self.scope.constraints, Code::UnknownConstraint),
             Ty::Object => self.reference(v, "object", self.scope.objects, Code::UnknownObject),
-            Ty::Call(cat) => self.call(v, cat).is_some(),
+            Ty::Call(cat) => return self.call(v, cat).map(|(_, v)| v),
+        };
+        ok.then(|| as_list(v))
+    }
+
+    /// A whole number ≥ 0, a 1-based index, or a joint number of this robot.
+    fn index(&mut self, v: &Val, ty: &Ty, range: Option<(f64, f64, bool)>) -> bool {
+        if !self.quantity(v, Dim::NONE, range) {
+            return false;
+        }
+        let x = v.num().unwrap_or(0.0);
+        let lo = if *ty == Ty::Count { 0.0 } else { 1.0 };
+        if x.fract() != 0.0 || x < lo {
+            let what = if *ty == Ty::Count { "a whole number ≥ 0" } else { "an index (1, 2, …)" };
+            self.err(
+                Diagnostic::new(Code::OutOfRange, v.span, format!("expected {what}, found {x}"))
+                    .label("not allowed here"),
+            );
+            return false;
+        }
+        if let (Ty::Joint, Some(dof)) = (ty, self.scope.dof) {
+            if x > dof as f64 {
+                self.err(
+                    Diagnostic::new(
+                        Code::OutOfRange,
+                        v.span,
+                        format!("joint {x} does not exist: the robot has {dof} joints"),
+                    )
+                    .label("no such joint")
+                    .help(format!("joints are numbered 1 to {dof}")),
+                );
+                return false;
+            }
+        }
+        true
+    }
+
+    fn joints(&mut self, v: &Val) -> bool {
+        let dims = self.scope.joint_dims.clone();
+        let n = self.scope.dof;
+        self.vector(v, n, |i| dims.as_ref().and_then(|d| d.get(i).copied()))
+    }
+
+    /// One joint value; its unit is the unit of the joint named by the sibling `j`.
+    fn joint_value(&mut self, v: &Val, sibling: &Args) -> bool {
+        let j = sibling.get("j").and_then(Val::num).map(|x| x as usize);
+        let dim = match (&self.scope.joint_dims, j) {
+            (Some(d), Some(j)) if j >= 1 && j <= d.len() => Some(d[j - 1]),
+            _ => None,
+        };
+        match dim {
+            Some(d) => self.quantity(v, d, None),
+            None => match v.kind {
+                ValKind::Num(..) => true,
+                ValKind::Name(_) => self.quantity(v, Dim::NONE, None),
+                _ => self.wrong_type(v, "a joint value"),
+            },
         }
     }
 
     /// Checks that a value is a call (or a bare name) of a built-in of `cat`; returns it bound.
-    pub fn call(&mut self, v: &Val, cat: Category) -> Option<(&'static Builtin, Args)> {
+    pub fn call(&mut self, v: &Val, cat: Category) -> Option<(&'static Builtin, Val)> {
         let call = match &v.kind {
+            ValKind::Bound(b) if builtins::find(cat, b.name).is_some() => {
+                return builtins::find(cat, b.name).map(|found| (found, v.clone()));
+            }
             ValKind::Call(c) => c.clone(),
             ValKind::Name(n) => CallVal { name: n.clone(), name_span: v.span, args: vec![] },
             _ => {
@@ -236,14 +293,38 @@ impl Conform<'_> {
             );
             return None;
         };
-        let args = self.bind_call(b, &call, v.span)?;
-        if b.variadic && cat == Category::Pose {
-            // joints(...): check it as a joint vector.
-            if !self.value(v, &Ty::Joints, None, &Args::new()) {
-                return None;
-            }
+        if b.robots == Robots::Vision && self.scope.vision == Some(false) {
+            self.err(
+                Diagnostic::new(
+                    Code::Unavailable,
+                    call.name_span,
+                    format!("`{}` is not available on this robot", b.name),
+                )
+                .label("needs a camera")
+                .help("vision features, camera poses, occlusion and obstacles need the gantry: `import std.gantry`"),
+            );
+            return None;
         }
-        Some((b, args))
+        let mut args = self.bind_call(b, &call, v.span)?;
+        if b.name == "intermediate" && args.contains_key("joints") == args.contains_key("camera") {
+            let (code, msg) = if args.contains_key("joints") {
+                (Code::RepeatedArgument, "`intermediate` takes `joints` or `camera`, not both")
+            } else {
+                (Code::MissingArgument, "`intermediate` needs a goal: `joints` or `camera`")
+            };
+            self.err(
+                Diagnostic::new(code, v.span, msg)
+                    .label("one goal")
+                    .help("write `intermediate(joints: [...])` or `intermediate(camera: camera_pose(...))`"),
+            );
+            return None;
+        }
+        if b.variadic && cat == Category::Pose {
+            // joints(...): a joint vector, kept as the list of its values.
+            let list = self.conform(v, &Ty::Joints, None, &Args::new())?;
+            args.insert("q".into(), list);
+        }
+        Some((b, Val { kind: ValKind::Bound(Bound { name: b.name, args }), span: v.span }))
     }
 
     fn reference(&mut self, v: &Val, what: &str, known: &[String], code: Code) -> bool {
@@ -359,6 +440,16 @@ impl Conform<'_> {
                 .label(format!("{} here", v.kind_word())),
         );
         false
+    }
+}
+
+/// A vector written as a call (`joints(a, b)`) becomes the list of its values.
+fn as_list(v: &Val) -> Val {
+    match &v.kind {
+        ValKind::Call(c) if !c.args.is_empty() => {
+            Val { kind: ValKind::List(c.args.iter().map(|(_, x)| x.clone()).collect()), span: v.span }
+        }
+        _ => v.clone(),
     }
 }
 

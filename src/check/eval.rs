@@ -21,6 +21,34 @@ impl<'a> Env<'a> {
         Env { lets, done: HashMap::new(), visiting: vec![], diags: vec![], used: Default::default() }
     }
 
+    /// Reports each bare name in a `let` that is neither a constant nor `known` (a declared
+    /// task, constraint or object, a built-in, a keyword), once, at the `let`. Such a constant
+    /// has no value: its uses are not reported again.
+    pub fn check_names(&mut self, known: impl Fn(&str) -> bool) {
+        let lets = self.lets;
+        for (name, (expr, _)) in lets {
+            let mut bad = vec![];
+            bare_names(expr, &mut |n, span| {
+                if !lets.contains_key(n) && !known(n) {
+                    bad.push((n.to_string(), span));
+                }
+            });
+            for (n, span) in &bad {
+                let hint = did_you_mean(n, lets.keys().map(String::as_str))
+                    .map(|c| format!("did you mean `{c}`?"))
+                    .unwrap_or_else(|| format!("declare it with `let {n} = ...`"));
+                self.diags.push(
+                    Diagnostic::new(Code::UnknownName, *span, format!("unknown constant `{n}`"))
+                        .label("not declared")
+                        .help(hint),
+                );
+            }
+            if !bad.is_empty() {
+                self.done.insert(name.clone(), None);
+            }
+        }
+    }
+
     /// Evaluates every constant (so each error is reported once, at its `let`).
     pub fn eval_all(&mut self) {
         let names: Vec<String> = self.lets.keys().cloned().collect();
@@ -209,4 +237,19 @@ impl<'a> Env<'a> {
 
 fn num(v: f64, span: Span) -> Val {
     Val { kind: ValKind::Num(v, Dim::NONE), span }
+}
+
+/// Every bare name of an expression (not the names of calls), with its span.
+fn bare_names(e: &Expr, f: &mut impl FnMut(&str, Span)) {
+    match &e.kind {
+        ExprKind::Name(n) => f(n, e.span),
+        ExprKind::List(xs) => xs.iter().for_each(|x| bare_names(x, f)),
+        ExprKind::Call(c) => c.args.iter().for_each(|a| bare_names(&a.value, f)),
+        ExprKind::Neg(x) | ExprKind::Paren(x) => bare_names(x, f),
+        ExprKind::Binary(_, a, b) => {
+            bare_names(a, f);
+            bare_names(b, f);
+        }
+        ExprKind::Number { .. } | ExprKind::Str(_) => {}
+    }
 }

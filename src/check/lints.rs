@@ -8,25 +8,10 @@ use std::collections::HashSet;
 
 pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) {
     let dof = p.dof();
+    super::limits::limits(p, diags);
     // Errors: indices and shapes that depend on the robot.
     for t in &p.tasks {
         match t.kind.name {
-            "joint" => {
-                if let Some(j) = t.args.get("j") {
-                    let jv = j.num().unwrap_or(0.0) as usize;
-                    if dof > 0 && jv > dof {
-                        diags.push(
-                            Diagnostic::new(
-                                Code::OutOfRange,
-                                j.span,
-                                format!("joint {jv} does not exist: the robot has {dof} joints"),
-                            )
-                            .label("no such joint")
-                            .help(format!("joints are numbered 1 to {dof}")),
-                        );
-                    }
-                }
-            }
             "linear" => {
                 let rows = t.args.get("A").and_then(Val::elements).unwrap_or_default();
                 let cols = rows.first().and_then(|r| r.elements()).map(|e| e.len()).unwrap_or(0);
@@ -221,14 +206,8 @@ fn target_points(p: &Program) -> usize {
         return 0;
     };
     match &t.kind {
-        super::value::ValKind::Call(c) if c.name == "rectangle" => 4,
-        super::value::ValKind::Call(c) => c
-            .args
-            .iter()
-            .find(|(n, _)| n.as_ref().is_none_or(|(n, _)| n == "points"))
-            .and_then(|(_, v)| v.elements())
-            .map(|e| e.len())
-            .unwrap_or(0),
+        super::value::ValKind::Bound(b) if b.name == "rectangle" => 4,
+        super::value::ValKind::Bound(b) => b.args.get("points").and_then(Val::elements).map(|e| e.len()).unwrap_or(0),
         _ => 0,
     }
 }

@@ -5,6 +5,7 @@ pub mod builtins;
 mod conform;
 mod durations;
 mod eval;
+mod limits;
 mod lints;
 pub mod loader;
 pub mod program;

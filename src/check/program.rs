@@ -1,10 +1,8 @@
 //! The checked program: every name resolved, every value typed, defaults filled in.
 
 use super::builtins::Builtin;
-use super::conform::Args;
-use super::value::Val;
+use super::value::{Args, Val};
 use crate::source::Span;
-use crate::syntax::ast::CmpOp;
 use std::collections::BTreeMap;
 
 #[derive(Clone, Debug)]
@@ -98,6 +96,19 @@ pub enum PredDecl {
     Never(String),
     FinalStack(Vec<String>),
     Measure { measure: String, arg: Option<MeasureArg>, op: CmpOp, value: f64 },
+}
+
+/// How an `expect` compares a measure with its value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+    /// `~=`: equal within 5 %.
+    Approx,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -3,11 +3,12 @@
 use super::builtins::{self, Category, Ty};
 use super::conform::{Args, Conform};
 use super::eval::Env;
+use super::program::CmpOp;
 use super::program::*;
 use super::value::Dim;
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
 use crate::source::Span;
-use crate::syntax::ast::*;
+use crate::syntax::ast::{self, *};
 use crate::syntax::pretty;
 
 fn unknown_task(name: &Ident, tasks: &[String]) -> Diagnostic {
@@ -19,7 +20,23 @@ fn unknown_task(name: &Ident, tasks: &[String]) -> Diagnostic {
         .help(hint)
 }
 
-pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &[String], diags: &mut Diagnostics) {
+/// A file without a `stack` is a library (what `import` brings in: a robot, settings,
+/// constants, tasks) unless it also has what only a run reads (`expect`, `scenario`,
+/// `protect`, `variant`): then `run` would refuse it, so `check` does.
+fn run_only(root: &[Item]) -> Option<Span> {
+    root.iter().find_map(|i| match i {
+        Item::Expect(_) | Item::Scenario(_) | Item::Protect(_) | Item::Variant(_) => Some(i.span()),
+        _ => None,
+    })
+}
+
+pub fn stack_and_protect(
+    p: &mut Program,
+    layers: &[&[Item]],
+    tasks: &[String],
+    root: &[Item],
+    diags: &mut Diagnostics,
+) {
     let has_variant = p.variant.is_some();
     let mut stack: Option<&Stack> = None;
     let mut protects: Vec<&Protect> = vec![];
@@ -52,8 +69,16 @@ pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &[String], 
         }
     }
     match stack {
-        // A library file declares tasks without a stack; `run` asks for one.
-        None => {}
+        // A library file declares tasks without a stack; a script to run needs one.
+        None => {
+            if let Some(at) = run_only(root) {
+                diags.push(
+                    Diagnostic::new(Code::NoStack, at, "nothing to run: the script has no `stack`")
+                        .label("only a run reads this")
+                        .help("add `stack [task, ...]`, highest priority first"),
+                );
+            }
+        }
         Some(s) => {
             let mut seen: Vec<&Ident> = vec![];
             for t in &s.tasks {
@@ -141,7 +166,7 @@ pub fn scenario(p: &mut Program, layers: &[&[Item]], env: &mut Env, cf: &mut Con
                     }
                 }
                 last = Some((at, t.time.span));
-                if let Some(action) = action(p, &t.action, env, cf) {
+                if let Some(action) = action(&t.action, env, cf) {
                     p.scenario.push(TimedDecl { time: at, action, span: t.span });
                 }
             }
@@ -150,13 +175,15 @@ pub fn scenario(p: &mut Program, layers: &[&[Item]], env: &mut Env, cf: &mut Con
     p.scenario.sort_by(|a, b| a.time.total_cmp(&b.time));
 }
 
-fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<ActionDecl> {
-    let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
+/// Names are looked up among the declared ones, so that a declaration with an error of
+/// its own does not also make every use of it an error.
+fn action(a: &Action, env: &mut Env, cf: &mut Conform) -> Option<ActionDecl> {
+    let tasks = cf.scope.tasks;
     let task = |cf: &mut Conform, t: &Ident| -> Option<String> {
         if tasks.contains(&t.name) {
             Some(t.name.clone())
         } else {
-            cf.diags.push(unknown_task(t, &tasks));
+            cf.diags.push(unknown_task(t, tasks));
             None
         }
     };
@@ -170,10 +197,10 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
         Action::Set { target, field, value } => {
             let kind = if tasks.contains(&target.name) {
                 DeclKind::Task
-            } else if p.constraints.iter().any(|c| c.name == target.name) {
+            } else if cf.scope.constraints.contains(&target.name) {
                 DeclKind::Constraint
             } else {
-                let all: Vec<&str> = p.tasks.iter().chain(&p.constraints).map(|d| d.name.as_str()).collect();
+                let all: Vec<&str> = tasks.iter().chain(cf.scope.constraints).map(String::as_str).collect();
                 let hint =
                     did_you_mean(&target.name, all).map(|c| format!("did you mean `{c}`?")).unwrap_or_else(|| {
                         "`set` changes a task's gain or tol, or a constraint's weight or threshold".into()
@@ -204,8 +231,8 @@ fn action(p: &Program, a: &Action, env: &mut Env, cf: &mut Conform) -> Option<Ac
                 .then(|| ActionDecl::Set(target.name.clone(), field.name.clone(), v.num().unwrap_or(0.0)))
         }
         Action::Move { object, to, over } => {
-            if !p.objects.iter().any(|o| o.name == object.name) {
-                let hint = did_you_mean(&object.name, p.objects.iter().map(|o| o.name.as_str()))
+            if !cf.scope.objects.contains(&object.name) {
+                let hint = did_you_mean(&object.name, cf.scope.objects.iter().map(String::as_str))
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| format!("declare it with `object {} = cuboid(...)`", object.name));
                 cf.diags.push(
@@ -249,7 +276,7 @@ pub fn expects(
     for layer in chosen {
         for i in layer {
             let Item::Expect(e) = i else { continue };
-            if let Some(pred) = predicate(p, &e.predicate, env, cf, diags) {
+            if let Some(pred) = predicate(&e.predicate, env, cf, diags) {
                 let not = match (e.negated, &e.predicate) {
                     (true, Predicate::Event(..)) => "no ",
                     (true, _) => "not ",
@@ -266,14 +293,8 @@ pub fn expects(
     }
 }
 
-fn predicate(
-    p: &Program,
-    pred: &Predicate,
-    env: &mut Env,
-    cf: &mut Conform,
-    diags: &mut Diagnostics,
-) -> Option<PredDecl> {
-    let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
+fn predicate(pred: &Predicate, env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) -> Option<PredDecl> {
+    let tasks = cf.scope.tasks;
     let bind = |cf: &mut Conform, env: &mut Env, b: &builtins::Builtin, c: &Call| -> Option<Args> {
         let v = env.eval(&Expr { kind: ExprKind::Call(c.clone()), span: c.span })?;
         match &v.kind {
@@ -336,7 +357,7 @@ fn predicate(
                     if !cf.value(&v, &Ty::Count, None, &Args::new()) {
                         return None;
                     }
-                    Some((*op, v.num().unwrap_or(0.0)))
+                    Some((cmp_op(*op), v.num().unwrap_or(0.0)))
                 }
                 None => None,
             };
@@ -348,10 +369,10 @@ fn predicate(
             })
         }
         Predicate::Never(c) => {
-            if p.constraints.iter().any(|x| x.name == c.name) {
+            if cf.scope.constraints.contains(&c.name) {
                 Some(PredDecl::Never(c.name.clone()))
             } else {
-                let hint = did_you_mean(&c.name, p.constraints.iter().map(|x| x.name.as_str()))
+                let hint = did_you_mean(&c.name, cf.scope.constraints.iter().map(String::as_str))
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| format!("declare it with `constraint {} = ...`", c.name));
                 diags.push(
@@ -366,7 +387,7 @@ fn predicate(
             let mut ok = true;
             for n in names {
                 if !tasks.contains(&n.name) {
-                    diags.push(unknown_task(n, &tasks));
+                    diags.push(unknown_task(n, tasks));
                     ok = false;
                 }
             }
@@ -396,20 +417,10 @@ fn predicate(
                 Some(x) => MeasureArg::Index(x as usize),
                 None => MeasureArg::Name(a.name().unwrap_or_default().to_string()),
             });
+            // The joint number was checked against the robot's DOF when it was bound.
             let want = match (b.name, &arg, &cf.scope.joint_dims) {
                 ("travel" | "final_joint", Some(MeasureArg::Index(j)), Some(dims)) => {
-                    if *j > dims.len() {
-                        diags.push(
-                            Diagnostic::new(
-                                Code::OutOfRange,
-                                c.span,
-                                format!("joint {j} does not exist: the robot has {} joints", dims.len()),
-                            )
-                            .label("no such joint"),
-                        );
-                        return None;
-                    }
-                    dims[*j - 1]
+                    dims.get(j.saturating_sub(1)).copied().unwrap_or(Dim::NONE)
                 }
                 ("travel" | "final_joint", ..) => {
                     // Any unit on a generic robot: accept the number as written.
@@ -423,7 +434,20 @@ fn predicate(
             if !cf.value(&v, &Ty::Quantity(want), None, &Args::new()) {
                 return None;
             }
-            Some(PredDecl::Measure { measure: b.name.to_string(), arg, op: *op, value: v.num().unwrap_or(0.0) })
+            Some(PredDecl::Measure { measure: b.name.to_string(), arg, op: cmp_op(*op), value: v.num().unwrap_or(0.0) })
         }
+    }
+}
+
+/// The comparison of the syntax, in the checked program's own type.
+fn cmp_op(op: ast::CmpOp) -> CmpOp {
+    match op {
+        ast::CmpOp::Lt => CmpOp::Lt,
+        ast::CmpOp::Le => CmpOp::Le,
+        ast::CmpOp::Gt => CmpOp::Gt,
+        ast::CmpOp::Ge => CmpOp::Ge,
+        ast::CmpOp::Eq => CmpOp::Eq,
+        ast::CmpOp::Ne => CmpOp::Ne,
+        ast::CmpOp::Approx => CmpOp::Approx,
     }
 }

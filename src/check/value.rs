@@ -2,7 +2,11 @@
 
 use crate::source::Span;
 use crate::syntax::ast::Unit;
+use std::collections::BTreeMap;
 use std::fmt;
+
+/// Bound arguments of a call or fields of a block, by parameter name, defaults filled in.
+pub type Args = BTreeMap<String, Val>;
 
 /// Physical dimension as exponents of (length, angle, time, pixel).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
@@ -121,7 +125,18 @@ pub enum ValKind {
     /// A bare name that is not a constant: a task, a constraint, an object, a keyword.
     Name(String),
     Str(String),
+    /// A call as written (before the checker binds it to a built-in).
     Call(CallVal),
+    /// A call bound to a built-in: what every later stage reads.
+    Bound(Bound),
+}
+
+/// A built-in call after binding: every argument under its parameter name, defaults filled
+/// in, vectors as lists. Positional and named forms of a call give the same `Bound`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bound {
+    pub name: &'static str,
+    pub args: Args,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -167,7 +182,46 @@ impl Val {
             ValKind::List(_) => "a list",
             ValKind::Name(_) => "a name",
             ValKind::Str(_) => "a string",
-            ValKind::Call(_) => "a call",
+            ValKind::Call(_) | ValKind::Bound(_) => "a call",
+        }
+    }
+}
+
+/// Typed reads of bound arguments (the checker has validated every one of them).
+pub trait Fields {
+    fn num(&self, k: &str) -> Option<f64>;
+    fn nums(&self, k: &str) -> Option<Vec<f64>>;
+    fn rows(&self, k: &str) -> Option<Vec<Vec<f64>>>;
+    fn word(&self, k: &str) -> Option<&str>;
+    fn words(&self, k: &str) -> Option<Vec<&str>>;
+    fn bound(&self, k: &str) -> Option<&Bound>;
+}
+
+impl Fields for Args {
+    fn num(&self, k: &str) -> Option<f64> {
+        self.get(k).and_then(Val::num)
+    }
+
+    fn nums(&self, k: &str) -> Option<Vec<f64>> {
+        self.get(k).and_then(Val::numbers)
+    }
+
+    fn rows(&self, k: &str) -> Option<Vec<Vec<f64>>> {
+        self.get(k)?.elements()?.iter().map(|r| r.numbers()).collect()
+    }
+
+    fn word(&self, k: &str) -> Option<&str> {
+        self.get(k).and_then(Val::name)
+    }
+
+    fn words(&self, k: &str) -> Option<Vec<&str>> {
+        self.get(k)?.elements()?.iter().map(|w| w.name()).collect()
+    }
+
+    fn bound(&self, k: &str) -> Option<&Bound> {
+        match &self.get(k)?.kind {
+            ValKind::Bound(b) => Some(b),
+            _ => None,
         }
     }
 }

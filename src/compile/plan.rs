@@ -1,7 +1,7 @@
 //! The runtime plan: plain numbers and indices, no AST, every element with its span.
 
+pub use crate::check::program::CmpOp;
 use crate::source::Span;
-use crate::syntax::ast::CmpOp;
 
 /// Everything the runtime needs to run one script (or one variant of it).
 #[derive(Clone, Debug)]

@@ -1,8 +1,8 @@
 //! `expect` statements checked against a finished run.
 
 use super::outcome::{Outcome, RunResult};
+use crate::compile::CmpOp;
 use crate::compile::{ExpectPlan, ExpectPred, Measure, Plan};
-use crate::syntax::ast::CmpOp;
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ExpectResult {

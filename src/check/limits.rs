@@ -1,0 +1,62 @@
+//! The robot's joint limits: `q_min` below `q_max`, a start inside them, and limits for
+//! every constraint that needs them.
+
+use super::program::Program;
+use super::value::{Val, ValKind};
+use crate::diag::{Code, Diagnostic, Diagnostics};
+
+/// The elements of a list field, when it is one.
+fn items<'a>(v: Option<&'a Val>) -> Option<&'a [Val]> {
+    match &v?.kind {
+        ValKind::List(xs) => Some(xs),
+        _ => None,
+    }
+}
+
+pub fn limits(p: &Program, diags: &mut Diagnostics) {
+    let f = &p.robot.fields;
+    let (lo, hi) = (items(f.get("q_min")), items(f.get("q_max")));
+    if let (Some(lo), Some(hi)) = (lo, hi) {
+        for (j, (a, b)) in lo.iter().zip(hi).enumerate() {
+            let (Some(x), Some(y)) = (a.num(), b.num()) else { continue };
+            if x >= y {
+                diags.push(
+                    Diagnostic::new(
+                        Code::OutOfRange,
+                        a.span,
+                        format!("joint {}: q_min {x} is not below q_max {y}", j + 1),
+                    )
+                    .label("not below q_max")
+                    .note(b.span, "q_max of this joint")
+                    .help("give each joint a lower limit below its upper limit"),
+                );
+            }
+        }
+    }
+    let start =
+        if p.robot.model == "gantry" { items(p.section("scene").fields.get("start")) } else { items(f.get("start")) };
+    if let Some(start) = start {
+        for (j, q) in start.iter().enumerate() {
+            let Some(x) = q.num() else { continue };
+            let below = lo.and_then(|l| l.get(j)).and_then(Val::num).filter(|m| x < *m);
+            let above = hi.and_then(|h| h.get(j)).and_then(Val::num).filter(|m| x > *m);
+            if let Some(bound) = below.or(above) {
+                let side = if below.is_some() { "below q_min" } else { "above q_max" };
+                diags.push(
+                    Diagnostic::new(Code::OutOfRange, q.span, format!("joint {} starts at {x}, {side} {bound}", j + 1))
+                        .label("outside the joint limits")
+                        .help("start the robot inside its limits: the first iteration would fail"),
+                );
+            }
+        }
+    }
+    if lo.is_none() || hi.is_none() {
+        for c in p.constraints.iter().filter(|c| c.kind.name == "joint_limits") {
+            diags.push(
+                Diagnostic::new(Code::MissingArgument, c.span, "`joint_limits` needs finite joint limits")
+                    .label("the robot has unlimited joints")
+                    .help("give the robot `q_min` and `q_max`"),
+            );
+        }
+    }
+}
