@@ -58,20 +58,41 @@ pub struct SourceFile {
 }
 
 impl SourceFile {
+    /// Lines end at `\n`, `\r\n` or a lone `\r`, the same for every output.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> SourceFile {
         let text = text.into();
+        let bytes = text.as_bytes();
         let mut line_starts = vec![0];
-        line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        for (i, &b) in bytes.iter().enumerate() {
+            if b == b'\n' || (b == b'\r' && bytes.get(i + 1) != Some(&b'\n')) {
+                line_starts.push(i + 1);
+            }
+        }
         SourceFile { name: name.into(), text, line_starts }
+    }
+
+    /// 0-based line of a byte offset.
+    pub fn line_of(&self, offset: usize) -> usize {
+        let offset = offset.min(self.text.len());
+        match self.line_starts.binary_search(&offset) {
+            Ok(i) => i,
+            Err(i) => i - 1,
+        }
+    }
+
+    /// Byte offset where a 0-based line starts (the end of the text past the last line).
+    pub fn line_start(&self, line: usize) -> usize {
+        self.line_starts.get(line).copied().unwrap_or(self.text.len())
+    }
+
+    pub fn line_count(&self) -> usize {
+        self.line_starts.len()
     }
 
     /// 1-based line and column (in characters) of a byte offset.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.text.len());
-        let line = match self.line_starts.binary_search(&offset) {
-            Ok(i) => i,
-            Err(i) => i - 1,
-        };
+        let line = self.line_of(offset);
         let start = self.line_starts[line];
         let col = self.text.get(start..offset).map(|s| s.chars().count()).unwrap_or(0);
         (line + 1, col + 1)
@@ -151,5 +172,16 @@ mod tests {
         assert_eq!(f.line_col(10), (2, 1));
         // after the two-byte ρ, the column counts one character
         assert_eq!(f.line_col(10 + 4 + 2), (2, 6));
+    }
+
+    #[test]
+    fn lf_crlf_and_cr_files_have_the_same_lines() {
+        for eol in ["\n", "\r\n", "\r"] {
+            let text = ["let a = 1", "let b = 2", "stack [c]"].join(eol);
+            let f = SourceFile::new("a.task", text.as_str());
+            let at = text.find("[c").unwrap() + 1;
+            assert_eq!(f.line_col(at), (3, 8), "{eol:?}");
+            assert_eq!(f.line_count(), 3, "{eol:?}");
+        }
     }
 }

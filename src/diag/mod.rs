@@ -1,8 +1,13 @@
 //! Diagnostics as data: stable codes, spans, help lines; rendered rustc-style or as JSON.
 
+mod render;
+mod suggest;
+
+pub use render::{RenderOptions, render, render_all, summary};
+pub use suggest::{did_you_mean, levenshtein};
+
 use crate::source::{SourceMap, Span};
 use serde::Serialize;
-use std::fmt::Write as _;
 
 /// How bad a diagnostic is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -178,160 +183,6 @@ impl Diagnostics {
     }
 }
 
-// ---------------------------------------------------------------------------
-// Rendering
-
-struct MietteView<'a> {
-    diag: &'a Diagnostic,
-    source: miette::NamedSource<String>,
-}
-
-impl std::fmt::Debug for MietteView<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.diag.message)
-    }
-}
-
-impl std::fmt::Display for MietteView<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}[{}]: {}", severity_word(self.diag), self.diag.code.as_str(), self.diag.message)
-    }
-}
-
-impl std::error::Error for MietteView<'_> {}
-
-impl miette::Diagnostic for MietteView<'_> {
-    fn severity(&self) -> Option<miette::Severity> {
-        Some(match self.diag.severity() {
-            Severity::Error => miette::Severity::Error,
-            Severity::Warning => miette::Severity::Warning,
-        })
-    }
-
-    fn help<'b>(&'b self) -> Option<Box<dyn std::fmt::Display + 'b>> {
-        self.diag.help.as_ref().map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
-    }
-
-    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        Some(&self.source)
-    }
-
-    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        let main = &self.diag;
-        let mut labels = vec![miette::LabeledSpan::new_primary_with_span(
-            (!main.label.is_empty()).then(|| main.label.clone()),
-            (main.span.start as usize, main.span.len()),
-        )];
-        for n in &main.notes {
-            if n.span.file == main.span.file {
-                labels.push(miette::LabeledSpan::new_with_span(
-                    Some(n.label.clone()),
-                    (n.span.start as usize, n.span.len()),
-                ));
-            }
-        }
-        Some(Box::new(labels.into_iter()))
-    }
-}
-
-/// How to draw diagnostics as text.
-#[derive(Clone, Copy, Debug)]
-pub struct RenderOptions {
-    pub color: bool,
-    pub width: usize,
-}
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        RenderOptions { color: false, width: 100 }
-    }
-}
-
-/// Renders one diagnostic like rustc does: code, message, the source line, the label, help.
-pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
-    let (name, text) = match map.get(d.span.file) {
-        Some(f) => (f.name.clone(), f.text.clone()),
-        None => ("<unknown>".to_string(), String::new()),
-    };
-    // miette pads labels with a width argument, which must fit in a u16: a label far out
-    // on a very long line is shown without its snippet.
-    if line_len(&text, d.span.start as usize) > MAX_SNIPPET_LINE {
-        return plain(map, d);
-    }
-    let view = MietteView { diag: d, source: miette::NamedSource::new(name, text) };
-    let mut theme =
-        if opts.color { miette::GraphicalTheme::unicode() } else { miette::GraphicalTheme::unicode_nocolor() };
-    // The severity word leads the message (`error[E0102]: …`), as in rustc.
-    theme.characters.error = String::new();
-    theme.characters.warning = String::new();
-    let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(opts.width).with_links(false);
-    let mut out = String::new();
-    if handler.render_report(&mut out, &view).is_err() {
-        out = format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message);
-    }
-    // The header line starts with the (empty) severity icon's indent: drop it.
-    let trimmed = out.trim_start_matches(' ').len();
-    out.drain(..out.len() - trimmed);
-    // Notes in other files (an import's declaration) are listed after the snippet.
-    for n in &d.notes {
-        if n.span.file != d.span.file {
-            let _ = writeln!(out, "  note: {} at {}", n.label, map.locate(n.span));
-        }
-    }
-    out
-}
-
-/// The longest source line shown as a snippet.
-const MAX_SNIPPET_LINE: usize = 10_000;
-
-/// The length in bytes of the line around byte `at`.
-fn line_len(text: &str, at: usize) -> usize {
-    let b = text.as_bytes();
-    let at = at.min(b.len());
-    let start = b[..at].iter().rposition(|&c| c == b'\n').map_or(0, |i| i + 1);
-    let end = b[at..].iter().position(|&c| c == b'\n').map_or(b.len(), |i| at + i);
-    end - start
-}
-
-/// A diagnostic without its snippet: the header, the place, the help.
-fn plain(map: &SourceMap, d: &Diagnostic) -> String {
-    let mut out = format!("{}[{}]: {}\n  --> {}\n", severity_word(d), d.code.as_str(), d.message, map.locate(d.span));
-    if let Some(h) = &d.help {
-        let _ = writeln!(out, "  help: {h}");
-    }
-    out
-}
-
-fn severity_word(d: &Diagnostic) -> &'static str {
-    match d.severity() {
-        Severity::Error => "error",
-        Severity::Warning => "warning",
-    }
-}
-
-/// Renders every diagnostic and a closing count line.
-pub fn render_all(map: &SourceMap, diags: &Diagnostics, opts: RenderOptions) -> String {
-    let mut out = String::new();
-    for d in &diags.0 {
-        out.push_str(&render(map, d, opts));
-        out.push('\n');
-    }
-    let (e, w) = (diags.errors(), diags.warnings());
-    if e + w > 0 {
-        let _ = writeln!(out, "{}", summary(e, w));
-    }
-    out
-}
-
-pub fn summary(errors: usize, warnings: usize) -> String {
-    let plural = |n: usize, w: &str| format!("{n} {w}{}", if n == 1 { "" } else { "s" });
-    match (errors, warnings) {
-        (0, w) => plural(w, "warning"),
-        (e, 0) => plural(e, "error"),
-        (e, w) => format!("{}, {}", plural(e, "error"), plural(w, "warning")),
-    }
-}
-
 /// The JSON form for editors: one object per diagnostic.
 #[derive(Serialize)]
 pub struct JsonDiagnostic {
@@ -366,53 +217,5 @@ pub fn to_json(map: &SourceMap, d: &Diagnostic) -> JsonDiagnostic {
         span: JsonSpan { start: d.span.start, end: d.span.end },
         label: d.label.clone(),
         help: d.help.clone(),
-    }
-}
-
-/// Edit distance for did-you-mean suggestions.
-pub fn levenshtein(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut cur = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != *cb);
-            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
-/// The closest candidate within a small edit distance, if any.
-pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let lower = name.to_lowercase();
-    candidates
-        .into_iter()
-        .map(|c| (levenshtein(&lower, &c.to_lowercase()), c))
-        .filter(|(d, c)| {
-            *d <= (c.len().max(name.len()) / 3).max(1) && *d > 0 || c.to_lowercase() == lower && c != &name
-        })
-        .min_by_key(|(d, c)| (*d, c.to_string()))
-        .map(|(_, c)| c)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn did_you_mean_finds_near_names_and_only_those() {
-        assert_eq!(did_you_mean("eZZ", ["eG", "eZ", "eAlpha"]), Some("eZ"));
-        assert_eq!(did_you_mean("ealpha", ["eG", "eAlpha"]), Some("eAlpha"));
-        assert_eq!(did_you_mean("completely_else", ["eG", "eZ"]), None);
-        assert_eq!(levenshtein("kitten", "sitting"), 3);
-    }
-
-    #[test]
-    fn summary_counts_errors_and_warnings() {
-        assert_eq!(summary(1, 0), "1 error");
-        assert_eq!(summary(2, 1), "2 errors, 1 warning");
-        assert_eq!(summary(0, 3), "3 warnings");
     }
 }
