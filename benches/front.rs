@@ -51,6 +51,10 @@ fn front(c: &mut Criterion) {
             black_box(s.check_all())
         })
     });
+    // The parser's share of the above.
+    c.bench_function("parse_10k_lines", |b| {
+        b.iter(|| black_box(taskseq::syntax::parse_file(Default::default(), black_box(&big)).is_ok()))
+    });
     let warned = warned_script();
     let mut s = Session::new();
     s.load_text("warned.task", &warned);

@@ -1,7 +1,7 @@
 //! Builds a [`Program`] from parsed files: merge, resolve, type-check, fill defaults.
 
 use super::builtins::{self, Category, SECTIONS, SWITCHABLE};
-use super::conform::{Args, Conform, Scope};
+use super::conform::{Args, Conform, Names, Scope};
 use super::eval::Env;
 use super::program::*;
 use super::value::{Dim, Val, ValKind};
@@ -286,8 +286,7 @@ pub fn build_with(
             }
         }
     }
-    let of =
-        |k: DeclKind| -> Vec<String> { decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect() };
+    let of = |k: DeclKind| Names::new(decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect());
     let (task_names, constraint_names, object_names) =
         (of(DeclKind::Task), of(DeclKind::Constraint), of(DeclKind::Object));
     let mut cf = Conform {

@@ -5,13 +5,35 @@ pub use super::value::Args;
 use super::value::{Bound, CallVal, Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, did_you_mean};
 use crate::source::Span;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
+
+/// Declared names of one kind: in order (for suggestions) and hashed (for lookups).
+#[derive(Default)]
+pub struct Names {
+    list: Vec<String>,
+    set: HashSet<String>,
+}
+
+impl Names {
+    pub fn new(list: Vec<String>) -> Names {
+        let set = list.iter().cloned().collect();
+        Names { list, set }
+    }
+
+    pub fn contains(&self, name: &str) -> bool {
+        self.set.contains(name)
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &str> + Clone {
+        self.list.iter().map(String::as_str)
+    }
+}
 
 /// What the conformance checks need to know about the rest of the program.
 pub struct Scope<'a> {
-    pub tasks: &'a [String],
-    pub constraints: &'a [String],
-    pub objects: &'a [String],
+    pub tasks: &'a Names,
+    pub constraints: &'a Names,
+    pub objects: &'a Names,
     pub lets: Vec<&'a str>,
     /// Dimension of each joint (length or angle); `None` when any unit is accepted.
     pub joint_dims: Option<Vec<Dim>>,
@@ -327,14 +349,14 @@ impl Conform<'_> {
         Some((b, Val { kind: ValKind::Bound(Bound { name: b.name, args }), span: v.span }))
     }
 
-    fn reference(&mut self, v: &Val, what: &str, known: &[String], code: Code) -> bool {
+    fn reference(&mut self, v: &Val, what: &str, known: &Names, code: Code) -> bool {
         let Some(name) = v.name() else {
             return self.wrong_type(v, &format!("the name of a {what}"));
         };
-        if known.iter().any(|k| k == name) {
+        if known.contains(name) {
             return true;
         }
-        let hint = did_you_mean(name, known.iter().map(String::as_str))
+        let hint = did_you_mean(name, known.iter())
             .map(|c| format!("did you mean `{c}`?"))
             .unwrap_or_else(|| format!("declare it with `{what} {name} = ...`"));
         self.err(Diagnostic::new(code, v.span, format!("unknown {what} `{name}`")).label("not declared").help(hint));

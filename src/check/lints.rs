@@ -76,7 +76,11 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
     }
 
     // Warnings.
-    let stack_tasks: Vec<&super::program::Declared> = p.stack.iter().filter_map(|(n, _)| p.task(n)).collect();
+    let by_name: std::collections::HashMap<&str, &super::program::Declared> =
+        p.tasks.iter().map(|t| (t.name.as_str(), t)).collect();
+    let in_stack: HashSet<&str> = p.stack.iter().map(|(n, _)| n.as_str()).collect();
+    let stack_tasks: Vec<&super::program::Declared> =
+        p.stack.iter().filter_map(|(n, _)| by_name.get(n.as_str()).copied()).collect();
     let transition = p.section("transition");
     if !transition.off {
         if let Some(mu) = transition.fields.get("mu") {
@@ -149,7 +153,7 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
     let root = p.root_span.file;
     for t in p.tasks.iter().filter(|t| t.span.file == root) {
         if !p.stack.is_empty()
-            && !p.stack.iter().any(|(n, _)| *n == t.name)
+            && !in_stack.contains(t.name.as_str())
             && !pushed.contains(t.name.as_str())
             && !in_variant_stacks.contains(&t.name)
         {

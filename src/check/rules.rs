@@ -1,7 +1,7 @@
 //! The stack, `protect`, the scenario timeline and `expect`: the rules between declarations.
 
 use super::builtins::{self, Category, Ty};
-use super::conform::{Args, Conform};
+use super::conform::{Args, Conform, Names};
 use super::eval::Env;
 use super::program::CmpOp;
 use super::program::*;
@@ -10,9 +10,10 @@ use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
 use crate::source::Span;
 use crate::syntax::ast::{self, *};
 use crate::syntax::pretty;
+use std::collections::HashMap;
 
-fn unknown_task(name: &Ident, tasks: &[String]) -> Diagnostic {
-    let hint = did_you_mean(&name.name, tasks.iter().map(String::as_str))
+fn unknown_task(name: &Ident, tasks: &Names) -> Diagnostic {
+    let hint = did_you_mean(&name.name, tasks.iter())
         .map(|c| format!("did you mean `{c}`?"))
         .unwrap_or_else(|| format!("declare it with `task {} = ...`", name.name));
     Diagnostic::new(Code::UnknownTask, name.span, format!("unknown task `{}`", name.name))
@@ -30,13 +31,7 @@ fn run_only(root: &[Item]) -> Option<Span> {
     })
 }
 
-pub fn stack_and_protect(
-    p: &mut Program,
-    layers: &[&[Item]],
-    tasks: &[String],
-    root: &[Item],
-    diags: &mut Diagnostics,
-) {
+pub fn stack_and_protect(p: &mut Program, layers: &[&[Item]], tasks: &Names, root: &[Item], diags: &mut Diagnostics) {
     let has_variant = p.variant.is_some();
     let mut stack: Option<&Stack> = None;
     let mut protects: Vec<&Protect> = vec![];
@@ -80,13 +75,13 @@ pub fn stack_and_protect(
             }
         }
         Some(s) => {
-            let mut seen: Vec<&Ident> = vec![];
+            let mut seen: HashMap<&str, &Ident> = HashMap::new();
             for t in &s.tasks {
                 if !tasks.contains(&t.name) {
                     diags.push(unknown_task(t, tasks));
                     continue;
                 }
-                if let Some(prev) = seen.iter().find(|x| x.name == t.name) {
+                if let Some(prev) = seen.get(t.name.as_str()) {
                     diags.push(
                         Diagnostic::new(
                             Code::DuplicateInStack,
@@ -99,7 +94,7 @@ pub fn stack_and_protect(
                     );
                     continue;
                 }
-                seen.push(t);
+                seen.insert(&t.name, t);
                 p.stack.push((t.name.clone(), t.span));
             }
         }
@@ -200,7 +195,7 @@ fn action(a: &Action, env: &mut Env, cf: &mut Conform) -> Option<ActionDecl> {
             } else if cf.scope.constraints.contains(&target.name) {
                 DeclKind::Constraint
             } else {
-                let all: Vec<&str> = tasks.iter().chain(cf.scope.constraints).map(String::as_str).collect();
+                let all: Vec<&str> = tasks.iter().chain(cf.scope.constraints.iter()).collect();
                 let hint =
                     did_you_mean(&target.name, all).map(|c| format!("did you mean `{c}`?")).unwrap_or_else(|| {
                         "`set` changes a task's gain or tol, or a constraint's weight or threshold".into()
@@ -232,7 +227,7 @@ fn action(a: &Action, env: &mut Env, cf: &mut Conform) -> Option<ActionDecl> {
         }
         Action::Move { object, to, over } => {
             if !cf.scope.objects.contains(&object.name) {
-                let hint = did_you_mean(&object.name, cf.scope.objects.iter().map(String::as_str))
+                let hint = did_you_mean(&object.name, cf.scope.objects.iter())
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| format!("declare it with `object {} = cuboid(...)`", object.name));
                 cf.diags.push(
@@ -372,7 +367,7 @@ fn predicate(pred: &Predicate, env: &mut Env, cf: &mut Conform, diags: &mut Diag
             if cf.scope.constraints.contains(&c.name) {
                 Some(PredDecl::Never(c.name.clone()))
             } else {
-                let hint = did_you_mean(&c.name, cf.scope.constraints.iter().map(String::as_str))
+                let hint = did_you_mean(&c.name, cf.scope.constraints.iter())
                     .map(|s| format!("did you mean `{s}`?"))
                     .unwrap_or_else(|| format!("declare it with `constraint {} = ...`", c.name));
                 diags.push(

@@ -211,11 +211,13 @@ impl Cx {
     /// whitespace and comments consumed after it).
     fn span(&self, p: &Pair<Rule>) -> Span {
         let start = p.as_span().start();
-        let mut last = p.clone();
-        while let Some(child) = last.clone().into_inner().last() {
-            last = child;
+        let mut end = p.as_span().end();
+        let mut inner = p.clone().into_inner();
+        while let Some(child) = inner.next_back() {
+            end = child.as_span().end();
+            inner = child.into_inner();
         }
-        Span::new(self.source, start, last.as_span().end())
+        Span::new(self.source, start, end)
     }
 
     fn refuse(&self, span: Span, msg: String) {
@@ -426,6 +428,16 @@ impl Cx {
     }
 
     fn expr(&self, p: Pair<Rule>) -> Expr {
+        // A sum of one term, a product of one factor, a factor without `-`: the node is its
+        // only child (same span), so go straight to it.
+        if matches!(p.as_rule(), Rule::expr | Rule::term | Rule::factor) {
+            let mut inner = p.clone().into_inner();
+            if let (Some(only), None) = (inner.next(), inner.next()) {
+                if only.as_rule() != Rule::expr && only.as_rule() != Rule::neg {
+                    return self.expr(only);
+                }
+            }
+        }
         let span = self.span(&p);
         match p.as_rule() {
             Rule::expr | Rule::term => {
