@@ -98,7 +98,7 @@ fn fmt_is_a_fixed_point_that_keeps_meaning_and_comments() {
         let a = taskseq::syntax::parse_file(Default::default(), &text).unwrap();
         let b = taskseq::syntax::parse_file(Default::default(), &once).unwrap();
         assert_eq!(strip_spans(&format!("{a:?}")), strip_spans(&format!("{b:?}")), "{f}: fmt changed the meaning");
-        for line in text.lines() {
+        for line in text.split(['\n', '\r']) {
             if let Some(i) = line.find("//") {
                 let c = line[i..].trim_end();
                 assert!(once.contains(c), "{f}: fmt lost the comment {c:?}");
@@ -200,4 +200,60 @@ fn a_diagnostic_on_a_very_long_line_renders() {
     let shown = taskseq::diag::render_all(&s.map, &d, Default::default());
     assert!(shown.contains("error[E0102]: unknown task `eZZ`"), "{shown}");
     assert!(shown.contains("--> long.task:2:"), "{shown}");
+}
+
+#[test]
+fn check_reports_every_readable_file_and_one_line_per_unreadable_one() {
+    let ok = "tests/golden/check/E0102_unknown_task.task";
+    let other = "tests/golden/check/E0106_unknown_block.task";
+    let (code, _, err) = taskseq(&["check", "--color", "never", ok, "no/such/file.task", other]);
+    assert_eq!(code, 2, "an unreadable file is exit code 2");
+    assert!(err.contains("error[E0102]") && err.contains("error[E0106]"), "{err}");
+    let unreadable: Vec<&str> = err.lines().filter(|l| l.contains("no/such/file.task")).collect();
+    assert_eq!(unreadable.len(), 1, "{err}");
+    assert!(unreadable[0].starts_with("error: cannot read"), "{err}");
+
+    let (code, out, _) = taskseq(&["check", "--format", "json", ok, "no/such/file.task", other]);
+    assert_eq!(code, 2);
+    let v: serde_json::Value = serde_json::from_str(&out).expect("a valid JSON array");
+    let codes: Vec<&str> = v.as_array().unwrap().iter().map(|d| d["code"].as_str().unwrap()).collect();
+    assert_eq!(codes, ["E0102", "E0106"]);
+    let (_, out, _) = taskseq(&["check", "--format", "json", "no/such/file.task"]);
+    assert_eq!(serde_json::from_str::<serde_json::Value>(&out).unwrap(), serde_json::json!([]));
+}
+
+#[test]
+fn lf_crlf_and_cr_files_give_the_same_line_and_column_in_text_and_json() {
+    for case in ["E0102_unknown_task", "E0102_crlf_line_endings", "E0102_cr_line_endings"] {
+        let path = format!("tests/golden/check/{case}.task");
+        let (_, out, _) = taskseq(&["check", "--format", "json", &path]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let (line, column) = (v[0]["line"].as_u64().unwrap(), v[0]["column"].as_u64().unwrap());
+        let (_, _, err) = taskseq(&["check", "--color", "never", &path]);
+        assert!(err.contains(&format!("{path}:{line}:{column}]")), "{case}: JSON says {line}:{column}\n{err}");
+        let shown = err.lines().find(|l| l.starts_with(&format!("{line:>2} │"))).unwrap_or_default();
+        assert!(shown.contains("stack ["), "{case}: line {line} is not the stack line:\n{err}");
+    }
+}
+
+#[test]
+fn steps_zero_is_refused_and_the_header_shows_the_budget_in_force() {
+    let script = "scripts/generic_redundant.task";
+    let (code, _, err) = taskseq(&["run", "--steps", "0", script]);
+    assert_eq!(code, 2, "{err}");
+    let (_, out, _) = taskseq(&["run", "--steps", "7", script]);
+    assert!(out.lines().next().unwrap_or_default().contains("budget 7 iterations"), "{out}");
+}
+
+#[test]
+fn a_long_identifier_checks_quickly_and_gets_no_far_fetched_suggestion() {
+    // 200,000 characters declared, and a reference that differs in one: the did-you-mean
+    // search is bounded, so this finishes (a quadratic search took minutes).
+    let long = "t".repeat(200_000);
+    let text = format!("robot generic {{ dof: 1 }}\ntask {long} = joint(j: 1, target: 0)\nstack [{long}x]\n");
+    let mut s = Session::new();
+    s.load_text("long.task", &text);
+    let d = s.check_all();
+    let e = d.0.iter().find(|x| x.code == Code::UnknownTask).expect("unknown task reported");
+    assert_eq!(e.help.as_deref(), Some(format!("did you mean `{long}`?").as_str()));
 }

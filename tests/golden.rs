@@ -1,11 +1,12 @@
 //! Golden tests: every `tests/golden/<stage>/NAME.task` beside its expected output.
 //!
 //! `check/NAME.task` → `NAME.stderr` (the diagnostics of `taskseq check`, no colour, 100
-//! columns). `UPDATE_GOLDEN=1 cargo test --test golden` rewrites the expected files.
+//! columns). `plan/NAME.task` → `NAME.plan` (the strategy, world, start and run settings
+//! compile makes). `UPDATE_GOLDEN=1 cargo test --test golden` rewrites the expected files.
 
 mod common;
 
-use common::{check_output, golden_dir, run_golden};
+use common::{check_output, golden_dir, plan_output, run_golden};
 use taskseq::diag::Code;
 
 #[test]
@@ -34,6 +35,14 @@ fn golden_cases_are_named_for_their_code() {
             assert!(text.contains(&format!("[{code}]")), "{name}.stderr does not show {code}");
         }
     }
+}
+
+/// What compile makes of built-in arguments (`plan/NAME.task` → `NAME.plan`): positional
+/// and named forms of a call bind the same way, defaults come from the built-in table.
+#[test]
+fn plan_corpus() {
+    let outputs = run_golden("plan", "plan", plan_output);
+    assert!(outputs.len() >= 4, "only {} golden plan cases", outputs.len());
 }
 
 /// The event log of every script (and every variant), beside `tests/golden/run/NAME.events`.

@@ -38,6 +38,10 @@ pub fn limits(p: &Program, diags: &mut Diagnostics) {
     if let Some(start) = start {
         for (j, q) in start.iter().enumerate() {
             let Some(x) = q.num() else { continue };
+            let crossed = |l: &[Val], h: &[Val]| matches!((l.get(j).and_then(Val::num), h.get(j).and_then(Val::num)), (Some(a), Some(b)) if a >= b);
+            if lo.zip(hi).is_some_and(|(l, h)| crossed(l, h)) {
+                continue; // reported above
+            }
             let below = lo.and_then(|l| l.get(j)).and_then(Val::num).filter(|m| x < *m);
             let above = hi.and_then(|h| h.get(j)).and_then(Val::num).filter(|m| x > *m);
             if let Some(bound) = below.or(above) {

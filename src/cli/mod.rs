@@ -62,9 +62,9 @@ pub enum Command {
         /// Override a `let` constant: `--set lambda=0.8` (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         sets: Vec<String>,
-        /// Override the iteration budget.
-        #[arg(long)]
-        steps: Option<usize>,
+        /// Override the iteration budget (at least 1: a run of no iteration proves nothing).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: Option<u64>,
     },
     /// Draw the paper's figures of a run (a script, run in memory, or a JSON Lines trace):
     /// one SVG per figure and an index.html.
@@ -190,6 +190,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         }
         Command::Sweep { merge: None, args } => sweep(&ctx, args, &mut out),
         Command::Run { file, variant, format, trace, sets, steps } => {
+            let steps = steps.map(|n| usize::try_from(n).unwrap_or(usize::MAX));
             let args = RunArgs { path: &file, variant: variant.as_deref(), format, trace: trace.as_deref(), steps };
             run(&ctx, &args, &sets, &mut out)
         }
@@ -226,13 +227,18 @@ fn read_error(out: &mut Out, path: &str, e: &std::io::Error) -> ExitCode {
     fail(out, format!("cannot read `{path}`: {e}"))
 }
 
+/// Checks every file: each readable one is reported in full, each unreadable one in one
+/// error line; `--format json` prints one array of every diagnostic found.
 fn check(ctx: &Ctx, files: &[String], format: Format, out: &mut Out) -> ExitCode {
     let mut any_error = false;
+    let mut unreadable = false;
     let mut json = vec![];
     for path in files {
         let mut s = ctx.session();
         if let Err(e) = s.load_path(path) {
-            return read_error(out, path, &e);
+            let _ = read_error(out, path, &e);
+            unreadable = true;
+            continue;
         }
         let diags = s.check_all();
         any_error |= diags.has_errors();
@@ -247,7 +253,7 @@ fn check(ctx: &Ctx, files: &[String], format: Format, out: &mut Out) -> ExitCode
             Err(e) => return fail(out, format!("cannot write the diagnostics as JSON: {e}")),
         }
     }
-    ExitCode::from(u8::from(any_error))
+    ExitCode::from(if unreadable { 2 } else { u8::from(any_error) })
 }
 
 fn fmt(ctx: &Ctx, path: &str, write: bool, out: &mut Out) -> ExitCode {
@@ -325,7 +331,7 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
     if let Err(e) = s.load_path(a.path) {
         return read_error(out, a.path, &e);
     }
-    let planned = match s.plan(a.variant, &overrides) {
+    let mut planned = match s.plan(a.variant, &overrides) {
         Ok(p) => p,
         Err(diags) => {
             out.stderr(&diag::render_all(&s.map, &diags, ctx.opts));
@@ -336,6 +342,10 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
             return ExitCode::from(if usage { 2 } else { 1 });
         }
     };
+    // The budget in force is the plan's: the run, its header and the trace header use it.
+    if let Some(n) = a.steps {
+        std::sync::Arc::make_mut(&mut planned.plan).run.max_steps = n;
+    }
     if !planned.warnings.0.is_empty() {
         out.stderr(&diag::render_all(&s.map, &planned.warnings, ctx.opts));
     }

@@ -74,12 +74,12 @@ fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
     let bytes = text.as_bytes();
     for (i, &b) in bytes.iter().enumerate() {
         if in_comment {
-            in_comment = b != b'\n';
+            in_comment = b != b'\n' && b != b'\r';
             continue;
         }
         match b {
             b'"' => in_string = !in_string,
-            b'\n' => in_string = false,
+            b'\n' | b'\r' => in_string = false,
             b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => in_comment = true,
             b'(' | b'[' | b'{' if !in_string => {
                 depth += 1;

@@ -25,9 +25,9 @@ fn scan_comments(text: &str) -> Vec<Comment> {
     while i < b.len() {
         match b[i] {
             b'"' => in_str = !in_str,
-            b'\n' => in_str = false,
+            b'\n' | b'\r' => in_str = false,
             b'/' if !in_str && b.get(i + 1) == Some(&b'/') => {
-                let end = text[i..].find('\n').map(|e| i + e).unwrap_or(b.len());
+                let end = text[i..].find(['\n', '\r']).map(|e| i + e).unwrap_or(b.len());
                 out.push(Comment { start: i, text: text[i..end].trim_end().to_string() });
                 i = end;
                 continue;
@@ -75,7 +75,7 @@ impl Printer<'_> {
     fn trailing(&mut self, end: usize) {
         if let Some(c) = self.comments.get(self.next) {
             let between = &self.text[end.min(c.start)..c.start];
-            if c.start >= end && !between.contains('\n') {
+            if c.start >= end && !between.contains(['\n', '\r']) {
                 let t = c.text.clone();
                 self.out.push_str("  ");
                 self.out.push_str(&t);

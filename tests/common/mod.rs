@@ -52,6 +52,41 @@ fn limits(text: &str) -> taskseq::check::Limits {
     l
 }
 
+/// What compile makes of a case's built-in arguments: the look-ahead strategy, the world,
+/// the start and the run settings of the base script and of every variant.
+pub fn plan_output(path: &str, _text: &str) -> String {
+    let mut s = Session::new();
+    s.load_path(path).expect("golden case readable");
+    let (program, diags) = s.program(None, &[]);
+    let Some(program) = program else {
+        return diag::render_all(&s.map, &diags, RenderOptions { color: false, width: 100 });
+    };
+    let mut out = String::new();
+    for variant in std::iter::once(None).chain(program.variants.iter().map(|v| Some(v.as_str()))) {
+        let (p, diags) = s.program(variant, &[]);
+        let plan = match p.map(|p| taskseq::compile::compile(&p)) {
+            Some(Ok(plan)) => plan,
+            Some(Err(d)) => {
+                out.push_str(&diag::render_all(&s.map, &d, RenderOptions { color: false, width: 100 }));
+                continue;
+            }
+            None => {
+                out.push_str(&diag::render_all(&s.map, &diags, RenderOptions { color: false, width: 100 }));
+                continue;
+            }
+        };
+        out.push_str(&format!("== {}\n", variant.unwrap_or("base")));
+        if let Some(l) = &plan.lookahead {
+            out.push_str(&format!("strategy: {:?}\n", l.strategy));
+        }
+        if let Some(w) = &plan.world {
+            out.push_str(&format!("desired: {:?}\ntarget: {:?}\n", w.desired, w.target));
+        }
+        out.push_str(&format!("start: {:?}\nrun: {:?}\n", plan.start, plan.run));
+    }
+    out
+}
+
 /// Runs `produce` on every `.task` of a stage and compares with `NAME.<ext>`.
 /// Returns the outputs; panics listing every mismatch.
 pub fn run_golden(stage: &str, ext: &str, produce: impl Fn(&str, &str) -> String) -> Vec<String> {
