@@ -12,13 +12,19 @@ use taskseq::session::Session;
 
 const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0 };
 
-fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-    (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+#[path = "../tests/common/rng.rs"]
+#[allow(dead_code)]
+mod rng;
+
+use rng::Rng;
+
+/// Uniform in [-0.5, 0.5), from the tests' one seeded generator.
+fn lcg(r: &mut Rng) -> f64 {
+    r.unit() - 0.5
 }
 
 fn stack(k: usize, rows: &[usize]) -> Vec<(DMatrix<f64>, DVector<f64>)> {
-    let mut s = 7;
+    let mut s = Rng::new(7);
     rows.iter()
         .map(|&m| (DMatrix::from_fn(m, k, |_, _| lcg(&mut s)), DVector::from_fn(m, |_, _| lcg(&mut s))))
         .collect()
@@ -34,7 +40,7 @@ fn evaluate(tasks: &[(DMatrix<f64>, DVector<f64>)], avoid: &CostEval) -> DVector
 fn law(c: &mut Criterion) {
     let k = 6;
     let tasks = stack(k, &[2, 1, 1, 2]);
-    let mut s = 3;
+    let mut s = Rng::new(3);
     let avoid = CostEval {
         v: 0.1,
         phi: DVector::from_fn(k, |_, _| lcg(&mut s)),

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::taskseq;
+use common::{strip_spans, taskseq};
 use taskseq::diag::Code;
 use taskseq::session::Session;
 
@@ -58,18 +58,6 @@ fn did_you_mean_names_the_declared_task() {
     let d = s.check_all();
     let e = d.0.iter().find(|x| x.code == Code::UnknownTask).expect("unknown task reported");
     assert_eq!(e.help.as_deref(), Some("did you mean `eAlpha`?"));
-}
-
-fn strip_spans(s: &str) -> String {
-    let mut out = String::new();
-    let mut rest = s;
-    while let Some(i) = rest.find("Span {") {
-        out.push_str(&rest[..i]);
-        let j = rest[i..].find('}').map(|j| i + j + 1).unwrap_or(rest.len());
-        rest = &rest[j..];
-    }
-    out.push_str(rest);
-    out
 }
 
 fn format_text(text: &str) -> Result<String, String> {

@@ -8,15 +8,9 @@ use taskseq::sim::geometry::Shape;
 use taskseq::sim::scene::Scene;
 use taskseq::sim::world::{Feature, Vision, obstacle_cost, obstacle_frame};
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
+mod common;
+
+use common::rng::Rng;
 
 const CONFIGS: usize = 25;
 
@@ -67,7 +61,7 @@ fn assert_close(name: &str, got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64) {
 #[test]
 fn robot_jacobian_matches_finite_differences() {
     let g = gantry();
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for _ in 0..CONFIGS {
         let q = DVector::from_fn(6, |i, _| if i < 3 { 0.4 } else { 2.0 } * rng.uniform());
         let j = g.f_j_e(q.as_slice());
@@ -85,7 +79,7 @@ fn robot_jacobian_matches_finite_differences() {
 
 #[test]
 fn point_interaction_matrix_matches_a_small_camera_motion() {
-    let mut rng = Rng(12);
+    let mut rng = Rng::new(12);
     for _ in 0..CONFIGS {
         let p = Point3::new(0.2 * rng.uniform(), 0.2 * rng.uniform(), 0.5 + 0.3 * rng.uniform());
         let l = point_interaction(&project(&p), p.z);
@@ -105,7 +99,7 @@ fn point_interaction_matrix_matches_a_small_camera_motion() {
 #[test]
 fn every_task_jacobian_matches_finite_differences() {
     let v = vision();
-    let mut rng = Rng(13);
+    let mut rng = Rng::new(13);
     for f in
         [Feature::Centroid, Feature::Area, Feature::Orientation, Feature::Moments3, Feature::Point(2), Feature::Pose]
     {
@@ -122,7 +116,7 @@ fn every_task_jacobian_matches_finite_differences() {
 #[test]
 fn joint_limit_gradient_matches_finite_differences() {
     let (lo, hi) = ([-1.0, -0.5, -2.0], [1.0, 0.7, 0.0]);
-    let mut rng = Rng(14);
+    let mut rng = Rng::new(14);
     for _ in 0..CONFIGS {
         let q = DVector::from_fn(3, |i, _| lo[i] + (hi[i] - lo[i]) * (0.5 + 0.55 * rng.uniform()));
         let c = taskseq::runtime::constraints::joint_limits(&q, &lo, &hi, 0.15);
@@ -136,7 +130,7 @@ fn joint_limit_gradient_matches_finite_differences() {
 #[test]
 fn occlusion_gradient_matches_finite_differences() {
     let v = vision();
-    let mut rng = Rng(15);
+    let mut rng = Rng::new(15);
     let mut checked = 0;
     while checked < CONFIGS {
         let q = config(&mut rng);
@@ -158,7 +152,7 @@ fn occlusion_gradient_matches_finite_differences() {
 #[test]
 fn obstacle_frame_jacobian_and_cost_gradient_match_finite_differences() {
     let v = vision();
-    let mut rng = Rng(16);
+    let mut rng = Rng::new(16);
     for _ in 0..CONFIGS {
         let q = config(&mut rng);
         let s = v.sense(&q).unwrap();

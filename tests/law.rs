@@ -6,22 +6,9 @@ use taskseq::runtime::law::{Level, Transition, resolve, resolve_with};
 use taskseq::runtime::{RunOptions, TraceRow};
 use taskseq::session::Session;
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.next().max(1e-300), self.next());
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() * n as f64) as usize % n.max(1)
-    }
-}
+mod common;
+
+use common::rng::Rng;
 
 const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0 };
 
@@ -52,7 +39,7 @@ fn random_stack(rng: &mut Rng, k: usize) -> Vec<(DMatrix<f64>, DVector<f64>)> {
 
 #[test]
 fn a_lower_task_never_disturbs_a_higher_one_on_1000_random_stacks() {
-    let mut rng = Rng(0x00C0_FFEE_1234_5678);
+    let mut rng = Rng::new(0x00C0_FFEE_1234_5678);
     let mut worst: f64 = 0.0;
     for case in 0..1000 {
         let k = 1 + rng.below(30);
@@ -78,7 +65,7 @@ fn a_lower_task_never_disturbs_a_higher_one_on_1000_random_stacks() {
 
 #[test]
 fn the_top_task_gets_exactly_what_it_asks_when_it_has_full_row_rank() {
-    let mut rng = Rng(42);
+    let mut rng = Rng::new(42);
     for _ in 0..200 {
         let k = 3 + rng.below(10);
         let m = 1 + rng.below(k - 1);

@@ -2,22 +2,10 @@
 //! soup, and pathological sizes. Every reported span lies inside its input; every output of
 //! a run (report, JSON, traces) holds only finite numbers.
 
+mod common;
+
+use common::rng::Rng;
 use taskseq::session::Session;
-
-/// xorshift64*: a tiny seeded generator, so a failure replays exactly.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
 
 const TOKENS: &[&str] = &[
     "task",
@@ -211,7 +199,7 @@ fn mutate(rng: &mut Rng, src: &str) -> String {
 #[test]
 fn ten_thousand_inputs_never_panic_and_spans_stay_inside() {
     let corpus = corpus();
-    let mut rng = Rng(0x0005_EED0_F7A5_C5E9);
+    let mut rng = Rng::new(0x0005_EED0_F7A5_C5E9);
     let (mut count, mut ran) = (0, 0);
     for k in 0..8_500 {
         let base = &corpus[k % corpus.len()];

@@ -47,6 +47,8 @@ pub enum Category {
     Shape,
     Target,
     Pose,
+    /// A camera pose (the only pose a desired view or an intermediate goal can be).
+    Camera,
     Strategy,
     Event,
     Outcome,
@@ -61,6 +63,7 @@ impl Category {
             Category::Shape => "object shape",
             Category::Target => "target",
             Category::Pose => "pose",
+            Category::Camera => "camera pose",
             Category::Strategy => "look-ahead strategy",
             Category::Event => "event kind",
             Category::Outcome => "expectation",
@@ -283,7 +286,7 @@ pub static BUILTINS: &[Builtin] = &[
     },
     b(
         "camera_pose",
-        C::Pose,
+        C::Camera,
         &[
             p("x", Ty::Quantity(Dim::LENGTH), D::Num(0.0)),
             p("y", Ty::Quantity(Dim::LENGTH), D::Num(0.0)),
@@ -310,7 +313,7 @@ pub static BUILTINS: &[Builtin] = &[
         C::Strategy,
         &[
             p("joints", Ty::Joints, D::Optional),
-            p("camera", Ty::Call(C::Pose), D::Optional),
+            p("camera", Ty::Call(C::Camera), D::Optional),
             pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true),
         ],
         Rows::None,
@@ -487,7 +490,7 @@ pub static SETTINGS: &[Setting] = &[
     s("camera", pr("height", PX, D::Required, 0.0, POSINF, true)),
     s("scene", p("target", Ty::Call(C::Target), D::Optional)),
     s("scene", p("start", Ty::Joints, D::Optional)),
-    s("scene", p("desired", Ty::Call(C::Pose), D::Optional)),
+    s("scene", p("desired", Ty::Call(C::Camera), D::Optional)),
     s("run", pr("dt", T, D::Num(0.04), 0.0, POSINF, true)),
     s("run", pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, 1e7, false)),
     s("run", p("seed", Ty::Count, D::Num(1.0))),

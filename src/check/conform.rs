@@ -268,7 +268,15 @@ impl Conform<'_> {
         true
     }
 
+    /// A joint vector: `[a, b, c]`, or `joints(a, b, c)` (a call of another name is refused).
     fn joints(&mut self, v: &Val) -> bool {
+        match v.kind {
+            ValKind::Call(_) => self.call(v, Category::Pose).is_some(),
+            _ => self.joint_vector(v),
+        }
+    }
+
+    fn joint_vector(&mut self, v: &Val) -> bool {
         let dims = self.scope.joint_dims.clone();
         let n = self.scope.dof;
         self.vector(v, n, |i| dims.as_ref().and_then(|d| d.get(i).copied()))
@@ -343,8 +351,10 @@ impl Conform<'_> {
         }
         if b.variadic && cat == Category::Pose {
             // joints(...): a joint vector, kept as the list of its values.
-            let list = self.conform(v, &Ty::Joints, None, &Args::new())?;
-            args.insert("q".into(), list);
+            if !self.joint_vector(v) {
+                return None;
+            }
+            args.insert("q".into(), as_list(v));
         }
         Some((b, Val { kind: ValKind::Bound(Bound { name: b.name, args }), span: v.span }))
     }

@@ -6,7 +6,7 @@ use super::value::{Val, ValKind};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 
 /// The elements of a list field, when it is one.
-fn items<'a>(v: Option<&'a Val>) -> Option<&'a [Val]> {
+fn items(v: Option<&Val>) -> Option<&[Val]> {
     match &v?.kind {
         ValKind::List(xs) => Some(xs),
         _ => None,

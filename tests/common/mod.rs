@@ -1,6 +1,8 @@
 //! Shared helpers of the integration tests: the golden-file driver and session shortcuts.
 #![allow(dead_code)]
 
+pub mod rng;
+
 use std::path::PathBuf;
 use taskseq::diag::{self, RenderOptions};
 use taskseq::session::Session;
@@ -146,6 +148,19 @@ pub fn run_output(path: &str) -> (String, Vec<String>) {
         }
     }
     (out, failed)
+}
+
+/// A `{:?}` dump without its `Span { … }`s, to compare what two texts mean.
+pub fn strip_spans(s: &str) -> String {
+    let mut out = String::new();
+    let mut rest = s;
+    while let Some(i) = rest.find("Span {") {
+        out.push_str(&rest[..i]);
+        let j = rest[i..].find('}').map(|j| i + j + 1).unwrap_or(rest.len());
+        rest = &rest[j..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// Runs the `taskseq` binary: exit code, stdout, stderr.
