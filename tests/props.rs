@@ -241,7 +241,7 @@ impl Spec {
 
 /// Runs a short run of the script; the outcome may be anything but an internal error.
 fn short_run(s: &mut Session, text: &str) {
-    let run = s.run(None, &[], &RunOptions { trace: false, max_steps: Some(20) }).unwrap_or_else(|d| {
+    let run = s.run(None, &[], &RunOptions { max_steps: Some(20), ..Default::default() }).unwrap_or_else(|d| {
         panic!("a clean check does not compile:\n{}\n{text}", taskseq::diag::render_all(&s.map, &d, Default::default()))
     });
     assert!(run.result.iterations >= 1, "no iteration:\n{text}");
@@ -371,7 +371,7 @@ proptest! {
         s.load_text("noisy.task", &noisy);
         let d = s.check_all();
         if !d.has_errors() {
-            let _ = s.run(None, &[], &RunOptions { trace: false, max_steps: Some(5) });
+            let _ = s.run(None, &[], &RunOptions { max_steps: Some(5), ..Default::default() });
         }
     }
 }

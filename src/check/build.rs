@@ -381,7 +381,7 @@ pub fn build_with(
         gantry: model.as_deref() == Some("gantry"),
         dof,
         joint_dims: joint_dims.as_deref(),
-        objects: &object_names,
+        objects: object_names.as_slice(),
         lets: lets.keys().map(String::as_str).collect(),
         variants: &program.variants,
     };

@@ -24,6 +24,10 @@ impl Names {
         self.set.contains(name)
     }
 
+    pub fn as_slice(&self) -> &[String] {
+        &self.list
+    }
+
     pub fn iter(&self) -> impl Iterator<Item = &str> + Clone {
         self.list.iter().map(String::as_str)
     }
