@@ -44,6 +44,9 @@ fn front(c: &mut Criterion) {
     let big = big_script();
     assert!(big.lines().count() >= 10_000, "{} lines", big.lines().count());
     assert!((250_000..360_000).contains(&big.len()), "{} bytes", big.len());
+    let mut once = Session::new();
+    once.load_text("big.task", &big);
+    assert!(!once.check_all().has_errors(), "the generated script must check without errors");
     c.bench_function("parse_check_10k_lines", |b| {
         b.iter(|| {
             let mut s = Session::new();
