@@ -248,7 +248,7 @@ proptest::proptest! {
     #[test]
     fn fuzz(seed in proptest::prelude::any::<u64>(), pick in 0usize..1000, rounds in 1usize..8, soup in proptest::prelude::any::<bool>()) {
         let corpus = corpus();
-        let mut rng = Rng(seed | 1);
+        let mut rng = Rng::new(seed | 1);
         let text = if soup {
             let n = rng.below(80);
             (0..n).map(|_| TOKENS[rng.below(TOKENS.len())]).collect::<Vec<_>>().join(" ")

@@ -70,19 +70,29 @@ fn an_overflowing_linear_task_is_a_numeric_failure_naming_task_iteration_and_lin
     assert_eq!((v["code"].as_str(), v["line"].as_u64()), (Some("R0301"), Some(2)));
 }
 
+/// `check` refuses a start outside the limits (E0203); a start set at run time (a sweep's
+/// sample) still fails at once, without null numbers.
 #[test]
 fn a_start_outside_the_limits_fails_at_once_without_null_numbers() {
+    let script_text = "import std.gantry\nimport std.moments\nconstraint limits = joint_limits(rho: 0.1) threshold 0.002\n\
+                       stack [eG, eAlpha, eR, eZ]\n";
     let dir = tempfile::tempdir().unwrap();
-    let p = script(
-        &dir,
-        "out.task",
-        "import std.gantry\nimport std.moments\nconstraint limits = joint_limits(rho: 0.1) threshold 0.002\n\
-         scene { start: joints(0, 0, 0, 0, 0, 7) }\nstack [eG, eAlpha, eR, eZ]\n",
-    );
-    let t = dir.path().join("t.jsonl").to_string_lossy().to_string();
-    let (_, json, _) = taskseq(&["run", &p, "--format", "json", "--trace", &t]);
+    let p = script(&dir, "out.task", &format!("{script_text}scene {{ start: joints(0, 0, 0, 0, 0, 7) }}\n"));
+    let (code, _, err) = taskseq(&["run", &p, "--color", "never"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("error[E0203]: joint 6 starts at 7, above q_max 1.5901"), "{err}");
+
+    let mut s = taskseq::session::Session::new();
+    s.load_text("out.task", script_text);
+    let planned = s.plan(None, &[]).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let mut start = planned.plan.start.clone();
+    start[5] = 7.0;
+    let header = taskseq::report::trace::header(&planned.plan, "out.task");
+    let opts = taskseq::runtime::RunOptions { trace: true, start: Some(start), ..Default::default() };
+    let run = taskseq::session::Session::run_plan(planned, &opts, None);
+    let json = taskseq::report::json(&s.map, &run.plan, &run.result, &run.expects).unwrap();
     assert_no_nulls(&json, "summary");
-    assert_no_nulls(&std::fs::read_to_string(&t).unwrap(), "trace");
+    assert_no_nulls(&taskseq::report::trace::jsonl(&header, &run.result).unwrap(), "trace");
     let v: Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["reason"], "joint_limit");
     assert!(v["message"].as_str().unwrap().contains("the start puts joint 6 at 7.0000"), "{v}");
