@@ -181,7 +181,7 @@ fn obstacle_frame_jacobian_and_cost_gradient_match_finite_differences() {
 #[test]
 fn field_of_view_jacobian_and_gradient_match_finite_differences() {
     let v = vision();
-    let mut rng = Rng(17);
+    let mut rng = Rng::new(17);
     let margin = 230.0; // a narrow band (u ∈ [230, 410], v ∈ [230, 250]): most dots are past it
     let mut active = 0;
     for _ in 0..CONFIGS {
