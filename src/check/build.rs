@@ -1,10 +1,10 @@
 //! Builds a [`Program`] from parsed files: merge, resolve, type-check, fill defaults.
 
-use super::builtins::{self, Category, Robots, SECTIONS, SWITCHABLE};
-use super::conform::{Args, Conform, Scope};
+use super::builtins::{self, Category, SECTIONS, SWITCHABLE};
+use super::conform::{Args, Conform, Names, Scope};
 use super::eval::Env;
 use super::program::*;
-use super::value::{Dim, Val};
+use super::value::{Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
 use crate::source::Span;
 use crate::syntax::ast::*;
@@ -117,7 +117,16 @@ pub fn build_with(
             }
         }
     }
+    let declared: std::collections::HashSet<&str> = layers
+        .iter()
+        .flat_map(|l| l.iter())
+        .filter_map(|i| match i {
+            Item::Decl(d) => Some(d.name.name.as_str()),
+            _ => None,
+        })
+        .collect();
     let mut env = Env::new(&lets);
+    env.check_names(|n| declared.contains(n) || builtins::is_word(n));
     env.eval_all();
     diags.0.append(&mut env.diags);
 
@@ -138,13 +147,7 @@ pub fn build_with(
         for i in *layer {
             let Item::Section(s) = i else { continue };
             let Some(key) = SECTIONS.iter().find(|k| **k == s.keyword.name) else {
-                if s.keyword.name == "qp" {
-                    diags.push(
-                        Diagnostic::new(Code::UnknownKind, s.keyword.span, "there is no `qp` block")
-                            .label("not a settings block")
-                            .help("the QP check is `qp_check { mode: monitor }` (or `enforce`)"),
-                    );
-                }
+                diags.push(unknown_section(&s.keyword));
                 continue;
             };
             if let Some(prev) = seen_here.get(key) {
@@ -283,8 +286,7 @@ pub fn build_with(
             }
         }
     }
-    let of =
-        |k: DeclKind| -> Vec<String> { decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect() };
+    let of = |k: DeclKind| Names::new(decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect());
     let (task_names, constraint_names, object_names) =
         (of(DeclKind::Task), of(DeclKind::Constraint), of(DeclKind::Object));
     let mut cf = Conform {
@@ -295,6 +297,7 @@ pub fn build_with(
             lets: lets.keys().map(String::as_str).collect(),
             joint_dims: joint_dims.clone(),
             dof,
+            vision: model.as_deref().map(|m| m == "gantry"),
         },
         diags: vec![],
     };
@@ -310,21 +313,10 @@ pub fn build_with(
         let Some(callv) = env.eval(&Expr { kind: ExprKind::Call(d.call.clone()), span: d.call.span }) else {
             continue;
         };
-        let Some((kind, args)) = cf.call(&callv, cat) else {
+        let Some((kind, Val { kind: ValKind::Bound(bound), .. })) = cf.call(&callv, cat) else {
             continue;
         };
-        if kind.robots == Robots::Vision && model.as_deref() == Some("generic") {
-            cf.diags.push(
-                Diagnostic::new(
-                    Code::Unavailable,
-                    d.call.name.span,
-                    format!("`{}` is not available on this robot", kind.name),
-                )
-                .label("needs a camera")
-                .help("vision features, occlusion and obstacles need the gantry world: `import std.gantry`"),
-            );
-            continue;
-        }
+        let args = bound.args;
         let mods = modifiers(&mut cf, &mut env, d);
         let Some(modifiers) = mods else { continue };
         let item = Declared { name: d.name.name.clone(), name_span: d.name.span, kind, args, modifiers, span: d.span };
@@ -381,14 +373,15 @@ pub fn build_with(
         root_span,
         sweep: None,
     };
-    super::rules::stack_and_protect(&mut program, &layers, &task_names, &mut diags);
+    let root_items = files.last().map(|f| f.items.as_slice()).unwrap_or_default();
+    super::rules::stack_and_protect(&mut program, &layers, &task_names, root_items, &mut diags);
     super::rules::scenario(&mut program, &layers, &mut env, &mut cf, &mut diags);
     super::rules::expects(&mut program, &layers, chosen.is_some(), &mut env, &mut cf, &mut diags);
     let scope = super::sweep::Scope {
         gantry: model.as_deref() == Some("gantry"),
         dof,
         joint_dims: joint_dims.as_deref(),
-        objects: &object_names,
+        objects: object_names.as_slice(),
         lets: lets.keys().map(String::as_str).collect(),
         variants: &program.variants,
     };
@@ -428,6 +421,17 @@ fn modifiers(cf: &mut Conform, env: &mut Env, d: &Decl) -> Option<Args> {
         pairs.push((Some((m.keyword.name.clone(), m.keyword.span)), v));
     }
     cf.bind(&d.name.name, params, &pairs, d.name.span.join(d.call.span), "modifier")
+}
+
+/// `qp { … }`, `solvr { … }`: a block no stage would read.
+fn unknown_section(keyword: &Ident) -> Diagnostic {
+    let qp = (keyword.name == "qp").then(|| "the QP check is `qp_check { mode: monitor }` (or `enforce`)".to_string());
+    let hint = qp
+        .or_else(|| did_you_mean(&keyword.name, SECTIONS.iter().copied()).map(|c| format!("did you mean `{c}`?")))
+        .unwrap_or_else(|| format!("settings blocks: {}", SECTIONS.join(", ")));
+    Diagnostic::new(Code::UnknownKind, keyword.span, format!("unknown settings block `{}`", keyword.name))
+        .label("not a settings block")
+        .help(hint)
 }
 
 pub(super) fn dup(name: &Ident, prev: Span, what: &str) -> Diagnostic {

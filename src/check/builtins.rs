@@ -12,8 +12,10 @@ pub enum Ty {
     Quantity(Dim),
     /// A positive integer.
     Count,
-    /// A 1-based index (of a joint, a dot).
+    /// A 1-based index (of a dot).
     Index,
+    /// A 1-based joint number, at most the robot's DOF.
+    Joint,
     /// One of these words.
     Word(&'static [&'static str]),
     /// A list of these words.
@@ -45,6 +47,8 @@ pub enum Category {
     Shape,
     Target,
     Pose,
+    /// A camera pose (the only pose a desired view or an intermediate goal can be).
+    Camera,
     Strategy,
     Event,
     Outcome,
@@ -59,6 +63,7 @@ impl Category {
             Category::Shape => "object shape",
             Category::Target => "target",
             Category::Pose => "pose",
+            Category::Camera => "camera pose",
             Category::Strategy => "look-ahead strategy",
             Category::Event => "event kind",
             Category::Outcome => "expectation",
@@ -75,6 +80,8 @@ pub enum Dflt {
     Word(&'static str),
     /// Absent unless given (an optional filter, an optional alternative).
     Optional,
+    /// The value of another setting, `(section, field)`: compile reads it from there.
+    Inherit(&'static str, &'static str),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -161,7 +168,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "joint",
         C::Feature,
-        &[p("j", Ty::Index, D::Required), p("target", Ty::JointValue, D::Required)],
+        &[p("j", Ty::Joint, D::Required), p("target", Ty::JointValue, D::Required)],
         Rows::Fixed(1),
         Robots::Any,
         "one joint to a value: e = q_j − target",
@@ -279,7 +286,7 @@ pub static BUILTINS: &[Builtin] = &[
     },
     b(
         "camera_pose",
-        C::Pose,
+        C::Camera,
         &[
             p("x", Ty::Quantity(Dim::LENGTH), D::Num(0.0)),
             p("y", Ty::Quantity(Dim::LENGTH), D::Num(0.0)),
@@ -306,7 +313,7 @@ pub static BUILTINS: &[Builtin] = &[
         C::Strategy,
         &[
             p("joints", Ty::Joints, D::Optional),
-            p("camera", Ty::Call(C::Pose), D::Optional),
+            p("camera", Ty::Call(C::Camera), D::Optional),
             pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true),
         ],
         Rows::None,
@@ -328,13 +335,13 @@ pub static BUILTINS: &[Builtin] = &[
         "random",
         C::Strategy,
         &[
-            p("seed", Ty::Count, D::Num(1.0)),
+            p("seed", Ty::Count, D::Inherit("run", "seed")),
             pr("amplitude", Ty::Quantity(Dim::NONE), D::Num(0.2), 0.0, POSINF, true),
             pr("duration", Ty::Quantity(Dim::TIME), D::Num(2.0), 0.0, POSINF, true),
         ],
         Rows::None,
         Robots::Any,
-        "an open-loop random joint displacement (seeded)",
+        "an open-loop random joint displacement (seeded; the seed defaults to the run's)",
     ),
     // ---- events, outcomes and measures for `expect` ---------------------------------------
     b(
@@ -381,7 +388,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "travel",
         C::Measure,
-        &[p("joint", Ty::Index, D::Required)],
+        &[p("joint", Ty::Joint, D::Required)],
         Rows::None,
         Robots::Any,
         "final minus start value of a joint",
@@ -389,7 +396,7 @@ pub static BUILTINS: &[Builtin] = &[
     b(
         "final_joint",
         C::Measure,
-        &[p("joint", Ty::Index, D::Required)],
+        &[p("joint", Ty::Joint, D::Required)],
         Rows::None,
         Robots::Any,
         "the final value of a joint",
@@ -415,6 +422,14 @@ pub static BUILTINS: &[Builtin] = &[
 
 pub const EVENT_KINDS: &[&str] =
     &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap", "qp_correct", "qp_infeasible"];
+
+/// Whether a bare name is a word of the language: a built-in or one of the choices.
+pub fn is_word(name: &str) -> bool {
+    BUILTINS.iter().any(|b| b.name == name)
+        || [FAILURES, CRITERIA, DETECTORS, PREDICTORS, STOP_RULES, ROBOT_MODELS, EVENT_KINDS]
+            .iter()
+            .any(|words| words.contains(&name))
+}
 
 pub fn find(category: Category, name: &str) -> Option<&'static Builtin> {
     BUILTINS.iter().find(|b| b.category == category && b.name == name)
@@ -482,7 +497,8 @@ pub static SETTINGS: &[Setting] = &[
     sm("generic", p("q_min", Ty::Joints, D::Optional)),
     sm("generic", p("q_max", Ty::Joints, D::Optional)),
     sm("generic", pr("v_max", N, D::Num(POSINF), 0.0, POSINF, true)),
-    sm("generic", p("start", Ty::Joints, D::Optional)),
+    // Absent limits: unlimited joints.
+    sm("generic", p("start", Ty::Joints, D::Num(0.0))),
     s("camera", pr("px", PX, D::Required, 0.0, POSINF, true)),
     s("camera", pr("py", PX, D::Required, 0.0, POSINF, true)),
     s("camera", p("u0", PX, D::Required)),
@@ -491,7 +507,7 @@ pub static SETTINGS: &[Setting] = &[
     s("camera", pr("height", PX, D::Required, 0.0, POSINF, true)),
     s("scene", p("target", Ty::Call(C::Target), D::Optional)),
     s("scene", p("start", Ty::Joints, D::Optional)),
-    s("scene", p("desired", Ty::Call(C::Pose), D::Optional)),
+    s("scene", p("desired", Ty::Call(C::Camera), D::Optional)),
     s("run", pr("dt", T, D::Num(0.04), 0.0, POSINF, true)),
     s("run", pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, 1e7, false)),
     s("run", p("seed", Ty::Count, D::Num(1.0))),

@@ -8,25 +8,10 @@ use std::collections::HashSet;
 
 pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) {
     let dof = p.dof();
+    super::limits::limits(p, diags);
     // Errors: indices and shapes that depend on the robot.
     for t in &p.tasks {
         match t.kind.name {
-            "joint" => {
-                if let Some(j) = t.args.get("j") {
-                    let jv = j.num().unwrap_or(0.0) as usize;
-                    if dof > 0 && jv > dof {
-                        diags.push(
-                            Diagnostic::new(
-                                Code::OutOfRange,
-                                j.span,
-                                format!("joint {jv} does not exist: the robot has {dof} joints"),
-                            )
-                            .label("no such joint")
-                            .help(format!("joints are numbered 1 to {dof}")),
-                        );
-                    }
-                }
-            }
             "linear" => {
                 let rows = t.args.get("A").and_then(Val::elements).unwrap_or_default();
                 let cols = rows.first().and_then(|r| r.elements()).map(|e| e.len()).unwrap_or(0);
@@ -91,7 +76,11 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
     }
 
     // Warnings.
-    let stack_tasks: Vec<&super::program::Declared> = p.stack.iter().filter_map(|(n, _)| p.task(n)).collect();
+    let by_name: std::collections::HashMap<&str, &super::program::Declared> =
+        p.tasks.iter().map(|t| (t.name.as_str(), t)).collect();
+    let in_stack: HashSet<&str> = p.stack.iter().map(|(n, _)| n.as_str()).collect();
+    let stack_tasks: Vec<&super::program::Declared> =
+        p.stack.iter().filter_map(|(n, _)| by_name.get(n.as_str()).copied()).collect();
     let transition = p.section("transition");
     if !transition.off {
         if let Some(mu) = transition.fields.get("mu") {
@@ -164,7 +153,7 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
     let root = p.root_span.file;
     for t in p.tasks.iter().filter(|t| t.span.file == root) {
         if !p.stack.is_empty()
-            && !p.stack.iter().any(|(n, _)| *n == t.name)
+            && !in_stack.contains(t.name.as_str())
             && !pushed.contains(t.name.as_str())
             && !in_variant_stacks.contains(&t.name)
         {
@@ -221,14 +210,8 @@ fn target_points(p: &Program) -> usize {
         return 0;
     };
     match &t.kind {
-        super::value::ValKind::Call(c) if c.name == "rectangle" => 4,
-        super::value::ValKind::Call(c) => c
-            .args
-            .iter()
-            .find(|(n, _)| n.as_ref().is_none_or(|(n, _)| n == "points"))
-            .and_then(|(_, v)| v.elements())
-            .map(|e| e.len())
-            .unwrap_or(0),
+        super::value::ValKind::Bound(b) if b.name == "rectangle" => 4,
+        super::value::ValKind::Bound(b) => b.args.get("points").and_then(Val::elements).map(|e| e.len()).unwrap_or(0),
         _ => 0,
     }
 }
