@@ -18,6 +18,7 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 }
 
 pub fn run(
+    mut s: Session,
     path: &str,
     opts: &SweepOptions,
     dir: Option<&str>,
@@ -25,7 +26,6 @@ pub fn run(
     render: RenderOptions,
     out: &mut Out,
 ) -> ExitCode {
-    let mut s = Session::new();
     if let Err(e) = s.load_path(path) {
         out.stderr(&format!("error: cannot read `{path}`: {e}\n"));
         return ExitCode::from(2);

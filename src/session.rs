@@ -65,6 +65,11 @@ impl Session {
     }
 
     /// Lets imports read `dir` and below (`--allow-import DIR`), for the next load.
+    /// The library folders imports may read besides the script's own.
+    pub fn allowed_imports(&self) -> &[std::path::PathBuf] {
+        &self.allowed
+    }
+
     pub fn allow_import(&mut self, dir: impl Into<std::path::PathBuf>) {
         self.allowed.push(dir.into());
     }
@@ -104,8 +109,11 @@ impl Session {
 
     /// A new session of the script at `path` (a worker of a sweep keeps its own). A file
     /// that cannot be read gives a session whose plans fail with that error.
-    pub fn reload(path: &str) -> Session {
+    pub fn reload(path: &str, allowed: &[std::path::PathBuf]) -> Session {
         let mut s = Session::new();
+        for d in allowed {
+            s.allow_import(d.clone());
+        }
         if let Err(e) = s.load_path(path) {
             s.load_diags.push(Diagnostic::new(
                 Code::ImportNotFound,

@@ -358,7 +358,7 @@ fn sweep(ctx: &Ctx, a: SweepArgs, out: &mut Out) -> ExitCode {
         qp_check: a.qp.qp_check(),
         resolution: a.qp.resolution(),
     };
-    crate::cli_sweep::run(&file, &sweep_opts, a.out.as_deref(), a.format == Format::Json, ctx.opts, out)
+    crate::cli_sweep::run(ctx.session(), &file, &sweep_opts, a.out.as_deref(), a.format == Format::Json, ctx.opts, out)
 }
 
 struct RunArgs<'a> {

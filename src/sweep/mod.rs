@@ -126,10 +126,11 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
     let bar = progress(opts.progress, jobs.len());
     let has_let = spec.axes.iter().any(|a| matches!(a.target, SweepTargetPlan::Let(_)));
     let root = session.root_name();
+    let allowed = session.allowed_imports().to_vec();
     let rows: Vec<Row> = jobs
         .par_iter()
         .map_init(
-            || has_let.then(|| Session::reload(&root)),
+            || has_let.then(|| Session::reload(&root, &allowed)),
             |own, &(v, s)| {
                 let (name, planned) = &planned[v];
                 let row = one(own.as_mut(), name, planned, &spec, opts, s, &values[s]);
