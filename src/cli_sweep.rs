@@ -1,7 +1,7 @@
 //! `taskseq sweep` and `taskseq sweep merge` on the command line: output and exit codes.
 
 use crate::cli::Out;
-use crate::diag::{self, RenderOptions};
+use crate::diag::RenderOptions;
 use crate::session::Session;
 use crate::sweep::{self, SweepError, SweepOptions, SweepRun, output, summary};
 use std::process::ExitCode;
@@ -32,11 +32,7 @@ pub fn run(
     }
     match sweep::run(&mut s, path, opts) {
         Ok(r) => report(&r, dir, json, out),
-        Err(SweepError::Diagnostics(d)) => {
-            out.stderr(&diag::render_all(&s.map, &d, render));
-            let usage = d.0.iter().any(|x| matches!(x.code, diag::Code::UnknownVariant | diag::Code::BadOverride));
-            ExitCode::from(if usage { 2 } else { 1 })
-        }
+        Err(SweepError::Diagnostics(d)) => crate::cli::refused(&s, &d, render, out),
         Err(SweepError::Usage(m)) => {
             out.stderr(&format!("error: {m}\n"));
             ExitCode::from(2)

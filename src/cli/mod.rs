@@ -277,6 +277,14 @@ fn fail(out: &mut Out, line: String) -> ExitCode {
     ExitCode::from(2)
 }
 
+/// Prints the diagnostics of a script that cannot run: exit 2 when the command line was at
+/// fault (an unknown variant, a bad `--set`), 1 when the script was.
+pub(crate) fn refused(s: &Session, diags: &diag::Diagnostics, opts: RenderOptions, out: &mut Out) -> ExitCode {
+    out.stderr(&diag::render_all(&s.map, diags, opts));
+    let usage = diags.0.iter().any(|d| matches!(d.code, diag::Code::UnknownVariant | diag::Code::BadOverride));
+    ExitCode::from(if usage { 2 } else { 1 })
+}
+
 fn read_error(out: &mut Out, path: &str, e: &std::io::Error) -> ExitCode {
     fail(out, format!("cannot read `{path}`: {e}"))
 }
@@ -390,14 +398,7 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
     }
     let mut planned = match s.plan(a.variant, &overrides) {
         Ok(p) => p,
-        Err(diags) => {
-            out.stderr(&diag::render_all(&s.map, &diags, ctx.opts));
-            let usage = diags
-                .0
-                .iter()
-                .any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
-            return ExitCode::from(if usage { 2 } else { 1 });
-        }
+        Err(diags) => return refused(&s, &diags, ctx.opts, out),
     };
     // The budget in force is the plan's: the run, its header and the trace header use it.
     if let Some(n) = a.steps {
@@ -474,17 +475,7 @@ fn plot_trace(
         let overrides = overrides(sets).map_err(|e| fail(out, e))?;
         let mut s = ctx.session();
         s.load_path(input).map_err(|e| read_error(out, input, &e))?;
-        let planned = match s.plan(variant, &overrides) {
-            Ok(p) => p,
-            Err(diags) => {
-                out.stderr(&diag::render_all(&s.map, &diags, ctx.opts));
-                let usage = diags
-                    .0
-                    .iter()
-                    .any(|d| matches!(d.code, crate::diag::Code::UnknownVariant | crate::diag::Code::BadOverride));
-                return Err(ExitCode::from(if usage { 2 } else { 1 }));
-            }
-        };
+        let planned = s.plan(variant, &overrides).map_err(|diags| refused(&s, &diags, ctx.opts, out))?;
         let run_opts = crate::runtime::RunOptions { trace: true, max_steps: steps, ..Default::default() };
         crate::plot::trace_of(input, &Session::run_plan(planned, &run_opts, None))
     };
