@@ -203,6 +203,9 @@ pub struct SweepArgs {
     out: Option<String>,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
+    /// Run sample K alone (of the first --variant, else the script) and print its start and its report, as `taskseq run` does
+    #[arg(long, value_name = "K")]
+    replay: Option<usize>,
     #[command(flatten)]
     qp: QpArgs,
 }
@@ -366,7 +369,46 @@ fn sweep(ctx: &Ctx, a: SweepArgs, out: &mut Out) -> ExitCode {
         qp_check: a.qp.qp_check(),
         resolution: a.qp.resolution(),
     };
+    if let Some(k) = a.replay {
+        return replay(ctx, &file, &sweep_opts, k, a.format, out);
+    }
     crate::cli_sweep::run(ctx.session(), &file, &sweep_opts, a.out.as_deref(), a.format == Format::Json, ctx.opts, out)
+}
+
+/// `taskseq sweep FILE --replay K`: one sample's start, then its run's report.
+fn replay(ctx: &Ctx, file: &str, opts: &crate::sweep::SweepOptions, k: usize, format: Format, out: &mut Out) -> ExitCode {
+    let mut s = ctx.session();
+    if let Err(e) = s.load_path(file) {
+        return read_error(out, file, &e);
+    }
+    let variant = opts.variants.first().map_or("base", String::as_str);
+    let (planned, values) = match crate::sweep::replay(&mut s, file, opts, variant, k) {
+        Ok(r) => r,
+        Err(crate::sweep::SweepError::Diagnostics(d)) => return refused(&s, &d, ctx.opts, out),
+        Err(crate::sweep::SweepError::Usage(m)) => return fail(out, m),
+    };
+    let run_opts = crate::runtime::RunOptions {
+        start: Some(planned.plan.start.clone()),
+        qp_check: opts.qp_check,
+        resolution: opts.resolution,
+        ..Default::default()
+    };
+    let planned = crate::session::Planned { plan: crate::runtime::with_overrides(planned.plan, &run_opts), ..planned };
+    let start = crate::report::start_line(&planned.plan);
+    let run = Session::run_plan(planned, &run_opts, None);
+    let code = ExitCode::from(u8::from(!run.passed()));
+    match format {
+        Format::Text => {
+            let axes: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v}")).collect();
+            out.stdout(&format!("sample {k} of {variant}: {}\nstart: {start}\n", axes.join(", ")));
+            out.stdout(&crate::report::text(&s.map, &run.plan, &run.result, &run.expects));
+        }
+        Format::Json => match crate::report::json(&s.map, &run.plan, &run.result, &run.expects) {
+            Ok(j) => out.stdout(&(j + "\n")),
+            Err(e) => return fail(out, format!("cannot write the report as JSON: {e}")),
+        },
+    }
+    code
 }
 
 struct RunArgs<'a> {

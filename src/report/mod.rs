@@ -156,3 +156,15 @@ pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
     };
     serde_json::to_string_pretty(&s)
 }
+
+/// The plan's start joints as a script writes them, `joints(0.1 m, …, 30 deg)`, so that a
+/// replayed sample can be pasted into `scene { start: … }`.
+pub fn start_line(plan: &Plan) -> String {
+    let joints: Vec<String> = plan
+        .start
+        .iter()
+        .zip(&plan.robot.prismatic)
+        .map(|(&q, &p)| if p { format!("{:.6} m", q) } else { format!("{:.4} deg", q.to_degrees()) })
+        .collect();
+    format!("joints({})", joints.join(", "))
+}

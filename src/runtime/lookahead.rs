@@ -48,7 +48,8 @@ fn running(v: &View, la: &LookaheadPlan, task: &LookaheadTask, m: &mut Memory) -
     // (35): the removed subtask's error has decreased over the whole window — and,
     // **Choice**, layer 3 would now put it back: the look-ahead has left the local
     // minimum's domain only when completing the subtask no longer crosses its constraint.
-    let decreasing = n > la.window && (n - 1 - la.window..n - 1).all(|i| h[i + 1] < h[i]);
+    let w = la.window;
+    let decreasing = n > w && (n - 1 - w..n - 1).all(|i| h[i + 1] < h[i]);
     let safe = || {
         v.state
             .stack
@@ -66,8 +67,8 @@ fn running(v: &View, la: &LookaheadPlan, task: &LookaheadTask, m: &mut Memory) -
             format!(
                 "{} error decreasing over {} iterations ({:.4} → {:.4})",
                 v.task_name(task.watched),
-                la.window,
-                h[n - 1 - la.window],
+                w,
+                h[n - 1 - w],
                 h[n - 1]
             )
         };
@@ -133,15 +134,17 @@ fn special_task(v: &View, m: &mut Memory, strategy: &Strategy, watched: usize) -
         Strategy::OppositeJointLimit { gain } => {
             let (q_min, q_max) = (&v.model.q_min, &v.model.q_max);
             // The joint that blocks (49): the one whose limit the prediction crossed when the
-            // watched subtask was last removed; else the one closest to a limit.
+            // watched subtask was last removed, servoed to its other limit — the side is the
+            // crossed limit's, not where the joint is now (a look-ahead that restarts past the
+            // middle of the range keeps going the same way). Else the joint closest to a limit.
             let crossed = v.state.stack.removals().iter().rev().find(|r| r.task == watched).and_then(|r| r.joint);
-            let j = crossed.unwrap_or_else(|| {
-                (0..k)
+            let (j, near_upper) = crossed.unwrap_or_else(|| {
+                let j = (0..k)
                     .filter(|&i| (q_max[i] - q_min[i]).is_finite())
                     .min_by(|&a, &b| closeness(v, a).total_cmp(&closeness(v, b)))
-                    .unwrap_or(0)
+                    .unwrap_or(0);
+                (j, q_max[j] - q[j] < q[j] - q_min[j])
             });
-            let near_upper = q_max[j] - q[j] < q[j] - q_min[j];
             let goal = if near_upper { q_min[j] } else { q_max[j] };
             task.select = DMatrix::from_fn(1, k, |_, c| if c == j { 1.0 } else { 0.0 });
             task.target = DVector::from_element(1, goal);

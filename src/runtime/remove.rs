@@ -44,7 +44,8 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     let f = eval.force(tolerance(v.plan.solver)) * v.state.weights[c]; //                 (k)
     let joint = matches!(v.plan.constraints[c].kind, ConstraintKind::JointLimits { .. })
         .then(|| eval.grad.iamax())
-        .filter(|&j| eval.grad[j] != 0.0);
+        .filter(|&j| eval.grad[j] != 0.0)
+        .map(|j| (j, eval.grad[j] > 0.0)); // the cost grows towards the limit it nears
     let criteria = criteria(v, &f, plan.criterion, plan.cosine);
     let task = criteria
         .iter()

@@ -192,7 +192,7 @@ impl Runner {
 
     /// The current snapshot, as the next step will see it (a REPL's `:show`).
     pub fn snapshot(&self) -> Result<Snapshot, Fault> {
-        Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, self.cache.clone())
+        Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, self.cache.clone(), self.state.alpha)
     }
 
     /// Applies an action between two steps, as a user (`:push`, `:set`, …): through the same
@@ -343,10 +343,14 @@ impl Runner {
 
         // 1. sensors → features, errors, Jacobians for every subtask (in or out)
         let cached = self.cache.take();
-        let snap = match Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, cached) {
+        let snap = match Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, cached, self.state.alpha)
+        {
             Ok(x) => x,
             Err(f) => return self.fail(f, ev),
         };
+        if let (Some(v), Some(s)) = (&self.model.vision, &snap.sensed) {
+            self.state.alpha = v.alpha(s);
+        }
         self.observe(&snap);
         let stack = &self.state.stack;
         let converged = self.next_action >= self.plan.scenario.len()

@@ -20,21 +20,26 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
-    /// Senses every task and constraint at `q`, reusing an image already computed there.
+    /// Senses every task and constraint at `q`, reusing an image already computed there;
+    /// the orientation α is tracked from `alpha`, the one of the previous iteration.
     pub fn sense(
         plan: &Plan,
         model: &Model,
         scene: &Scene,
         q: &DVector<f64>,
         cached: Option<Sensed>,
+        alpha: Option<f64>,
     ) -> Result<Snapshot, Fault> {
-        let sensed = match cached {
+        let mut sensed = match cached {
             Some(s) => Some(s),
             None => model.sense(q).map_err(|f| match &plan.world {
                 Some(w) => f.at(w.span),
                 None => f,
             })?,
         };
+        if let Some(s) = sensed.as_mut() {
+            s.alpha_near = alpha;
+        }
         let mut tasks = Vec::with_capacity(plan.tasks.len());
         for t in &plan.tasks {
             let e = model.task(t, q, sensed.as_ref()).map_err(|f| f.at(t.span))?;

@@ -65,8 +65,9 @@ pub struct RemovalRecord {
     pub it: usize,
     /// The subtask's error norm when it was removed.
     pub error: f64,
-    /// The joint whose limit the prediction crossed, for a joint-limit removal.
-    pub joint: Option<usize>,
+    /// The joint whose limit the prediction crossed, for a joint-limit removal, and
+    /// whether that limit is its upper one.
+    pub joint: Option<(usize, bool)>,
 }
 
 /// The special task layer 4 puts at the top of the stack: `e = S q − target`.
@@ -98,7 +99,7 @@ pub enum Decision {
         why: String,
         criteria: Vec<Criteria>,
         error: f64,
-        joint: Option<usize>,
+        joint: Option<(usize, bool)>,
     },
     /// Layer 2: a violation is predicted but every subtask in the stack is protected.
     NothingToRemove { by: usize, predicted: f64, threshold: f64, why: String },

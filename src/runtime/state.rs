@@ -21,6 +21,9 @@ pub struct State {
     pub transition: Transition,
     /// The velocity applied during the last period (the transition starts from it).   (k)
     pub last_qd: DVector<f64>,
+    /// The image orientation α at the last iteration: α is tracked from it, so that it
+    /// never jumps by π (see `sim::moments::orientation`).
+    pub alpha: Option<f64>,
 }
 
 impl State {
@@ -44,6 +47,7 @@ impl State {
             thresholds: plan.constraints.iter().map(|c| c.threshold).collect(),
             transition: Transition::new(plan.transition, k),
             last_qd: DVector::zeros(k),
+            alpha: None,
         }
     }
 

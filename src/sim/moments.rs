@@ -193,8 +193,12 @@ pub fn area(m: &Moments, a_star: f64, z_star: f64) -> Result<FeatureValue, Degen
 /// With `oriented`, α is made 2π-periodic: the principal axis is given the direction along
 /// which the dots are skewed positively (`m3 = Σ ((x − xg) cos α + (y − yg) sin α)³ > 0`),
 /// adding π otherwise. `m3` is invariant to rotations in the image plane, so the added π
-/// does not switch while the camera turns about its optical axis.
-pub fn orientation(m: &Moments, oriented: bool) -> Result<FeatureValue, Degenerate> {
+/// does not switch while the camera turns about its optical axis — but a change of
+/// perspective can flip its sign when the dots are nearly symmetric. So, with `near` (the
+/// orientation tracked at the previous image), the direction is the one of α and α + π
+/// nearer to `near`: α then stays continuous along a run, and the skewness only decides
+/// the first image.
+pub fn orientation(m: &Moments, oriented: bool, near: Option<f64>) -> Result<FeatureValue, Degenerate> {
     let [m20, m02, m11, ..] = mu_vars(m);
     let (c1, s1) = (m20 - m02, m11.scale(2.0));
     let i1 = c1.v * c1.v + s1.v * s1.v;
@@ -207,8 +211,17 @@ pub fn orientation(m: &Moments, oriented: bool) -> Result<FeatureValue, Degenera
         *x = 0.5 * (c1.v * s1.d[i] - s1.v * c1.d[i]) / i1;
     }
     let mut alpha = 0.5 * s1.v.atan2(c1.v);
-    if oriented && axis_skewness(m, alpha) < 0.0 {
-        alpha += std::f64::consts::PI;
+    let pi = std::f64::consts::PI;
+    match near {
+        Some(r) if oriented => {
+            // the representative of α modulo π nearest to r, modulo 2π
+            let off = (alpha - r + pi).rem_euclid(2.0 * pi) - pi; // α − r in [−π, π)
+            if off.abs() > pi / 2.0 {
+                alpha += pi;
+            }
+        }
+        _ if oriented && axis_skewness(m, alpha) < 0.0 => alpha += pi,
+        _ => {}
     }
     Ok(from_mu(m, &[D { v: alpha, d }]))
 }

@@ -56,6 +56,9 @@ pub struct Sensed {
     /// `cVe · eJe`: joint velocity → camera twist in the camera frame.           (6, k)
     pub jc: DMatrix<f64>,
     pub moments: Moments,
+    /// The orientation α tracked at the previous image, if any: α is taken continuous
+    /// from it (see [`moments::orientation`]).
+    pub alpha_near: Option<f64>,
 }
 
 /// The desired view, computed once from the desired camera pose.
@@ -108,13 +111,13 @@ impl Vision {
         let m = Moments::new(&points);
         let z = cam.iter().map(|p| p.z).sum::<f64>() / cam.len() as f64;
         let bad = |d: Degenerate| err(SimFault::Degenerate, format!("the desired view is degenerate: {d}"));
-        let alpha2 = moments::orientation(&m, false).map_err(bad)?.s[0];
+        let alpha2 = moments::orientation(&m, false, None).map_err(bad)?.s[0];
         let oriented = moments::axis_skewness(&m, alpha2).abs() > 1e-3 * m.area().powf(1.5);
         Ok(Vision {
             desired: Desired {
                 f_m_c,
                 centroid: moments::centroid(&m).s,
-                orientation: moments::orientation(&m, oriented).map_err(bad)?.s[0],
+                orientation: moments::orientation(&m, oriented, None).map_err(bad)?.s[0],
                 oriented,
                 moments3: moments::moments3(&m).map_err(bad)?.s,
                 a: m.area(),
@@ -146,7 +149,13 @@ impl Vision {
         let jc6 = c_v_e * self.gantry.e_j_e(qs); //                                  (6, 6)
         let jc = DMatrix::from_fn(6, q.len(), |r, c| if c < 6 { jc6[(r, c)] } else { 0.0 });
         let moments = Moments::new(&points);
-        Ok(Sensed { f_m_c, cam_points, points, l_points, jc, moments })
+        Ok(Sensed { f_m_c, cam_points, points, l_points, jc, moments, alpha_near: None })
+    }
+
+    /// The orientation α of this image (continuous from `s.alpha_near`), to track it from
+    /// one image to the next; `None` when it is undefined.
+    pub fn alpha(&self, s: &Sensed) -> Option<f64> {
+        moments::orientation(&s.moments, self.desired.oriented, s.alpha_near).ok().map(|v| v.s[0])
     }
 
     /// `e = s − s*` and `J = L · cVe · eJe` of a feature.                        e: (m), J: (m, k)
@@ -164,7 +173,8 @@ impl Vision {
             }
             Feature::Orientation => {
                 let v =
-                    moments::orientation(&s.moments, self.desired.oriented).map_err(|d| deg(d, "the orientation α"))?;
+                    moments::orientation(&s.moments, self.desired.oriented, s.alpha_near)
+                        .map_err(|d| deg(d, "the orientation α"))?;
                 // 2π-periodic for a skewed target: wrap into (−π, π]; else modulo π.
                 let diff = v.s[0] - self.desired.orientation;
                 let e = if self.desired.oriented { wrap_pi(diff) } else { wrap_half_pi(diff) };

@@ -154,6 +154,40 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
     Ok(SweepRun { manifest, rows })
 }
 
+/// One sample of a sweep, ready to run on its own (`taskseq sweep --replay K`): the plan
+/// of `variant` (`base` for the script) with the sample's start and objects, and the
+/// sample's values, one per axis, in SI units.
+pub fn replay(
+    session: &mut Session,
+    script: &str,
+    opts: &SweepOptions,
+    variant: &str,
+    index: usize,
+) -> Result<(Planned, Vec<(String, f64)>), SweepError> {
+    let base = session.plan_with(None, &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?;
+    let Some(spec) = base.plan.sweep.clone() else {
+        return Err(SweepError::Usage(format!("`{script}` declares no sweep: there is no sample to replay")));
+    };
+    let n = opts.samples.unwrap_or(spec.samples);
+    if index >= n {
+        return Err(SweepError::Usage(format!("--replay {index}: the sweep has samples 0 to {}", n.saturating_sub(1))));
+    }
+    let planned = if variant == "base" {
+        base.clone()
+    } else {
+        session.plan_with(Some(variant), &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?
+    };
+    let spec = SweepPlan { seed: opts.seed.unwrap_or(spec.seed), ..spec };
+    let values = sample::samples(&spec, n, &base_values(&base.plan, &spec));
+    let values = &values[index];
+    let has_let = spec.axes.iter().any(|a| matches!(a.target, SweepTargetPlan::Let(_)));
+    let mut own = has_let.then(|| Session::reload(&session.root_name(), session.allowed_imports()));
+    let named = spec.axes.iter().zip(values).map(|(a, v)| (a.name.clone(), *v)).collect();
+    let plan = apply(own.as_mut(), variant, &planned, &spec, &opts.sets, &opts.vary, values)
+        .map_err(|why| SweepError::Usage(format!("sample {index} is not run: {why}")))?;
+    Ok((Planned { plan, ..planned }, named))
+}
+
 fn progress(show: bool, n: usize) -> indicatif::ProgressBar {
     use std::io::IsTerminal;
     if !show || !std::io::stderr().is_terminal() {
