@@ -139,3 +139,31 @@ fn a_remove_push_back_cycle_without_progress_is_a_dead_lock() {
     let again = run(&script);
     assert_eq!(r.result.final_q, again.result.final_q);
 }
+
+/// Experiment C, where the wrist turns the long way round through several look-aheads:
+/// every restart servoes the wrist towards the limit away from the one its removal crossed
+/// (the upper one), even once the wrist is past the middle of its range — the side of (49)
+/// comes from the crossed limit, not from where the joint is now — and the orientation α
+/// the runner tracks never jumps by π on the way (it turns by ≈ 300° in all).
+#[test]
+fn experiment_c_restarts_the_look_ahead_towards_the_same_limit_and_alpha_stays_continuous() {
+    let mut s = Session::new();
+    s.load_path(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).expect("the script");
+    let r = s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let starts: Vec<_> = r.result.events.iter().filter(|e| e.kind == EventKind::LookaheadStart).collect();
+    assert!(starts.len() >= 2, "(35) stops early and the look-ahead restarts: {} starts", starts.len());
+    for e in &starts {
+        assert!(e.why.contains("servo joint 4 to its lower limit"), "it {}: {}", e.it, e.why);
+    }
+    let past_middle = starts.iter().any(|e| r.result.trace[e.it].q[3] < std::f64::consts::PI);
+    assert!(past_middle, "some restart happens with the wrist past the middle of [0°, 360°]");
+    let alpha = r.plan.tasks.iter().position(|t| t.name == "eAlpha").expect("eAlpha");
+    // (the error itself wraps at ±π on the way: compare modulo 2π)
+    let step = |a: f64, b: f64| {
+        ((b - a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI).abs()
+    };
+    let jumps = r.result.trace.windows(2).map(|w| step(w[0].tasks[alpha].e[0], w[1].tasks[alpha].e[0]));
+    let largest = jumps.fold(0.0, f64::max);
+    assert!(largest < 0.5, "eα's error moves at most {largest} rad in one period: no jump of π");
+    assert!(r.passed(), "{:?}", r.expects);
+}

@@ -111,3 +111,35 @@ fn the_command_line_varies_and_reports_json() {
     assert_eq!(code, 1);
     assert!(err.contains("the robot has no joint 7"), "{err}");
 }
+
+/// `--replay K` runs one sample alone: its start as a script writes it, then the report
+/// `taskseq run` would print, with the outcome the sweep recorded for that sample.
+#[test]
+fn a_replayed_sample_prints_its_start_and_ends_as_the_sweep_said() {
+    let d = dir();
+    let rows = sweep_in(d.path(), &SweepOptions::default()).rows;
+    let s = d.path().join("s.task");
+    let s = s.to_str().unwrap();
+    for variant in ["base", "classical"] {
+        let (failed, ok) = (
+            rows.iter().find(|r| r.variant == variant && r.outcome == "budget_exhausted"),
+            rows.iter().find(|r| r.variant == variant && r.ok),
+        );
+        for row in [failed, ok].into_iter().flatten() {
+            let k = row.sample.to_string();
+            let mut args = vec!["sweep", s, "--replay", &k];
+            if variant != "base" {
+                args.extend(["--variant", variant]);
+            }
+            let (code, out, err) = taskseq(&args);
+            assert_eq!(code, u8::from(!row.ok) as i32, "{err}");
+            assert!(out.starts_with(&format!("sample {k} of {variant}: q1 = ")), "{out}");
+            assert!(out.contains(&format!("\nstart: [{:.6}, ", row.values[0])), "the generic start, as given: {out}");
+            let want = if row.ok { "outcome: converged" } else { "outcome: budget exhausted" };
+            assert!(out.contains(want), "sample {k} of {variant}: {out}");
+        }
+    }
+    let (code, _, err) = taskseq(&["sweep", s, "--replay", "24"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("the sweep has samples 0 to 23"), "{err}");
+}

@@ -376,7 +376,14 @@ fn sweep(ctx: &Ctx, a: SweepArgs, out: &mut Out) -> ExitCode {
 }
 
 /// `taskseq sweep FILE --replay K`: one sample's start, then its run's report.
-fn replay(ctx: &Ctx, file: &str, opts: &crate::sweep::SweepOptions, k: usize, format: Format, out: &mut Out) -> ExitCode {
+fn replay(
+    ctx: &Ctx,
+    file: &str,
+    opts: &crate::sweep::SweepOptions,
+    k: usize,
+    format: Format,
+    out: &mut Out,
+) -> ExitCode {
     let mut s = ctx.session();
     if let Err(e) = s.load_path(file) {
         return read_error(out, file, &e);

@@ -157,9 +157,14 @@ pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
     serde_json::to_string_pretty(&s)
 }
 
-/// The plan's start joints as a script writes them, `joints(0.1 m, …, 30 deg)`, so that a
-/// replayed sample can be pasted into `scene { start: … }`.
+/// The plan's start joints as a script writes them, `joints(0.1 m, …, 30 deg)` on the
+/// gantry (`[0.1, …]` on a generic robot), so that a replayed sample can be pasted into
+/// the script's start.
 pub fn start_line(plan: &Plan) -> String {
+    if matches!(plan.robot.model, crate::compile::RobotModel::Generic) {
+        let q: Vec<String> = plan.start.iter().map(|q| format!("{q:.6}")).collect();
+        return format!("[{}]", q.join(", "));
+    }
     let joints: Vec<String> = plan
         .start
         .iter()

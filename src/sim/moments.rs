@@ -255,3 +255,34 @@ pub fn moments3(m: &Moments) -> Result<FeatureValue, Degenerate> {
     let sy = (s2 * c3 - c2 * s3) / k;
     Ok(from_mu(m, &[sx, sy]))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// Dots skewed towards −x along their principal axis (x): the skewness rule turns α by π.
+    fn skewed() -> Moments {
+        let p = [(-0.12, 0.0), (0.02, 0.03), (0.05, -0.03), (0.05, 0.0)];
+        Moments::new(&p.map(|(x, y)| Vector2::new(x, y)))
+    }
+
+    #[test]
+    fn the_skewness_decides_the_first_image_and_the_previous_orientation_every_later_one() {
+        let m = skewed();
+        let raw = orientation(&m, false, None).unwrap().s[0];
+        assert!(axis_skewness(&m, raw) < 0.0, "the dots are skewed against the raw axis");
+        let first = orientation(&m, true, None).unwrap().s[0];
+        assert!((first - (raw + PI)).abs() < 1e-12, "no history: the skewness picks α + π");
+        // tracked: the representative of α mod π nearest the previous orientation, whatever
+        // the skewness says (it flips sign under perspective when the dots are near-symmetric)
+        for (near, want) in [(raw + 0.3, raw), (raw - 1.2, raw), (raw + PI - 0.4, raw + PI), (raw + PI + 1.4, raw + PI)]
+        {
+            let got = orientation(&m, true, Some(near)).unwrap().s[0];
+            let off = (got - want + PI).rem_euclid(2.0 * PI) - PI;
+            assert!(off.abs() < 1e-12, "near {near}: got {got}, want {want} (mod 2π)");
+        }
+        // modulo π only (a target without skew), the history changes nothing
+        assert_eq!(orientation(&m, false, Some(raw + PI)).unwrap().s[0], raw);
+    }
+}

@@ -172,9 +172,8 @@ impl Vision {
                 (v.s.add_scalar(-self.desired.z), v.ds * &s.l_points)
             }
             Feature::Orientation => {
-                let v =
-                    moments::orientation(&s.moments, self.desired.oriented, s.alpha_near)
-                        .map_err(|d| deg(d, "the orientation α"))?;
+                let v = moments::orientation(&s.moments, self.desired.oriented, s.alpha_near)
+                    .map_err(|d| deg(d, "the orientation α"))?;
                 // 2π-periodic for a skewed target: wrap into (−π, π]; else modulo π.
                 let diff = v.s[0] - self.desired.orientation;
                 let e = if self.desired.oriented { wrap_pi(diff) } else { wrap_half_pi(diff) };
