@@ -103,6 +103,12 @@ fn the_command_line_varies_and_reports_json() {
     );
     let ci = base["ci95"].as_array().unwrap();
     assert!(ci[0].as_f64().unwrap() > 0.5 && ci[1].as_f64().unwrap() == 1.0, "Wilson interval of 5/5: {ci:?}");
+    // `--variant base` is the script alone: no variant beside it.
+    let (code, json, err) = taskseq(&["sweep", s, "--samples", "3", "--variant", "base", "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).expect("valid JSON");
+    let names: Vec<&str> = v["variants"].as_array().unwrap().iter().filter_map(|x| x["variant"].as_str()).collect();
+    assert_eq!(names, ["base"]);
     // Bad input: a usage error with the reason.
     let (code, _, err) = taskseq(&["sweep", s, "--shard", "4/3"]);
     assert_eq!(code, 2);

@@ -183,7 +183,7 @@ pub struct SweepArgs {
     /// Number of samples (overrides the script's `samples:`).
     #[arg(long)]
     samples: Option<usize>,
-    /// Run this variant beside the base script (repeatable; default: the sweep's `variants:`).
+    /// Run this variant beside the base script (repeatable; default: the sweep's `variants:`; `base` alone: the script only).
     #[arg(long = "variant", value_name = "V")]
     variants: Vec<String>,
     /// Seed of the samples (overrides the script's `seed:`).

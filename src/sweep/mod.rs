@@ -104,7 +104,13 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
             "`{script}` declares no sweep: add `sweep {{ … }}` to the script or give --vary 'NAME: VALUES'"
         )));
     };
-    let variants = if opts.variants.is_empty() { spec.variants.clone() } else { opts.variants.clone() };
+    // `--variant base` names the script itself, which always runs: `--variant base` alone
+    // runs nothing beside it.
+    let variants = if opts.variants.is_empty() {
+        spec.variants.clone()
+    } else {
+        opts.variants.iter().filter(|v| *v != "base").cloned().collect()
+    };
     let mut planned = vec![("base".to_string(), base.clone())];
     for v in &variants {
         let p = session.plan_with(Some(v), &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?;
