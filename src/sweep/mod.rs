@@ -324,6 +324,7 @@ fn apply(
         return Err(format!("joint {} starts outside its limits", j + 1));
     }
     start::in_view(&plan)?;
+    start::goal_in_view(&plan)?;
     Ok(Arc::new(plan))
 }
 

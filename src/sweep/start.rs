@@ -28,6 +28,33 @@ pub fn camera_start(plan: &Plan, offset: [f64; 6]) -> Result<Vec<f64>, String> {
     Err("the moved camera pose cannot be reached".into())
 }
 
+/// The goal of a sample is reachable with nothing violated only if, at the desired camera
+/// pose, every dot is in the image and seen and the camera touches nothing — with the
+/// objects where the sample puts them. A scene whose objects move (a `scenario` `move`)
+/// is not checked: where they are at the end depends on the run. The desired pose is
+/// reached by the robot's inverse kinematics from the start; when it cannot be (a limit in
+/// the way), nothing is said.
+pub fn goal_in_view(plan: &Plan) -> Result<(), String> {
+    use crate::compile::ActionPlan;
+    if plan.scenario.iter().any(|a| matches!(a.action, ActionPlan::Move { .. })) {
+        return Ok(());
+    }
+    let model = Model::new(plan).map_err(|f| f.message)?;
+    let Some(v) = &model.vision else { return Ok(()) };
+    let goal = v.desired.f_m_c;
+    let mut q = DVector::from_column_slice(&plan.start);
+    for _ in 0..200 {
+        let Ok(s) = v.sense(&q) else { return Ok(()) };
+        let (e, j) = v.pose_error(&s, &goal);
+        if e.norm() < 1e-10 {
+            let scene = crate::runtime::model::scene(&plan.objects);
+            return v.hard_check(&s, &scene).map_err(|e| format!("at the desired view: {}", e.message));
+        }
+        q -= pinv(&j, plan.solver) * e; //                                 (k)
+    }
+    Ok(())
+}
+
 /// A start is in the domain of a visual servo only if every dot is in the image, seen,
 /// and the camera touches nothing.
 pub fn in_view(plan: &Plan) -> Result<(), String> {
