@@ -149,3 +149,24 @@ fn a_replayed_sample_prints_its_start_and_ends_as_the_sweep_said() {
     assert_eq!(code, 2);
     assert!(err.contains("the sweep has samples 0 to 23"), "{err}");
 }
+
+/// A sample whose desired view is itself hidden (here the ball on the line of sight of the
+/// goal, away from the start's) is not run: no controller converges there with nothing
+/// violated. The reason names the goal.
+#[test]
+fn a_sample_whose_goal_is_hidden_is_not_run() {
+    let d = dir();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_b.task");
+    let out = d.path().join("out");
+    let on_axis = ["--vary", "pillar.x: [-0.0667 m]", "--vary", "pillar.y: [0.2242 m]"];
+    let mut args = vec!["sweep", script, "--samples", "1", "--variant", "base", "--vary", "pillar.z: [0.15 m]"];
+    args.extend(on_axis);
+    args.extend(["--out", out.to_str().unwrap()]);
+    let (code, text, err) = taskseq(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(text.contains("1 samples not run"), "{text}");
+    let row: serde_json::Value =
+        serde_json::from_str(std::fs::read_to_string(out.join("samples.jsonl")).unwrap().lines().next().unwrap()).unwrap();
+    assert_eq!(row["outcome"], "invalid");
+    assert!(row["reason"].as_str().unwrap().starts_with("at the desired view: dot 1 is hidden by `pillar`"), "{row}");
+}
