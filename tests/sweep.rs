@@ -166,7 +166,8 @@ fn a_sample_whose_goal_is_hidden_is_not_run() {
     assert_eq!(code, 0, "{err}");
     assert!(text.contains("1 samples not run"), "{text}");
     let row: serde_json::Value =
-        serde_json::from_str(std::fs::read_to_string(out.join("samples.jsonl")).unwrap().lines().next().unwrap()).unwrap();
+        serde_json::from_str(std::fs::read_to_string(out.join("samples.jsonl")).unwrap().lines().next().unwrap())
+            .unwrap();
     assert_eq!(row["outcome"], "invalid");
     assert!(row["reason"].as_str().unwrap().starts_with("at the desired view: dot 1 is hidden by `pillar`"), "{row}");
 }

@@ -138,7 +138,11 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
             mean
         );
         if v.invalid > 0 {
-            let _ = writeln!(out, "{:<18} ({} samples not run: a start outside the limits or the view, or a goal out of view)", "", v.invalid);
+            let _ = writeln!(
+                out,
+                "{:<18} ({} samples not run: a start outside the limits or the view, or a goal out of view)",
+                "", v.invalid
+            );
         }
     }
     out
