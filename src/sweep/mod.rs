@@ -98,12 +98,7 @@ pub enum SweepError {
 
 /// Plans the base script and every variant, draws the samples, runs them all.
 pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<SweepRun, SweepError> {
-    let base = session.plan_with(None, &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?;
-    let Some(spec) = base.plan.sweep.clone() else {
-        return Err(SweepError::Usage(format!(
-            "`{script}` declares no sweep: add `sweep {{ … }}` to the script or give --vary 'NAME: VALUES'"
-        )));
-    };
+    let Drawn { base, spec, values } = draw(session, script, opts)?;
     // `--variant base` names the script itself, which always runs: `--variant base` alone
     // runs nothing beside it.
     let variants = if opts.variants.is_empty() {
@@ -116,13 +111,6 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
         let p = session.plan_with(Some(v), &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?;
         planned.push((v.clone(), p));
     }
-    let n = opts.samples.unwrap_or(spec.samples);
-    if n == 0 {
-        return Err(SweepError::Usage("--samples must be at least 1".into()));
-    }
-    let seed = opts.seed.unwrap_or(spec.seed);
-    let spec = SweepPlan { seed, ..spec };
-    let values = sample::samples(&spec, n, &base_values(&base.plan, &spec));
     let total = values.len();
     let mine: Vec<usize> = match opts.shard {
         Some((i, k)) => (0..total).filter(|s| s % k == i - 1).collect(),
@@ -130,7 +118,7 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
     };
     let jobs: Vec<(usize, usize)> = (0..planned.len()).flat_map(|v| mine.iter().map(move |&s| (v, s))).collect();
     let bar = progress(opts.progress, jobs.len());
-    let has_let = spec.axes.iter().any(|a| matches!(a.target, SweepTargetPlan::Let(_)));
+    let has_let = varies_a_let(&spec);
     let root = session.root_name();
     let allowed = session.allowed_imports().to_vec();
     let rows: Vec<Row> = jobs
@@ -152,12 +140,35 @@ pub fn run(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<S
         variants: planned.iter().map(|(n, _)| n.clone()).collect(),
         samples: total,
         sampling: format!("{:?}", spec.sampling).to_lowercase(),
-        seed,
+        seed: spec.seed,
         shard: opts.shard,
         resolution: opts.resolution.map(|r| r.name().to_string()),
         qp_check: opts.qp_check.map(|m| m.name().to_string()),
     };
     Ok(SweepRun { manifest, rows })
+}
+
+/// The base script's plan, its sweep (with the seed in force) and the values of every sample.
+struct Drawn {
+    base: Planned,
+    spec: SweepPlan,
+    values: Vec<Vec<f64>>,
+}
+
+fn draw(session: &mut Session, script: &str, opts: &SweepOptions) -> Result<Drawn, SweepError> {
+    let base = session.plan_with(None, &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?;
+    let Some(spec) = base.plan.sweep.clone() else {
+        return Err(SweepError::Usage(format!(
+            "`{script}` declares no sweep: add `sweep {{ … }}` to the script or give --vary 'NAME: VALUES'"
+        )));
+    };
+    let n = opts.samples.unwrap_or(spec.samples);
+    if n == 0 {
+        return Err(SweepError::Usage("--samples must be at least 1".into()));
+    }
+    let spec = SweepPlan { seed: opts.seed.unwrap_or(spec.seed), ..spec };
+    let values = sample::samples(&spec, n, &base_values(&base.plan, &spec));
+    Ok(Drawn { base, spec, values })
 }
 
 /// One sample of a sweep, ready to run on its own (`taskseq sweep --replay K`): the plan
@@ -170,28 +181,29 @@ pub fn replay(
     variant: &str,
     index: usize,
 ) -> Result<(Planned, Vec<(String, f64)>), SweepError> {
-    let base = session.plan_with(None, &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?;
-    let Some(spec) = base.plan.sweep.clone() else {
-        return Err(SweepError::Usage(format!("`{script}` declares no sweep: there is no sample to replay")));
-    };
-    let n = opts.samples.unwrap_or(spec.samples);
-    if index >= n {
-        return Err(SweepError::Usage(format!("--replay {index}: the sweep has samples 0 to {}", n.saturating_sub(1))));
+    let Drawn { base, spec, values } = draw(session, script, opts)?;
+    if index >= values.len() {
+        return Err(SweepError::Usage(format!(
+            "--replay {index}: the sweep has samples 0 to {}",
+            values.len().saturating_sub(1)
+        )));
     }
     let planned = if variant == "base" {
-        base.clone()
+        base
     } else {
         session.plan_with(Some(variant), &opts.sets, &opts.vary).map_err(SweepError::Diagnostics)?
     };
-    let spec = SweepPlan { seed: opts.seed.unwrap_or(spec.seed), ..spec };
-    let values = sample::samples(&spec, n, &base_values(&base.plan, &spec));
     let values = &values[index];
-    let has_let = spec.axes.iter().any(|a| matches!(a.target, SweepTargetPlan::Let(_)));
-    let mut own = has_let.then(|| Session::reload(&session.root_name(), session.allowed_imports()));
+    let mut own = varies_a_let(&spec).then(|| Session::reload(&session.root_name(), session.allowed_imports()));
     let named = spec.axes.iter().zip(values).map(|(a, v)| (a.name.clone(), *v)).collect();
     let plan = apply(own.as_mut(), variant, &planned, &spec, &opts.sets, &opts.vary, values)
         .map_err(|why| SweepError::Usage(format!("sample {index} is not run: {why}")))?;
     Ok((Planned { plan, ..planned }, named))
+}
+
+/// A sweep over a `let` re-checks each sample, in a session of its own.
+fn varies_a_let(spec: &SweepPlan) -> bool {
+    spec.axes.iter().any(|a| matches!(a.target, SweepTargetPlan::Let(_)))
 }
 
 fn progress(show: bool, n: usize) -> indicatif::ProgressBar {

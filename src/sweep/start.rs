@@ -13,19 +13,34 @@ pub fn camera_start(plan: &Plan, offset: [f64; 6]) -> Result<Vec<f64>, String> {
     let Some(v) = &model.vision else {
         return Err("a camera offset needs the gantry world".into());
     };
-    let mut q = DVector::from_column_slice(&plan.start);
+    let q = DVector::from_column_slice(&plan.start);
     let s = v.sense(&q).map_err(|e| e.message)?;
     let [x, y, z, rx, ry, rz] = offset;
     let goal = s.f_m_c * crate::sim::gantry::isometry_xyz([x, y, z], [rx, ry, rz]);
+    match reach(v, plan, q, &goal)? {
+        Some((q, _)) => Ok(q.iter().copied().collect()),
+        None => Err("the moved camera pose cannot be reached".into()),
+    }
+}
+
+/// Servoes the camera pose from `q` to `goal` by Newton steps on the pose error: the joints
+/// there and their image, `None` when it is not reached in 200 steps, or why an image on
+/// the way could not be sensed.
+fn reach(
+    v: &crate::sim::world::Vision,
+    plan: &Plan,
+    mut q: DVector<f64>,
+    goal: &nalgebra::Isometry3<f64>,
+) -> Result<Option<(DVector<f64>, crate::sim::world::Sensed)>, String> {
     for _ in 0..200 {
         let s = v.sense(&q).map_err(|e| e.message)?;
-        let (e, j) = v.pose_error(&s, &goal);
+        let (e, j) = v.pose_error(&s, goal);
         if e.norm() < 1e-10 {
-            return Ok(q.iter().copied().collect());
+            return Ok(Some((q, s)));
         }
         q -= pinv(&j, plan.solver) * e; //                                 (k)
     }
-    Err("the moved camera pose cannot be reached".into())
+    Ok(None)
 }
 
 /// The goal of a sample is reachable with nothing violated only if, at the desired camera
@@ -41,18 +56,11 @@ pub fn goal_in_view(plan: &Plan) -> Result<(), String> {
     }
     let model = Model::new(plan).map_err(|f| f.message)?;
     let Some(v) = &model.vision else { return Ok(()) };
-    let goal = v.desired.f_m_c;
-    let mut q = DVector::from_column_slice(&plan.start);
-    for _ in 0..200 {
-        let Ok(s) = v.sense(&q) else { return Ok(()) };
-        let (e, j) = v.pose_error(&s, &goal);
-        if e.norm() < 1e-10 {
-            let scene = crate::runtime::model::scene(&plan.objects);
-            return v.hard_check(&s, &scene).map_err(|e| format!("at the desired view: {}", e.message));
-        }
-        q -= pinv(&j, plan.solver) * e; //                                 (k)
-    }
-    Ok(())
+    let Ok(Some((_, s))) = reach(v, plan, DVector::from_column_slice(&plan.start), &v.desired.f_m_c) else {
+        return Ok(());
+    };
+    let scene = crate::runtime::model::scene(&plan.objects);
+    v.hard_check(&s, &scene).map_err(|e| format!("at the desired view: {}", e.message))
 }
 
 /// A start is in the domain of a visual servo only if every dot is in the image, seen,
