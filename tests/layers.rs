@@ -167,3 +167,54 @@ fn experiment_c_restarts_the_look_ahead_towards_the_same_limit_and_alpha_stays_c
     assert!(largest < 0.5, "eα's error moves at most {largest} rad in one period: no jump of π");
     assert!(r.passed(), "{:?}", r.expects);
 }
+
+/// Experiment B with the ball moved (sample 1 of its sweep): a look-ahead e_art(q5) tilts
+/// the camera while eα is out for the occlusion, and the field of view is predicted
+/// violated. Layer 2 stops the look-ahead rather than remove subtasks (which would only
+/// free DOF for the tilt); while a look-ahead runs, no subtask is removed by another
+/// constraint than the one the look-ahead goes round; the run converges.
+#[test]
+fn experiment_b_stops_a_look_ahead_that_drives_into_another_constraint() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_b.task");
+    let text = std::fs::read_to_string(path).expect("the script");
+    let place = "center: [-0.117 m, 0.204 m, 0.13 m]";
+    assert!(text.contains(place), "the ball's place in experiment B");
+    let moved = text.replace(place, "center: [-0.10433753699310877 m, 0.2004979369571747 m, 0.12484011014347186 m]");
+    let mut s = Session::new();
+    s.load_text("experiment_b.task", &moved);
+    let r = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let ev = &r.result.events;
+    let stops: Vec<_> =
+        ev.iter().filter(|e| e.kind == EventKind::LookaheadStop && e.why.contains("stops first")).collect();
+    assert!(!stops.is_empty(), "layer 2 stops a look-ahead");
+    assert!(
+        stops.iter().any(|e| e.why.starts_with("fov predicted")),
+        "{:?}",
+        stops.iter().map(|e| &e.why).collect::<Vec<_>>()
+    );
+    // Between each start and its stop, removals are by the watched subtask's remover only.
+    let mut remover: Option<String> = None;
+    let mut last_by: std::collections::HashMap<String, String> = Default::default();
+    for e in ev {
+        match e.kind {
+            EventKind::Remove => {
+                if let (Some(t), Some(by)) = (&e.task, &e.by) {
+                    if let Some(r) = &remover {
+                        assert_eq!(by, r, "it {}: {t} removed by {by} during a look-ahead round {r}", e.it);
+                    }
+                    last_by.insert(t.clone(), by.clone());
+                }
+            }
+            EventKind::LookaheadStart => {
+                let watched = last_by.iter().find(|(t, _)| {
+                    e.why.contains(&format!("while {t} is out")) || e.why.contains(&format!("{t} removed"))
+                });
+                remover = watched.map(|(_, by)| by.clone());
+                assert!(remover.is_some(), "it {}: the watched subtask was removed before: {}", e.it, e.why);
+            }
+            EventKind::LookaheadStop => remover = None,
+            _ => {}
+        }
+    }
+    assert!(r.passed(), "{:?}", r.expects);
+}

@@ -64,7 +64,10 @@ fn check_figures(script: &str) {
                 has(&texts, "time (s)", &what);
                 has(&texts, "error norm", &what);
                 tasks.iter().for_each(|t| has(&texts, t, &what));
-                let looks = usize::from(trace.rows.iter().any(|r| r.lookahead.is_some()));
+                // The look-ahead's curve counts when one run of it is longer than a legend
+                // sample (`inspect` counts polylines of more than 10 points).
+                let longest = trace.rows.split(|r| r.lookahead.is_none()).map(<[_]>::len).max().unwrap_or(0);
+                let looks = usize::from(longest > 10);
                 assert!(series >= tasks.len() + looks, "{what}: {series} series");
                 has(&texts, "remove", &what);
             }

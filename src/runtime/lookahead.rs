@@ -23,6 +23,16 @@ pub struct Memory {
     pub waypoints: Vec<DVector<f64>>,
 }
 
+impl Memory {
+    /// The look-ahead was stopped at iteration `it` (by (35), or by layer 2).
+    pub fn stopped(&mut self, it: usize) {
+        self.last_stop = Some(it);
+        self.stalled_for = 0;
+        self.history.clear();
+        self.waypoints.clear();
+    }
+}
+
 /// One iteration of layer 4: what to do with the look-ahead.
 pub fn decide(v: &View, m: &mut Memory) -> Vec<Decision> {
     let Some(la) = v.plan.lookahead.as_ref() else {
@@ -72,10 +82,7 @@ fn running(v: &View, la: &LookaheadPlan, task: &LookaheadTask, m: &mut Memory) -
                 h[n - 1]
             )
         };
-        m.last_stop = Some(v.state.it);
-        m.stalled_for = 0;
-        m.history.clear();
-        m.waypoints.clear();
+        m.stopped(v.state.it);
         decisions.push(Decision::StopLookahead { why });
     }
     decisions

@@ -386,6 +386,9 @@ impl Runner {
             let mut target = &qd - self.state.transition.term(t);
             saturate(&mut target, &self.plan.robot.v_max);
             let removal = remove::decide(&self.view(&snap), &target);
+            if matches!(removal, Some(Decision::StopLookahead { .. })) {
+                self.lookahead.stopped(self.state.it);
+            }
             if let Err(f) = self.apply(removal.into_iter().collect(), &mut ev) {
                 return self.fail(f, ev);
             }
