@@ -168,20 +168,15 @@ fn experiment_c_restarts_the_look_ahead_towards_the_same_limit_and_alpha_stays_c
     assert!(r.passed(), "{:?}", r.expects);
 }
 
-/// Experiment B with the ball moved (sample 1 of its sweep): a look-ahead e_art(q5) tilts
-/// the camera while eα is out for the occlusion, and the field of view is predicted
-/// violated. Layer 2 stops the look-ahead rather than remove subtasks (which would only
-/// free DOF for the tilt); while a look-ahead runs, no subtask is removed by another
-/// constraint than the one the look-ahead goes round; the run converges.
+/// Experiment B: while eG is out for the occlusion, a look-ahead e_art(q5) tilts the camera
+/// and the field of view is predicted violated. Layer 2 stops the look-ahead rather than
+/// remove subtasks (which would only free DOF for the tilt); while a look-ahead runs, no
+/// subtask is removed by another constraint than the one the look-ahead goes round; the
+/// run converges.
 #[test]
 fn experiment_b_stops_a_look_ahead_that_drives_into_another_constraint() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_b.task");
-    let text = std::fs::read_to_string(path).expect("the script");
-    let place = "center: [-0.117 m, 0.204 m, 0.13 m]";
-    assert!(text.contains(place), "the ball's place in experiment B");
-    let moved = text.replace(place, "center: [-0.10433753699310877 m, 0.2004979369571747 m, 0.12484011014347186 m]");
     let mut s = Session::new();
-    s.load_text("experiment_b.task", &moved);
+    s.load_path(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_b.task")).expect("the script");
     let r = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
     let ev = &r.result.events;
     let stops: Vec<_> =
