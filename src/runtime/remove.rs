@@ -33,14 +33,16 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     // **Choice**: while a look-ahead runs, a violation predicted of another constraint than
     // the one it goes round stops it first: the special task is what drives the robot where
     // no subtask would, and removing subtasks would only free DOF for it.
-    let blocking = stack.lookahead().and_then(|l| stack.out().iter().find(|o| o.task == l.watched)).map(|o| o.by);
-    if let Some(l) = stack.lookahead().filter(|_| blocking != Some(c)) {
-        let why = format!(
-            "{cname} predicted V {shown} > {threshold:.4} in {:.0} ms with {} in the stack: the look-ahead stops first",
-            plan.horizon * 1000.0,
-            l.name
-        );
-        return Some(Decision::StopLookahead { why });
+    if let Some(l) = stack.lookahead() {
+        let goes_round = stack.out().iter().find(|o| o.task == l.watched).map(|o| o.by);
+        if goes_round != Some(c) {
+            let why = format!(
+                "{cname} predicted V {shown} > {threshold:.4} in {:.0} ms with {} in the stack: the look-ahead stops first",
+                plan.horizon * 1000.0,
+                l.name
+            );
+            return Some(Decision::StopLookahead { why });
+        }
     }
     let candidates: Vec<usize> = stack.order().iter().copied().filter(|&i| !stack.is_protected(i)).collect();
     let Some(&first) = candidates.first() else {
