@@ -2,6 +2,7 @@
 
 use crate::cli::Out;
 use crate::diag::RenderOptions;
+use crate::output::{ForceHint, Output};
 use crate::session::Session;
 use crate::sweep::{self, SweepError, SweepOptions, SweepRun, output, summary};
 use std::process::ExitCode;
@@ -17,12 +18,19 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((i, n))
 }
 
+/// Where a sweep's results go: the folder (`--out`), JSON or text, and `--force`.
+#[derive(Clone, Copy)]
+pub struct Dest<'a> {
+    pub dir: Option<&'a str>,
+    pub json: bool,
+    pub force: bool,
+}
+
 pub fn run(
     mut s: Session,
     path: &str,
     opts: &SweepOptions,
-    dir: Option<&str>,
-    json: bool,
+    dest: Dest,
     render: RenderOptions,
     out: &mut Out,
 ) -> ExitCode {
@@ -31,7 +39,7 @@ pub fn run(
         return ExitCode::from(2);
     }
     match sweep::run(&mut s, path, opts) {
-        Ok(r) => report(&r, dir, json, out),
+        Ok(r) => report(&r, dest, &Output::new(&s.input_paths()), out),
         Err(SweepError::Diagnostics(d)) => crate::cli::refused(&s, &d, render, out),
         Err(SweepError::Usage(m)) => {
             out.stderr(&format!("error: {m}\n"));
@@ -40,10 +48,10 @@ pub fn run(
     }
 }
 
-pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, out: &mut Out) -> ExitCode {
+pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &mut Out) -> ExitCode {
     let parts: Result<Vec<SweepRun>, String> = dirs.iter().map(|d| output::read_dir(std::path::Path::new(d))).collect();
     match parts.and_then(|p| output::merge(&p)) {
-        Ok(r) => report(&r, dir, json, out),
+        Ok(r) => report(&r, Dest { dir, json, force }, &Output::default(), out),
         Err(e) => {
             out.stderr(&format!("error: {e}\n"));
             ExitCode::from(2)
@@ -51,18 +59,20 @@ pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, out: &mut Out) -> E
     }
 }
 
-/// Prints the table (or JSON) and writes the folder.
-/// Prints the table (or JSON) through `out` (a closed pipe is quiet, any other failure
-/// exit 2) and writes the folder.
-fn report(r: &SweepRun, dir: Option<&str>, json: bool, out: &mut Out) -> ExitCode {
-    if let Some(dir) = dir {
-        if let Err(e) = output::write_dir(r, std::path::Path::new(dir)) {
-            out.stderr(&format!("error: cannot write the sweep into `{dir}`: {e}\n"));
+/// Writes the folder through the one writer, then prints the table (or JSON) through `out`
+/// (a closed pipe is quiet, any other failure exit 2).
+fn report(r: &SweepRun, dest: Dest, writer: &Output, out: &mut Out) -> ExitCode {
+    if let Some(dir) = dest.dir {
+        let written = writer
+            .folder(std::path::Path::new(dir), dest.force, ForceHint::Flag)
+            .and_then(|mut f| output::write_dir(r, &mut f));
+        if let Err(e) = written {
+            out.stderr(&format!("error: the sweep: {}\n", e.render()));
             return ExitCode::from(2);
         }
     }
     let s = summary::summarize(r);
-    let text = if json { output::summary_json(&s) + "\n" } else { summary::text(&s, r.manifest.shard) };
+    let text = if dest.json { output::summary_json(&s) + "\n" } else { summary::text(&s, r.manifest.shard) };
     out.stdout(&text);
     ExitCode::SUCCESS
 }

@@ -16,6 +16,7 @@ pub mod cli_sweep;
 pub mod compile;
 pub mod diag;
 pub mod math;
+pub mod output;
 pub mod plot;
 pub mod qp;
 pub mod repl;

@@ -94,7 +94,7 @@ fn a_trace_may_not_overwrite_an_input_of_the_run() {
     for trace in [s(&script), dotted, s(&lib)] {
         let (code, out, err) = taskseq(&["run", &s(&script), "--trace", &trace]);
         assert_eq!(code, 2, "{out}{err}");
-        assert!(err.contains("is an input of the run"), "{err}");
+        assert!(err.contains("is an input of this session"), "{err}");
     }
     assert_eq!(std::fs::read_to_string(&script).unwrap(), before, "the script was touched");
     assert_eq!(std::fs::read_to_string(&lib).unwrap(), "let unused_here = 1\n");
@@ -123,6 +123,14 @@ fn a_trace_replaces_the_old_one_whole_and_leaves_no_temporary_file() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("t.jsonl");
     std::fs::write(&t, "old trace\n").unwrap();
+    // Not a trace taskseq wrote: replaced only with --force.
+    let (code, _, err) = taskseq(&["run", "scripts/generic_limits.task", "--trace", &s(&t)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("taskseq did not write it") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(&t).unwrap(), "old trace\n");
+    let (code, out, _) = taskseq(&["run", "scripts/generic_limits.task", "--trace", &s(&t), "--force"]);
+    assert_eq!(code, 0, "{out}");
+    // A trace taskseq wrote is replaced by the next run without asking.
     let (code, out, _) = taskseq(&["run", "scripts/generic_limits.task", "--trace", &s(&t)]);
     assert_eq!(code, 0, "{out}");
     let text = std::fs::read_to_string(&t).unwrap();

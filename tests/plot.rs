@@ -123,10 +123,13 @@ fn experiment_c_draws_every_figure() {
     check_figures("scripts/experiment_c.task");
 }
 
+/// The figures of a plot folder (not the marker that says taskseq wrote it).
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    assert!(dir.join(taskseq::output::MARKER).is_file(), "the folder is marked as taskseq's");
     let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
+        .filter(|p| !p.ends_with(taskseq::output::MARKER))
         .map(|p| (p.file_name().unwrap().to_string_lossy().to_string(), std::fs::read(&p).unwrap()))
         .collect();
     out.sort();
@@ -200,7 +203,8 @@ fn the_readme_figures_of_experiment_c_are_up_to_date() {
     let mut want: Vec<(String, String)> = figs.iter().map(|f| (format!("{}.svg", f.name), f.svg.clone())).collect();
     want.push(("index.html".into(), plot::index_html(&trace, &figs)));
     if std::env::var_os("UPDATE_GOLDEN").is_some() {
-        plot::write(&trace, Path::new(DOCS)).unwrap();
+        let out = taskseq::output::Output::default();
+        plot::write(&trace, &mut out.folder(Path::new(DOCS), true, taskseq::output::ForceHint::Flag).unwrap()).unwrap();
     }
     let stale: Vec<&str> = want
         .iter()

@@ -1,13 +1,12 @@
 //! The command line: `taskseq check | fmt | run | plot | sweep | repl`, exit codes and output formats.
 
-mod files;
 mod out;
 mod signals;
 
-pub use files::write_atomic;
 pub use out::Out;
 
 use crate::diag::{self, RenderOptions};
+use crate::output::{ForceHint, Incomplete, Output, TraceFile};
 use crate::runtime::Outcome;
 use crate::session::Session;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -24,6 +23,10 @@ pub struct Cli {
     /// Let imports read this folder and below, besides the script's own folder (repeatable).
     #[arg(long = "allow-import", global = true, value_name = "DIR")]
     pub allow_import: Vec<std::path::PathBuf>,
+    /// Replace an output file, or write into an output folder, that taskseq did not write
+    /// (without it such a target is refused; an input of the run never is replaced).
+    #[arg(long, global = true)]
+    pub force: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
@@ -238,12 +241,12 @@ pub fn main_with(cli: Cli) -> ExitCode {
     };
     let opts = RenderOptions { color, width: 100 };
     let mut out = Out::default();
-    let ctx = Ctx { opts, allow: &cli.allow_import };
+    let ctx = Ctx { opts, allow: &cli.allow_import, force: cli.force };
     let code = match cli.command {
         Command::Check { files, format } => check(&ctx, &files, format, &mut out),
         Command::Fmt { file, write } => fmt(&ctx, &file, write, &mut out),
         Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out: dir, format }), .. } => {
-            crate::cli_sweep::merge(&dirs, dir.as_deref(), format == Format::Json, &mut out)
+            crate::cli_sweep::merge(&dirs, dir.as_deref(), format == Format::Json, ctx.force, &mut out)
         }
         Command::Sweep { merge: None, args } => sweep(&ctx, args, &mut out),
         Command::Run { file, variant, format, trace, sets, steps, qp } => {
@@ -263,6 +266,8 @@ pub fn main_with(cli: Cli) -> ExitCode {
 struct Ctx<'a> {
     opts: RenderOptions,
     allow: &'a [std::path::PathBuf],
+    /// `--force`: replace outputs taskseq did not write.
+    force: bool,
 }
 
 impl Ctx<'_> {
@@ -335,9 +340,9 @@ fn fmt(ctx: &Ctx, path: &str, write: bool, out: &mut Out) -> ExitCode {
             out.stderr(&diag::render(&s.map, &d, ctx.opts));
             ExitCode::from(1)
         }
-        Ok(text) if write => match write_atomic(std::path::Path::new(path), &text) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => fail(out, format!("cannot write `{path}`: {e}")),
+        Ok(text) if write => match Output::default().rewrite(std::path::Path::new(path), text.as_bytes()) {
+            Ok(_) => ExitCode::SUCCESS,
+            Err(e) => fail(out, e.render()),
         },
         Ok(text) => {
             out.stdout(&text);
@@ -372,7 +377,8 @@ fn sweep(ctx: &Ctx, a: SweepArgs, out: &mut Out) -> ExitCode {
     if let Some(k) = a.replay {
         return replay(ctx, &file, &sweep_opts, k, a.format, out);
     }
-    crate::cli_sweep::run(ctx.session(), &file, &sweep_opts, a.out.as_deref(), a.format == Format::Json, ctx.opts, out)
+    let dest = crate::cli_sweep::Dest { dir: a.out.as_deref(), json: a.format == Format::Json, force: ctx.force };
+    crate::cli_sweep::run(ctx.session(), &file, &sweep_opts, dest, ctx.opts, out)
 }
 
 /// `taskseq sweep FILE --replay K`: one sample's start, then its run's report.
@@ -456,9 +462,11 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
     if !planned.warnings.0.is_empty() {
         out.stderr(&diag::render_all(&s.map, &planned.warnings, ctx.opts));
     }
-    let trace = match a.trace.map(|p| files::TraceFile::create(p, &s.input_paths())).transpose() {
-        Ok(t) => t,
-        Err(e) => return fail(out, format!("cannot write the trace `{}`: {e}", a.trace.unwrap_or_default())),
+    let writer = Output::new(&s.input_paths());
+    let trace = match a.trace.map(|p| TraceFile::create(&writer, std::path::Path::new(p), ctx.force, ForceHint::Flag)) {
+        Some(Ok(t)) => Some(t),
+        None => None,
+        Some(Err(e)) => return fail(out, format!("the trace: {}", e.render())),
     };
     let header = crate::report::trace::header(&planned.plan, a.path);
     let sink = match trace.as_ref().map(|t| t.sink(&header)).transpose() {
@@ -484,11 +492,11 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
     if let Some(t) = trace {
         let why = incomplete(&run.result, &signals);
         let closed = t.close(why.as_ref());
-        let p = a.trace.unwrap_or_default();
+        let p = crate::output::shown(std::path::Path::new(a.trace.unwrap_or_default()));
         if let Some(e) = &run.result.trace_error {
             code = fail(out, format!("cannot write the trace `{p}`: {e} (the rows before are kept)"));
         } else if let Err(e) = closed {
-            code = fail(out, format!("cannot write the trace `{p}`: {e}"));
+            code = fail(out, format!("the trace: {}", e.render()));
         }
     }
     match report {
@@ -548,7 +556,12 @@ fn plot(
         Err(code) => return code,
     };
     let dir = dir.map_or_else(|| crate::plot::default_dir(&trace), std::path::PathBuf::from);
-    match crate::plot::write(&trace, &dir) {
+    let writer = Output::default();
+    let mut folder = match writer.folder(&dir, ctx.force, ForceHint::Flag) {
+        Ok(f) => f,
+        Err(e) => return fail(out, e.render()),
+    };
+    match crate::plot::write(&trace, &mut folder) {
         Ok(files) => {
             let mut text = format!("{}\n", crate::plot::html::title(&trace));
             for f in files {
@@ -562,16 +575,16 @@ fn plot(
 }
 
 /// Why a trace ends early, for its last line: a signal, a failed run, a write error.
-fn incomplete(r: &crate::runtime::RunResult, signals: &signals::Signals) -> Option<files::Incomplete> {
+fn incomplete(r: &crate::runtime::RunResult, signals: &signals::Signals) -> Option<Incomplete> {
     if let Some(e) = &r.trace_error {
-        return Some(files::Incomplete { reason: "write_error", message: e.clone() });
+        return Some(Incomplete { reason: "write_error", message: e.clone() });
     }
     match &r.outcome {
-        Outcome::Interrupted => Some(files::Incomplete {
+        Outcome::Interrupted => Some(Incomplete {
             reason: "interrupted",
             message: format!("{} after {} iterations", signals.name(), r.iterations),
         }),
-        Outcome::Failed { reason, message, .. } => Some(files::Incomplete {
+        Outcome::Failed { reason, message, .. } => Some(Incomplete {
             reason: "failed",
             message: format!("failed[{}] ({}): {message}", reason.code(), reason.name()),
         }),

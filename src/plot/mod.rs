@@ -34,8 +34,8 @@ pub enum PlotError {
     Trace(#[from] TraceError),
     #[error("cannot draw the {figure} figure: {message}")]
     Draw { figure: &'static str, message: String },
-    #[error("cannot write `{path}`: {source}")]
-    Io { path: String, source: std::io::Error },
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
 }
 
 type Drawer = fn(&Trace, &[style::Mark]) -> Result<String, String>;
@@ -79,32 +79,33 @@ pub fn trace_of(script: &str, run: &crate::session::Run) -> Result<Trace, TraceE
 }
 
 /// The documented default folder: `plots/NAME` or `plots/NAME-VARIANT`, NAME the script's
-/// file stem.
+/// file stem. The variant is a label from the trace, not a path: only its letters, digits,
+/// `_`, `-` and `.` are kept, so no trace can name a folder outside `plots/`.
 pub fn default_dir(trace: &Trace) -> PathBuf {
     let stem = Path::new(&trace.header.script).file_stem().map(|s| s.to_string_lossy().into_owned());
-    let mut name = stem.unwrap_or_else(|| "trace".into());
+    let mut name = plain(&stem.unwrap_or_default());
+    if name.is_empty() {
+        name = "trace".into();
+    }
     if let Some(v) = &trace.header.variant {
-        name = format!("{name}-{v}");
+        name = format!("{name}-{}", plain(v));
     }
     Path::new("plots").join(name)
 }
 
-/// Writes every figure and `index.html` into `dir` (created); returns the files written.
-pub fn write(trace: &Trace, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+/// A label as one safe file-name component (`x/../../E` → `x_.._.._E`).
+fn plain(label: &str) -> String {
+    let s: String =
+        label.chars().map(|c| if c.is_alphanumeric() || matches!(c, '_' | '-' | '.') { c } else { '_' }).collect();
+    if s.chars().all(|c| c == '.') { s.replace('.', "_") } else { s }
+}
+
+/// Writes every figure and `index.html` into the output folder; returns the files written.
+pub fn write(trace: &Trace, dir: &mut crate::output::Folder) -> Result<Vec<PathBuf>, PlotError> {
     let figs = figures(trace)?;
-    let io = |path: &Path| {
-        let path = path.display().to_string();
-        move |source| PlotError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let mut written = vec![];
     for f in &figs {
-        let p = dir.join(format!("{}.svg", f.name));
-        std::fs::write(&p, &f.svg).map_err(io(&p))?;
-        written.push(p);
+        dir.file(&format!("{}.svg", f.name), f.svg.as_bytes())?;
     }
-    let p = dir.join("index.html");
-    std::fs::write(&p, index_html(trace, &figs)).map_err(io(&p))?;
-    written.push(p);
-    Ok(written)
+    dir.file("index.html", index_html(trace, &figs).as_bytes())?;
+    Ok(dir.written().to_vec())
 }

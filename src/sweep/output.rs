@@ -4,33 +4,28 @@
 
 use super::summary::{Summary, summarize};
 use super::{Manifest, Row, SweepRun};
-use std::io::Write;
 use std::path::Path;
 
-/// Writes every file of a sweep into `dir` (created if missing).
-pub fn write_dir(run: &SweepRun, dir: &Path) -> std::io::Result<()> {
-    std::fs::create_dir_all(dir)?;
+/// Writes every file of a sweep into the output folder.
+pub fn write_dir(run: &SweepRun, dir: &mut crate::output::Folder) -> Result<(), crate::output::OutputError> {
     let summary = summarize(run);
-    write(dir, "sweep.json", &(json(&run.manifest)? + "\n"))?;
-    write(dir, "summary.json", &(json(&summary)? + "\n"))?;
+    let err = |e: std::io::Error| crate::output::OutputError::io(dir.path(), e);
+    let manifest = json(&run.manifest).map_err(err)? + "\n";
+    let summary_text = json(&summary).map_err(err)? + "\n";
     let mut jsonl = String::new();
     for r in &run.rows {
-        jsonl.push_str(&serde_json::to_string(r).map_err(std::io::Error::other)?);
+        jsonl.push_str(&serde_json::to_string(r).map_err(|e| err(std::io::Error::other(e)))?);
         jsonl.push('\n');
     }
-    write(dir, "samples.jsonl", &jsonl)?;
-    write(dir, "samples.csv", &csv(run))?;
-    write(dir, "map.svg", &super::map::svg(run, &summary))
+    dir.file("sweep.json", manifest.as_bytes())?;
+    dir.file("summary.json", summary_text.as_bytes())?;
+    dir.file("samples.jsonl", jsonl.as_bytes())?;
+    dir.file("samples.csv", csv(run).as_bytes())?;
+    dir.file("map.svg", super::map::svg(run, &summary).as_bytes())
 }
 
 fn json<T: serde::Serialize>(v: &T) -> std::io::Result<String> {
     serde_json::to_string_pretty(v).map_err(std::io::Error::other)
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> std::io::Result<()> {
-    let mut f = std::fs::File::create(dir.join(name))?;
-    f.write_all(text.as_bytes())?;
-    f.flush()
 }
 
 /// `variant,sample,AXIS…,outcome,reason,violated,iterations,ok`, values in SI units.

@@ -1,0 +1,96 @@
+//! An output of several files in one folder (a sweep, a merge, a plot): each file written
+//! through a handle on the folder, so nothing planted inside it can redirect a write.
+
+use super::handle::{Pending, open_dir};
+use super::{ForceHint, Output, OutputError};
+use cap_std::fs::Dir;
+use std::path::{Path, PathBuf};
+
+/// The file that marks a folder as taskseq's output (a rerun may write into it again).
+pub const MARKER: &str = ".taskseq-output";
+
+/// A folder being written.
+pub struct Folder<'a> {
+    out: &'a Output,
+    dir: Dir,
+    path: PathBuf,
+    written: Vec<PathBuf>,
+}
+
+impl<'a> Folder<'a> {
+    /// Refuses an empty path, a symlink, anything but a folder, and a folder holding files
+    /// taskseq did not write (unless `force`); creates a missing folder.
+    pub(super) fn open(out: &'a Output, path: &Path, force: bool, hint: ForceHint) -> Result<Folder<'a>, OutputError> {
+        if path.as_os_str().is_empty() {
+            return Err(
+                OutputError::refused(path, "the folder's path is empty").help("name a folder, e.g. `--out results`")
+            );
+        }
+        match std::fs::symlink_metadata(path) {
+            Ok(m) if m.file_type().is_symlink() => {
+                return Err(OutputError::refused(path, "it is a symlink").help("give the path of the folder itself"));
+            }
+            Ok(m) if !m.is_dir() => {
+                return Err(OutputError::refused(path, "it is a file, not a folder").help("name a new or empty folder"));
+            }
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                std::fs::create_dir_all(path).map_err(|e| OutputError::io(path, e))?;
+            }
+            Err(e) => return Err(OutputError::io(path, e)),
+        }
+        let dir = open_dir(path)?;
+        if !force && !ours(&dir).map_err(|e| OutputError::io(path, e))? {
+            return Err(OutputError::refused(path, "the folder holds files taskseq did not write").help(match hint {
+                ForceHint::Flag => "choose a new or empty folder, or pass --force to write into it".to_string(),
+                ForceHint::Bang(c) => format!("choose a new or empty folder, or `:{c}!` to write into it"),
+            }));
+        }
+        let mut f = Folder { out, dir, path: path.to_path_buf(), written: vec![] };
+        f.file(MARKER, b"This folder was written by taskseq; a rerun may replace its files.\n")?;
+        f.written.clear();
+        Ok(f)
+    }
+
+    /// Writes the file `name` (a plain name: no folder, no `..`) whole, or not at all. A
+    /// symlink planted at `name` is replaced, never followed.
+    pub fn file(&mut self, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
+        let path = self.path.join(name);
+        let plain = !name.is_empty() && name != "." && name != ".." && !name.contains(['/', '\\', '\0']);
+        if !plain {
+            return Err(OutputError::refused(&path, format!("`{name}` is not a plain file name")));
+        }
+        let dir = self.dir.try_clone().map_err(|e| OutputError::io(&path, e))?;
+        if dir.symlink_metadata(name).is_ok_and(|m| m.file_type().is_symlink()) {
+            dir.remove_file(name).map_err(|e| OutputError::io(&path, e))?;
+        }
+        let mut p = Pending::in_dir(self.out, dir, name.into(), &path, None, true, ForceHint::Flag)?;
+        p.write_all(bytes)?;
+        p.commit()?;
+        self.written.push(path);
+        Ok(())
+    }
+
+    /// The folder's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The files written so far, in order.
+    pub fn written(&self) -> &[PathBuf] {
+        &self.written
+    }
+}
+
+/// Is the folder empty, or marked as taskseq's output?
+fn ours(dir: &Dir) -> std::io::Result<bool> {
+    let mut empty = true;
+    for e in dir.entries()? {
+        let e = e?;
+        if e.file_name() == MARKER {
+            return Ok(true);
+        }
+        empty = false;
+    }
+    Ok(empty)
+}

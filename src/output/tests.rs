@@ -1,0 +1,158 @@
+//! The rules of the one writer, each against a hostile target made in a temporary folder.
+
+use super::*;
+use std::os::unix::fs::PermissionsExt;
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().to_string()).collect();
+    v.sort();
+    v
+}
+
+fn mkfifo(p: &Path) {
+    assert!(std::process::Command::new("mkfifo").arg(p).status().expect("mkfifo runs").success());
+}
+
+const FLAG: ForceHint = ForceHint::Flag;
+
+#[test]
+fn an_input_is_never_written_under_any_name_or_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("x.task");
+    std::fs::write(&script, "stack []\n").unwrap();
+    let link = dir.path().join("hard.task");
+    std::fs::hard_link(&script, &link).unwrap();
+    let out = Output::new(std::slice::from_ref(&script));
+    for target in [script.clone(), link, dir.path().join("./x.task")] {
+        let e = out.write(&target, Kind::SavedScript, true, FLAG, b"gone").unwrap_err();
+        assert!(e.to_string().contains("an input of this session"), "{e}");
+    }
+    assert_eq!(std::fs::read_to_string(&script).unwrap(), "stack []\n");
+}
+
+#[test]
+fn a_symlink_a_fifo_and_a_folder_are_refused_and_left_as_they_were() {
+    let dir = tempfile::tempdir().unwrap();
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "keep me").unwrap();
+    let link = dir.path().join("t.jsonl");
+    std::os::unix::fs::symlink(&victim, &link).unwrap();
+    let fifo = dir.path().join("f.jsonl");
+    mkfifo(&fifo);
+    let out = Output::default();
+    for (target, why) in [(&link, "a symlink"), (&fifo, "a FIFO"), (&dir.path().to_path_buf(), "")] {
+        let e = out.write(target, Kind::Trace, true, FLAG, b"rows").unwrap_err();
+        assert!(e.to_string().contains(why), "{e}");
+    }
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+    assert_eq!(names(dir.path()), ["f.jsonl", "t.jsonl", "victim.txt"], "no temporary file is left");
+}
+
+#[test]
+fn a_file_taskseq_did_not_write_is_replaced_only_when_forced_with_its_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let notes = dir.path().join("notes.task");
+    std::fs::write(&notes, "my own notes\n").unwrap();
+    std::fs::set_permissions(&notes, std::fs::Permissions::from_mode(0o640)).unwrap();
+    let out = Output::default();
+    let e = out.write(&notes, Kind::SavedScript, false, ForceHint::Bang("save"), b"x").unwrap_err();
+    assert!(e.render().contains(":save! PATH"), "{}", e.render());
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "my own notes\n");
+    out.write(&notes, Kind::SavedScript, true, FLAG, b"saved\n").unwrap();
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "saved\n");
+    assert_eq!(std::fs::metadata(&notes).unwrap().permissions().mode() & 0o777, 0o640);
+}
+
+#[test]
+fn an_earlier_output_and_a_file_this_session_made_are_replaced_without_asking() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("t.jsonl");
+    std::fs::write(&t, "{\"schema\":2,\"script\":\"x.task\"}\n").unwrap();
+    let out = Output::default();
+    out.write(&t, Kind::Trace, false, FLAG, b"it,t,q1\n").unwrap();
+    let saved = dir.path().join("s.task");
+    out.write(&saved, Kind::SavedScript, false, FLAG, b"stack []\n").unwrap();
+    out.write(&saved, Kind::SavedScript, false, FLAG, b"stack [a]\n").unwrap();
+    assert_eq!(std::fs::read_to_string(&saved).unwrap(), "stack [a]\n");
+    // Another session did not make it, and it does not look like a saved script.
+    let e = Output::default().write(&saved, Kind::SavedScript, false, FLAG, b"x").unwrap_err();
+    assert!(e.to_string().contains("taskseq did not write it"), "{e}");
+}
+
+#[test]
+fn an_abandoned_write_leaves_neither_a_file_nor_a_temporary_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Output::default();
+    let mut p = out.file(&dir.path().join("t.jsonl"), Kind::Trace, false, FLAG).unwrap();
+    p.write_all(b"half a row").unwrap();
+    drop(p);
+    assert!(names(dir.path()).is_empty());
+}
+
+#[test]
+fn an_empty_path_and_a_missing_folder_are_refused() {
+    let out = Output::default();
+    assert!(out.write(Path::new(""), Kind::Trace, false, FLAG, b"x").unwrap_err().to_string().contains("empty"));
+    let dir = tempfile::tempdir().unwrap();
+    let e = out.write(&dir.path().join("no/t.jsonl"), Kind::Trace, false, FLAG, b"x").unwrap_err();
+    assert!(e.to_string().contains("no folder"), "{e}");
+    assert!(out.folder(Path::new(""), false, FLAG).is_err());
+}
+
+#[test]
+fn a_symlink_planted_in_an_output_folder_is_replaced_not_followed() {
+    let dir = tempfile::tempdir().unwrap();
+    let outside = dir.path().join("outside.txt");
+    std::fs::write(&outside, "keep me").unwrap();
+    let sweep = dir.path().join("sweep");
+    std::fs::create_dir(&sweep).unwrap();
+    std::fs::write(sweep.join(folder::MARKER), "").unwrap();
+    std::os::unix::fs::symlink(&outside, sweep.join("summary.json")).unwrap();
+    let out = Output::default();
+    let mut f = out.folder(&sweep, false, FLAG).unwrap();
+    f.file("summary.json", b"{}\n").unwrap();
+    assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep me");
+    assert_eq!(std::fs::read_to_string(sweep.join("summary.json")).unwrap(), "{}\n");
+    assert!(!std::fs::symlink_metadata(sweep.join("summary.json")).unwrap().file_type().is_symlink());
+    assert!(f.file("../escaped", b"x").is_err(), "a name is never a path");
+    assert!(!dir.path().join("escaped").exists());
+}
+
+#[test]
+fn a_folder_of_the_users_files_or_a_symlink_to_one_is_refused_unless_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let mine = dir.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("thesis.tex"), "x").unwrap();
+    let out = Output::default();
+    let e = out.folder(&mine, false, FLAG).err().expect("refused");
+    assert!(e.render().contains("--force"), "{}", e.render());
+    let link = dir.path().join("link");
+    std::os::unix::fs::symlink(&mine, &link).unwrap();
+    assert!(out.folder(&link, true, FLAG).is_err(), "a symlinked folder is refused even forced");
+    assert!(out.folder(&mine, true, FLAG).is_ok());
+    assert!(out.folder(&dir.path().join("new/deep"), false, FLAG).is_ok(), "a missing folder is made");
+}
+
+#[test]
+fn rewrite_keeps_mode_and_hard_links_and_writes_through_a_symlink() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("x.task");
+    std::fs::write(&f, "old\n").unwrap();
+    std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let hard = dir.path().join("hard.task");
+    std::fs::hard_link(&f, &hard).unwrap();
+    let out = Output::default();
+    assert!(out.rewrite(&f, b"new\n").unwrap());
+    assert_eq!(std::fs::read_to_string(&hard).unwrap(), "new\n", "the hard link sees the new text");
+    assert_eq!(std::fs::metadata(&f).unwrap().permissions().mode() & 0o777, 0o600);
+    std::fs::remove_file(&hard).unwrap();
+    let link = dir.path().join("link.task");
+    std::os::unix::fs::symlink(&f, &link).unwrap();
+    assert!(out.rewrite(&link, b"newer\n").unwrap());
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link stays");
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "newer\n");
+    assert!(!out.rewrite(&f, b"newer\n").unwrap(), "unchanged text writes nothing");
+    assert_eq!(names(dir.path()), ["link.task", "x.task"]);
+}
