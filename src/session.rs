@@ -29,6 +29,57 @@ pub struct Planned {
     pub warnings: Diagnostics,
 }
 
+/// What a command asks of a script on top of its text: the variant, `--set`, `--vary`, and
+/// the settings a command line or a sweep sample overrides. [`Session::plan_for`] applies
+/// every one of them in one place, so the plan it returns is *the plan in force*: the run,
+/// its report and its trace header all read the same budget, check and resolution.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Request {
+    pub variant: Option<String>,
+    /// `--set NAME=VALUE`, in order.
+    pub sets: Vec<(String, String)>,
+    /// `--vary 'NAME: VALUES'` (a sweep's fields from the command line).
+    pub vary: Vec<String>,
+    /// `--steps N`: the iteration budget (at least 1).
+    pub steps: Option<usize>,
+    /// `--qp-check MODE`.
+    pub qp_check: Option<crate::compile::QpMode>,
+    /// `--resolution METHOD`.
+    pub resolution: Option<crate::compile::Resolution>,
+    /// Joint positions to start from (a sweep's sample), instead of the script's.
+    pub start: Option<Vec<f64>>,
+}
+
+impl Request {
+    /// The base script or a variant, with `--set` overrides.
+    pub fn new(variant: Option<&str>, sets: &[(String, String)]) -> Request {
+        Request { variant: variant.map(str::to_string), sets: sets.to_vec(), ..Request::default() }
+    }
+
+    /// Applies the settings of the request to a compiled plan.
+    fn apply(&self, plan: Arc<Plan>) -> Result<Arc<Plan>, Diagnostics> {
+        if self.steps == Some(0) {
+            let d =
+                Diagnostic::new(Code::BadOverride, Span::default(), "--steps 0: a run of no iteration proves nothing")
+                    .help("give a budget of at least 1 iteration, e.g. --steps 500");
+            return Err(Diagnostics(vec![d]));
+        }
+        let opts = RunOptions { qp_check: self.qp_check, resolution: self.resolution, ..RunOptions::default() };
+        let mut plan = crate::runtime::with_overrides(plan, &opts);
+        if let Some(n) = self.steps {
+            Arc::make_mut(&mut plan).run.max_steps = n;
+        }
+        if let Some(q) = &self.start {
+            if q.len() != plan.start.len() {
+                let m = format!("a start of {} joint positions for a robot of {}", q.len(), plan.start.len());
+                return Err(Diagnostics(vec![Diagnostic::new(Code::BadOverride, Span::default(), m)]));
+            }
+            Arc::make_mut(&mut plan).start = q.clone();
+        }
+        Ok(plan)
+    }
+}
+
 /// Everything loaded for one script: its sources and their parsed files.
 pub struct Session {
     pub map: SourceMap,
@@ -240,6 +291,12 @@ impl Session {
         };
         let plan = crate::compile::compile(&program)?;
         Ok(Planned { plan: Arc::new(plan), warnings: diags })
+    }
+
+    /// The plan in force for `req`: checked, compiled, every override of the request applied.
+    pub fn plan_for(&mut self, req: &Request) -> Result<Planned, Diagnostics> {
+        let planned = self.plan_with(req.variant.as_deref(), &req.sets, &req.vary)?;
+        Ok(Planned { plan: req.apply(planned.plan)?, warnings: planned.warnings })
     }
 
     /// A runner over a plan, to step by hand (the REPL) or run to the end.

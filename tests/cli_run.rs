@@ -108,3 +108,41 @@ fn the_same_script_gives_the_same_trace_byte_for_byte() {
     taskseq(&["run", "scripts/experiment_a.task", "--trace", &b]);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
+
+/// Issue 20: a run that converges at iteration N converged under `--steps N` (it said
+/// "budget exhausted"), and still runs out under N − 1.
+#[test]
+fn a_budget_of_exactly_the_convergence_iteration_converges() {
+    let json = |steps: &str| {
+        let (_, out, _) = taskseq(&["run", "scripts/generic_limits.task", "--format", "json", "--steps", steps]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        (v["outcome"].as_str().unwrap().to_string(), v["iterations"].as_u64().unwrap())
+    };
+    let (outcome, n) = json("2000");
+    assert_eq!(outcome, "converged");
+    assert_eq!(json(&n.to_string()), ("converged".to_string(), n));
+    assert_eq!(json(&(n - 1).to_string()), ("budget_exhausted".to_string(), n - 1));
+}
+
+/// Issue 20: tasks with an empty stack are not "converged" (the task was 0.3 from its goal).
+#[test]
+fn an_empty_stack_does_not_converge_its_tasks() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("nostack.task");
+    let text = "robot generic { dof: 1\n q_min: [-1]\n q_max: [1]\n start: [0] }\n\
+                task a = linear(A: [[1]], b: [0.3]) gain 1 tol 1e-6\nstack []\nrun { dt: 10 ms, max_steps: 50 }\n";
+    std::fs::write(&script, text).unwrap();
+    let (_, out, err) = taskseq(&["run", &script.to_string_lossy()]);
+    assert!(!out.contains("outcome: converged"), "{out}{err}");
+    assert!(out.contains("budget exhausted"), "{out}{err}");
+}
+
+/// Issue 20: `plot --steps 0` is refused as `run --steps 0` is.
+#[test]
+fn plot_refuses_a_budget_of_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("p").to_string_lossy().to_string();
+    let (code, _, err) = taskseq(&["plot", "scripts/generic_limits.task", "--steps", "0", "--out", &out_dir]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!dir.path().join("p").exists());
+}

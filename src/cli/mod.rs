@@ -132,9 +132,9 @@ pub enum Command {
         /// Override a `let` constant of the script (repeatable).
         #[arg(long = "set", value_name = "NAME=VALUE")]
         sets: Vec<String>,
-        /// Override the script's iteration budget.
-        #[arg(long)]
-        steps: Option<usize>,
+        /// Override the script's iteration budget (at least 1).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: Option<u64>,
         /// The folder to write into [default: plots/NAME or plots/NAME-VARIANT].
         #[arg(long, value_name = "DIR")]
         out: Option<String>,
@@ -256,6 +256,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
         }
         Command::Repl { file, echo } => repl(file.as_deref(), echo, cli.color, &mut out),
         Command::Plot { input, variant, sets, steps, out: dir } => {
+            let steps = steps.map(|n| usize::try_from(n).unwrap_or(usize::MAX));
             plot(&ctx, &input, variant.as_deref(), &sets, steps, dir.as_deref(), &mut out)
         }
     };
@@ -451,14 +452,17 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
     if let Err(e) = s.load_path(a.path) {
         return read_error(out, a.path, &e);
     }
-    let mut planned = match s.plan(a.variant, &overrides) {
+    let req = crate::session::Request {
+        steps: a.steps,
+        qp_check: a.qp.qp_check(),
+        resolution: a.qp.resolution(),
+        ..crate::session::Request::new(a.variant, &overrides)
+    };
+    // The plan in force: the run, its report and the trace header read the same settings.
+    let planned = match s.plan_for(&req) {
         Ok(p) => p,
         Err(diags) => return refused(&s, &diags, ctx.opts, out),
     };
-    // The budget in force is the plan's: the run, its header and the trace header use it.
-    if let Some(n) = a.steps {
-        std::sync::Arc::make_mut(&mut planned.plan).run.max_steps = n;
-    }
     if !planned.warnings.0.is_empty() {
         out.stderr(&diag::render_all(&s.map, &planned.warnings, ctx.opts));
     }
@@ -474,15 +478,7 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
         Err(e) => return fail(out, format!("cannot write the trace `{}`: {e}", a.trace.unwrap_or_default())),
     };
     let signals = signals::Signals::install();
-    let run_opts = crate::runtime::RunOptions {
-        max_steps: a.steps,
-        stop: Some(signals.stop.clone()),
-        qp_check: a.qp.qp_check(),
-        resolution: a.qp.resolution(),
-        ..Default::default()
-    };
-    // The report names the resolution and the check that ran, so the plan carries them.
-    let planned = crate::session::Planned { plan: crate::runtime::with_overrides(planned.plan, &run_opts), ..planned };
+    let run_opts = crate::runtime::RunOptions { stop: Some(signals.stop.clone()), ..Default::default() };
     let run = Session::run_plan(planned, &run_opts, sink);
     let mut code = ExitCode::from(u8::from(!run.passed()));
     let report = match a.format {
@@ -532,8 +528,9 @@ fn plot_trace(
         let overrides = overrides(sets).map_err(|e| fail(out, e))?;
         let mut s = ctx.session();
         s.load_path(input).map_err(|e| read_error(out, input, &e))?;
-        let planned = s.plan(variant, &overrides).map_err(|diags| refused(&s, &diags, ctx.opts, out))?;
-        let run_opts = crate::runtime::RunOptions { trace: true, max_steps: steps, ..Default::default() };
+        let req = crate::session::Request { steps, ..crate::session::Request::new(variant, &overrides) };
+        let planned = s.plan_for(&req).map_err(|diags| refused(&s, &diags, ctx.opts, out))?;
+        let run_opts = crate::runtime::RunOptions { trace: true, ..Default::default() };
         crate::plot::trace_of(input, &Session::run_plan(planned, &run_opts, None))
     };
     parsed.map_err(|e| {

@@ -333,12 +333,12 @@ impl Runner {
             let ev = std::mem::take(&mut self.pending);
             return self.end(Outcome::Interrupted, ev);
         }
-        if self.state.it >= self.max_steps {
-            return self.end(Outcome::BudgetExhausted, vec![]);
-        }
+        // The budget spent, the state it reached is still sensed: a run that converges at
+        // iteration N converges under a budget of N.
+        let last = self.state.it >= self.max_steps;
         let t = self.state.t();
         let mut ev = std::mem::take(&mut self.pending);
-        let mut changed = std::mem::take(&mut self.pending_change) | self.scenario(t, &mut ev);
+        let mut changed = std::mem::take(&mut self.pending_change) | (!last && self.scenario(t, &mut ev));
         self.scene.advance(t);
 
         // 1. sensors → features, errors, Jacobians for every subtask (in or out)
@@ -356,11 +356,16 @@ impl Runner {
         let converged = self.next_action >= self.plan.scenario.len()
             && stack.out().is_empty()
             && stack.lookahead().is_none()
-            && stack.order().iter().all(|&i| snap.tasks[i].e.norm() < self.state.tols[i]);
+            && stack.order().iter().all(|&i| snap.tasks[i].e.norm() < self.state.tols[i])
+            // An empty stack regulates nothing: its tasks are not converged, only left alone.
+            && (!stack.order().is_empty() || self.plan.tasks.is_empty());
         self.converged_for = if converged { self.converged_for + 1 } else { 0 };
         if self.converged_for >= self.plan.run.settle.max(1) {
             self.record(&snap, &DVector::zeros(self.state.q.len()), &ev, None);
             return self.end(Outcome::Converged, ev);
+        }
+        if last {
+            return self.end(Outcome::BudgetExhausted, ev);
         }
 
         // 2. layer 4 (start or stop a look-ahead), then layer 3 (push back what is safe)
