@@ -237,3 +237,59 @@ fn a_trace_write_failure_keeps_the_run_going_and_is_reported() {
     assert_eq!(run.result.trace_error.as_deref(), Some("No space left on device"));
     assert!(run.passed(), "the run itself goes on to its end");
 }
+
+/// Issue 20: `fmt --write` split hard links (a rename gives the path a new file) and could
+/// change the owner; the file keeps its links and its owner.
+#[test]
+fn fmt_write_keeps_hard_links_and_the_owner() {
+    use std::os::unix::fs::MetadataExt;
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("x.task");
+    std::fs::write(&f, MESSY).unwrap();
+    let other = dir.path().join("other-name.task");
+    std::fs::hard_link(&f, &other).unwrap();
+    let before = std::fs::metadata(&f).unwrap();
+    let (code, _, err) = taskseq(&["fmt", "--write", &s(&f)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(&other).unwrap(), TIDY, "the other link sees the new text");
+    let after = std::fs::metadata(&f).unwrap();
+    assert_eq!((after.ino(), after.nlink()), (before.ino(), 2));
+    assert_eq!((after.uid(), after.gid()), (before.uid(), before.gid()));
+    assert_eq!(names(dir.path()), ["other-name.task", "x.task"], "no backup is left");
+}
+
+/// Issue 20: `plot --out` wrote into any folder and followed planted symlinks; a folder of
+/// the user's files needs --force, and a symlink planted in an output folder is replaced.
+#[test]
+fn plot_out_writes_only_into_its_own_folders_and_follows_no_planted_symlink() {
+    let dir = tempfile::tempdir().unwrap();
+    let mine = dir.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("joints.svg"), "my own figure").unwrap();
+    let args = |out: &Path, force: bool| {
+        let mut a = vec!["plot".to_string(), "scripts/generic_limits.task".into(), "--out".into(), s(out)];
+        if force {
+            a.push("--force".into());
+        }
+        a
+    };
+    let run = |a: Vec<String>| taskseq(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let (code, _, err) = run(args(&mine, false));
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("taskseq did not write") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(mine.join("joints.svg")).unwrap(), "my own figure");
+    // Its own folder, with a symlink planted where a figure goes.
+    let plots = dir.path().join("plots");
+    assert_eq!(run(args(&plots, false)).0, 0);
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    std::fs::remove_file(plots.join("joints.svg")).unwrap();
+    std::os::unix::fs::symlink(&victim, plots.join("joints.svg")).unwrap();
+    assert_eq!(run(args(&plots, false)).0, 0);
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(std::fs::read_to_string(plots.join("joints.svg")).unwrap().starts_with("<svg"));
+    // An empty --out names no folder.
+    let (code, _, err) = run(vec!["plot".into(), "scripts/generic_limits.task".into(), "--out".into(), String::new()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("empty"), "{err}");
+}
