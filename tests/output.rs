@@ -68,3 +68,27 @@ fn any_other_write_failure_is_one_line_and_exit_2() {
     let (code, _) = run(&mut full_disk(&dir, &["check", "tests/golden/check/five_mistakes.task"], 2));
     assert_eq!(code, 2);
 }
+
+/// Issue 20: when the disk fills during a run, the trace's last line (saying why it ends)
+/// could itself be cut off; whole rows are dropped to make room, so every line is whole
+/// and the last one is the marker.
+#[test]
+fn a_trace_cut_by_a_full_disk_ends_in_a_whole_marker_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let t = dir.path().join("t.jsonl");
+    // 4 blocks of 512 bytes: the header and a few rows fit, the run's rows do not.
+    let mut cmd = Command::new("sh");
+    cmd.arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 4; exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_taskseq"))
+        .args(["run", "scripts/generic_limits.task", "--trace", &t.to_string_lossy()]);
+    let (code, err) = run(&mut cmd);
+    assert_eq!(code, 2, "{err}");
+    let text = std::fs::read_to_string(&t).expect("the trace is kept");
+    assert!(text.ends_with('\n'));
+    let lines: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).expect("a whole line")).collect();
+    let last = lines.last().unwrap();
+    assert_eq!(last["incomplete"], true, "{text}");
+    assert_eq!(last["reason"], "write_error");
+    assert!(lines.len() >= 2, "the header is kept");
+}
