@@ -505,7 +505,8 @@ fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> ExitCode {
     }
 }
 
-/// The trace to draw: read from a `.jsonl` file, or the script run in memory.
+/// The trace to draw: read from a `.jsonl` file (bounded, thinned as it is read), or the
+/// `.task` script run with its rows streamed into the same reader; anything else is refused.
 fn plot_trace(
     ctx: &Ctx,
     input: &str,
@@ -514,24 +515,40 @@ fn plot_trace(
     steps: Option<usize>,
     out: &mut Out,
 ) -> Result<crate::plot::Trace, ExitCode> {
-    let parsed = if input.ends_with(".jsonl") {
-        if variant.is_some() || !sets.is_empty() || steps.is_some() {
-            return Err(fail(out, "--variant, --set and --steps apply to a script, not to a trace".into()));
+    let parsed = match std::path::Path::new(input).extension().and_then(|e| e.to_str()) {
+        Some("jsonl") => {
+            if variant.is_some() || !sets.is_empty() || steps.is_some() {
+                return Err(fail(out, "--variant, --set and --steps apply to a script, not to a trace".into()));
+            }
+            // Only a regular file: a FIFO would block, a device would never end.
+            let size = match std::fs::metadata(input) {
+                Ok(m) if m.is_file() => m.len(),
+                _ => return Err(fail(out, format!("cannot read `{input}`: it is not a regular file"))),
+            };
+            let file = std::fs::File::open(input).map_err(|e| read_error(out, input, &e))?;
+            crate::plot::read(file, Some(size))
         }
-        // Only a regular file: a FIFO would block, a device would never end.
-        if !std::fs::metadata(input).is_ok_and(|m| m.is_file()) {
-            return Err(fail(out, format!("cannot read `{input}`: it is not a regular file")));
+        Some("task") => {
+            let overrides = overrides(sets).map_err(|e| fail(out, e))?;
+            let mut s = ctx.session();
+            s.load_path(input).map_err(|e| read_error(out, input, &e))?;
+            let req = crate::session::Request { steps, ..crate::session::Request::new(variant, &overrides) };
+            let planned = s.plan_for(&req).map_err(|diags| refused(&s, &diags, ctx.opts, out))?;
+            let header = crate::report::trace::header(&planned.plan, input);
+            crate::plot::collector(&header).and_then(|(sink, collected)| {
+                Session::run_plan(planned, &crate::runtime::RunOptions::default(), Some(sink));
+                collected.trace()
+            })
         }
-        let text = std::fs::read_to_string(input).map_err(|e| read_error(out, input, &e))?;
-        crate::plot::parse(&text)
-    } else {
-        let overrides = overrides(sets).map_err(|e| fail(out, e))?;
-        let mut s = ctx.session();
-        s.load_path(input).map_err(|e| read_error(out, input, &e))?;
-        let req = crate::session::Request { steps, ..crate::session::Request::new(variant, &overrides) };
-        let planned = s.plan_for(&req).map_err(|diags| refused(&s, &diags, ctx.opts, out))?;
-        let run_opts = crate::runtime::RunOptions { trace: true, ..Default::default() };
-        crate::plot::trace_of(input, &Session::run_plan(planned, &run_opts, None))
+        _ => {
+            return Err(fail(
+                out,
+                format!(
+                    "cannot plot `{input}`: only a JSON Lines trace (`taskseq run FILE.task --trace T.jsonl`, \
+                     then `taskseq plot T.jsonl`) or a script (`FILE.task`) plots"
+                ),
+            ));
+        }
     };
     parsed.map_err(|e| {
         out.stderr(&format!("error: cannot read the trace `{input}`: {e}\n"));

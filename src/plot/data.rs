@@ -1,6 +1,7 @@
 //! A trace as the figures read it: the header line, one row per iteration, the outcome line
 //! (the JSON Lines schema of the README), parsed into the plot module's own types.
 
+use super::thin::Thinning;
 use serde::{Deserialize, Serialize};
 
 /// The schema this module reads (the first line's `schema`).
@@ -15,6 +16,8 @@ pub struct Header {
     pub robot: String,
     pub dt: f64,
     pub joints: Joints,
+    /// Absent without a joint-limit constraint.
+    #[serde(default)]
     pub rho: Option<f64>,
     pub tasks: Vec<TaskHead>,
     pub constraints: Vec<ConstraintHead>,
@@ -118,16 +121,19 @@ pub struct End {
 }
 
 #[derive(Deserialize)]
-struct EndLine {
-    end: End,
+pub(crate) struct EndLine {
+    pub end: End,
 }
 
-/// A whole trace.
+/// A whole trace; the rows of a long one thinned to what a figure can show
+/// ([`thin`](super::thin)).
 #[derive(Clone, Debug)]
 pub struct Trace {
     pub header: Header,
     pub rows: Vec<Row>,
     pub end: End,
+    /// How many rows the trace had, and the stretch a thinned one was cut into.
+    pub thinning: Thinning,
 }
 
 /// Why a trace cannot be read; `line` counts from 1.
@@ -146,6 +152,27 @@ pub enum TraceError {
     Line { line: usize, message: String },
     #[error("the trace has no final `end` line (a run cut short?)")]
     NoEnd,
+    #[error(
+        "the trace is larger than {} (the most `taskseq plot` reads); write a shorter run: \
+         `taskseq run FILE --steps N --trace T.jsonl`, or plot the script with `--steps N`",
+        bytes(*limit)
+    )]
+    TooLarge { limit: u64 },
+    #[error("line {line} is longer than {} (no trace row is): not a trace written by `taskseq run`", bytes(*limit))]
+    LineTooLong { line: usize, limit: u64 },
+    #[error("line {line}: {what}; plot a shorter run (`--steps N`)")]
+    TooMuch { line: usize, what: String },
+    #[error("cannot read the trace: {0}")]
+    Io(String),
+}
+
+/// A size in bytes as a person reads it: `2 GiB`, `1 MiB`, `4096 bytes`.
+fn bytes(n: u64) -> String {
+    match n {
+        n if n >= 1 << 30 && n % (1 << 30) == 0 => format!("{} GiB", n >> 30),
+        n if n >= 1 << 20 && n % (1 << 20) == 0 => format!("{} MiB", n >> 20),
+        n => format!("{n} bytes"),
+    }
 }
 
 impl Trace {
@@ -170,43 +197,6 @@ impl Trace {
     }
 }
 
-/// Parses a JSON Lines trace: the header, the rows, the `end` line.
-pub fn parse(text: &str) -> Result<Trace, TraceError> {
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-    let (_, first) = lines.next().ok_or(TraceError::Empty)?;
-    let value: serde_json::Value =
-        serde_json::from_str(first).map_err(|e| TraceError::Line { line: 1, message: e.to_string() })?;
-    let schema = match value.get("schema").and_then(serde_json::Value::as_u64) {
-        Some(s) => s,
-        None => return Err(TraceError::NoHeader),
-    };
-    if schema != u64::from(SCHEMA) {
-        return Err(TraceError::Schema(u32::try_from(schema).unwrap_or(u32::MAX)));
-    }
-    let header: Header =
-        serde_json::from_value(value).map_err(|e| TraceError::Line { line: 1, message: e.to_string() })?;
-    let mut rows = vec![];
-    let mut end = None;
-    for (i, l) in lines {
-        let bad = |e: serde_json::Error| TraceError::Line { line: i + 1, message: e.to_string() };
-        // A trace cut short says so on its last line (README, "Trace schema").
-        if l.trim_start().starts_with("{\"incomplete\"") {
-            continue;
-        }
-        if end.is_some() {
-            return Err(TraceError::Line { line: i + 1, message: "a line after the `end` line".into() });
-        }
-        if l.trim_start().starts_with("{\"end\"") {
-            end = Some(serde_json::from_str::<EndLine>(l).map_err(bad)?.end);
-        } else {
-            rows.push(serde_json::from_str::<Row>(l).map_err(bad)?);
-        }
-    }
-    let trace = Trace { header, rows, end: end.ok_or(TraceError::NoEnd)? };
-    in_range(&trace)?;
-    Ok(trace)
-}
-
 /// The largest magnitude a figure's axis can hold; no run writes more.
 const LIMIT: f64 = 1e12;
 
@@ -214,9 +204,9 @@ fn ok(xs: impl IntoIterator<Item = f64>) -> bool {
     xs.into_iter().all(|x| x.abs() <= LIMIT)
 }
 
-/// Every number a figure scales by is within ±[`LIMIT`]; else the line that holds one.
-fn in_range(trace: &Trace) -> Result<(), TraceError> {
-    let h = &trace.header;
+/// Every number of the header a figure scales by is within ±[`LIMIT`], the period and the
+/// image size positive; else an error at line 1.
+pub(crate) fn header_in_range(h: &Header) -> Result<(), TraceError> {
     let limits = h.joints.q_min.iter().chain(&h.joints.q_max).flatten().copied();
     let header = limits.chain(h.constraints.iter().map(|c| c.threshold)).chain([h.dt]);
     let camera = h
@@ -230,20 +220,23 @@ fn in_range(trace: &Trace) -> Result<(), TraceError> {
     if !ok(header.chain(camera)) {
         return Err(TraceError::Line { line: 1, message: format!("a number beyond ±{LIMIT:e}") });
     }
-    for (i, r) in trace.rows.iter().enumerate() {
-        let points = r.image.iter().flatten().chain(r.occluder.iter().flatten().flatten()).flatten().copied();
-        let all = [r.t]
-            .into_iter()
-            .chain(r.q.iter().copied())
-            .chain(r.tasks.iter().map(|t| t.norm))
-            .chain(r.constraints.iter().map(|c| c.v))
-            .chain(r.lookahead.iter().map(|l| l.norm))
-            .chain(r.camera.iter().flatten().copied())
-            .chain(points)
-            .chain(r.events.iter().flat_map(|e| e.criteria.iter().flat_map(|c| [c.c1, c.c2])));
-        if !ok(all) {
-            return Err(TraceError::Line { line: i + 2, message: format!("a number beyond ±{LIMIT:e}") });
-        }
+    Ok(())
+}
+
+/// Every number of a row a figure scales by is within ±[`LIMIT`]; else an error at `line`.
+pub(crate) fn row_in_range(r: &Row, line: usize) -> Result<(), TraceError> {
+    let points = r.image.iter().flatten().chain(r.occluder.iter().flatten().flatten()).flatten().copied();
+    let all = [r.t]
+        .into_iter()
+        .chain(r.q.iter().copied())
+        .chain(r.tasks.iter().map(|t| t.norm))
+        .chain(r.constraints.iter().map(|c| c.v))
+        .chain(r.lookahead.iter().map(|l| l.norm))
+        .chain(r.camera.iter().flatten().copied())
+        .chain(points)
+        .chain(r.events.iter().flat_map(|e| e.criteria.iter().flat_map(|c| [c.c1, c.c2])));
+    if !ok(all) {
+        return Err(TraceError::Line { line, message: format!("a number beyond ±{LIMIT:e}") });
     }
     Ok(())
 }

@@ -38,6 +38,17 @@ pub fn index(trace: &Trace, marks: &[Mark], figures: &[Figure]) -> String {
         trace.header.dt * 1000.0,
         trace.end.iterations
     );
+    if trace.thinning.dropped(trace.rows.len()) {
+        let _ = writeln!(
+            out,
+            "<p>Drawn from {} of the trace's {} rows: every row with an event or a change of the stack, \
+             the first and the last, and of each stretch of {} rows its first and the one closest to a \
+             constraint's threshold.</p>",
+            trace.rows.len(),
+            trace.thinning.read,
+            trace.thinning.stride
+        );
+    }
     for f in figures {
         let _ = writeln!(
             out,

@@ -2,8 +2,9 @@
 //! SVG `<text>`, no font files), and an `index.html` that shows them with the event table.
 //!
 //! Every figure is a pure function of the parsed [`Trace`]; a script is run, its trace
-//! written as JSON Lines and parsed back ([`trace_of`]), so the figures drawn from a script
-//! and from its trace file are the same bytes.
+//! written as JSON Lines and parsed back ([`collector`], [`trace_of`]), so the figures drawn
+//! from a script and from its trace file are the same bytes. A trace is read bounded and a
+//! long one thinned as it is read ([`read`], [`thin`]).
 
 mod activation;
 mod camera;
@@ -14,9 +15,12 @@ mod errors;
 pub mod html;
 mod image;
 mod joints;
+pub mod read;
 mod style;
+pub mod thin;
 
-pub use data::{Trace, TraceError, parse};
+pub use data::{Trace, TraceError};
+pub use read::{collector, parse, read};
 use std::path::{Path, PathBuf};
 
 /// One figure: its file stem, its title and the paper's figures it stands beside.
