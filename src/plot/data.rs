@@ -24,6 +24,8 @@ pub struct Header {
     #[serde(default)]
     pub objects: Vec<String>,
     pub stack: Vec<String>,
+    /// Absent on a generic robot.
+    #[serde(default)]
     pub camera: Option<CameraHead>,
 }
 

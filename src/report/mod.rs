@@ -127,8 +127,19 @@ struct JsonSummary<'a> {
     events: &'a [Event],
     expects: &'a [ExpectResult],
     /// The QP check's counts, when it was on.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none", serialize_with = "qp_stats")]
     qp: Option<&'a crate::runtime::outcome::QpStats>,
+}
+
+/// The QP counts, their distance finite (else an error, never a `null`).
+fn qp_stats<S: serde::Serializer>(q: &Option<&crate::runtime::outcome::QpStats>, s: S) -> Result<S::Ok, S::Error> {
+    use serde::Serialize;
+    match q {
+        Some(q) if !q.max_distance.is_finite() => {
+            Err(serde::ser::Error::custom(format!("a non-finite number ({}) where a number belongs", q.max_distance)))
+        }
+        q => q.serialize(s),
+    }
 }
 
 /// The one JSON object of `taskseq run --format json`; an error when a number in it is

@@ -2,6 +2,7 @@
 //! as the run produces them.
 
 use crate::compile::{ConstraintKind, Plan, RobotModel};
+use crate::runtime::finite::{list, num};
 use crate::runtime::trace::TraceEnd;
 use crate::runtime::{RunResult, TraceRow, TraceSink};
 use serde::Serialize;
@@ -21,10 +22,12 @@ pub struct Header {
     /// `gantry` or `generic`.
     pub robot: &'static str,
     /// The period (s).
+    #[serde(serialize_with = "num")]
     pub dt: f64,
     pub joints: Joints,
     /// The activation bands of the joint-limit constraint (43): `[q_min, q_min + ρΔq]` and
-    /// `[q_max − ρΔq, q_max]`; none without a joint-limit constraint.
+    /// `[q_max − ρΔq, q_max]`; absent without a joint-limit constraint.
+    #[serde(skip_serializing_if = "Option::is_none", serialize_with = "crate::runtime::finite::opt")]
     pub rho: Option<f64>,
     pub tasks: Vec<TaskHead>,
     pub constraints: Vec<ConstraintHead>,
@@ -32,10 +35,15 @@ pub struct Header {
     pub objects: Vec<String>,
     /// The initial stack, highest priority first.
     pub stack: Vec<String>,
+    /// The gantry's camera; absent on a generic robot.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub camera: Option<CameraHead>,
 }
 
-/// The joint limits (`null` where a joint has none) and which joints are prismatic (m).
+/// The joint limits and which joints are prismatic (m). A joint without a limit has `null`
+/// in its place: the one `null` of a trace, documented in the README's schema, so that a
+/// reader (the joints figure) knows to scale that joint by its travel; every limit there
+/// is finite.
 #[derive(Clone, Debug, Serialize)]
 pub struct Joints {
     pub q_min: Vec<Option<f64>>,
@@ -47,6 +55,7 @@ pub struct Joints {
 pub struct TaskHead {
     pub name: String,
     pub rows: usize,
+    #[serde(serialize_with = "num")]
     pub tol: f64,
 }
 
@@ -55,18 +64,31 @@ pub struct ConstraintHead {
     pub name: String,
     /// `joint_limits`, `occlusion` or `obstacle`.
     pub kind: &'static str,
+    #[serde(serialize_with = "num")]
     pub threshold: f64,
 }
 
 /// The image size and the desired view.
 #[derive(Clone, Debug, Serialize)]
 pub struct CameraHead {
+    #[serde(serialize_with = "num")]
     pub width: f64,
+    #[serde(serialize_with = "num")]
     pub height: f64,
     /// The desired camera pose in the target frame, `[x, y, z, rx, ry, rz]`.
+    #[serde(serialize_with = "list")]
     pub desired: [f64; 6],
     /// The dots in the desired image, px.
+    #[serde(serialize_with = "points")]
     pub desired_image: Vec<[f64; 2]>,
+}
+
+/// Points `[[u, v], …]` of finite numbers (else an error, never a `null`).
+fn points<S: serde::Serializer>(ps: &[[f64; 2]], s: S) -> Result<S::Ok, S::Error> {
+    match ps.iter().flatten().find(|x| !x.is_finite()) {
+        Some(x) => Err(serde::ser::Error::custom(format!("a non-finite number ({x}) where a number belongs"))),
+        None => ps.serialize(s),
+    }
 }
 
 fn finite(x: f64) -> Option<f64> {

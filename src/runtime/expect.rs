@@ -26,6 +26,19 @@ fn cmp(op: CmpOp, a: f64, b: f64) -> bool {
     }
 }
 
+/// A measured value as a person reads it: six decimals (`0.989922`, `-300.012345`), and
+/// three significant digits below 0.001, which six decimals would show as `0.000000`
+/// (`3.95e-7`); `not finite` for an overflow.
+fn measured(x: f64) -> String {
+    if !x.is_finite() {
+        return "not finite".into();
+    }
+    if x != 0.0 && x.abs() < 1e-3 {
+        return format!("{x:.2e}");
+    }
+    format!("{x:.6}")
+}
+
 /// Checks every expectation; a script without any expects convergence.
 pub fn check(plan: &Plan, r: &RunResult) -> Vec<ExpectResult> {
     if plan.expects.is_empty() {
@@ -95,9 +108,21 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
                 Measure::Iterations => r.iterations as f64,
                 Measure::Events(k) => r.events.iter().filter(|e| e.kind.name() == k).count() as f64,
             };
-            (cmp(*op, x, *value), format!("{x:.6}"))
+            (cmp(*op, x, *value), measured(x))
         }
     };
     let pass = holds != e.negated;
     ExpectResult { text: e.text.clone(), pass, got, span: e.span }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_small_measured_value_is_not_printed_as_zero() {
+        assert_eq!(super::measured(3.95e-7), "3.95e-7");
+        assert_eq!(super::measured(-9.7e-5), "-9.70e-5");
+        assert_eq!(super::measured(0.0), "0.000000");
+        assert_eq!(super::measured(0.989922), "0.989922");
+        assert_eq!(super::measured(f64::INFINITY), "not finite");
+    }
 }
