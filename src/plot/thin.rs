@@ -156,7 +156,7 @@ impl Thinner {
         while e.idx / self.stride >= BUCKETS {
             self.compact();
         }
-        if e.idx % self.stride == 0 {
+        if e.idx.is_multiple_of(self.stride) {
             self.peak = None;
             return self.add(e, line);
         }
@@ -194,7 +194,7 @@ impl Thinner {
     fn compact(&mut self) {
         self.stride *= 2;
         let stride = self.stride;
-        let free = |e: &Entry| !e.marked && e.idx % stride != 0;
+        let free = |e: &Entry| !e.marked && !e.idx.is_multiple_of(stride);
         // The peak of each stretch: the free row with the largest score (the first on a tie).
         let mut best: Vec<(usize, usize, f64)> = vec![];
         for e in self.kept.iter().filter(|e| free(e)) {
