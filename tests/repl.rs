@@ -3,6 +3,7 @@
 
 mod common;
 
+use std::path::Path;
 use taskseq::diag::RenderOptions;
 use taskseq::repl::complete::{Words, complete, complete_input, hint, open_brackets};
 use taskseq::repl::{Repl, terminal};
@@ -11,31 +12,43 @@ fn lines_with<'a>(text: &'a str, prefix: &str) -> Vec<&'a str> {
     text.lines().filter(|l| l.starts_with(prefix)).collect()
 }
 
-/// Edits experiment A mid-run, runs it to the end, saves it; `taskseq run` of the saved
-/// script ends with the same outcome, the same final stack and the same expects.
+/// Edits experiment A mid-run (a setting typed at the prompt, edits at it 20 and 70), runs
+/// it to the end and saves it into another folder; `taskseq run` of the saved script, from
+/// yet another folder and with no `--allow-import`, ends with the same outcome, the same
+/// final stack and the same expects. (Was: the saved file imported the script by a
+/// `../../..` path that `run` refuses, E0404.)
 #[test]
-fn save_then_run_gives_the_same_stack_and_outcome() {
+fn save_into_another_folder_replays_with_run_from_anywhere() {
     let dir = tempfile::tempdir().unwrap();
-    let saved = dir.path().join("edited.task");
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir(&elsewhere).unwrap();
+    let saved = elsewhere.join("edited.task");
     let input = format!(
-        ":step 20\n:swap eZ eR\n:set eZ.gain 0.5\n:step 30\n:set occ.threshold 0.45\n:down eAlpha\n:run\n:save {}\n",
+        ":step 20\n:swap eZ eR\n:set eZ.gain 0.5\n:step 50\n:set transition.mu 5\n:set occ.threshold 0.45\n:down eAlpha\n:run\n:save {}\n",
         saved.display()
     );
     let args = vec!["repl".to_string(), "scripts/experiment_a.task".to_string()];
     let (code, repl_out, _) = common::taskseq_stdin(&args, &input);
     assert_eq!(code, 0, "the session failed:\n{repl_out}");
-    let (_, run_out, err) = common::taskseq(&["run", &saved.to_string_lossy(), "--allow-import", &scripts_dir()]);
-    assert!(err.is_empty() || !err.contains("error"), "the saved script does not check:\n{err}");
+    let anywhere = tempfile::tempdir().unwrap();
+    let (run_code, run_out, err) = bin_in(anywhere.path(), &["run", &saved.to_string_lossy()], "").unwrap();
+    assert_eq!(run_code, 0, "the saved script does not replay:\n{err}\n{run_out}");
     for prefix in ["outcome:", "final stack:", "pass ", "FAIL "] {
         assert_eq!(lines_with(&repl_out, prefix), lines_with(&run_out, prefix), "`{prefix}` lines differ");
     }
     assert!(!lines_with(&run_out, "outcome:").is_empty(), "no outcome in:\n{run_out}");
     let text = std::fs::read_to_string(&saved).unwrap();
+    assert!(text.starts_with(taskseq::output::SAVED_MARK), "{text}");
     assert!(text.contains("at 0.8 s: swap eZ eR"), "the swap is not in the saved scenario:\n{text}");
     assert!(text.contains("at 0.8 s: set eZ.gain = 0.5"), "the gain is not in the saved scenario:\n{text}");
+    // 70 × 40 ms is 2.8000000000000003 in floating point: written as a person writes it.
+    assert!(text.contains("at 2.8 s: set occ.threshold = 0.45"), "the time is not as written:\n{text}");
+    assert!(text.contains("mu: 5"), "the typed setting is not folded in:\n{text}");
+    assert!(!text.contains("import \""), "the saved script imports a file:\n{text}");
 }
 
-/// Declarations typed at the prompt and a settings change are saved too.
+/// Declarations typed at the prompt and a settings change are saved too, and `run` of the
+/// saved file, from another folder, ends on the same stack.
 #[test]
 fn typed_declarations_and_settings_are_saved() {
     let dir = tempfile::tempdir().unwrap();
@@ -47,6 +60,7 @@ fn typed_declarations_and_settings_are_saved() {
         ":step 10",
         ":push j2",
         ":set transition.mu 20",
+        ":set transition.mu 30",
         ":run",
     ] {
         let reply = r.exec(line);
@@ -58,10 +72,11 @@ fn typed_declarations_and_settings_are_saved() {
     assert!(reply.ok, "{}", reply.text);
     let text = std::fs::read_to_string(&saved).unwrap();
     assert!(text.contains("task j2 = joint(j: 2, target: 0.1)"), "{text}");
-    assert!(text.contains("transition { mu: 20 }"), "{text}");
-    let (_, out, _) = common::taskseq(&["run", &saved.to_string_lossy(), "--allow-import", &scripts_dir()]);
+    assert!(text.contains("transition {\n  mu: 30\n}"), "the two settings are not folded into one:\n{text}");
+    assert_eq!(text.matches("transition {").count(), 1, "{text}");
+    let (_, out, err) = bin_in(dir.path(), &["run", "typed.task"], "").unwrap();
     let stack = r.runner().unwrap().stack().names().join(", ");
-    assert!(out.contains(&format!("final stack: [{stack}]")), "run of the saved script:\n{out}");
+    assert!(out.contains(&format!("final stack: [{stack}]")), "run of the saved script:\n{out}\n{err}");
 }
 
 #[test]
@@ -265,8 +280,315 @@ fn ten_thousand_random_lines_never_crash_and_every_error_is_explained() {
     assert!(failed > 1000 && succeeded > 1000, "{succeeded} succeeded, {failed} failed: the mix is off");
 }
 
-/// The saved script lives in a temporary folder and imports the repository's script: a
-/// library folder the import sandbox must be told about.
-fn scripts_dir() -> String {
-    std::fs::canonicalize("scripts").expect("scripts/").to_string_lossy().to_string()
+// ---- the files the REPL writes (hostile targets, each in a temporary folder)
+
+/// A library the script imports, and the script (generic_stack_change with its constant
+/// taken from the library).
+const LIB: &str = "// the gain of every task\nlet lambda = 1\n";
+
+fn script_importing(lib: &str) -> String {
+    let text = std::fs::read_to_string("scripts/generic_stack_change.task").unwrap();
+    text.replace("let lambda = 1\n", &format!("import \"{lib}\"\n"))
+}
+
+/// A folder with `x.task`, which imports `lib.task` beside it.
+fn project() -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("lib.task"), LIB).unwrap();
+    std::fs::write(d.path().join("x.task"), script_importing("lib.task")).unwrap();
+    d
+}
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// No temporary file is left beside the targets.
+fn no_partial_files(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(!name.ends_with(".partial"), "a temporary file is left: {name}");
+    }
+}
+
+/// `:save` and `:trace` never write over the loaded script or one of its imports, by any
+/// name (a `./` spelling, a hard link), with or without `!`. (Was: `:save x.task` replaced
+/// the script by a file importing itself; `:trace x.task` overwrote it with rows.)
+#[test]
+fn save_and_trace_never_write_over_the_script_or_its_imports() {
+    let d = project();
+    std::fs::hard_link(d.path().join("x.task"), d.path().join("hard.task")).unwrap();
+    let script = read(d.path(), "x.task");
+    let input = ":step 5\n:save x.task\n:save! x.task\n:save ./x.task\n:save! hard.task\n:save lib.task\n\
+                 :trace x.task\n:trace! lib.task\n:step 2\n:quit\n";
+    let (code, out, _) = bin_in(d.path(), &["repl", "x.task"], input).unwrap();
+    assert_eq!(code, 1, "refusals make the piped session fail:\n{out}");
+    assert_eq!(out.matches("it is an input of this session").count(), 7, "seven refusals:\n{out}");
+    assert_eq!(read(d.path(), "x.task"), script, "the script was written over");
+    assert_eq!(read(d.path(), "lib.task"), LIB, "the import was written over");
+    no_partial_files(d.path());
+}
+
+/// `:save` and `:trace` never write through a symlink (even with `!`), never open a FIFO
+/// (no hang), never write over a folder. (Was: the symlink's target was replaced; a FIFO
+/// hung forever.)
+#[test]
+fn save_and_trace_refuse_symlinks_fifos_and_folders_without_hanging() {
+    let d = project();
+    let p = d.path();
+    std::fs::write(p.join("victim.txt"), "precious").unwrap();
+    std::os::unix::fs::symlink(p.join("victim.txt"), p.join("link.task")).unwrap();
+    let made = std::process::Command::new("mkfifo").arg(p.join("pipe.task")).status().unwrap();
+    assert!(made.success(), "mkfifo");
+    std::fs::create_dir(p.join("folder.task")).unwrap();
+    let input = ":step 1\n:save link.task\n:save! link.task\n:trace! link.task\n:save pipe.task\n:save! pipe.task\n\
+                 :trace! pipe.task\n:save! folder.task\n:trace! folder.task\n:quit\n";
+    let Some((_, out, _)) = bin_in(p, &["repl", "x.task"], input) else {
+        panic!("the REPL hung on a FIFO");
+    };
+    assert_eq!(out.matches("it is a symlink").count(), 3, "{out}");
+    assert_eq!(out.matches("it is a FIFO").count(), 3, "{out}");
+    assert_eq!(out.matches("it is a folder").count(), 2, "{out}");
+    assert_eq!(read(p, "victim.txt"), "precious", "written through the symlink");
+    assert!(std::fs::symlink_metadata(p.join("link.task")).unwrap().file_type().is_symlink());
+    no_partial_files(p);
+}
+
+/// An existing file taskseq did not write is replaced only by `:save!` / `:trace!`; a file
+/// taskseq wrote (in this session, or saved by an earlier one) is replaced by a plain
+/// `:save` / `:trace`. (Was: any file was replaced without a word.)
+#[test]
+fn a_file_taskseq_did_not_write_needs_the_bang() {
+    let d = project();
+    let p = d.path();
+    std::fs::write(p.join("notes.task"), "my notes").unwrap();
+    std::fs::write(p.join("data.csv"), "my,data").unwrap();
+    let input = ":step 3\n:save notes.task\n:trace data.csv\n:save mine.task\n:step 2\n:save mine.task\n:quit\n";
+    let (code, out, _) = bin_in(p, &["repl", "x.task"], input).unwrap();
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("it exists and taskseq did not write it"), "{out}");
+    assert!(out.contains("`:save! PATH` replaces it"), "{out}");
+    assert!(out.contains("`:trace! PATH` replaces it"), "{out}");
+    assert_eq!(read(p, "notes.task"), "my notes");
+    assert_eq!(read(p, "data.csv"), "my,data");
+    assert!(read(p, "mine.task").contains("at it 5 "), "the second :save of this session replaced the first");
+    // A later session recognises its own saved script; `!` replaces the user's files.
+    let input = ":step 1\n:save mine.task\n:save! notes.task\n:trace! data.csv\n:step 4\n:quit\n";
+    let (code, out, _) = bin_in(p, &["repl", "x.task"], input).unwrap();
+    assert_eq!(code, 0, "{out}");
+    assert!(read(p, "mine.task").contains("at it 1 "), "{out}");
+    assert!(read(p, "notes.task").starts_with(taskseq::output::SAVED_MARK));
+    assert!(read(p, "data.csv").starts_with("it,t,"), "{}", read(p, "data.csv"));
+    no_partial_files(p);
+}
+
+/// A trace is written whole when it is closed: nothing is at its path before (a failed
+/// session leaves no half file), every row after.
+#[test]
+fn a_trace_appears_whole_when_it_is_closed() {
+    let d = project();
+    let path = d.path().join("t.jsonl");
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", d.path().join("x.task").display())).ok);
+    let reply = r.exec(&format!(":trace {}", path.display()));
+    assert!(reply.ok, "{}", reply.text);
+    assert!(r.exec(":step 7").ok);
+    assert!(!path.exists(), "the trace is at its path before it is closed");
+    let reply = r.exec(":trace off");
+    assert!(reply.ok && reply.text.contains("closed"), "{}", reply.text);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.starts_with("{\"schema\":"), "{text}");
+    assert_eq!(text.lines().count(), 1 + 7, "the header and seven rows:\n{text}");
+    no_partial_files(d.path());
+}
+
+// ---- one sandbox, as for `taskseq run`
+
+/// `a/x.task` imports `../lib.task`: `run` refuses it (E0404, outside the script's folder),
+/// and so does the REPL, started in the folder above; with `--allow-import` both read it.
+/// (Was: the REPL rooted imports at the working folder, loaded what `run` refuses, and
+/// ignored `--allow-import`.)
+#[test]
+fn imports_are_rooted_at_the_scripts_folder_as_for_run() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    std::fs::create_dir(p.join("a")).unwrap();
+    std::fs::write(p.join("lib.task"), LIB).unwrap();
+    std::fs::write(p.join("a/x.task"), script_importing("../lib.task")).unwrap();
+    let (run_code, _, run_err) = bin_in(p, &["run", "a/x.task"], "").unwrap();
+    assert_eq!(run_code, 1, "run reads it:\n{run_err}");
+    assert!(run_err.contains("E0404"), "{run_err}");
+    let (code, out, _) = bin_in(p, &["repl", "a/x.task"], ":step 1\n").unwrap();
+    assert_eq!(code, 1, "{out}");
+    assert!(out.contains("E0404"), "the REPL reads what run refuses:\n{out}");
+    assert!(out.contains("an import was refused"), "{out}");
+    assert!(out.contains("nothing to run"), "{out}");
+    let allow = p.to_string_lossy().to_string();
+    let (run_code, _, run_err) = bin_in(p, &["run", "a/x.task", "--allow-import", &allow], "").unwrap();
+    assert_eq!(run_code, 0, "{run_err}");
+    let (code, out, _) = bin_in(p, &["repl", "a/x.task", "--allow-import", &allow], ":step 1\n").unwrap();
+    assert_eq!(code, 0, "--allow-import is not honoured:\n{out}");
+    assert!(out.contains("it 1  t 0.01 s"), "{out}");
+}
+
+/// `:load` of a script whose import the sandbox refuses says it was refused, and the
+/// session is left as it was; a script outside the working folder, which `run` reads, loads.
+/// (Was: "loaded".)
+#[test]
+fn load_of_a_refused_script_says_it_was_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    std::fs::create_dir(p.join("a")).unwrap();
+    std::fs::write(p.join("lib.task"), LIB).unwrap();
+    std::fs::write(p.join("a/x.task"), script_importing("../lib.task")).unwrap();
+    std::fs::write(p.join("a/fine.task"), std::fs::read_to_string("scripts/generic_stack_change.task").unwrap())
+        .unwrap();
+    let mut r = Repl::new(RenderOptions::default());
+    let reply = r.exec(&format!(":load {}", p.join("a/x.task").display()));
+    assert!(!reply.ok, "{}", reply.text);
+    assert!(reply.text.contains("refused"), "{}", reply.text);
+    assert!(!reply.text.contains("loaded"), "{}", reply.text);
+    assert!(r.runner().is_none());
+    let reply = r.exec(&format!(":load {}", p.join("a/fine.task").display()));
+    assert!(reply.ok && reply.text.starts_with("loaded"), "{}", reply.text);
+    assert!(r.exec(":step 3").ok);
+    for refused in ["/dev/null", "/"] {
+        let reply = r.exec(&format!(":load {refused}"));
+        assert!(!reply.ok && reply.text.contains("refused"), "{refused}: {}", reply.text);
+    }
+    assert_eq!(r.runner().unwrap().state().it, 3, "a refused :load changed the session");
+}
+
+/// What is typed at the prompt is read in the script's folder too: an import typed there
+/// names a file beside the script, and `:save` elsewhere rewrites its path.
+#[test]
+fn a_typed_import_is_read_beside_the_script() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    std::fs::create_dir(p.join("a")).unwrap();
+    std::fs::write(p.join("a/x.task"), std::fs::read_to_string("scripts/generic_stack_change.task").unwrap()).unwrap();
+    std::fs::write(p.join("a/extra.task"), "task j3 = joint(j: 3, target: 0.1) gain 1 tol 1e-4\n").unwrap();
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", p.join("a/x.task").display())).ok);
+    let reply = r.exec("import \"extra.task\"");
+    assert!(reply.ok, "{}", reply.text);
+    assert!(r.exec(":push j3").ok);
+    let reply = r.exec(&format!(":save {}", p.join("saved.task").display()));
+    assert!(reply.ok, "{}", reply.text);
+    let text = read(p, "saved.task");
+    assert!(text.contains("import \"a/extra.task\""), "{text}");
+    let (code, out, err) = bin_in(p, &["run", "saved.task"], "").unwrap();
+    assert!(out.contains("push            j3"), "{code}\n{out}\n{err}");
+    // Saved where `run` could not read the import: refused, with where to save instead.
+    let other = tempfile::tempdir().unwrap();
+    let reply = r.exec(&format!(":save {}", other.path().join("s.task").display()));
+    assert!(!reply.ok && reply.text.contains("cannot save a self-contained script"), "{}", reply.text);
+}
+
+// ---- Ctrl-C
+
+/// A script whose run never ends by itself (a very slow task, a budget of 10⁷ iterations).
+const ENDLESS: &str = "robot generic {\n  dof: 1\n  q_min: [-3]\n  q_max: [3]\n  start: [0]\n}\n\
+                       task j = joint(j: 1, target: 0.5) gain 1e-6 tol 1e-12\nstack [j]\n\
+                       run { dt: 10 ms, max_steps: 10000000 }\n";
+
+/// The stop flag (Ctrl-C on a terminal) stops a long `:run` between two steps: the reply
+/// says so, the run stands at the last completed iteration and goes on from there, and
+/// `:undo` goes back to before the command.
+#[test]
+fn the_stop_flag_stops_a_long_run_and_keeps_the_state() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::write(d.path().join("endless.task"), ENDLESS).unwrap();
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", d.path().join("endless.task").display())).ok);
+    assert!(r.exec(":step 3").ok);
+    // The flag is set once the run has made progress (its trace has rows on disk).
+    let trace = d.path().join("t.csv");
+    assert!(r.exec(&format!(":trace {}", trace.display())).ok);
+    let stop = r.stop_flag();
+    let dir = d.path().to_path_buf();
+    let setter = std::thread::spawn(move || {
+        loop {
+            let written = std::fs::read_dir(&dir).into_iter().flatten().flatten().any(|e| {
+                e.file_name().to_string_lossy().ends_with(".partial") && e.metadata().is_ok_and(|m| m.len() > 0)
+            });
+            if written {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+    });
+    let reply = r.exec(":run");
+    setter.join().unwrap();
+    assert!(reply.ok && reply.interrupted, "{}", reply.text);
+    assert!(reply.text.contains("interrupted (Ctrl-C)"), "{}", reply.text);
+    let runner = r.runner().unwrap();
+    let it = runner.state().it;
+    assert!(runner.outcome().is_none(), "the run is over: {:?}", runner.outcome());
+    assert!(it > 3 && it < 10_000_000, "it {it}");
+    assert!(reply.text.contains(&format!("it {it}  t")), "the reply says where the run stands:\n{}", reply.text);
+    let next = r.exec(":step 2");
+    assert!(next.ok && !next.interrupted, "{}", next.text);
+    assert_eq!(r.runner().unwrap().state().it, it + 2, "the run does not go on from where it stopped");
+    assert!(r.exec(":undo").ok);
+    assert!(r.exec(":undo").ok);
+    assert_eq!(r.runner().unwrap().state().it, 3, ":undo does not go back to before the :run");
+    // A flag set before a command stops it at once; the next command runs.
+    r.stop_flag().store(true, std::sync::atomic::Ordering::SeqCst);
+    let reply = r.exec(":step 5");
+    assert!(reply.interrupted && r.runner().unwrap().state().it == 3, "{}", reply.text);
+    assert!(r.exec(":step 5").ok);
+    assert_eq!(r.runner().unwrap().state().it, 8);
+}
+
+/// Ctrl-C at the prompt: a second one at an empty prompt says how to leave.
+#[test]
+fn a_second_ctrl_c_at_an_empty_prompt_says_how_to_leave() {
+    let mut c = terminal::CtrlC::default();
+    assert_eq!(c.at_prompt(true), None, "the first Ctrl-C only cancels");
+    assert_eq!(c.at_prompt(true), Some(terminal::QUIT_HINT));
+    assert!(terminal::QUIT_HINT.contains(":quit") && terminal::QUIT_HINT.contains("Ctrl-D"));
+    c.input();
+    assert_eq!(c.at_prompt(false), None, "Ctrl-C on a line cancels it");
+    assert_eq!(c.at_prompt(true), Some(terminal::QUIT_HINT), "then at the empty prompt: the hint");
+    c.input();
+    c.stopped_a_command();
+    assert_eq!(c.at_prompt(true), Some(terminal::QUIT_HINT), "after a Ctrl-C that stopped a command");
+}
+
+/// Runs the binary in `dir` with `input` piped: exit code, stdout, stderr; `None` when it
+/// has not ended after two minutes (it hangs: it is killed).
+fn bin_in(dir: &Path, args: &[&str], input: &str) -> Option<(i32, String, String)> {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_taskseq"))
+        .args(args)
+        .current_dir(dir)
+        .env("TASKSEQ_HISTORY", dir.join(".history-unused"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("taskseq runs");
+    child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("input written");
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(120)) {
+        Ok(out) => {
+            let out = out.expect("taskseq ends");
+            Some((
+                out.status.code().unwrap_or(-1),
+                String::from_utf8_lossy(&out.stdout).to_string(),
+                String::from_utf8_lossy(&out.stderr).to_string(),
+            ))
+        }
+        Err(_) => {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            None
+        }
+    }
 }

@@ -254,7 +254,7 @@ pub fn main_with(cli: Cli) -> ExitCode {
             let args = RunArgs { path: &file, variant: variant.as_deref(), format, trace: trace.as_deref(), steps, qp };
             run(&ctx, &args, &sets, &mut out)
         }
-        Command::Repl { file, echo } => repl(file.as_deref(), echo, cli.color, &mut out),
+        Command::Repl { file, echo } => repl(file.as_deref(), echo, cli.color, &cli.allow_import, &mut out),
         Command::Plot { input, variant, sets, steps, out: dir } => {
             let steps = steps.map(|n| usize::try_from(n).unwrap_or(usize::MAX));
             plot(&ctx, &input, variant.as_deref(), &sets, steps, dir.as_deref(), &mut out)
@@ -607,8 +607,9 @@ fn incomplete(r: &crate::runtime::RunResult, signals: &signals::Signals) -> Opti
 }
 
 /// `taskseq repl [FILE]`: rustyline on a terminal; piped input line by line, plain output.
-/// Piped, the exit code is 1 when an input failed.
-fn repl(file: Option<&str>, echo: bool, color: Color, out: &mut Out) -> ExitCode {
+/// Piped, the exit code is 1 when an input failed. Imports read the script's folder and
+/// the `--allow-import` folders, as for `run`.
+fn repl(file: Option<&str>, echo: bool, color: Color, allow: &[std::path::PathBuf], out: &mut Out) -> ExitCode {
     use std::io::IsTerminal;
     let tty = std::io::stdin().is_terminal() && std::io::stdout().is_terminal();
     let color = match color {
@@ -617,9 +618,13 @@ fn repl(file: Option<&str>, echo: bool, color: Color, out: &mut Out) -> ExitCode
         Color::Auto => tty && std::env::var_os("NO_COLOR").is_none(),
     };
     let opts = RenderOptions { color, width: 100 };
-    let (mut r, opened) = match file {
-        Some(path) => crate::repl::Repl::open(path, opts),
-        None => (crate::repl::Repl::new(opts), crate::repl::Reply { text: String::new(), ok: true, quit: false }),
+    let mut r = crate::repl::Repl::new(opts);
+    for d in allow {
+        r.allow_import(d.clone());
+    }
+    let opened = match file {
+        Some(path) => r.open_file(path),
+        None => crate::repl::Reply { ok: true, ..Default::default() },
     };
     if tty {
         return match crate::repl::terminal::interactive(&mut r, &opened.text) {

@@ -34,8 +34,16 @@ pub const COMMANDS: &[CommandInfo] = &[
     c("reset", "", "back to iteration 0 with the declarations and settings as they are"),
     c("events", "", "every event so far"),
     c("show", "NAME", "a task (error, Jacobian rank, removal criteria), a constraint or an object"),
-    c("trace", "PATH|off", "write every following iteration to PATH (JSON Lines, CSV for .csv)"),
-    c("save", "PATH", "the current state as a script: declarations, settings, edits as a scenario"),
+    c(
+        "trace",
+        "PATH|off",
+        "write every following iteration to PATH (JSON Lines, CSV for .csv); `:trace!` replaces a file taskseq did not write",
+    ),
+    c(
+        "save",
+        "PATH",
+        "the state as a self-contained script `taskseq run` replays; `:save!` replaces a file taskseq did not write",
+    ),
     c("load", "PATH", "load another script (the session starts over)"),
     c("undo", "", "undo the last command that changed the session"),
     c("help", "[CMD]", "the commands, or one in detail"),
@@ -52,13 +60,22 @@ pub struct Parsed<'a> {
     pub args: Vec<&'a str>,
     /// The text after the name, as typed (for values with spaces: `:set d 3 cm`).
     pub rest: &'a str,
+    /// `:save!`, `:trace!`: replace a file taskseq did not write.
+    pub bang: bool,
 }
+
+/// The commands that take a `!` (replace a file taskseq did not write).
+const BANG: &[&str] = &["save", "trace"];
 
 /// Parses `:name args…` (the text after the colon). An unknown name is an error with
 /// did-you-mean.
 pub fn parse(line: &str) -> Result<Parsed<'_>, ReplError> {
     let line = line.trim();
     let (name, rest) = line.split_once(char::is_whitespace).unwrap_or((line, ""));
+    let (name, bang) = match name.strip_suffix('!') {
+        Some(n) if BANG.contains(&n) => (n, true),
+        _ => (name, false),
+    };
     let info = find(name).or_else(|| if name == "q" { find("quit") } else { None });
     let Some(info) = info else {
         let help = match did_you_mean(name, COMMANDS.iter().map(|c| c.name)) {
@@ -68,7 +85,7 @@ pub fn parse(line: &str) -> Result<Parsed<'_>, ReplError> {
         return Err(ReplError::new(Kind::UnknownCommand, format!("unknown command `:{name}`")).help(help));
     };
     let rest = rest.trim();
-    Ok(Parsed { name: info.name, args: rest.split_whitespace().collect(), rest })
+    Ok(Parsed { name: info.name, args: rest.split_whitespace().collect(), rest, bang })
 }
 
 impl Parsed<'_> {

@@ -3,11 +3,11 @@
 use super::command::{self, Parsed};
 use super::engine::{Out, Repl};
 use super::error::{Kind, ReplError};
-use super::journal::{self, Done, Edit};
+use super::journal::{self, Done, Edit, Field};
 use super::view;
-use crate::compile::{ConstraintField, TaskField};
 use crate::diag::did_you_mean;
-use crate::runtime::{Event, Runner, StepStatus, TraceSink};
+use crate::runtime::{Event, StepStatus};
+use std::sync::atomic::Ordering;
 
 impl Repl {
     pub(super) fn command(&mut self, line: &str) -> Out {
@@ -74,16 +74,16 @@ impl Repl {
             }
             "trace" => {
                 p.exactly(1)?;
-                self.set_trace(p.args[0])
+                self.set_trace(p.rest, p.bang)
             }
             "save" => {
                 p.exactly(1)?;
-                self.save(p.rest)
+                self.save(p.rest, p.bang)
             }
             "load" => {
                 p.exactly(1)?;
                 let path = p.rest.to_string();
-                self.transaction(&label, |r| r.load(&path, false))
+                self.transaction(&label, |r| r.load(&path, super::engine::Adopt::Load))
             }
             "undo" => {
                 p.exactly(0)?;
@@ -105,14 +105,26 @@ impl Repl {
     }
 
     fn edit(&mut self, edit: Edit) -> Out {
-        let runner = self.need_runner_mut()?;
+        let runner = self.need_runner()?;
         if let Some(o) = runner.outcome() {
             return Err(run_over(o.name()));
         }
+        edit.names(runner)?;
+        // The runner applies the edit as the scenario action `:save` writes for it,
+        // compiled through the session with the script as it stands.
+        let compiled = match edit.compiled_action() {
+            Some(a) => {
+                let n = self.next_edits;
+                self.next_edits += 1;
+                Some(self.state.script.compile_actions(&mut self.session, &[a], n)?)
+            }
+            None => None,
+        };
+        let runner = self.need_runner_mut()?;
         let it = runner.state().it;
-        let mut out = edit.apply(runner)?;
+        let mut out = edit.apply(runner, compiled.as_ref().map(|c| (c, 0)))?;
         out.push('\n');
-        if let Edit::SetTask(_, TaskField::Gain, g) = &edit {
+        if let Edit::SetTask(_, Field::Gain, g) = &edit {
             let dt = runner.plan().run.dt;
             if g * dt >= 1.0 {
                 out += &format!("warning: gain · dt = {:.3} ≥ 1: the discrete law overshoots (W0006)\n", g * dt);
@@ -131,7 +143,13 @@ impl Repl {
             return Err(run_over(o.name()));
         }
         let (mut events, mut calls, mut last) = (vec![], 0, StepStatus::Running);
+        let mut interrupted = false;
         while calls < n {
+            // Ctrl-C: the run stays as it was at the last completed iteration.
+            if self.stop.swap(false, Ordering::SeqCst) {
+                interrupted = true;
+                break;
+            }
             let s = runner.step();
             calls += 1;
             let hit = stop(&s.events);
@@ -141,7 +159,15 @@ impl Repl {
                 break;
             }
         }
-        let out = view::steps(&events, map, runner, &last);
+        let mut out = view::steps(&events, map, runner, &last);
+        if interrupted {
+            out += "interrupted (Ctrl-C): the run stands as it was at the last completed iteration; `:step` or `:run` goes on\n";
+            self.interrupted = true;
+        }
+        if calls == 0 {
+            self.unchanged = true;
+            return Ok(out);
+        }
         // The journal counts calls to `step`, so that a replay ends where this did.
         match self.state.journal.last_mut() {
             Some(Done::Steps(k)) => *k += calls,
@@ -164,7 +190,7 @@ impl Repl {
         }
         let task = p.args.get(1).map(|t| t.to_string());
         if let (Some(t), Some(r)) = (&task, &self.state.runner) {
-            journal::task(r.plan(), t)?;
+            journal::task(r, t)?;
         }
         let matches = move |ev: &[Event]| {
             ev.iter().any(|e| e.kind.name() == kind && task.as_ref().is_none_or(|t| e.task.as_ref() == Some(t)))
@@ -193,15 +219,15 @@ impl Repl {
         let plan = self.need_runner()?.plan().clone();
         let edit = if plan.tasks.iter().any(|t| t.name == target) {
             let f = match field {
-                "gain" => TaskField::Gain,
-                "tol" => TaskField::Tol,
+                "gain" => Field::Gain,
+                "tol" => Field::Tol,
                 _ => return Err(unknown_field(target, field, &["gain", "tol"])),
             };
             Edit::SetTask(target.into(), f, positive(value)?)
         } else if plan.constraints.iter().any(|c| c.name == target) {
             let f = match field {
-                "weight" => ConstraintField::Weight,
-                "threshold" => ConstraintField::Threshold,
+                "weight" => Field::Weight,
+                "threshold" => Field::Threshold,
                 _ => return Err(unknown_field(target, field, &["weight", "threshold"])),
             };
             Edit::SetConstraint(target.into(), f, positive(value)?)
@@ -221,60 +247,6 @@ impl Repl {
             );
         };
         self.transaction(label, |r| r.edit(edit))
-    }
-
-    fn set_trace(&mut self, path: &str) -> Out {
-        if path == "off" {
-            let had = self.trace.take();
-            self.close_trace();
-            return Ok(match had {
-                Some(p) => format!("trace to {p} closed\n"),
-                None => "no trace was being written\n".into(),
-            });
-        }
-        self.need_runner()?;
-        let f = std::fs::File::create(path).map_err(|e| {
-            ReplError::new(Kind::Io, format!("cannot write the trace `{path}`: {e}"))
-                .help("the folder must exist; a path ending in .csv writes CSV, any other JSON Lines")
-        })?;
-        let w = std::io::BufWriter::new(f);
-        let sink: Box<dyn TraceSink + Send> = if path.ends_with(".csv") {
-            Box::new(crate::report::trace::CsvSink::new(w))
-        } else {
-            let plan = self.state.runner.as_ref().map(|r| r.plan().clone());
-            let header = plan.map(|p| crate::report::trace::header(&p, "<repl>"));
-            let io = |e: std::io::Error| ReplError::new(Kind::Io, format!("cannot write the trace `{path}`: {e}"));
-            match header {
-                Some(h) => Box::new(crate::report::trace::JsonlSink::new(w, &h).map_err(io)?),
-                None => return Err(ReplError::new(Kind::Io, "nothing to trace yet")),
-            }
-        };
-        self.close_trace();
-        if let Some(r) = self.state.runner.as_mut() {
-            r.set_sink(Some(sink));
-        }
-        self.trace = Some(path.to_string());
-        Ok(format!("tracing every following iteration to {path}\n"))
-    }
-
-    pub(super) fn close_trace(&mut self) {
-        if let Some(mut s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
-            let _ = s.finish();
-        }
-    }
-
-    fn save(&mut self, path: &str) -> Out {
-        let runner = self.need_runner()?;
-        let (text, notes) = super::save::script(&self.session, &self.state.script, &self.state.journal, runner, path)?;
-        std::fs::write(path, &text).map_err(|e| {
-            ReplError::new(Kind::Io, format!("cannot write `{path}`: {e}"))
-                .help("the folder must exist and be writable")
-        })?;
-        let mut out = format!("saved to {path}\n");
-        for n in notes {
-            out += &format!("note: {n}\n");
-        }
-        Ok(out)
     }
 
     fn undo(&mut self) -> Out {

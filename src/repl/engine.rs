@@ -2,22 +2,48 @@
 
 use super::complete::Words;
 use super::error::{Kind, ReplError};
+use super::files::Trace;
+use super::items;
 use super::journal::{self, Done};
-use super::script::{self, Entry, Script};
+use super::script::{self, Base, Entry, Script};
 use super::view;
-use crate::diag::RenderOptions;
+use crate::diag::{Diagnostic, Diagnostics, RenderOptions, Severity};
+use crate::output::Output;
 use crate::runtime::{RunOptions, Runner};
 use crate::session::{Planned, Session};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// How many commands `:undo` can go back.
 const UNDO_DEPTH: usize = 100;
 
-/// What one input printed, and whether it failed or asked to leave.
-#[derive(Clone, Debug, PartialEq)]
+/// What one input printed, and whether it failed, asked to leave, or was stopped by Ctrl-C.
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct Reply {
     pub text: String,
     pub ok: bool,
     pub quit: bool,
+    /// The command was stopped by the stop flag ([`Repl::stop_flag`]) before its end.
+    pub interrupted: bool,
+}
+
+impl Reply {
+    fn of(out: Result<String, ReplError>) -> Reply {
+        match out {
+            Ok(text) => Reply { text, ok: true, ..Reply::default() },
+            Err(e) => Reply { text: e.render(), ..Reply::default() },
+        }
+    }
+}
+
+/// How a checked script is adopted: a typed input, a `:load`, or the script a session
+/// opens with (adopted even when it does not check, so that its errors can be fixed).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Adopt {
+    Input,
+    Load,
+    Open,
 }
 
 /// Everything a command may change, as `:undo` restores it.
@@ -53,8 +79,23 @@ pub struct Repl {
     /// The command changed nothing (an input of comments): nothing to undo.
     pub(super) unchanged: bool,
     pub(super) next_input: usize,
-    pub(super) trace: Option<String>,
+    /// Numbers the synthetic sources of compiled edits.
+    pub(super) next_edits: usize,
+    pub(super) trace: Option<Trace>,
     pub(super) opts: RenderOptions,
+    /// Library folders imports may read besides the script's own (`--allow-import`).
+    pub(super) allowed: Vec<PathBuf>,
+    /// The writer of every file the REPL writes (`:save`, `:trace`, the history): it never
+    /// writes over a script this session loaded, nor over one of their imports.
+    pub(super) output: Output,
+    /// Set by Ctrl-C (on a terminal) to stop the command that runs, between two steps.
+    pub(super) stop: Arc<AtomicBool>,
+    /// The command being run was stopped by [`Repl::stop`].
+    pub(super) interrupted: bool,
+    /// The last check adopted errors of the script (not only what it lacks at the root),
+    /// and whether one of them is the sandbox refusing an import.
+    pub(super) broken: bool,
+    pub(super) refused: bool,
 }
 
 pub(super) type Out = Result<String, ReplError>;
@@ -70,7 +111,7 @@ impl Repl {
     /// A session with nothing loaded.
     pub fn new(opts: RenderOptions) -> Repl {
         Repl {
-            session: Session::with_loader(Box::new(script::GuardedLoader)),
+            session: Session::new(),
             state: State {
                 script: Script::default(),
                 planned: None,
@@ -83,8 +124,15 @@ impl Repl {
             replaced: None,
             unchanged: false,
             next_input: 1,
+            next_edits: 1,
             trace: None,
             opts,
+            allowed: vec![],
+            output: Output::default(),
+            stop: Arc::new(AtomicBool::new(false)),
+            interrupted: false,
+            broken: false,
+            refused: false,
         }
     }
 
@@ -92,11 +140,41 @@ impl Repl {
     /// still opens (nothing runs until it does).
     pub fn open(path: &str, opts: RenderOptions) -> (Repl, Reply) {
         let mut r = Repl::new(opts);
-        let reply = match r.load(path, true) {
-            Ok(text) => Reply { text, ok: true, quit: false },
-            Err(e) => Reply { text: e.render(), ok: false, quit: false },
-        };
+        let reply = r.open_file(path);
         (r, reply)
+    }
+
+    /// Loads the script a session opens with (`taskseq repl FILE`): its diagnostics are
+    /// printed, and a script that does not check still opens (nothing runs until it does);
+    /// the reply fails when it does not check.
+    pub fn open_file(&mut self, path: &str) -> Reply {
+        let mut reply = Reply::of(self.load(path, Adopt::Open));
+        reply.ok &= !self.broken;
+        reply
+    }
+
+    /// Lets imports read `dir` and below, besides the script's folder (`--allow-import`),
+    /// for this session and every later `:load`.
+    pub fn allow_import(&mut self, dir: impl Into<PathBuf>) {
+        let dir = dir.into();
+        self.session.allow_import(dir.clone());
+        self.allowed.push(dir);
+    }
+
+    /// The flag that stops the command being run at the start of its next step (Ctrl-C on
+    /// a terminal sets it); the run stays as it was at the last completed iteration. A
+    /// command consumes it; set before a command, it stops that command at once.
+    pub fn stop_flag(&self) -> Arc<AtomicBool> {
+        self.stop.clone()
+    }
+
+    /// A new session with the allowed import folders, for a `:load`.
+    fn fresh_session(&self) -> Session {
+        let mut s = Session::new();
+        for d in &self.allowed {
+            s.allow_import(d.clone());
+        }
+        s
     }
 
     /// The words completion offers now.
@@ -119,23 +197,25 @@ impl Repl {
     pub fn exec(&mut self, input: &str) -> Reply {
         let text = input.trim();
         if text.is_empty() {
-            return Reply { text: String::new(), ok: true, quit: false };
+            return Reply { ok: true, ..Reply::default() };
         }
-        if let Some(cmd) = text.strip_prefix(':') {
+        self.interrupted = false;
+        let mut reply = if let Some(cmd) = text.strip_prefix(':') {
             if matches!(cmd.trim(), "quit" | "q") {
-                self.close_trace();
-                return Reply { text: String::new(), ok: true, quit: true };
+                let text = self.close_trace().unwrap_or_default();
+                return Reply { text, ok: true, quit: true, interrupted: false };
             }
-            match self.command(cmd) {
-                Ok(out) => Reply { text: out, ok: true, quit: false },
-                Err(e) => Reply { text: e.render(), ok: false, quit: false },
-            }
+            Reply::of(self.command(cmd))
         } else {
-            match self.transaction(text, |r| r.declare(input)) {
-                Ok(out) => Reply { text: out, ok: true, quit: false },
-                Err(e) => Reply { text: e.render(), ok: false, quit: false },
-            }
-        }
+            Reply::of(self.transaction(text, |r| r.declare(input)))
+        };
+        reply.interrupted = std::mem::take(&mut self.interrupted);
+        reply
+    }
+
+    /// The files this session read (every script loaded, their imports), resolved.
+    pub fn input_paths(&self) -> Vec<PathBuf> {
+        self.session.input_paths()
     }
 
     /// Runs `f`; on success its previous state can be undone, on failure it is restored.
@@ -193,49 +273,48 @@ impl Repl {
     /// A declaration typed at the prompt: checked with the whole script, added when it
     /// brings no new error, and the run so far replayed on the new plan.
     pub(super) fn declare(&mut self, text: &str) -> Out {
-        let name = format!("<input {}>", self.next_input);
+        let name = self.state.script.name_of(&format!("<input {}>", self.next_input));
         self.next_input += 1;
-        let id = self.session.map.add(name.clone(), text);
-        let items = match crate::syntax::parse_file(id, text) {
-            Ok(f) => f.items,
-            Err(d) => {
-                let detail = script::render(&self.session, &crate::diag::Diagnostics(vec![d]), self.opts);
-                return Err(ReplError::new(Kind::Declaration, "not added: the input does not parse")
-                    .help("a line without `:` is a declaration of the language; `:help` lists the commands")
-                    .detail(detail));
-            }
+        // The session parses the input (and reads what it imports) as a file of the
+        // script's folder; the root imports it by that name.
+        self.session.load_text(&name, text);
+        let Some(items) = items::of_root(&self.session) else {
+            let (_, diags) = self.session.program(None, &[]);
+            let detail = script::render(&self.session, &self.state.script, &diags, self.opts);
+            return Err(ReplError::new(Kind::Declaration, "not added: the input does not parse")
+                .help("a line without `:` is a declaration of the language; `:help` lists the commands")
+                .detail(detail));
         };
         if items.is_empty() {
             self.unchanged = true;
             return Ok(String::new());
         }
+        let declared = items::declared(&items).join(", ");
         let mut candidate = self.state.script.clone();
-        candidate.entries.push(Entry { name, text: text.to_string() });
-        let mut out = self.replan(candidate, false)?;
-        out.insert_str(0, &format!("declared {}\n", script::declared(&items).join(", ")));
+        candidate.entries.push(Entry { name, text: text.to_string(), items });
+        let mut out = self.replan(candidate, Adopt::Input)?;
+        out.insert_str(0, &format!("declared {declared}\n"));
         Ok(out)
     }
 
-    /// Checks `candidate`; adopts it when it brings no new error (`force`: adopts it with
-    /// its errors, for the script a session opens with), rebuilds the runner and replays
-    /// the journal.
-    pub(super) fn replan(&mut self, candidate: Script, force: bool) -> Out {
+    /// Checks `candidate`; adopts it when it brings no new error (an [`Adopt::Open`]
+    /// adopts it with its errors), rebuilds the runner and replays the journal.
+    pub(super) fn replan(&mut self, candidate: Script, adopt: Adopt) -> Out {
         let checked = candidate.check(&mut self.session)?;
         let (errors, warnings) = script::fresh(&self.session, &checked.diags, &self.state.errors);
         // What the whole script lacks (a robot, a stack) is said at the synthetic root: it
         // keeps the script from running, but no input is refused for it.
-        let (missing, errors): (Vec<_>, Vec<_>) = errors.0.into_iter().partition(|d| self.at_root(d));
-        let errors = crate::diag::Diagnostics(errors);
+        let errors = Diagnostics(errors.0.into_iter().filter(|d| !self.at_root(d)).collect());
         let (_, new_warnings) = script::fresh(&self.session, &warnings, &self.state.warnings);
+        let render = |d: &Diagnostics| script::render(&self.session, &candidate, d, self.opts);
         let mut out = String::new();
-        if !errors.0.is_empty() && !force {
-            let detail = script::render(&self.session, &errors, self.opts);
-            let n = errors.errors();
-            let what = if n == 1 { "an error".to_string() } else { format!("{n} errors") };
-            return Err(ReplError::new(Kind::Declaration, format!("not added: it brings {what}")).detail(detail));
+        self.broken = !errors.0.is_empty();
+        self.refused = errors.0.iter().any(script::refused_import);
+        if !errors.0.is_empty() && adopt != Adopt::Open {
+            return Err(self.refusal(&candidate, &errors, adopt).detail(render(&errors)));
         }
         if !errors.0.is_empty() {
-            out += &script::render(&self.session, &errors, self.opts);
+            out += &render(&errors);
         }
         if checked.planned.is_none() {
             let lacks: Vec<String> =
@@ -244,36 +323,74 @@ impl Repl {
                 out += &format!("note: {}\n", lacks.join("; "));
             }
         }
-        let _ = missing;
         if !new_warnings.0.is_empty() {
-            out += &script::render(&self.session, &new_warnings, self.opts);
+            out += &render(&new_warnings);
         }
-        let keys = |sev: crate::diag::Severity| -> Vec<String> {
+        let keys = |sev: Severity| -> Vec<String> {
             checked.diags.0.iter().filter(|d| d.severity() == sev).map(|d| script::key(&self.session, d)).collect()
         };
-        self.state.errors = keys(crate::diag::Severity::Error);
-        self.state.warnings = keys(crate::diag::Severity::Warning);
-        self.state.script = candidate;
-        let old = self.state.runner.take();
-        self.state.planned = checked.planned;
-        let Some(planned) = &self.state.planned else {
+        let (error_keys, warning_keys) = (keys(Severity::Error), keys(Severity::Warning));
+        let Some(planned) = checked.planned else {
+            self.adopt(candidate, None, None, error_keys, warning_keys);
             self.state.journal.clear();
             return Ok(out);
         };
-        let mut runner = Session::runner(planned, &RunOptions::default()).map_err(cannot_start)?;
-        journal::replay(&mut runner, &self.state.journal)?;
-        if let Some(s) = old.and_then(|mut o| o.take_sink()) {
+        let mut runner = Session::runner(&planned, &RunOptions::default()).map_err(cannot_start)?;
+        let n = self.next_edits;
+        self.next_edits += 1;
+        let compiled = candidate.compile_actions(&mut self.session, &journal::actions(&self.state.journal), n)?;
+        journal::replay(&mut runner, &self.state.journal, &compiled, &self.stop)?;
+        if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
             runner.set_sink(Some(s));
         }
         if !self.state.journal.is_empty() {
             out += &format!("replayed the run so far on the new plan: {}\n", view::status(&self.session.map, &runner));
         }
-        self.state.runner = Some(runner);
+        self.adopt(candidate, Some(planned), Some(runner), error_keys, warning_keys);
         Ok(out)
     }
 
-    pub(super) fn at_root(&self, d: &crate::diag::Diagnostic) -> bool {
-        self.session.map.get(d.span.file).is_some_and(|f| f.name == script::ROOT)
+    fn adopt(
+        &mut self,
+        script: Script,
+        planned: Option<Planned>,
+        runner: Option<Runner>,
+        errors: Vec<String>,
+        warnings: Vec<String>,
+    ) {
+        // A runner left behind hands its trace sink on (or the trace stops with it).
+        if runner.is_none() {
+            self.close_trace();
+        }
+        self.state.script = script;
+        self.state.planned = planned;
+        self.state.runner = runner;
+        self.state.errors = errors;
+        self.state.warnings = warnings;
+    }
+
+    /// Why a candidate is not adopted: an input that brings errors, or a script that does
+    /// not check (or whose imports the sandbox refused).
+    fn refusal(&self, candidate: &Script, errors: &Diagnostics, adopt: Adopt) -> ReplError {
+        let n = errors.errors();
+        let what = if n == 1 { "an error".to_string() } else { format!("{n} errors") };
+        if adopt == Adopt::Input {
+            return ReplError::new(Kind::Declaration, format!("not added: it brings {what}"));
+        }
+        let path = candidate.base.as_ref().map_or("the script", |b| b.path.as_str());
+        if errors.0.iter().any(script::refused_import) {
+            ReplError::new(Kind::Declaration, format!("refused: `{path}` imports what the sandbox does not let it read"))
+                .help("imports read the script's own folder tree, as for `taskseq run`; add a library folder with --allow-import DIR")
+        } else {
+            ReplError::new(Kind::Declaration, format!("not loaded: `{path}` does not check ({what})"))
+                .help("fix the script (`taskseq check` shows the same errors), then `:load` it again")
+        }
+    }
+
+    /// Is the diagnostic said at the synthetic root (the whole script lacks something)?
+    pub(super) fn at_root(&self, d: &Diagnostic) -> bool {
+        let root = self.session.root_name();
+        self.session.map.get(d.span.file).is_some_and(|f| f.name == root)
     }
 
     pub(super) fn reset(&mut self) -> Out {
@@ -288,30 +405,48 @@ impl Repl {
         Ok(out)
     }
 
-    /// Loads a script as the session's base (`force`: even when it does not check). The
+    /// Loads a script as the session's base, as `taskseq run` reads it: `Session::load_path`
+    /// with the sandbox rooted at the script's folder and the `--allow-import` folders. The
     /// session starts over: no typed declarations, no journal.
-    pub(super) fn load(&mut self, path: &str, force: bool) -> Out {
-        if let Err(e) = script::readable(std::path::Path::new(path)) {
-            return Err(ReplError::new(Kind::Io, format!("cannot read `{path}`: {e}"))
-                .help("paths are relative to the folder the REPL was started in"));
-        }
+    pub(super) fn load(&mut self, path: &str, adopt: Adopt) -> Out {
+        let cannot = |e: std::io::Error| {
+            ReplError::new(Kind::Io, format!("cannot read `{}`: {e}", path.escape_debug()))
+                .help("paths are relative to the folder the REPL was started in")
+        };
+        script::readable(std::path::Path::new(path)).map_err(|e| match e.kind() {
+            std::io::ErrorKind::Other => {
+                ReplError::new(Kind::Io, format!("cannot read `{}`: {e}", path.escape_debug()))
+                    .help(format!("the REPL loads a regular file of at most {} MiB", script::MAX_FILE >> 20))
+            }
+            _ => cannot(e),
+        })?;
+        let name = script::normalise(path);
+        let mut session = self.fresh_session();
+        session.load_path(&name).map_err(cannot)?;
+        let items = items::of_root(&session).unwrap_or_default();
         // A fresh session, so that a file loaded again is read again; `:undo` gets the old one back.
-        let old = std::mem::replace(&mut self.session, Session::with_loader(Box::new(script::GuardedLoader)));
-        self.state.journal.clear();
-        self.state.errors.clear();
-        self.state.warnings.clear();
-        let candidate = Script { base: Some(path.to_string()), entries: vec![] };
-        match self.replan(candidate, force) {
+        let old = std::mem::replace(&mut self.session, session);
+        let saved = (std::mem::take(&mut self.state.journal), std::mem::take(&mut self.state.errors));
+        let warnings = std::mem::take(&mut self.state.warnings);
+        let candidate = Script { base: Some(Base { path: name, items }), entries: vec![] };
+        match self.replan(candidate, adopt) {
             Ok(out) => {
+                // Whatever this session loaded stays protected from its outputs.
+                self.output.protect(&self.session.input_paths());
                 self.replaced = Some(old);
                 let head = match &self.state.runner {
                     Some(r) => format!("loaded {path}: {}\n", view::status(&self.session.map, r)),
+                    None if self.refused => {
+                        format!("loaded {path}, but an import was refused (above), so nothing runs\n")
+                    }
                     None => format!("loaded {path}; it does not check yet, so nothing runs\n"),
                 };
                 Ok(head + &out)
             }
             Err(e) => {
                 self.session = old;
+                (self.state.journal, self.state.errors) = saved;
+                self.state.warnings = warnings;
                 Err(e)
             }
         }

@@ -1,10 +1,60 @@
 //! What the user did to the run, by name: replayed on a new plan (a declaration, a
-//! setting) and written by `:save` as a scenario.
+//! setting) and written by `:save` as a scenario. An edit the runner makes from a
+//! scenario action (`push`, `remove`, `swap`, `set`) is compiled as that action, through
+//! the session, with the script as it stands ([`Compiled`]): the same check and the same
+//! action as the scenario `:save` writes.
 
 use super::error::{Kind, ReplError};
-use crate::compile::{ActionPlan, ConstraintField, Plan, TaskField};
 use crate::diag::did_you_mean;
 use crate::runtime::{Event, Runner};
+use crate::session::Planned;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A parameter `:set` changes now.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Field {
+    /// A task's gain or tolerance.
+    Gain,
+    Tol,
+    /// A constraint's weight or threshold.
+    Weight,
+    Threshold,
+}
+
+impl Field {
+    pub fn name(self) -> &'static str {
+        match self {
+            Field::Gain => "gain",
+            Field::Tol => "tol",
+            Field::Weight => "weight",
+            Field::Threshold => "threshold",
+        }
+    }
+}
+
+/// Scenario actions compiled through the session: the `k`-th is the action of the `k`-th
+/// edit that has one.
+#[derive(Default)]
+pub struct Compiled {
+    planned: Option<Planned>,
+    at: Vec<usize>,
+}
+
+impl Compiled {
+    pub fn new(planned: Planned, at: Vec<usize>) -> Compiled {
+        Compiled { planned: Some(planned), at }
+    }
+
+    /// Applies the `k`-th action to `runner`, as a user's edit.
+    fn act(&self, runner: &mut Runner, k: usize) -> Result<Event, ReplError> {
+        let action = self.planned.as_ref().zip(self.at.get(k)).and_then(|(p, &i)| p.plan.scenario.get(i));
+        match action {
+            Some(a) => runner.act(&a.action).map_err(stack_error),
+            None => Err(ReplError::new(Kind::Replay, "internal: the edit has no compiled action")
+                .help("`:reset`, then make the edit again")),
+        }
+    }
+}
 
 /// A user's edit of the running stack or its parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -16,8 +66,8 @@ pub enum Edit {
     Up(String, String),
     Down(String, String),
     Protect(String, bool),
-    SetTask(String, TaskField, f64),
-    SetConstraint(String, ConstraintField, f64),
+    SetTask(String, Field, f64),
+    SetConstraint(String, Field, f64),
 }
 
 /// One thing done to the run.
@@ -29,8 +79,9 @@ pub enum Done {
     Edit { it: usize, edit: Edit },
 }
 
-/// A task of the plan by name; an unknown one is an error with did-you-mean.
-pub fn task(plan: &Plan, name: &str) -> Result<usize, ReplError> {
+/// A task of the runner's plan by name; an unknown one is an error with did-you-mean.
+pub fn task(runner: &Runner, name: &str) -> Result<usize, ReplError> {
+    let plan = runner.plan();
     if let Some(i) = plan.tasks.iter().position(|t| t.name == name) {
         return Ok(i);
     }
@@ -45,9 +96,9 @@ pub fn task(plan: &Plan, name: &str) -> Result<usize, ReplError> {
     Err(ReplError::new(Kind::UnknownName, format!("unknown task `{name}`")).help(help))
 }
 
-/// A constraint of the plan by name.
-pub fn constraint(plan: &Plan, name: &str) -> Option<usize> {
-    plan.constraints.iter().position(|c| c.name == name)
+/// A constraint of the runner's plan by name.
+pub fn constraint(runner: &Runner, name: &str) -> Option<usize> {
+    runner.plan().constraints.iter().position(|c| c.name == name)
 }
 
 pub fn list<'a>(names: impl Iterator<Item = &'a str>) -> String {
@@ -65,8 +116,7 @@ impl Edit {
             Edit::Up(t, _) => format!(":up {t}"),
             Edit::Down(t, _) => format!(":down {t}"),
             Edit::Protect(t, on) => format!(":protect {t}{}", if *on { "" } else { " off" }),
-            Edit::SetTask(t, f, v) => format!(":set {t}.{} {v}", task_field(*f)),
-            Edit::SetConstraint(c, f, v) => format!(":set {c}.{} {v}", constraint_field(*f)),
+            Edit::SetTask(t, f, v) | Edit::SetConstraint(t, f, v) => format!(":set {t}.{} {v}", f.name()),
         }
     }
 
@@ -77,74 +127,100 @@ impl Edit {
             Edit::Remove(t) => format!("remove {t}"),
             Edit::Swap(a, b) | Edit::Up(a, b) | Edit::Down(a, b) => format!("swap {a} {b}"),
             Edit::Protect(..) => return None,
-            Edit::SetTask(t, f, v) => format!("set {t}.{} = {v}", task_field(*f)),
-            Edit::SetConstraint(c, f, v) => format!("set {c}.{} = {v}", constraint_field(*f)),
+            Edit::SetTask(t, f, v) | Edit::SetConstraint(t, f, v) => format!("set {t}.{} = {v}", f.name()),
         })
     }
 
-    /// Applies the edit to `runner` through its stack; the event (or, for `:protect`, a
-    /// line saying what changed).
-    pub fn apply(&self, runner: &mut Runner) -> Result<String, ReplError> {
-        let plan = runner.plan().clone();
-        let stack_err = stack_error;
-        let event = |e: Event| crate::report::event_line(&e);
-        let act = |runner: &mut Runner, a: ActionPlan| runner.act(&a).map(event).map_err(stack_err);
+    /// The scenario action the runner applies for this edit: `None` for `:up`, `:down` and
+    /// `:protect`, which the runner makes by itself.
+    pub fn compiled_action(&self) -> Option<String> {
         match self {
-            Edit::Push(t) => act(runner, ActionPlan::Push(task(&plan, t)?)),
-            Edit::Remove(t) => act(runner, ActionPlan::Pop(task(&plan, t)?)),
-            Edit::Swap(a, b) => {
-                let (a, b) = (task(&plan, a)?, task(&plan, b)?);
-                if a == b {
-                    return Err(ReplError::new(Kind::Stack, "a task cannot swap with itself")
-                        .help("name two different tasks of the stack"));
-                }
-                act(runner, ActionPlan::Swap(a, b))
+            Edit::Up(..) | Edit::Down(..) | Edit::Protect(..) => None,
+            e => e.action(),
+        }
+    }
+
+    /// Applies the edit to `runner` through its stack (`action`: its compiled action, for
+    /// an edit that has one); the event (or, for `:protect`, a line saying what changed).
+    pub fn apply(&self, runner: &mut Runner, action: Option<(&Compiled, usize)>) -> Result<String, ReplError> {
+        let event = |e: Event| crate::report::event_line(&e);
+        match self {
+            Edit::Up(t, _) => {
+                let i = task(runner, t)?;
+                runner.up(i).map(event).map_err(stack_error)
             }
-            Edit::Up(t, _) => runner.up(task(&plan, t)?).map(event).map_err(stack_err),
-            Edit::Down(t, _) => runner.down(task(&plan, t)?).map(event).map_err(stack_err),
+            Edit::Down(t, _) => {
+                let i = task(runner, t)?;
+                runner.down(i).map(event).map_err(stack_error)
+            }
             Edit::Protect(t, on) => {
-                runner.protect(task(&plan, t)?, *on).map_err(stack_err)?;
+                let i = task(runner, t)?;
+                runner.protect(i, *on).map_err(stack_error)?;
                 Ok(if *on {
                     format!("{t} protected: layer 2 never removes it")
                 } else {
                     format!("{t} no longer protected: layer 2 may remove it")
                 })
             }
-            Edit::SetTask(t, field, value) => {
-                act(runner, ActionPlan::SetTask { task: task(&plan, t)?, field: *field, value: *value })
-            }
-            Edit::SetConstraint(c, field, value) => {
-                let i = constraint(&plan, c).ok_or_else(|| {
-                    ReplError::new(Kind::UnknownName, format!("unknown constraint `{c}`"))
-                        .help("`:show NAME` tells what a name is")
+            _ => {
+                self.names(runner)?;
+                let (compiled, k) = action.ok_or_else(|| {
+                    ReplError::new(Kind::Replay, "internal: the edit was not compiled")
+                        .help("`:reset`, then make the edit again")
                 })?;
-                act(runner, ActionPlan::SetConstraint { constraint: i, field: *field, value: *value })
+                compiled.act(runner, k).map(event)
             }
+        }
+    }
+
+    /// Checks the names an edit takes, for an error with did-you-mean before anything is
+    /// compiled.
+    pub fn names(&self, runner: &Runner) -> Result<(), ReplError> {
+        match self {
+            Edit::Push(t) | Edit::Remove(t) | Edit::Up(t, _) | Edit::Down(t, _) | Edit::Protect(t, _) => {
+                task(runner, t).map(|_| ())
+            }
+            Edit::SetTask(t, ..) => task(runner, t).map(|_| ()),
+            Edit::Swap(a, b) => {
+                let (a, b) = (task(runner, a)?, task(runner, b)?);
+                if a == b {
+                    return Err(ReplError::new(Kind::Stack, "a task cannot swap with itself")
+                        .help("name two different tasks of the stack"));
+                }
+                Ok(())
+            }
+            Edit::SetConstraint(c, ..) => match constraint(runner, c) {
+                Some(_) => Ok(()),
+                None => Err(ReplError::new(Kind::UnknownName, format!("unknown constraint `{c}`"))
+                    .help("`:show NAME` tells what a name is")),
+            },
         }
     }
 }
 
-pub fn task_field(f: TaskField) -> &'static str {
-    match f {
-        TaskField::Gain => "gain",
-        TaskField::Tol => "tol",
-    }
+/// The actions of a journal's edits, in order, for [`Compiled`].
+pub fn actions(journal: &[Done]) -> Vec<String> {
+    journal
+        .iter()
+        .filter_map(|d| match d {
+            Done::Edit { edit, .. } => edit.compiled_action(),
+            Done::Steps(_) => None,
+        })
+        .collect()
 }
 
-pub fn constraint_field(f: ConstraintField) -> &'static str {
-    match f {
-        ConstraintField::Weight => "weight",
-        ConstraintField::Threshold => "threshold",
-    }
-}
-
-/// Replays a journal on a fresh runner. A step that fails stops nothing (the run ends as
-/// it ends); an edit that no longer fits is an error naming it and its iteration.
-pub fn replay(runner: &mut Runner, journal: &[Done]) -> Result<(), ReplError> {
+/// Replays a journal on a fresh runner (`compiled`: the [`actions`] of the journal). A step
+/// that fails stops nothing (the run ends as it ends); an edit that no longer fits is an
+/// error naming it and its iteration; `stop` set (Ctrl-C) abandons the replay.
+pub fn replay(runner: &mut Runner, journal: &[Done], compiled: &Compiled, stop: &AtomicBool) -> Result<(), ReplError> {
+    let mut k = 0;
     for d in journal {
         match d {
             Done::Steps(n) => {
                 for _ in 0..*n {
+                    if stop.swap(false, Ordering::SeqCst) {
+                        return Err(interrupted());
+                    }
                     if !runner.step().running() {
                         break;
                     }
@@ -162,7 +238,11 @@ pub fn replay(runner: &mut Runner, journal: &[Done]) -> Result<(), ReplError> {
                     )
                     .help("`:reset` first, then make the change"));
                 }
-                edit.apply(runner).map_err(|e| {
+                let action = edit.compiled_action().map(|_| {
+                    k += 1;
+                    (compiled, k - 1)
+                });
+                edit.apply(runner, action).map_err(|e| {
                     ReplError::new(
                         Kind::Replay,
                         format!("with this change `{}` at it {it} no longer fits: {}", edit.command(), e.message),
@@ -173,6 +253,12 @@ pub fn replay(runner: &mut Runner, journal: &[Done]) -> Result<(), ReplError> {
         }
     }
     Ok(())
+}
+
+/// Ctrl-C while the run so far was replayed on a new plan.
+pub fn interrupted() -> ReplError {
+    ReplError::new(Kind::Replay, "interrupted (Ctrl-C) while the run so far was replayed: nothing changed")
+        .help("make the change again, or `:reset` first so that there is less to replay")
 }
 
 /// A stack edit the stack refused, with what to do instead.

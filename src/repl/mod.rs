@@ -3,17 +3,26 @@
 //!
 //! ```text
 //! line ─▶ Repl::exec ─┬─ ":cmd"       ─▶ command ─▶ Runner (act/up/down/protect/step) ─▶ view
+//!                     │                  └─ :save, :trace ─▶ files ─▶ crate::output
 //!                     └─ declaration  ─▶ script   ─▶ Session::plan ─▶ new Runner, journal replayed
 //! ```
 //!
+//! The script is loaded by `Session::load_path`, as `taskseq run` loads it (one sandbox,
+//! rooted at the script's folder, with the `--allow-import` folders); a typed input is
+//! parsed by the session too, and a user's edit is compiled as the scenario action `:save`
+//! writes for it. Nothing here parses or compiles on its own.
+//!
 //! Every command is a transaction: it succeeds and may be undone, or fails with a
-//! [`ReplError`] and leaves the session as it was.
+//! [`ReplError`] and leaves the session as it was. Ctrl-C stops a command between two
+//! steps ([`Repl::stop_flag`]).
 
 pub mod command;
 mod commands;
 pub mod complete;
 mod engine;
 pub mod error;
+mod files;
+pub mod items;
 pub mod journal;
 pub mod save;
 pub mod script;

@@ -1,66 +1,73 @@
 //! The declaration side of a session: the loaded script and the declarations typed at the
-//! prompt, checked together through the same [`Session`] as `taskseq check`.
+//! prompt, checked together through the same [`Session`] as `taskseq run`.
 //!
-//! Each typed input is its own source (`<input N>`), so its diagnostics point into the
-//! typed text; a synthetic root `<repl>` imports the script, then every accepted input in
-//! order (a later settings block overrides an earlier one, as a script's overrides
-//! `std.gantry`).
+//! The script is read by `Session::load_path`, as `run` reads it. A synthetic root
+//! (`<repl>`) beside it, in the script's folder, imports the script and then every accepted
+//! input in order (a later settings block overrides an earlier one, as a script's
+//! overrides `std.gantry`), so imports are rooted at the script's folder, with the same
+//! sandbox and the same `--allow-import` folders as `run`. Each typed input is its own
+//! source (`<input N>`, in that folder too), so its diagnostics point into the typed text.
 
 use super::error::{Kind, ReplError};
-use crate::diag::{self, Diagnostic, Diagnostics, RenderOptions, Severity};
+use super::items::Item;
+use super::journal::Compiled;
+use crate::diag::{self, Code, Diagnostic, Diagnostics, RenderOptions, Severity};
 use crate::session::{Planned, Session};
-use crate::syntax::ast::{Item, SectionBody};
+use std::path::{Component, Path, PathBuf};
 
-/// The largest script the REPL reads (a guard against `import "/dev/zero"`).
+/// The largest script the REPL reads (a guard against `:load /dev/zero`).
 pub const MAX_FILE: u64 = 8 << 20;
 
-/// Reads regular files of at most [`MAX_FILE`] bytes: a device, a folder or a huge file is
-/// an error, not a hang.
-pub struct GuardedLoader;
-
-impl crate::check::Loader for GuardedLoader {
-    fn read_root(&self, path: &std::path::Path, limits: &crate::check::loader::Limits) -> std::io::Result<String> {
-        readable(path)?;
-        crate::check::FsLoader.read_root(path, limits)
-    }
-
-    fn read_import(
-        &self,
-        path: &std::path::Path,
-        sandbox: &crate::check::loader::Sandbox,
-        budget: u64,
-    ) -> Result<String, crate::check::loader::Refusal> {
-        crate::check::FsLoader.read_import(path, sandbox, budget)
-    }
-}
-
-/// Whether `path` is a regular file the REPL may read.
-pub fn readable(path: &std::path::Path) -> std::io::Result<()> {
+/// Whether `path` is a regular file the REPL may read: a FIFO, a device or a folder is
+/// refused before anything opens it (opening a FIFO would wait for a writer).
+pub fn readable(path: &Path) -> std::io::Result<()> {
     let m = std::fs::metadata(path)?;
     if !m.is_file() {
-        return Err(std::io::Error::other("not a regular file"));
+        let what = if m.is_dir() { "a folder" } else { "not a regular file (a FIFO, a device or a socket)" };
+        return Err(std::io::Error::other(format!("refused: it is {what}")));
     }
     if m.len() > MAX_FILE {
-        return Err(std::io::Error::other(format!("larger than {} MiB", MAX_FILE >> 20)));
+        return Err(std::io::Error::other(format!("refused: it is larger than {} MiB", MAX_FILE >> 20)));
     }
     Ok(())
 }
 
-/// The name of the synthetic root file.
-pub const ROOT: &str = "<repl>";
+/// `a/./b` → `a/b`, `a/x/../b` → `a/b` (a leading `..` stays): the name the checker gives
+/// a file it reaches by an import, so that the script read by `load_path` and the script
+/// the root imports are one source.
+pub fn normalise(p: &str) -> String {
+    let mut out = PathBuf::new();
+    for c in Path::new(p).components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.components().next_back(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            c => out.push(c),
+        }
+    }
+    out.to_string_lossy().to_string()
+}
+
+/// The loaded script: its path (normalised, the name of its source) and its items.
+#[derive(Clone, Debug)]
+pub struct Base {
+    pub path: String,
+    pub items: Vec<Item>,
+}
 
 /// One accepted input.
 #[derive(Clone, Debug)]
 pub struct Entry {
-    /// Its source name, `<input N>`.
+    /// Its source name: `<input N>` in the script's folder.
     pub name: String,
     pub text: String,
+    pub items: Vec<Item>,
 }
 
 #[derive(Clone, Debug, Default)]
 pub struct Script {
-    /// The script given on the command line or to `:load`, as typed.
-    pub base: Option<String>,
+    pub base: Option<Base>,
     pub entries: Vec<Entry>,
 }
 
@@ -71,13 +78,37 @@ pub struct Checked {
 }
 
 impl Script {
-    /// The text of the synthetic root: one import per part.
+    /// The script's folder as the checker names it (`""`: the working folder).
+    pub fn dir(&self) -> String {
+        let parent = self.base.as_ref().and_then(|b| Path::new(&b.path).parent().map(Path::to_path_buf));
+        parent.map(|p| p.to_string_lossy().to_string()).unwrap_or_default()
+    }
+
+    /// The source name of a synthetic file (`<repl>`, `<input 3>`) in the script's folder.
+    pub fn name_of(&self, file: &str) -> String {
+        let dir = self.dir();
+        if dir.is_empty() { file.to_string() } else { Path::new(&dir).join(file).to_string_lossy().to_string() }
+    }
+
+    pub fn root_name(&self) -> String {
+        self.name_of(ROOT)
+    }
+
+    /// The text of the synthetic root: one import per part, relative to the script's folder.
     pub fn root_text(&self) -> Result<String, ReplError> {
+        let mut parts = vec![];
+        if let Some(b) = &self.base {
+            parts.push(Path::new(&b.path).file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default());
+        }
+        parts.extend(self.entries.iter().map(|e| leaf(&e.name)));
         let mut out = String::new();
-        for p in self.base.iter().chain(self.entries.iter().map(|e| &e.name)) {
-            if p.contains(['"', '\n']) {
-                return Err(ReplError::new(Kind::Io, format!("cannot load `{p}`: its name has a quote or a newline"))
-                    .help("rename the file, or copy it to a plain name"));
+        for p in parts {
+            if p.contains(['"', '\n', '\r', '\\']) {
+                return Err(ReplError::new(
+                    Kind::Io,
+                    format!("cannot load `{}`: its name has a quote, a backslash or a newline", p.escape_debug()),
+                )
+                .help("rename the file, or copy it to a plain name"));
             }
             out.push_str(&format!("import \"{p}\"\n"));
         }
@@ -87,12 +118,69 @@ impl Script {
     /// Checks and compiles the whole script in `session`.
     pub fn check(&self, session: &mut Session) -> Result<Checked, ReplError> {
         let root = self.root_text()?;
-        session.load_text(ROOT, &root);
+        session.load_text(&self.root_name(), &root);
         Ok(match session.plan(None, &[]) {
             Ok(p) => Checked { diags: p.warnings.clone(), planned: Some(p) },
             Err(diags) => Checked { planned: None, diags },
         })
     }
+
+    /// Compiles scenario actions (`push eZ`, `set eZ.gain = 0.5`) with the script as it
+    /// stands, through the same check as a script's scenario: what `Runner::act` applies
+    /// for a user's edit. `n` makes the name of the synthetic source unique.
+    pub fn compile_actions(&self, session: &mut Session, actions: &[String], n: usize) -> Result<Compiled, ReplError> {
+        if actions.is_empty() {
+            return Ok(Compiled::default());
+        }
+        let file = format!("<edits {n}>");
+        let mut text = String::from("scenario {\n");
+        for a in actions {
+            text.push_str(&format!("  at 0 s: {a}\n"));
+        }
+        text.push_str("}\n");
+        let id = session.map.add(self.name_of(&file), text);
+        let root = self.root_text()? + &format!("import \"{file}\"\n");
+        session.load_text(&self.name_of("<repl edits>"), &root);
+        let refused = |d: &Diagnostic| {
+            ReplError::new(Kind::Value, format!("the edit is refused: {}", d.message))
+                .help("`:help set` says what `:set` takes; `:stack` shows the tasks")
+        };
+        match session.plan(None, &[]) {
+            Ok(p) => {
+                let at: Vec<usize> =
+                    p.plan.scenario.iter().enumerate().filter(|(_, a)| a.span.file == id).map(|(i, _)| i).collect();
+                if at.len() != actions.len() {
+                    return Err(ReplError::new(Kind::Replay, "internal: an edit did not compile to one action")
+                        .help("`:reset`, then make the edit again"));
+                }
+                Ok(Compiled::new(p, at))
+            }
+            Err(diags) => Err(match diags.0.iter().find(|d| d.is_error() && d.span.file == id) {
+                Some(d) => refused(d),
+                None => ReplError::new(Kind::Replay, "the script does not check with this edit")
+                    .help("`:reset`, or `:undo` the last change"),
+            }),
+        }
+    }
+}
+
+/// The last part of a source name (`<input 3>`).
+fn leaf(name: &str) -> String {
+    Path::new(name).file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| name.to_string())
+}
+
+/// Is this diagnostic the sandbox refusing an import (a path outside the allowed folders,
+/// a symlink out, not a regular file, too large, too many)?
+pub fn refused_import(d: &Diagnostic) -> bool {
+    matches!(
+        d.code,
+        Code::ImportAbsolute
+            | Code::ImportEscapes
+            | Code::ImportOutside
+            | Code::ImportNotFile
+            | Code::ImportTooLarge
+            | Code::ImportLimit
+    )
 }
 
 /// A key that identifies a diagnostic across two checks (sources keep their names).
@@ -115,28 +203,17 @@ pub fn fresh(session: &Session, now: &Diagnostics, before: &[String]) -> (Diagno
     (errors, warnings)
 }
 
-pub fn render(session: &Session, diags: &Diagnostics, opts: RenderOptions) -> String {
-    diag::render_all(&session.map, diags, opts)
+/// The diagnostics as `check` renders them, the synthetic files named as typed
+/// (`<input 3>:1:17`, not `scripts/<input 3>:1:17`).
+pub fn render(session: &Session, script: &Script, diags: &Diagnostics, opts: RenderOptions) -> String {
+    let text = diag::render_all(&session.map, diags, opts);
+    let dir = script.dir();
+    if dir.is_empty() {
+        return text;
+    }
+    let prefix = Path::new(&dir).join("<").to_string_lossy().to_string();
+    text.replace(&prefix, "<")
 }
 
-/// What an input declares, in words (`task eP`, `transition`), for the acknowledgement.
-pub fn declared(items: &[Item]) -> Vec<String> {
-    items
-        .iter()
-        .map(|i| match i {
-            Item::Import(_) => "an import".to_string(),
-            Item::Let(l) => format!("constant {}", l.name.name),
-            Item::Decl(d) => format!("{} {}", d.kind.word(), d.name.name),
-            Item::Stack(_) => "the stack".into(),
-            Item::Protect(_) => "a protect".into(),
-            Item::Section(s) => match s.body {
-                SectionBody::Off(_) => format!("{} off", s.keyword.name),
-                _ => format!("{} settings", s.keyword.name),
-            },
-            Item::Scenario(_) => "a scenario".into(),
-            Item::Expect(_) => "an expect".into(),
-            Item::Variant(v) => format!("variant {}", v.name.name),
-            Item::Sweep(_) => "a sweep".into(),
-        })
-        .collect()
-}
+/// The name of the synthetic root file.
+pub const ROOT: &str = "<repl>";

@@ -1,5 +1,11 @@
 //! The two ways to drive a [`Repl`]: a terminal (rustyline: completion, hints, history,
-//! multi-line input while a bracket is open) or piped lines (plain output, no prompt).
+//! multi-line input while a bracket is open, Ctrl-C) or piped lines (plain output, no
+//! prompt).
+//!
+//! On a terminal, Ctrl-C at the prompt is a key rustyline reads (it cancels the line; a
+//! second one at an empty prompt says how to leave); Ctrl-C while a command runs is a
+//! SIGINT, which sets the REPL's stop flag instead of ending the process: the command stops
+//! at the start of its next step and the prompt comes back.
 
 use super::Repl;
 use super::complete::{self, Words};
@@ -10,10 +16,41 @@ use rustyline::hint::Hinter;
 use rustyline::validate::{ValidationContext, ValidationResult, Validator};
 use rustyline::{Context, Editor, Helper};
 use std::borrow::Cow;
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::rc::Rc;
+use std::sync::atomic::Ordering;
+
+/// What a second Ctrl-C at an empty prompt prints.
+pub const QUIT_HINT: &str = "(to leave, type :quit or press Ctrl-D)";
+
+/// Ctrl-C at the prompt: the first cancels the line (or does nothing at an empty prompt);
+/// one at an empty prompt right after another Ctrl-C (at the prompt, or one that stopped a
+/// command) says how to leave.
+#[derive(Debug, Default)]
+pub struct CtrlC {
+    armed: bool,
+}
+
+impl CtrlC {
+    /// Ctrl-C at the prompt, whose line was empty or not: the hint to print, if any.
+    pub fn at_prompt(&mut self, line_was_empty: bool) -> Option<&'static str> {
+        let hint = line_was_empty && self.armed;
+        self.armed = true;
+        hint.then_some(QUIT_HINT)
+    }
+
+    /// Ctrl-C stopped a command.
+    pub fn stopped_a_command(&mut self) {
+        self.armed = true;
+    }
+
+    /// An input was entered.
+    pub fn input(&mut self) {
+        self.armed = false;
+    }
+}
 
 /// The environment variable that names the history file (tests point it into a temporary
 /// folder).
@@ -73,7 +110,7 @@ pub fn piped(repl: &mut Repl, input: impl BufRead, out: &mut dyn Write, echo: bo
             break;
         }
     }
-    repl.exec(":quit");
+    out.write_all(repl.exec(":quit").text.as_bytes())?;
     Ok(all_ok)
 }
 
@@ -81,6 +118,9 @@ pub fn piped(repl: &mut Repl, input: impl BufRead, out: &mut dyn Write, echo: bo
 pub struct PromptHelper {
     words: Rc<RefCell<Words>>,
     files: FilenameCompleter,
+    /// Whether the line is empty, as the last hint saw it (rustyline asks for a hint at
+    /// every change of the line), for what Ctrl-C at the prompt does.
+    empty: Rc<Cell<bool>>,
 }
 
 impl Completer for PromptHelper {
@@ -100,6 +140,7 @@ impl Hinter for PromptHelper {
     type Hint = String;
 
     fn hint(&self, line: &str, pos: usize, _ctx: &Context<'_>) -> Option<String> {
+        self.empty.set(line.is_empty());
         complete::hint(line, pos)
     }
 }
@@ -122,7 +163,8 @@ impl Validator for PromptHelper {
 
 impl Helper for PromptHelper {}
 
-/// The interactive loop. Ctrl-C cancels the line, Ctrl-D (or `:quit`) leaves.
+/// The interactive loop. Ctrl-C cancels the line, or stops the command that runs; Ctrl-D
+/// (or `:quit`) leaves.
 pub fn interactive(repl: &mut Repl, banner: &str) -> rustyline::Result<()> {
     let config = rustyline::Config::builder()
         .auto_add_history(true)
@@ -131,38 +173,65 @@ pub fn interactive(repl: &mut Repl, banner: &str) -> rustyline::Result<()> {
         .build();
     let mut rl: Editor<PromptHelper, rustyline::history::DefaultHistory> = Editor::with_config(config)?;
     let words = Rc::new(RefCell::new(repl.words()));
-    rl.set_helper(Some(PromptHelper { words: words.clone(), files: FilenameCompleter::new() }));
+    let empty = Rc::new(Cell::new(true));
+    rl.set_helper(Some(PromptHelper { words: words.clone(), files: FilenameCompleter::new(), empty: empty.clone() }));
     let history = history_path();
     if let Some(h) = &history {
-        // No history yet is the normal first start.
-        let _ = rl.load_history(h);
+        // No history yet is the normal first start; a FIFO or a device is never opened.
+        if super::script::readable(h).is_ok() {
+            let _ = rl.load_history(h);
+        }
+    }
+    // While a command runs the terminal is in its normal mode, where Ctrl-C is a SIGINT:
+    // it sets the stop flag (rustyline reads Ctrl-C at the prompt as a key).
+    let stop = repl.stop_flag();
+    let handler = signal_hook::flag::register(signal_hook::consts::SIGINT, stop.clone());
+    if let Err(e) = &handler {
+        eprintln!("warning: Ctrl-C will end the session, not the command: {e}");
     }
     print!("{banner}");
-    println!("Type :help for the commands, Tab to complete, Ctrl-D to leave.");
-    loop {
+    println!("Type :help for the commands, Tab to complete, Ctrl-C to stop a command, Ctrl-D to leave.");
+    let mut ctrl_c = CtrlC::default();
+    let result = loop {
+        empty.set(true);
         match rl.readline("taskseq> ") {
             Ok(line) => {
+                ctrl_c.input();
+                // A SIGINT that came while the prompt was shown (`kill -INT`) stops nothing.
+                stop.store(false, Ordering::SeqCst);
                 let reply = repl.exec(&line);
+                stop.store(false, Ordering::SeqCst);
+                if reply.interrupted {
+                    ctrl_c.stopped_a_command();
+                }
                 print!("{}", reply.text);
                 let _ = std::io::stdout().flush();
                 *words.borrow_mut() = repl.words();
                 if reply.quit {
-                    break;
+                    break Ok(());
                 }
             }
-            Err(ReadlineError::Interrupted) => continue,
-            Err(ReadlineError::Eof) => break,
-            Err(e) => return Err(e),
+            Err(ReadlineError::Interrupted) => {
+                if let Some(hint) = ctrl_c.at_prompt(empty.get()) {
+                    println!("{hint}");
+                }
+            }
+            Err(ReadlineError::Eof) => break Ok(()),
+            Err(e) => break Err(e),
         }
+    };
+    if let Ok(id) = handler {
+        signal_hook::low_level::unregister(id);
     }
-    repl.exec(":quit");
+    print!("{}", repl.exec(":quit").text);
     if let Some(h) = &history {
         if let Some(dir) = h.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        if let Err(e) = rl.save_history(h) {
-            eprintln!("warning: cannot keep the history in {}: {e}", h.display());
+        let entries: Vec<String> = rl.history().iter().cloned().collect();
+        if let Err(e) = repl.keep_history(h, &entries) {
+            eprintln!("warning: {e}");
         }
     }
-    Ok(())
+    result
 }
