@@ -93,6 +93,33 @@ codes! {
     LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
 }
 
+/// Text a user controls (a path, a name from the command line) as a diagnostic shows it:
+/// control characters (ESC, BEL, backspace, the C1 codes) and the bidirectional overrides
+/// become escapes like `\x1b` or `\u{9b}`, so printing a diagnostic never sends a terminal
+/// an escape sequence. Text without them comes back as it is.
+pub fn escape(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(is_hostile) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        match c {
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if is_hostile(c) && c.is_ascii() => out.push_str(&format!("\\x{:02x}", c as u32)),
+            c if is_hostile(c) => out.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// A character a terminal may act on instead of showing.
+fn is_hostile(c: char) -> bool {
+    c.is_control() || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
 impl Code {
     pub fn severity(self) -> Severity {
         if self.as_str().starts_with('W') { Severity::Warning } else { Severity::Error }
@@ -210,12 +237,28 @@ pub fn to_json(map: &SourceMap, d: &Diagnostic) -> JsonDiagnostic {
         code: d.code.as_str(),
         name: d.code.slug(),
         severity: d.severity(),
-        message: d.message.clone(),
-        file: loc.file,
+        message: escape(&d.message).into_owned(),
+        file: escape(&loc.file).into_owned(),
         line: loc.line,
         column: loc.column,
         span: JsonSpan { start: d.span.start, end: d.span.end },
-        label: d.label.clone(),
-        help: d.help.clone(),
+        label: escape(&d.label).into_owned(),
+        help: d.help.as_deref().map(|h| escape(h).into_owned()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::escape;
+
+    #[test]
+    fn control_characters_are_escaped_and_plain_text_kept() {
+        assert_eq!(escape("lib/m.task"), "lib/m.task");
+        assert_eq!(escape("a\u{1b}[31mred\u{7}"), "a\\x1b[31mred\\x07");
+        assert_eq!(escape("tab\there\n"), "tab\\there\\n");
+        assert_eq!(escape("csi\u{9b}2J rtl\u{202e}"), "csi\\u{9b}2J rtl\\u{202e}");
+        assert_eq!(escape("ünïcode ✓"), "ünïcode ✓");
+        let once = escape("x\u{1b}y").into_owned();
+        assert_eq!(escape(&once), once, "escaping twice changes nothing");
     }
 }

@@ -4,7 +4,7 @@
 //! taken from the source map: rendering costs the size of the window, not of the file, and
 //! the lines (ends at `\n`, `\r\n` or a lone `\r`) are the ones the JSON output gives.
 
-use super::{Diagnostic, Diagnostics, Severity};
+use super::{Diagnostic, Diagnostics, Severity, escape};
 use crate::source::{SourceFile, SourceMap};
 use miette::{MietteError, MietteSpanContents, SourceCode, SourceSpan, SpanContents};
 use std::fmt::Write as _;
@@ -33,7 +33,34 @@ impl Window {
                 text[i] = b'\n';
             }
         }
-        Window { name: file.name.clone(), text, base, line: first }
+        defuse(&mut text);
+        Window { name: escape(&file.name).into_owned(), text, base, line: first }
+    }
+}
+
+/// Replaces each byte of a control character (but tab and line ends) or a bidirectional
+/// override by `?`: the snippet keeps its length, so offsets hold, and sends a terminal no
+/// escape sequence of the file.
+fn defuse(text: &mut [u8]) {
+    let mut i = 0;
+    while i < text.len() {
+        let n = match text[i] {
+            b'\t' | b'\n' | b'\r' => 0,
+            0..=0x1f | 0x7f => 1,
+            // U+0080..U+009F (C1 controls, CSI among them).
+            0xc2 if matches!(text.get(i + 1), Some(0x80..=0x9f)) => 2,
+            // U+202A..U+202E and U+2066..U+2069.
+            0xe2 if matches!(
+                (text.get(i + 1), text.get(i + 2)),
+                (Some(0x80), Some(0xaa..=0xae)) | (Some(0x81), Some(0xa6..=0xa9))
+            ) =>
+            {
+                3
+            }
+            _ => 0,
+        };
+        text[i..i + n].fill(b'?');
+        i += n.max(1);
     }
 }
 
@@ -72,7 +99,7 @@ impl std::fmt::Debug for MietteView<'_> {
 
 impl std::fmt::Display for MietteView<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}[{}]: {}", severity_word(self.diag), self.diag.code.as_str(), self.diag.message)
+        write!(f, "{}[{}]: {}", severity_word(self.diag), self.diag.code.as_str(), escape(&self.diag.message))
     }
 }
 
@@ -87,7 +114,7 @@ impl miette::Diagnostic for MietteView<'_> {
     }
 
     fn help<'b>(&'b self) -> Option<Box<dyn std::fmt::Display + 'b>> {
-        self.diag.help.as_ref().map(|h| Box::new(h) as Box<dyn std::fmt::Display>)
+        self.diag.help.as_ref().map(|h| Box::new(escape(h)) as Box<dyn std::fmt::Display>)
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
@@ -97,12 +124,14 @@ impl miette::Diagnostic for MietteView<'_> {
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
         let main = &self.diag;
         let mut labels = vec![miette::LabeledSpan::new_primary_with_span(
-            (!main.label.is_empty()).then(|| main.label.clone()),
+            (!main.label.is_empty()).then(|| escape(&main.label).into_owned()),
             (main.span.start as usize, main.span.len()),
         )];
         for n in main.notes.iter().filter(|n| n.span.file == main.span.file) {
-            labels
-                .push(miette::LabeledSpan::new_with_span(Some(n.label.clone()), (n.span.start as usize, n.span.len())));
+            labels.push(miette::LabeledSpan::new_with_span(
+                Some(escape(&n.label).into_owned()),
+                (n.span.start as usize, n.span.len()),
+            ));
         }
         Some(Box::new(labels.into_iter()))
     }
@@ -142,11 +171,18 @@ fn line_len(map: &SourceMap, d: &Diagnostic) -> usize {
     })
 }
 
+/// `file:line:column`, the file's name escaped.
+fn place(map: &SourceMap, span: crate::source::Span) -> String {
+    let at = map.locate(span);
+    format!("{}:{}:{}", escape(&at.file), at.line, at.column)
+}
+
 /// A diagnostic without its snippet: the header, the place, the help.
 fn plain(map: &SourceMap, d: &Diagnostic) -> String {
-    let mut out = format!("{}[{}]: {}\n  --> {}\n", severity_word(d), d.code.as_str(), d.message, map.locate(d.span));
+    let mut out =
+        format!("{}[{}]: {}\n  --> {}\n", severity_word(d), d.code.as_str(), escape(&d.message), place(map, d.span));
     if let Some(h) = &d.help {
-        let _ = writeln!(out, "  help: {h}");
+        let _ = writeln!(out, "  help: {}", escape(h));
     }
     out
 }
@@ -167,7 +203,7 @@ pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
     let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(opts.width).with_links(false);
     let mut out = String::new();
     if handler.render_report(&mut out, &view).is_err() {
-        out = format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), d.message);
+        out = format!("{}[{}]: {}\n", severity_word(d), d.code.as_str(), escape(&d.message));
     }
     // The header line starts with the (empty) severity icon's indent: drop it.
     let trimmed = out.trim_start_matches(' ').len();
@@ -175,7 +211,7 @@ pub fn render(map: &SourceMap, d: &Diagnostic, opts: RenderOptions) -> String {
     // Notes in other files (an import's declaration) are listed after the snippet.
     for n in &d.notes {
         if n.span.file != d.span.file {
-            let _ = writeln!(out, "  note: {} at {}", n.label, map.locate(n.span));
+            let _ = writeln!(out, "  note: {} at {}", escape(&n.label), place(map, n.span));
         }
     }
     out
