@@ -5,7 +5,7 @@ use super::conform::{Args, Conform, Names, Scope};
 use super::eval::Env;
 use super::program::*;
 use super::value::{Dim, Val, ValKind};
-use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
+use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean, escape};
 use crate::source::Span;
 use crate::syntax::ast::*;
 use std::collections::BTreeMap;
@@ -55,8 +55,12 @@ pub fn build_with(
                         }
                     });
                 diags.push(
-                    Diagnostic::new(Code::UnknownVariant, root_span, format!("no variant `{name}` in this script"))
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::UnknownVariant,
+                        root_span,
+                        format!("no variant `{}` in this script", escape(name)),
+                    )
+                    .help(hint),
                 );
                 return (None, diags);
             }
@@ -111,8 +115,12 @@ pub fn build_with(
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| "--set overrides a `let` constant of the script".into());
                 diags.push(
-                    Diagnostic::new(Code::BadOverride, expr.span, format!("--set names no constant `{name}`"))
-                        .help(hint),
+                    Diagnostic::new(
+                        Code::BadOverride,
+                        expr.span,
+                        format!("--set names no constant `{}`", escape(name)),
+                    )
+                    .help(hint),
                 );
             }
         }
@@ -258,7 +266,8 @@ pub fn build_with(
             .fields
             .get("dof")
             .and_then(|(_, v)| v.num())
-            .filter(|d| *d >= 1.0 && d.fract() == 0.0)
+            // Over the limit is reported when the field is bound; nothing is sized by it.
+            .filter(|d| (1.0..=super::sizes::MAX_DOF as f64).contains(d) && d.fract() == 0.0)
             .map(|d| d as usize),
         None => None,
     };
@@ -388,6 +397,7 @@ pub fn build_with(
     program.sweep = super::sweep::sweep(&layers, chosen.is_some(), vary, &scope, &mut env, &mut diags);
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
+    super::sizes::iterations(&program, &mut diags);
     let clean = !diags.has_errors();
     super::lints::lints(&program, files, clean, &mut diags);
     diags.normalize();

@@ -147,6 +147,7 @@ use Category as C;
 use Dflt as D;
 
 const POSINF: f64 = f64::INFINITY;
+use super::sizes::{MAX_DOF, MAX_SEED, MAX_STEPS};
 pub const FAILURES: &[&str] =
     &["joint_limit", "occlusion", "collision", "behind_camera", "degenerate", "singular", "numeric"];
 pub const CRITERIA: &[&str] = &["c1", "c2", "both"];
@@ -335,7 +336,7 @@ pub static BUILTINS: &[Builtin] = &[
         "random",
         C::Strategy,
         &[
-            p("seed", Ty::Count, D::Inherit("run", "seed")),
+            pr("seed", Ty::Count, D::Inherit("run", "seed"), 0.0, MAX_SEED, false),
             pr("amplitude", Ty::Quantity(Dim::NONE), D::Num(0.2), 0.0, POSINF, true),
             pr("duration", Ty::Quantity(Dim::TIME), D::Num(2.0), 0.0, POSINF, true),
         ],
@@ -493,7 +494,7 @@ pub static SETTINGS: &[Setting] = &[
     sm("gantry", pr("w_max", Ty::Quantity(Dim::ANGULAR_SPEED), D::Required, 0.0, POSINF, true)),
     sm("gantry", p("emc_t", Ty::Point3, D::Required)),
     sm("gantry", p("emc_r", Ty::Numbers, D::Required)),
-    sm("generic", pr("dof", Ty::Count, D::Required, 1.0, 1000.0, false)),
+    sm("generic", pr("dof", Ty::Count, D::Required, 1.0, MAX_DOF as f64, false)),
     sm("generic", p("q_min", Ty::Joints, D::Optional)),
     sm("generic", p("q_max", Ty::Joints, D::Optional)),
     sm("generic", pr("v_max", N, D::Num(POSINF), 0.0, POSINF, true)),
@@ -509,8 +510,8 @@ pub static SETTINGS: &[Setting] = &[
     s("scene", p("start", Ty::Joints, D::Optional)),
     s("scene", p("desired", Ty::Call(C::Camera), D::Optional)),
     s("run", pr("dt", T, D::Num(0.04), 0.0, POSINF, true)),
-    s("run", pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, 1e7, false)),
-    s("run", p("seed", Ty::Count, D::Num(1.0))),
+    s("run", pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, MAX_STEPS as f64, false)),
+    s("run", pr("seed", Ty::Count, D::Num(1.0), 0.0, MAX_SEED, false)),
     s("run", pr("settle", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
     s("solver", pr("rel_tol", N, D::Num(1e-6), 0.0, 1.0, true)),
     s("solver", pr("abs_tol", N, D::Num(1e-10), 0.0, POSINF, true)),

@@ -136,6 +136,11 @@ impl Conform<'_> {
                 continue;
             }
             seen.insert(param.name, at);
+            if let Some(d) = over_limit(owner, param, val) {
+                self.err(d);
+                ok = false;
+                continue;
+            }
             match self.conform(val, &param.ty, param.range, &out) {
                 Some(v) => {
                     out.insert(param.name.to_string(), v);
@@ -477,6 +482,18 @@ impl Conform<'_> {
         );
         false
     }
+}
+
+/// A whole count over its table's upper bound (`dof: 1e9`), told with the limit and what
+/// to write instead; other values go through the ordinary range check.
+fn over_limit(owner: &str, param: &Param, v: &Val) -> Option<Diagnostic> {
+    let (Ty::Count, Some((_, hi, _)), ValKind::Num(x, d)) = (param.ty, param.range, &v.kind) else {
+        return None;
+    };
+    (d.is_none() && x.fract() == 0.0 && *x > hi).then(|| {
+        let help = super::sizes::help(owner.split(' ').next().unwrap_or(owner), param.name, hi);
+        super::sizes::over(&format!("`{}`", param.name), *x, hi, v.span, help)
+    })
 }
 
 /// A vector written as a call (`joints(a, b)`) becomes the list of its values.

@@ -11,6 +11,7 @@ pub mod loader;
 pub mod program;
 mod rules;
 mod sandbox;
+pub mod sizes;
 pub mod sweep;
 pub mod value;
 
@@ -18,3 +19,4 @@ pub use build::{build, build_with};
 pub use conform::Args;
 pub use loader::{FsLoader, Limits, Loader, Refusal, Sandbox, load};
 pub use program::*;
+pub use sizes::{MAX_DOF, MAX_SAMPLES, MAX_STEPS};

@@ -133,7 +133,11 @@ impl Program {
     pub fn dof(&self) -> usize {
         match self.robot.model.as_str() {
             "gantry" => 6,
-            _ => self.robot.fields.get("dof").and_then(Val::num).map(|x| x as usize).unwrap_or(0),
+            _ => {
+                let dof = self.robot.fields.get("dof").and_then(Val::num).unwrap_or(0.0);
+                // The checker refused any other; a program is only built from a clean check.
+                if (0.0..=super::sizes::MAX_DOF as f64).contains(&dof) { dof as usize } else { 0 }
+            }
         }
     }
 

@@ -3,6 +3,7 @@
 //! ranges checked like the rest of the language.
 
 use super::eval::Env;
+use super::sizes::{self, MAX_SAMPLES};
 use super::value::{Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
 use crate::source::Span;
@@ -142,6 +143,9 @@ pub fn sweep(
             decl.axes.push(axis);
         }
     }
+    if decl.sampling == Sampling::Grid {
+        grid_size(&decl, &fields, c.diags);
+    }
     let attempted = fields.iter().any(|f| !SETTINGS.contains(&f.name.name.as_str()));
     if decl.axes.is_empty() && !attempted {
         c.diags.push(
@@ -151,6 +155,27 @@ pub fn sweep(
         return None;
     }
     (!decl.axes.is_empty()).then_some(decl)
+}
+
+/// A grid has every combination of its axes' points: each list's values, and at least two
+/// points of each continuous axis. Refused when that is over [`MAX_SAMPLES`] already.
+fn grid_size(decl: &SweepDecl, fields: &[SweepField], diags: &mut Diagnostics) {
+    let least = decl.axes.iter().fold(1u64, |n, a| {
+        let points = match &a.values {
+            SweepValues::List(xs) => xs.len() as u64,
+            _ => 2,
+        };
+        n.saturating_mul(points)
+    });
+    if least > MAX_SAMPLES as u64 {
+        let at = fields.iter().find(|f| f.name.name == "sampling").map_or(decl.span, |f| f.span);
+        let msg = format!("a grid of these axes has at least {least} samples, over the limit of {MAX_SAMPLES}");
+        diags.push(
+            Diagnostic::new(Code::OutOfRange, at, msg)
+                .label("every combination of the axes' points")
+                .help("sweep fewer axes or shorter lists, or draw `sampling: halton` points"),
+        );
+    }
 }
 
 struct Checker<'a, 'b, 'c> {
@@ -191,6 +216,10 @@ impl Checker<'_, '_, '_> {
                 };
                 if f.name.name == "seed" {
                     decl.seed = n;
+                } else if n > MAX_SAMPLES as u64 {
+                    let help =
+                        format!("a sweep draws at most {MAX_SAMPLES} samples: draw fewer, or sweeps of other seeds");
+                    self.diags.push(sizes::over("`samples`", n as f64, MAX_SAMPLES as f64, v.span, help));
                 } else if n == 0 {
                     self.diags.push(
                         Diagnostic::new(Code::NotPositive, v.span, "a sweep needs at least one sample")

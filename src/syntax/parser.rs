@@ -20,7 +20,7 @@ pub fn parse_file(source: SourceId, text: &str) -> Result<File, Diagnostic> {
     bounds(source, text)?;
     let mut pairs = Grammar::parse(Rule::file, text).map_err(|e| syntax_error(source, text, e))?;
     let file = pairs.next().ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default() };
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
     let items = file.into_inner().filter(not_punct).filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -34,7 +34,7 @@ pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
     let mut pairs = Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
     let expr = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default() };
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
     let e = cx.expr(expr);
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -48,7 +48,7 @@ pub fn parse_sweep_field(source: SourceId, text: &str) -> Result<SweepField, Dia
     let mut pairs = Grammar::parse(Rule::sweep_field_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
     let field = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default() };
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
     let f = cx.sweep_field(field);
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -200,10 +200,15 @@ fn rule_name(r: Rule) -> Option<&'static str> {
 /// make a tree too deep for the recursive passes after parsing.
 pub const MAX_OPERANDS: usize = 256;
 const MAX_NEGS: usize = 8;
+/// The deepest expression tree accepted (operators and brackets in one another): every
+/// pass after parsing recurses over the tree, within a thread's stack.
+pub const MAX_TREE_DEPTH: usize = 320;
 
 struct Cx {
     source: SourceId,
     too_long: std::cell::RefCell<Option<Diagnostic>>,
+    /// The depth of the tree [`Cx::expr`] returned last.
+    depth: std::cell::Cell<usize>,
 }
 
 impl Cx {
@@ -416,18 +421,33 @@ impl Cx {
         let span = self.span(&p);
         let mut it = p.into_inner().filter(not_punct);
         let name = self.ident(it.next().expect("grammar: call name"));
+        let mut deepest = 0;
         let args = it
             .map(|a| {
                 let mut ai: Vec<Pair<Rule>> = a.into_inner().filter(not_punct).collect();
                 let value = self.expr(ai.pop().expect("grammar: arg value"));
+                deepest = deepest.max(self.depth.get());
                 let name = ai.pop().map(|n| self.ident(n));
                 Arg { name, value }
             })
             .collect();
+        self.depth.set(deepest + 1);
         Call { name, args, parens: true, span }
     }
 
+    /// An expression, refused (a `0` in its place) when its tree is deeper than
+    /// [`MAX_TREE_DEPTH`]; [`Cx::depth`] holds the depth of the tree returned.
     fn expr(&self, p: Pair<Rule>) -> Expr {
+        let e = self.node(p);
+        if self.depth.get() > MAX_TREE_DEPTH {
+            self.refuse(e.span, format!("expression nested more than {MAX_TREE_DEPTH} deep"));
+            self.depth.set(1);
+            return Expr { kind: ExprKind::Number { text: "0".into(), value: 0.0, unit: None }, span: e.span };
+        }
+        e
+    }
+
+    fn node(&self, p: Pair<Rule>) -> Expr {
         // A sum of one term, a product of one factor, a factor without `-`: the node is its
         // only child (same span), so go straight to it.
         if matches!(p.as_rule(), Rule::expr | Rule::term | Rule::factor) {
@@ -439,6 +459,7 @@ impl Cx {
             }
         }
         let span = self.span(&p);
+        self.depth.set(1);
         match p.as_rule() {
             Rule::expr | Rule::term => {
                 if p.clone().into_inner().count() > 2 * MAX_OPERANDS {
@@ -447,8 +468,10 @@ impl Cx {
                 }
                 let mut it = p.into_inner().filter(not_punct);
                 let mut lhs = self.expr(it.next().expect("grammar: operand"));
+                let mut depth = self.depth.get();
                 while let Some(op) = it.next() {
                     let rhs = self.expr(it.next().expect("grammar: operand"));
+                    depth = depth.max(self.depth.get()) + 1;
                     let op = match op.as_str() {
                         "+" => BinOp::Add,
                         "-" => BinOp::Sub,
@@ -458,6 +481,7 @@ impl Cx {
                     let span = lhs.span.join(rhs.span);
                     lhs = Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span };
                 }
+                self.depth.set(depth);
                 lhs
             }
             Rule::factor => {
@@ -468,6 +492,7 @@ impl Cx {
                     return Expr { kind: ExprKind::Number { text: "0".into(), value: 0.0, unit: None }, span };
                 }
                 let mut e = self.expr(atom[0].clone());
+                self.depth.set(self.depth.get() + negs.len() + 1);
                 for n in negs.iter().rev() {
                     let s = self.span(n).join(e.span);
                     e = Expr { kind: ExprKind::Neg(Box::new(e)), span: s };
@@ -487,7 +512,18 @@ impl Cx {
                 Expr { kind: ExprKind::Number { text, value, unit }, span }
             }
             Rule::list => {
-                Expr { kind: ExprKind::List(p.into_inner().filter(not_punct).map(|x| self.expr(x)).collect()), span }
+                let mut deepest = 0;
+                let items = p
+                    .into_inner()
+                    .filter(not_punct)
+                    .map(|x| {
+                        let e = self.expr(x);
+                        deepest = deepest.max(self.depth.get());
+                        e
+                    })
+                    .collect();
+                self.depth.set(deepest + 1);
+                Expr { kind: ExprKind::List(items), span }
             }
             Rule::call => Expr { kind: ExprKind::Call(self.call(p)), span },
             Rule::string => Expr { kind: ExprKind::Str(p.as_str().trim_matches('"').to_string()), span },
