@@ -153,3 +153,135 @@ fn a_root_script_that_never_ends_is_cut_at_the_limit() {
     assert_eq!(code, 2);
     assert!(err.contains("cannot read") && err.contains("bytes"), "{err}");
 }
+
+/// Every source text a session read.
+fn texts(s: &Session) -> Vec<String> {
+    (0..s.map.len() as u32).filter_map(|i| s.map.get(taskseq::source::SourceId(i))).map(|f| f.text.clone()).collect()
+}
+
+/// A folder of the sandbox is swapped for a symlink to a folder outside it and back, 10,000
+/// times, while the import through it is loaded again and again. On the old code (resolve,
+/// check, then open by path) the open could follow the symlink swapped in after the check:
+/// it read the outside file in each of 5 runs of this test (9 to 101 times in 26,000 to
+/// 31,000 loads); opened beneath the folder's handle, never (5 runs, 180,000 loads).
+#[test]
+fn an_import_raced_by_a_symlink_swap_never_reads_outside() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("root");
+    write(&dir.path().join("outside/m.task"), SECRET);
+    write(&root.join("lib/m.task"), "// the library\n");
+    write(&root.join("main.task"), "import \"lib/m.task\"\n");
+    std::os::unix::fs::symlink(dir.path().join("outside"), root.join("lib.link")).unwrap();
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let swapper = {
+        let (root, done) = (root.clone(), done.clone());
+        std::thread::spawn(move || {
+            let (lib, parked, link) = (root.join("lib"), root.join("lib.dir"), root.join("lib.link"));
+            for _ in 0..10_000 {
+                // lib: the folder → the symlink → the folder (each rename is atomic).
+                let _ = std::fs::rename(&lib, &parked);
+                let _ = std::fs::rename(&link, &lib);
+                let _ = std::fs::rename(&lib, &link);
+                let _ = std::fs::rename(&parked, &lib);
+            }
+            done.store(true, std::sync::atomic::Ordering::SeqCst);
+        })
+    };
+    // The loader a session uses, through the sandbox a session makes for this script; and,
+    // now and then, a whole session.
+    let main = root.join("main.task").to_string_lossy().to_string();
+    let mut sandbox = taskseq::check::Sandbox::new(Default::default());
+    sandbox.allow(&root);
+    let import = root.join("lib/m.task");
+    let (mut loads, mut inside, mut leaks) = (0, 0, 0);
+    while !done.load(std::sync::atomic::Ordering::SeqCst) && loads < 200_000 {
+        let read = if loads % 100 == 0 {
+            let mut s = Session::new();
+            s.load_path(&main).unwrap();
+            texts(&s)
+        } else {
+            taskseq::check::Loader::read_import(&taskseq::check::FsLoader, &import, &sandbox, 1 << 20)
+                .into_iter()
+                .collect()
+        };
+        leaks += read.iter().filter(|t| t.contains("TOP-SECRET")).count();
+        inside += read.iter().filter(|t| t.contains("the library")).count();
+        loads += 1;
+    }
+    swapper.join().unwrap();
+    eprintln!("{loads} loads: {inside} read the library, {leaks} read the outside file");
+    assert_eq!(leaks, 0, "an import read a file outside the sandbox in {leaks} of {loads} loads");
+}
+
+/// `p` relative to the current folder (`../../tmp/…`), whatever the current folder is.
+fn relative(p: &Path) -> std::path::PathBuf {
+    let here = std::env::current_dir().unwrap().canonicalize().unwrap();
+    let p = p.canonicalize().unwrap();
+    let common = here.components().zip(p.components()).take_while(|(a, b)| a == b).count();
+    let mut out = std::path::PathBuf::new();
+    for _ in here.components().skip(common) {
+        out.push("..");
+    }
+    out.extend(p.components().skip(common));
+    out
+}
+
+/// On the old code `--allow-import DIR` matched only when DIR was written like the script's
+/// path (both relative or both absolute).
+#[test]
+fn allow_import_works_however_the_folder_and_the_script_are_written() {
+    let dir = tempfile::tempdir().unwrap();
+    write(&dir.path().join("lib/m.task"), "import std.gantry\nimport std.moments\n");
+    let main = dir.path().join("proj/main.task");
+    write(&main, "import \"../lib/m.task\"\nstack [eG, eAlpha, eR, eZ]\n");
+    let (abs_dir, rel_dir) = (dir.path().canonicalize().unwrap(), relative(dir.path()));
+    let scripts = [main.canonicalize().unwrap(), relative(&main)];
+    let allows = [
+        rel_dir.join("lib"),
+        Path::new(".").join(&rel_dir).join("lib"),
+        std::path::PathBuf::from(format!("{}/lib/", rel_dir.display())),
+        abs_dir.join("lib"),
+        std::path::PathBuf::from(format!("{}/lib/", abs_dir.display())),
+        abs_dir.join("proj/../lib"),
+    ];
+    for script in &scripts {
+        for allow in &allows {
+            let mut s = Session::new();
+            s.allow_import(allow.clone());
+            s.load_path(&script.to_string_lossy()).unwrap();
+            let codes: Vec<Code> = s.check_all().0.iter().map(|d| d.code).collect();
+            assert_eq!(codes, vec![], "script {} with --allow-import {}", script.display(), allow.display());
+        }
+        // Not allowed: refused by its name.
+        let mut s = Session::new();
+        s.allow_import(abs_dir.join("proj/sub"));
+        s.load_path(&script.to_string_lossy()).unwrap();
+        let codes: Vec<Code> = s.check_all().0.iter().map(|d| d.code).collect();
+        assert_eq!(codes, vec![Code::ImportEscapes], "script {}", script.display());
+    }
+}
+
+/// On the old code an import path holding ESC sequences was echoed raw: printing the
+/// diagnostic drove the terminal (here: clear the screen, red text, a bell).
+#[test]
+fn terminal_escapes_in_import_paths_are_shown_escaped() {
+    let dir = tempfile::tempdir().unwrap();
+    let hostile = "\u{1b}[2J\u{1b}[31mred\u{7}\u{9b}1m.task";
+    write(&dir.path().join(hostile), "task = \n");
+    let main = dir.path().join("main.task");
+    write(&main, &format!("import \"{hostile}\"\nimport \"gone\u{1b}]0;title\u{7}.task\"\n"));
+    let mut s = Session::new();
+    s.load_path(&main.to_string_lossy()).unwrap();
+    let d = s.check_all();
+    let codes: Vec<Code> = d.0.iter().map(|x| x.code).collect();
+    assert_eq!(codes, vec![Code::ImportNotFound, Code::Syntax]);
+    let shown = taskseq::diag::render_all(&s.map, &d, RenderOptions { color: false, width: 100 });
+    let json: Vec<String> =
+        d.0.iter().map(|x| serde_json::to_string(&taskseq::diag::to_json(&s.map, x)).unwrap()).collect();
+    for text in [shown.clone(), json.join("\n")] {
+        let raw: Vec<char> = text.chars().filter(|c| c.is_control() && !matches!(c, '\n')).collect();
+        assert!(raw.is_empty(), "control characters {raw:?} in:\n{text}");
+    }
+    assert!(shown.contains("\\x1b[2J\\x1b[31mred\\x07\\u{9b}1m.task"), "the file's name, escaped:\n{shown}");
+    assert!(shown.contains("gone\\x1b]0;title\\x07.task`"), "the import's path, escaped:\n{shown}");
+}

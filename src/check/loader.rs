@@ -2,7 +2,7 @@
 //! file, read only inside the [`Sandbox`] and within its [`Limits`].
 
 pub use super::sandbox::{Limits, Refusal, Sandbox};
-use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
+use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean, escape};
 use crate::source::{SourceId, SourceMap, Span};
 use crate::stdlib;
 use crate::syntax::ast::{File, Import, ImportPath, Item};
@@ -32,12 +32,13 @@ impl Loader for FsLoader {
         })
     }
 
+    /// Resolved and opened in one step beneath its allowed folder ([`Sandbox::open`]), then
+    /// checked and read from the opened file: nothing swapped in meanwhile is read.
     fn read_import(&self, path: &Path, sandbox: &Sandbox, budget: u64) -> Result<String, Refusal> {
-        let resolved = std::fs::canonicalize(path).map_err(Refusal::Io)?;
-        if !sandbox.contains_resolved(&resolved) {
-            return Err(Refusal::Outside(resolved));
-        }
-        super::sandbox::read_bounded(&resolved, sandbox.limits.file_bytes, budget)
+        let file = sandbox.open(path)?;
+        let limit = sandbox.limits.file_bytes;
+        super::sandbox::check_meta(&file.metadata().map_err(Refusal::Io)?, limit, budget)?;
+        super::sandbox::read_to_limit(file, limit, budget)
     }
 }
 
@@ -103,7 +104,7 @@ impl State<'_> {
                 let chain: Vec<String> = self.stack[pos..]
                     .iter()
                     .chain([&target])
-                    .map(|s| map.get(*s).map(|f| f.name.clone()).unwrap_or_default())
+                    .map(|s| map.get(*s).map(|f| escape(&f.name).into_owned()).unwrap_or_default())
                     .collect();
                 self.diags.push(
                     Diagnostic::new(Code::ImportCycle, imp.span, format!("import cycle: {}", chain.join(" → ")))
@@ -147,11 +148,11 @@ impl State<'_> {
     }
 
     /// The import's path joined to its importer's folder, when its name stays inside the
-    /// allowed folders.
+    /// allowed folders. Paths in messages are escaped (an import's text may hold anything).
     fn allowed_path(&mut self, importer: &str, p: &str, at: Span) -> Option<PathBuf> {
         let help = "imports read the root script's folder tree; add a library folder with --allow-import DIR";
         if Path::new(p).is_absolute() || importer.starts_with("std/") {
-            let d = Diagnostic::new(Code::ImportAbsolute, at, format!("import of `{p}` by an absolute path"))
+            let d = Diagnostic::new(Code::ImportAbsolute, at, format!("import of `{}` by an absolute path", escape(p)))
                 .label("absolute path")
                 .help("write the path relative to the importing file; ".to_string() + help);
             self.diags.push(d);
@@ -160,7 +161,8 @@ impl State<'_> {
         let dir = Path::new(importer).parent().unwrap_or(Path::new(""));
         let path = super::sandbox::normalise(&dir.join(p));
         if !self.sandbox.contains_lexically(&path) {
-            let msg = format!("import of `{p}` leaves the allowed folders (it names `{}`)", path.display());
+            let names = path.to_string_lossy();
+            let msg = format!("import of `{}` leaves the allowed folders (it names `{}`)", escape(p), escape(&names));
             self.diags
                 .push(Diagnostic::new(Code::ImportEscapes, at, msg).label("outside the allowed folders").help(help));
             return None;
@@ -172,7 +174,7 @@ impl State<'_> {
     fn read(&mut self, path: &Path, shown: &str, at: Span) -> Option<String> {
         let limits = self.sandbox.limits;
         if self.stack.len() > limits.depth {
-            let msg = format!("import of `{shown}` is more than {} files deep", limits.depth);
+            let msg = format!("import of `{}` is more than {} files deep", escape(shown), limits.depth);
             let d = Diagnostic::new(Code::ImportLimit, at, msg)
                 .label("too deep")
                 .help("flatten the chain: import the files from one place");
@@ -181,7 +183,11 @@ impl State<'_> {
         }
         if self.imported >= limits.imports {
             if !std::mem::replace(&mut self.over_count, true) {
-                let msg = format!("more than {} imported files (`{shown}` and the rest are not read)", limits.imports);
+                let msg = format!(
+                    "more than {} imported files (`{}` and the rest are not read)",
+                    limits.imports,
+                    escape(shown)
+                );
                 let d = Diagnostic::new(Code::ImportLimit, at, msg)
                     .label("one import too many")
                     .help("merge small files into fewer ones");
@@ -220,8 +226,8 @@ fn refused(shown: &str, r: &Refusal, at: Span) -> Diagnostic {
         }
     };
     let msg = match r {
-        Refusal::Io(e) => format!("cannot read `{shown}`: {e}"),
-        r => format!("cannot import `{shown}`: {r}"),
+        Refusal::Io(e) => format!("cannot read `{}`: {e}", escape(shown)),
+        r => format!("cannot import `{}`: {r}", escape(shown)),
     };
     Diagnostic::new(code, at, msg).label(label).help(help)
 }

@@ -1,8 +1,11 @@
 //! Where imports may come from (the root script's folder tree and `--allow-import` folders)
-//! and how much may be read: sizes are checked before reading and bounded while reading.
+//! and how much may be read. An import is opened beneath a handle on its folder, resolved
+//! and opened in one step (no symlink swapped in meanwhile leads out); its size is checked
+//! from the opened file and bounded while reading.
 
 use std::io::Read;
 use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
 
 /// How much a load may read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,7 +45,14 @@ impl std::fmt::Display for Refusal {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Refusal::Io(e) => write!(f, "{e}"),
-            Refusal::Outside(p) => write!(f, "it resolves to `{}`, outside the allowed folders", shown(p).display()),
+            Refusal::Outside(p) => {
+                let to = shown(p);
+                write!(
+                    f,
+                    "it resolves to `{}`, outside the allowed folders",
+                    crate::diag::escape(&to.to_string_lossy())
+                )
+            }
             Refusal::NotRegular(kind) => write!(f, "it is {kind}, not a regular file"),
             Refusal::TooLarge(n, max) => write!(f, "it has {n} bytes or more; a file may have {max}"),
             Refusal::TotalTooLarge(n, left) => {
@@ -58,11 +68,14 @@ fn shown(p: &Path) -> PathBuf {
     here.and_then(|d| p.strip_prefix(d).ok().map(Path::to_path_buf)).unwrap_or_else(|| p.to_path_buf())
 }
 
-/// One allowed folder: as written (for lexical checks) and resolved (for symlinks).
+/// One allowed folder: its absolute name (for the check by name), its resolved path (to
+/// say where a symlink leads) and a handle on it, opened once: imports are opened beneath
+/// the handle, so no symlink swapped in meanwhile can lead a read out of the folder.
 #[derive(Clone, Debug)]
 struct Folder {
-    lexical: PathBuf,
+    absolute: PathBuf,
     canonical: Option<PathBuf>,
+    dir: Option<Arc<cap_std::fs::Dir>>,
 }
 
 /// The folders imports may read, and the limits of one load.
@@ -77,33 +90,134 @@ impl Sandbox {
         Sandbox { folders: vec![], limits }
     }
 
-    /// Allows the folder `dir` and everything below it.
+    /// Allows the folder `dir` and everything below it, however it is written (relative or
+    /// absolute, `./lib` or `lib/`): it is made absolute, resolved and opened here, once.
     pub fn allow(&mut self, dir: &Path) {
-        let lexical = normalise(dir);
-        let on_disk = if lexical.as_os_str().is_empty() { Path::new(".") } else { lexical.as_path() };
+        let on_disk = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
         let canonical = std::fs::canonicalize(on_disk).ok();
-        self.folders.push(Folder { lexical, canonical });
+        let dir = cap_std::fs::Dir::open_ambient_dir(on_disk, cap_std::ambient_authority()).ok().map(Arc::new);
+        self.folders.push(Folder { absolute: absolute(on_disk), canonical, dir });
     }
 
     /// Is the (normalised) path below an allowed folder, by its name alone?
     pub fn contains_lexically(&self, p: &Path) -> bool {
-        self.folders.iter().any(|f| within(p, &f.lexical))
+        let p = absolute(p);
+        self.folders.iter().any(|f| f.below(&p).is_some())
     }
 
     /// Is the resolved path below an allowed folder, once resolved?
     pub fn contains_resolved(&self, p: &Path) -> bool {
         self.folders.iter().any(|f| f.canonical.as_ref().is_some_and(|c| p.starts_with(c)))
     }
+
+    /// Opens an import for reading, resolved beneath the allowed folder its name is in (or,
+    /// through a symlink, beneath the allowed folder it leads into) in the same step as the
+    /// open: refused when it leads out of them or is not a regular file.
+    pub fn open(&self, p: &Path) -> Result<std::fs::File, Refusal> {
+        let abs = absolute(p);
+        let mut failed = None;
+        for f in &self.folders {
+            let (Some(rel), Some(dir)) = (f.below(&abs), &f.dir) else { continue };
+            match beneath(dir, rel) {
+                Ok(file) => return Ok(file),
+                Err(Beneath::Refused(r)) => return Err(r),
+                Err(Beneath::Io(e)) => failed = failed.or(Some(e)),
+                Err(Beneath::Escapes) => {}
+            }
+        }
+        if let Some(e) = failed {
+            return Err(Refusal::Io(e));
+        }
+        // It leads out of the folder of its name. Where to is resolved here only to name the
+        // place and to find the allowed folder it may lead into; the open is again beneath.
+        let Ok(resolved) = std::fs::canonicalize(p) else {
+            return Err(Refusal::Outside(abs));
+        };
+        for f in &self.folders {
+            let (Some(c), Some(dir)) = (&f.canonical, &f.dir) else { continue };
+            let Ok(rel) = resolved.strip_prefix(c) else { continue };
+            match beneath(dir, rel) {
+                Ok(file) => return Ok(file),
+                Err(Beneath::Refused(r)) => return Err(r),
+                Err(Beneath::Io(e)) => return Err(Refusal::Io(e)),
+                Err(Beneath::Escapes) => {}
+            }
+        }
+        Err(Refusal::Outside(resolved))
+    }
 }
 
-fn within(p: &Path, dir: &Path) -> bool {
-    if dir.as_os_str().is_empty() {
-        return p.is_relative() && !matches!(p.components().next(), Some(Component::ParentDir));
+impl Folder {
+    /// The rest of an absolute, normalised path below this folder, by its absolute name or
+    /// by its resolved path (the current folder may have been reached through a symlink).
+    fn below<'p>(&self, p: &'p Path) -> Option<&'p Path> {
+        let rest = |dir: &Path| p.strip_prefix(dir).ok().filter(|r| !starts_with_parent(r));
+        rest(&self.absolute).or_else(|| self.canonical.as_deref().and_then(rest))
     }
-    match p.strip_prefix(dir) {
-        Ok(rest) => !matches!(rest.components().next(), Some(Component::ParentDir)),
-        Err(_) => false,
+}
+
+fn starts_with_parent(p: &Path) -> bool {
+    matches!(p.components().next(), Some(Component::ParentDir))
+}
+
+/// `p` made absolute against the current folder and normalised (no symlink resolved); as
+/// written when the current folder cannot be known.
+fn absolute(p: &Path) -> PathBuf {
+    match std::env::current_dir() {
+        Ok(here) if p.is_relative() => normalise(&here.join(p)),
+        _ => normalise(p),
     }
+}
+
+/// Why an open beneath a folder gave no file.
+enum Beneath {
+    /// The path, or a symlink on it, leads out of the folder.
+    Escapes,
+    Refused(Refusal),
+    Io(std::io::Error),
+}
+
+/// Opens `rel` beneath `dir`: cap-std refuses a path or symlink that leads out during the
+/// resolution itself (`openat2` with `RESOLVE_BENEATH` where the kernel has it). What it is
+/// is checked before the open (a FIFO is never opened) and again from the opened file.
+fn beneath(dir: &cap_std::fs::Dir, rel: &Path) -> Result<std::fs::File, Beneath> {
+    let rel = if rel.as_os_str().is_empty() { Path::new(".") } else { rel };
+    // cap-std tells an escape as `PermissionDenied` ("a path led outside of the filesystem");
+    // a file the user may not read is then told by the second try, through its resolved path.
+    let io = |e: std::io::Error| {
+        if e.kind() == std::io::ErrorKind::PermissionDenied { Beneath::Escapes } else { Beneath::Io(e) }
+    };
+    if let Some(k) = kind_of(dir.metadata(rel).map_err(io)?.file_type()) {
+        return Err(Beneath::Refused(Refusal::NotRegular(k)));
+    }
+    let file = dir.open_with(rel, &read_only()).map_err(io)?.into_std();
+    if let Some(k) = kind(&file.metadata().map_err(Beneath::Io)?) {
+        return Err(Beneath::Refused(Refusal::NotRegular(k)));
+    }
+    Ok(file)
+}
+
+/// Read only; on Linux also `O_NONBLOCK`, so that a FIFO swapped in between the check and
+/// the open cannot hang it (a regular file reads the same).
+fn read_only() -> cap_std::fs::OpenOptions {
+    let mut o = cap_std::fs::OpenOptions::new();
+    o.read(true);
+    #[cfg(all(
+        target_os = "linux",
+        any(
+            target_arch = "x86_64",
+            target_arch = "aarch64",
+            target_arch = "x86",
+            target_arch = "arm",
+            target_arch = "riscv64"
+        )
+    ))]
+    {
+        use cap_std::fs::OpenOptionsExt;
+        const O_NONBLOCK: i32 = 0o4000;
+        o.custom_flags(O_NONBLOCK);
+    }
+    o
 }
 
 /// `a/./b` → `a/b`, `a/x/../b` → `a/b`; a leading `..` stays.
@@ -124,40 +238,41 @@ pub fn normalise(p: &Path) -> PathBuf {
 /// What a file is when it is not a regular file.
 fn kind(meta: &std::fs::Metadata) -> Option<&'static str> {
     let t = meta.file_type();
-    if t.is_file() {
-        return None;
-    }
-    if t.is_dir() {
-        return Some("a folder");
-    }
     #[cfg(unix)]
-    {
+    let special = {
         use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return Some("a FIFO");
-        }
-        if t.is_char_device() || t.is_block_device() {
-            return Some("a device");
-        }
-        if t.is_socket() {
-            return Some("a socket");
-        }
+        (t.is_fifo(), t.is_char_device() || t.is_block_device(), t.is_socket())
+    };
+    #[cfg(not(unix))]
+    let special = (false, false, false);
+    describe(t.is_file(), t.is_dir(), special)
+}
+
+/// [`kind`], from the type cap-std gives before the open.
+fn kind_of(t: cap_std::fs::FileType) -> Option<&'static str> {
+    #[cfg(unix)]
+    let special = {
+        use cap_std::fs::FileTypeExt;
+        (t.is_fifo(), t.is_char_device() || t.is_block_device(), t.is_socket())
+    };
+    #[cfg(not(unix))]
+    let special = (false, false, false);
+    describe(t.is_file(), t.is_dir(), special)
+}
+
+fn describe(file: bool, dir: bool, (fifo, device, socket): (bool, bool, bool)) -> Option<&'static str> {
+    match () {
+        _ if file => None,
+        _ if dir => Some("a folder"),
+        _ if fifo => Some("a FIFO"),
+        _ if device => Some("a device"),
+        _ if socket => Some("a socket"),
+        _ => Some("not a regular file"),
     }
-    Some("not a regular file")
 }
 
-/// Reads a regular file of at most `file_limit` bytes and at most `budget` bytes: the
-/// size is checked before opening, the opened file is checked again, and reading stops
-/// one byte past the limit (a file that grows meanwhile cannot exceed it).
-pub fn read_bounded(path: &Path, file_limit: u64, budget: u64) -> Result<String, Refusal> {
-    let meta = std::fs::metadata(path).map_err(Refusal::Io)?;
-    check_meta(&meta, file_limit, budget)?;
-    let file = std::fs::File::open(path).map_err(Refusal::Io)?;
-    check_meta(&file.metadata().map_err(Refusal::Io)?, file_limit, budget)?;
-    read_to_limit(file, file_limit, budget)
-}
-
-fn check_meta(meta: &std::fs::Metadata, file_limit: u64, budget: u64) -> Result<(), Refusal> {
+/// Refuses a file that is not regular or over the limits, from its metadata.
+pub(super) fn check_meta(meta: &std::fs::Metadata, file_limit: u64, budget: u64) -> Result<(), Refusal> {
     if let Some(k) = kind(meta) {
         return Err(Refusal::NotRegular(k));
     }
@@ -191,12 +306,16 @@ mod tests {
 
     #[test]
     fn lexical_containment_stops_at_parent_dirs() {
-        assert!(within(Path::new("a/b.task"), Path::new("a")));
-        assert!(!within(Path::new("b.task"), Path::new("a")));
-        assert!(within(Path::new("b.task"), Path::new("")));
-        assert!(!within(Path::new("../b.task"), Path::new("")));
-        assert!(!within(Path::new("/etc/passwd"), Path::new("")));
-        assert!(within(Path::new("../lib/m.task"), Path::new("../lib")));
+        let mut s = Sandbox::default();
+        s.allow(Path::new(""));
+        assert!(s.contains_lexically(Path::new("a/b.task")));
+        assert!(s.contains_lexically(Path::new("./a/../b.task")));
+        assert!(!s.contains_lexically(Path::new("../b.task")));
+        assert!(!s.contains_lexically(Path::new("/etc/passwd")));
+        let mut lib = Sandbox::default();
+        lib.allow(Path::new("../lib/"));
+        assert!(lib.contains_lexically(Path::new("../lib/m.task")));
+        assert!(!lib.contains_lexically(Path::new("m.task")));
         assert_eq!(normalise(Path::new("a/./x/../b")), PathBuf::from("a/b"));
         assert_eq!(normalise(Path::new("a/../../b")), PathBuf::from("../b"));
     }
