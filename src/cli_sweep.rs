@@ -1,10 +1,15 @@
-//! `taskseq sweep` and `taskseq sweep merge` on the command line: output and exit codes.
+//! `taskseq sweep` and `taskseq sweep merge` on the command line: output, interruption,
+//! `--resume`, and exit codes.
 
 use crate::cli::Out;
 use crate::diag::RenderOptions;
-use crate::output::{ForceHint, Output};
+use crate::output::{Folder, ForceHint, Output, shown};
 use crate::session::Session;
-use crate::sweep::{self, SweepError, SweepOptions, SweepRun, output, summary};
+use crate::sweep::manifest::differs;
+use crate::sweep::output::{Report, summary_json};
+use crate::sweep::rows::{self, Rows};
+use crate::sweep::{self, Manifest, SweepError, SweepOptions, merge, summary};
+use std::path::Path;
 use std::process::ExitCode;
 
 /// `I/N` with 1 ≤ I ≤ N.
@@ -18,61 +23,161 @@ pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((i, n))
 }
 
-/// Where a sweep's results go: the folder (`--out`), JSON or text, and `--force`.
+/// Where a sweep's results go: the folder (`--out`), JSON or text, `--force`, and the
+/// folder of an interrupted sweep to complete (`--resume`).
 #[derive(Clone, Copy)]
 pub struct Dest<'a> {
     pub dir: Option<&'a str>,
     pub json: bool,
     pub force: bool,
+    pub resume: Option<&'a str>,
 }
 
-pub fn run(
-    mut s: Session,
-    path: &str,
-    opts: &SweepOptions,
-    dest: Dest,
-    render: RenderOptions,
-    out: &mut Out,
-) -> ExitCode {
+/// How a sweep command ended.
+pub enum Ended {
+    Code(ExitCode),
+    /// Stopped by a signal before every run finished (the caller exits 130 or 143).
+    Interrupted,
+}
+
+fn fail(out: &mut Out, m: &str) -> Ended {
+    out.stderr(&format!("error: {m}\n"));
+    Ended::Code(ExitCode::from(2))
+}
+
+pub fn run(mut s: Session, path: &str, opts: &SweepOptions, dest: Dest, render: RenderOptions, out: &mut Out) -> Ended {
     if let Err(e) = s.load_path(path) {
-        out.stderr(&format!("error: cannot read `{path}`: {e}\n"));
-        return ExitCode::from(2);
+        return fail(out, &format!("cannot read `{path}`: {e}"));
     }
-    match sweep::run(&mut s, path, opts) {
-        Ok(r) => report(&r, dest, &Output::new(&s.input_paths()), out),
-        Err(SweepError::Diagnostics(d)) => crate::cli::refused(&s, &d, render, out),
-        Err(SweepError::Usage(m)) => {
-            out.stderr(&format!("error: {m}\n"));
-            ExitCode::from(2)
-        }
+    let prepared = match sweep::prepare(&mut s, path, opts) {
+        Ok(p) => p,
+        Err(SweepError::Diagnostics(d)) => return Ended::Code(crate::cli::refused(&s, &d, render, out)),
+        Err(SweepError::Usage(m) | SweepError::Rows(m)) => return fail(out, &m),
+    };
+    let mut previous = match dest.resume.map(|d| previous(Path::new(d), &prepared.manifest)).transpose() {
+        Ok(p) => p,
+        Err(m) => return fail(out, &m),
+    };
+    let writer = Output::new(&s.input_paths());
+    let dir = dest.dir.or(dest.resume);
+    let mut folder = match dir.map(|d| writer.folder(Path::new(d), dest.force, ForceHint::Flag)).transpose() {
+        Ok(f) => f,
+        Err(e) => return fail(out, &format!("the sweep: {}", e.render())),
+    };
+    let mut report = match Report::new(&prepared.manifest, folder.as_ref().map(|f| (&writer, f))) {
+        Ok(r) => r,
+        Err(e) => return fail(out, &format!("the sweep: {}", e.render())),
+    };
+    let ended = match prepared.run(previous.as_mut(), opts, &mut report) {
+        Ok(e) => e,
+        Err(SweepError::Rows(m) | SweepError::Usage(m)) => return fail(out, &m),
+        Err(SweepError::Diagnostics(d)) => return Ended::Code(crate::cli::refused(&s, &d, render, out)),
+    };
+    let mut manifest = prepared.manifest.clone();
+    if !ended.complete() {
+        let reason = "interrupted".to_string();
+        manifest.incomplete = Some(sweep::Incomplete { runs: ended.runs, of: ended.of, reason });
     }
+    if let Err(code) = finish(report, &manifest, folder.as_mut(), dest.json, out) {
+        return Ended::Code(code);
+    }
+    if ended.complete() {
+        return Ended::Code(ExitCode::SUCCESS);
+    }
+    let kept = match dir {
+        Some(d) => format!(
+            "they are in `{}`, marked incomplete; to finish the sweep, run the same command with `--resume {}`",
+            shown(Path::new(d)),
+            shown(Path::new(d))
+        ),
+        None => "nothing was kept: give --out DIR to keep the finished runs and --resume DIR later".to_string(),
+    };
+    out.stderr(&format!("interrupted: {} of {} runs finished; {kept}\n", ended.runs, ended.of));
+    Ended::Interrupted
+}
+
+/// The rows of the sweep in `dir`, when it is an earlier run of the same sweep.
+fn previous(dir: &Path, want: &Manifest) -> Result<Rows, String> {
+    let name = format!("`{}`", shown(dir));
+    let had = rows::manifest(dir)?;
+    if had.shard != want.shard {
+        let part = |s: Option<(usize, usize)>| s.map_or("the whole sweep".into(), |(i, n)| format!("shard {i}/{n}"));
+        return Err(format!(
+            "--resume {name}: the folder holds {}, this command asks for {}",
+            part(had.shard),
+            part(want.shard)
+        ));
+    }
+    if let Some(what) = differs(want, &had, "this command", &name) {
+        return Err(format!("--resume {name}: the folder holds a sweep of another setup: {what}"));
+    }
+    Rows::open(dir, &had)
 }
 
 pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &mut Out) -> ExitCode {
-    let parts: Result<Vec<SweepRun>, String> = dirs.iter().map(|d| output::read_dir(std::path::Path::new(d))).collect();
-    match parts.and_then(|p| output::merge(&p)) {
-        Ok(r) => report(&r, Dest { dir, json, force }, &Output::default(), out),
-        Err(e) => {
-            out.stderr(&format!("error: {e}\n"));
-            ExitCode::from(2)
-        }
+    let fail = |out: &mut Out, m: &str| {
+        out.stderr(&format!("error: {m}\n"));
+        ExitCode::from(2)
+    };
+    let parts = match merge::open(dirs) {
+        Ok(p) => p,
+        Err(e) => return fail(out, &e),
+    };
+    let writer = Output::default();
+    let mut folder = match dir.map(|d| writer.folder(Path::new(d), force, ForceHint::Flag)).transpose() {
+        Ok(f) => f,
+        Err(e) => return fail(out, &e.render()),
+    };
+    let mut report = match Report::new(&parts.manifest, folder.as_ref().map(|f| (&writer, f))) {
+        Ok(r) => r,
+        Err(e) => return fail(out, &e.render()),
+    };
+    let merged = match parts.merge(&mut report) {
+        Ok(m) => m,
+        Err(e) => return fail(out, &e),
+    };
+    if let Err(code) = finish(report, &merged.manifest, folder.as_mut(), json, out) {
+        return code;
     }
+    if !merged.ended.complete() {
+        let parts: Vec<String> =
+            merged.incomplete.iter().map(|(n, i)| format!("{n} ({} of {} runs)", i.runs, i.of)).collect();
+        let missing: Vec<String> = merged.missing.iter().map(|(v, s)| format!("{s} of {v}")).collect();
+        let more = if merged.ended.of - merged.ended.runs > missing.len() { ", …" } else { "" };
+        let resume = match dir {
+            Some(d) => {
+                format!("`taskseq sweep FILE --resume {}` with the sweep's options completes it", shown(Path::new(d)))
+            }
+            None => "resume each incomplete part with `--resume DIR` and merge again".into(),
+        };
+        out.stderr(&format!(
+            "warning: the merged sweep is incomplete: {} of {} runs (samples {}{more} missing); incomplete parts: {}; {resume}\n",
+            merged.ended.runs,
+            merged.ended.of,
+            missing.join(", "),
+            parts.join(", ")
+        ));
+    }
+    ExitCode::SUCCESS
 }
 
-/// Writes the folder through the one writer, then prints the table (or JSON) through `out`
-/// (a closed pipe is quiet, any other failure exit 2).
-fn report(r: &SweepRun, dest: Dest, writer: &Output, out: &mut Out) -> ExitCode {
-    if let Some(dir) = dest.dir {
-        let written = writer
-            .folder(std::path::Path::new(dir), dest.force, ForceHint::Flag)
-            .and_then(|mut f| output::write_dir(r, &mut f));
-        if let Err(e) = written {
+/// Writes the folder's last files, then prints the table (or JSON) through `out` (a closed
+/// pipe is quiet, any other failure exit 2).
+fn finish(
+    report: Report,
+    manifest: &Manifest,
+    folder: Option<&mut Folder>,
+    json: bool,
+    out: &mut Out,
+) -> Result<(), ExitCode> {
+    let s = match report.finish(manifest, folder) {
+        Ok(s) => s,
+        Err(e) => {
             out.stderr(&format!("error: the sweep: {}\n", e.render()));
-            return ExitCode::from(2);
+            return Err(ExitCode::from(2));
         }
-    }
-    let s = summary::summarize(r);
-    let text = if dest.json { output::summary_json(&s) + "\n" } else { summary::text(&s, r.manifest.shard) };
+    };
+    let text = if json { summary_json(&s) + "\n" } else { summary::text(&s, manifest.shard) };
     out.stdout(&text);
-    ExitCode::SUCCESS
+    Ok(())
 }

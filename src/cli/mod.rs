@@ -207,8 +207,12 @@ pub struct SweepArgs {
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
     /// Run sample K alone (of the first --variant, else the script) and print its start and its report, as `taskseq run` does
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", conflicts_with = "resume")]
     replay: Option<usize>,
+    /// Finish the interrupted sweep in DIR (give the same options): only its missing runs
+    /// run, and DIR (or --out) gets the whole sweep
+    #[arg(long, value_name = "DIR")]
+    resume: Option<String>,
     #[command(flatten)]
     qp: QpArgs,
 }
@@ -374,12 +378,24 @@ fn sweep(ctx: &Ctx, a: SweepArgs, out: &mut Out) -> ExitCode {
         progress: true,
         qp_check: a.qp.qp_check(),
         resolution: a.qp.resolution(),
+        stop: None,
     };
     if let Some(k) = a.replay {
         return replay(ctx, &file, &sweep_opts, k, a.format, out);
     }
-    let dest = crate::cli_sweep::Dest { dir: a.out.as_deref(), json: a.format == Format::Json, force: ctx.force };
-    crate::cli_sweep::run(ctx.session(), &file, &sweep_opts, dest, ctx.opts, out)
+    // SIGINT/SIGTERM: the runs in flight finish, the finished ones are written (exit 130/143).
+    let signals = signals::Signals::install();
+    let sweep_opts = crate::sweep::SweepOptions { stop: Some(signals.stop.clone()), ..sweep_opts };
+    let dest = crate::cli_sweep::Dest {
+        dir: a.out.as_deref(),
+        json: a.format == Format::Json,
+        force: ctx.force,
+        resume: a.resume.as_deref(),
+    };
+    match crate::cli_sweep::run(ctx.session(), &file, &sweep_opts, dest, ctx.opts, out) {
+        crate::cli_sweep::Ended::Code(c) => c,
+        crate::cli_sweep::Ended::Interrupted => ExitCode::from(signals.exit_code().unwrap_or(130)),
+    }
 }
 
 /// `taskseq sweep FILE --replay K`: one sample's start, then its run's report.
@@ -399,15 +415,10 @@ fn replay(
     let (planned, values) = match crate::sweep::replay(&mut s, file, opts, variant, k) {
         Ok(r) => r,
         Err(crate::sweep::SweepError::Diagnostics(d)) => return refused(&s, &d, ctx.opts, out),
-        Err(crate::sweep::SweepError::Usage(m)) => return fail(out, m),
+        Err(crate::sweep::SweepError::Usage(m) | crate::sweep::SweepError::Rows(m)) => return fail(out, m),
     };
-    let run_opts = crate::runtime::RunOptions {
-        start: Some(planned.plan.start.clone()),
-        qp_check: opts.qp_check,
-        resolution: opts.resolution,
-        ..Default::default()
-    };
-    let planned = crate::session::Planned { plan: crate::runtime::with_overrides(planned.plan, &run_opts), ..planned };
+    // The plan in force: `--qp-check`, `--resolution` and the sample's start are applied.
+    let run_opts = crate::runtime::RunOptions::default();
     let start = crate::report::start_line(&planned.plan);
     let run = Session::run_plan(planned, &run_opts, None);
     let code = ExitCode::from(u8::from(!run.passed()));

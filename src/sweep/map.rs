@@ -1,11 +1,42 @@
 //! The SVG map of a sweep: a 2-D slice (the first two swept quantities as axes), one mark
-//! per sample coloured by outcome, the variants side by side.
+//! per sample coloured by outcome, the variants side by side. A figure shows the first
+//! [`MAP_ROWS`] samples of each variant: more marks would not be seen, only weigh.
 
-use super::SweepRun;
 use super::summary::Summary;
+use super::{Manifest, Row};
 use plotters::prelude::*;
 
 const FONT: &str = "sans-serif";
+
+/// The most samples of one variant the map draws.
+pub const MAP_ROWS: usize = 20_000;
+
+/// The rows a map draws, kept as a sweep's rows go by: the first [`MAP_ROWS`] of each variant.
+#[derive(Clone, Debug, Default)]
+pub struct Kept {
+    rows: Vec<Row>,
+    per_variant: Vec<(String, usize)>,
+}
+
+impl Kept {
+    pub fn add(&mut self, r: &Row) {
+        let i = match self.per_variant.iter().position(|(v, _)| *v == r.variant) {
+            Some(i) => i,
+            None => {
+                self.per_variant.push((r.variant.clone(), 0));
+                self.per_variant.len() - 1
+            }
+        };
+        if self.per_variant[i].1 < MAP_ROWS {
+            self.per_variant[i].1 += 1;
+            self.rows.push(r.clone());
+        }
+    }
+
+    pub fn rows(&self) -> &[Row] {
+        &self.rows
+    }
+}
 
 /// The colour and legend word of a row's outcome.
 fn style(r: &super::Row) -> (RGBColor, &'static str) {
@@ -19,29 +50,29 @@ fn style(r: &super::Row) -> (RGBColor, &'static str) {
 }
 
 /// The map as SVG text; a one-axis sweep puts the samples on a line.
-pub fn svg(run: &SweepRun, summary: &Summary) -> String {
+pub fn svg(manifest: &Manifest, rows: &[Row], summary: &Summary) -> String {
     let mut out = String::new();
-    let n = run.manifest.variants.len().max(1);
-    if draw(run, summary, &mut out, (420 * n as u32, 460)).is_err() {
+    let n = manifest.variants.len().max(1);
+    if draw(manifest, rows, summary, &mut out, (420 * n as u32, 460)).is_err() {
         out = String::from("<svg xmlns=\"http://www.w3.org/2000/svg\"/>\n");
     }
     out
 }
 
 fn draw(
-    run: &SweepRun,
+    manifest: &Manifest,
+    rows: &[Row],
     summary: &Summary,
     out: &mut String,
     size: (u32, u32),
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let axes = &run.manifest.axes;
+    let axes = &manifest.axes;
     let label = |i: usize| {
         axes.get(i).map_or(String::new(), |(n, u)| if u.is_empty() { n.clone() } else { format!("{n} ({u})") })
     };
     let coord = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
     let range = |i: usize| {
-        let (lo, hi) = run
-            .rows
+        let (lo, hi) = rows
             .iter()
             .map(|r| coord(&r.values, i))
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
@@ -57,9 +88,12 @@ fn draw(
     let (xr, yr) = (range(0), if axes.len() > 1 { range(1) } else { (-1.0, 1.0) });
     let root = SVGBackend::with_string(out, size).into_drawing_area();
     root.fill(&WHITE)?;
-    let panels = root.split_evenly((1, run.manifest.variants.len().max(1)));
-    for (panel, (variant, vs)) in panels.iter().zip(run.manifest.variants.iter().zip(&summary.variants)) {
-        let caption = format!("{variant}: {} of {} ({:.0} %)", vs.ok, vs.runs, 100.0 * vs.share);
+    let panels = root.split_evenly((1, manifest.variants.len().max(1)));
+    for (panel, (variant, vs)) in panels.iter().zip(manifest.variants.iter().zip(&summary.variants)) {
+        let mut caption = format!("{variant}: {} of {} ({:.0} %)", vs.ok, vs.runs, 100.0 * vs.share);
+        if vs.runs + vs.invalid > MAP_ROWS {
+            caption.push_str(&format!(", the first {MAP_ROWS} drawn"));
+        }
         let mut chart = ChartBuilder::on(panel)
             .caption(caption, (FONT, 16))
             .margin(12)
@@ -68,7 +102,7 @@ fn draw(
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)?;
         chart.configure_mesh().x_desc(label(0)).y_desc(label(1)).label_style((FONT, 12)).draw()?;
         let mut shown: Vec<&str> = vec![];
-        for r in run.rows.iter().filter(|r| &r.variant == variant) {
+        for r in rows.iter().filter(|r| &r.variant == variant) {
             let (c, word) = style(r);
             let y = if axes.len() > 1 { coord(&r.values, 1) } else { 0.0 };
             let series = chart.draw_series(std::iter::once(Circle::new((coord(&r.values, 0), y), 3, c.filled())))?;

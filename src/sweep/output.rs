@@ -1,100 +1,151 @@
 //! A sweep's folder: `sweep.json` (what was swept), `samples.jsonl` and `samples.csv` (one
-//! row per sample and variant), `summary.json` and `map.svg`; and the merge of shards'
-//! folders into the folder the unsharded sweep would have written.
+//! row per sample and variant), `summary.json` and `map.svg`. The rows are streamed into
+//! their files as they come (through the one writer of files: temporary files renamed into
+//! place at the end), the summary counted and the map's rows kept on the way.
 
-use super::summary::{Summary, summarize};
-use super::{Manifest, Row, SweepRun};
+use super::manifest::Manifest;
+use super::map::Kept;
+use super::summary::{Summary, Tally};
+use super::{Row, Sink, SweepRun};
+use crate::output::{Folder, ForceHint, Kind, Output, OutputError, Pending};
 use std::path::Path;
 
-/// Writes every file of a sweep into the output folder.
-pub fn write_dir(run: &SweepRun, dir: &mut crate::output::Folder) -> Result<(), crate::output::OutputError> {
-    let summary = summarize(run);
-    let err = |e: std::io::Error| crate::output::OutputError::io(dir.path(), e);
-    let manifest = json(&run.manifest).map_err(err)? + "\n";
-    let summary_text = json(&summary).map_err(err)? + "\n";
-    let mut jsonl = String::new();
-    for r in &run.rows {
-        jsonl.push_str(&serde_json::to_string(r).map_err(|e| err(std::io::Error::other(e)))?);
-        jsonl.push('\n');
-    }
-    dir.file("sweep.json", manifest.as_bytes())?;
-    dir.file("summary.json", summary_text.as_bytes())?;
-    dir.file("samples.jsonl", jsonl.as_bytes())?;
-    dir.file("samples.csv", csv(run).as_bytes())?;
-    dir.file("map.svg", super::map::svg(run, &summary).as_bytes())
+use std::io::Write;
+
+/// The rows' files of a folder being written: each a temporary file, written through a
+/// buffer on a clone of its handle.
+struct Files {
+    jsonl: Pending,
+    csv_file: Pending,
+    jsonl_out: std::io::BufWriter<std::fs::File>,
+    csv: csv::Writer<std::fs::File>,
+    kept: Kept,
 }
 
-fn json<T: serde::Serialize>(v: &T) -> std::io::Result<String> {
-    serde_json::to_string_pretty(v).map_err(std::io::Error::other)
+/// Where a sweep's rows go: the summary's counts, and the folder's files when there is one.
+pub struct Report {
+    tally: Tally,
+    files: Option<Files>,
+    /// The first write error: the rows after it are not written.
+    failed: Option<OutputError>,
+}
+
+impl Report {
+    /// Counts the rows of the sweep of `manifest`, and writes them into `folder` if given.
+    pub fn new(manifest: &Manifest, folder: Option<(&Output, &Folder)>) -> Result<Report, OutputError> {
+        let files = match folder {
+            None => None,
+            Some((out, folder)) => {
+                // The folder was opened (and, without --force, found empty or taskseq's) by
+                // `Output::folder`; its row files are replaced as its other files are.
+                let file = |name: &str| out.file(&folder.path().join(name), Kind::Trace, true, ForceHint::Flag);
+                let (jsonl, csv_file) = (file("samples.jsonl")?, file("samples.csv")?);
+                let clone = |p: &Pending| p.file().try_clone().map_err(|e| OutputError::io(p.path(), e));
+                let mut csv = csv_writer(clone(&csv_file)?);
+                csv.write_record(header(manifest)).map_err(|e| OutputError::io(csv_file.path(), e.into()))?;
+                let jsonl_out = std::io::BufWriter::new(clone(&jsonl)?);
+                Some(Files { jsonl, csv_file, jsonl_out, csv, kept: Kept::default() })
+            }
+        };
+        Ok(Report { tally: Tally::new(manifest), files, failed: None })
+    }
+
+    /// Writes what is left: the rows' files, `summary.json`, `map.svg`, and `sweep.json`
+    /// last (its `incomplete` marker says how much of the sweep the folder holds).
+    pub fn finish(self, manifest: &Manifest, folder: Option<&mut Folder>) -> Result<Summary, OutputError> {
+        if let Some(e) = self.failed {
+            return Err(e);
+        }
+        let summary = self.tally.summary(manifest);
+        if let (Some(mut f), Some(dir)) = (self.files, folder) {
+            f.jsonl_out.flush().map_err(|e| OutputError::io(f.jsonl.path(), e))?;
+            f.csv.flush().map_err(|e| OutputError::io(f.csv_file.path(), e))?;
+            f.jsonl.commit()?;
+            f.csv_file.commit()?;
+            let err = |e: serde_json::Error| OutputError::io(Path::new("sweep.json"), std::io::Error::other(e));
+            let (summary_text, manifest_text) = (json(&summary).map_err(err)?, json(manifest).map_err(err)?);
+            dir.file("summary.json", (summary_text + "\n").as_bytes())?;
+            dir.file("map.svg", super::map::svg(manifest, f.kept.rows(), &summary).as_bytes())?;
+            dir.file("sweep.json", (manifest_text + "\n").as_bytes())?;
+        }
+        Ok(summary)
+    }
+}
+
+impl Sink for Report {
+    fn row(&mut self, r: Row) -> Result<(), String> {
+        if let Some(e) = &self.failed {
+            return Err(e.render());
+        }
+        self.tally.add(&r);
+        if let Some(f) = &mut self.files {
+            if let Err(e) = f.add(r) {
+                let text = e.render();
+                self.failed = Some(e);
+                return Err(text);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Files {
+    fn add(&mut self, r: Row) -> Result<(), OutputError> {
+        let io = |e: std::io::Error| OutputError::io(self.jsonl.path(), e);
+        serde_json::to_writer(&mut self.jsonl_out, &r).map_err(|e| io(e.into()))?;
+        self.jsonl_out.write_all(b"\n").map_err(io)?;
+        self.csv.write_record(record(&r)).map_err(|e| OutputError::io(self.csv_file.path(), e.into()))?;
+        self.kept.add(&r);
+        Ok(())
+    }
+}
+
+/// CSV quoted where a field needs it, lines ending in `\n`.
+fn csv_writer<W: Write>(w: W) -> csv::Writer<W> {
+    csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(w)
+}
+
+fn json<T: serde::Serialize>(v: &T) -> Result<String, serde_json::Error> {
+    serde_json::to_string_pretty(v)
 }
 
 /// `variant,sample,AXIS…,outcome,reason,violated,iterations,ok`, values in SI units.
-pub fn csv(run: &SweepRun) -> String {
-    let mut out = String::from("variant,sample");
-    for (name, unit) in &run.manifest.axes {
-        out.push(',');
-        out.push_str(&if unit.is_empty() { name.clone() } else { format!("{name} [{unit}]") });
-    }
-    out.push_str(",outcome,reason,violated,iterations,ok\n");
+fn header(m: &Manifest) -> Vec<String> {
+    let mut h = vec!["variant".to_string(), "sample".to_string()];
+    h.extend(m.axes.iter().map(|(name, unit)| if unit.is_empty() { name.clone() } else { format!("{name} [{unit}]") }));
+    h.extend(["outcome", "reason", "violated", "iterations", "ok"].map(String::from));
+    h
+}
+
+/// One row of `samples.csv` (every value finite: the sampler refuses any other).
+fn record(r: &Row) -> Vec<String> {
+    let mut f = vec![r.variant.clone(), r.sample.to_string()];
+    f.extend(r.values.iter().map(|v| format!("{v:?}")));
+    f.push(r.outcome.clone());
+    f.push(r.reason.clone().unwrap_or_default());
+    f.push(r.violated.join("|"));
+    f.push(r.iterations.to_string());
+    f.push(r.ok.to_string());
+    f
+}
+
+/// Writes every file of a sweep held in memory into the output folder.
+pub fn write_dir(run: &SweepRun, out: &Output, dir: &mut Folder) -> Result<Summary, OutputError> {
+    let mut report = Report::new(&run.manifest, Some((out, dir)))?;
     for r in &run.rows {
-        let values: Vec<String> = r.values.iter().map(|v| format!("{v:?}")).collect();
-        out.push_str(&format!(
-            "{},{},{},{},{},{},{},{}\n",
-            r.variant,
-            r.sample,
-            values.join(","),
-            r.outcome,
-            r.reason.as_deref().unwrap_or(""),
-            r.violated.join("|"),
-            r.iterations,
-            r.ok
-        ));
+        report.row(r.clone()).map_err(|e| OutputError::io(dir.path(), std::io::Error::other(e)))?;
     }
-    out
+    report.finish(&run.manifest, Some(dir))
 }
 
-/// Reads a folder written by [`write_dir`].
-pub fn read_dir(dir: &Path) -> Result<SweepRun, String> {
-    let read = |name: &str| {
-        std::fs::read_to_string(dir.join(name)).map_err(|e| format!("cannot read `{}`: {e}", dir.join(name).display()))
-    };
-    let manifest: Manifest =
-        serde_json::from_str(&read("sweep.json")?).map_err(|e| format!("`{}/sweep.json`: {e}", dir.display()))?;
-    let mut rows = vec![];
-    for (i, line) in read("samples.jsonl")?.lines().enumerate() {
-        let row: Row =
-            serde_json::from_str(line).map_err(|e| format!("`{}/samples.jsonl` line {}: {e}", dir.display(), i + 1))?;
-        rows.push(row);
+/// `samples.csv` of a sweep held in memory.
+pub fn csv(run: &SweepRun) -> String {
+    let mut w = csv_writer(vec![]);
+    let _ = w.write_record(header(&run.manifest));
+    for r in &run.rows {
+        let _ = w.write_record(record(r));
     }
-    Ok(SweepRun { manifest, rows })
-}
-
-/// Combines shards of one sweep: what the unsharded sweep would give.
-pub fn merge(parts: &[SweepRun]) -> Result<SweepRun, String> {
-    let Some(first) = parts.first() else {
-        return Err("nothing to merge".into());
-    };
-    let same = |m: &Manifest| Manifest { shard: None, ..m.clone() };
-    let want = same(&first.manifest);
-    for p in parts {
-        if same(&p.manifest) != want {
-            return Err(format!(
-                "the parts are not shards of one sweep (a part of `{}` with {} samples, seed {}, variants {:?})",
-                p.manifest.script, p.manifest.samples, p.manifest.seed, p.manifest.variants
-            ));
-        }
-    }
-    let mut rows: Vec<Row> = parts.iter().flat_map(|p| p.rows.iter().cloned()).collect();
-    let order = |v: &str| want.variants.iter().position(|x| x == v).unwrap_or(usize::MAX);
-    rows.sort_by_key(|r| (order(&r.variant), r.sample));
-    if let Some(w) = rows.windows(2).find(|w| w[0].variant == w[1].variant && w[0].sample == w[1].sample) {
-        return Err(format!("sample {} of `{}` is in two parts", w[0].sample, w[0].variant));
-    }
-    let expected = want.samples * want.variants.len();
-    if rows.len() != expected {
-        return Err(format!("the parts hold {} of the sweep's {expected} runs: a shard is missing", rows.len()));
-    }
-    Ok(SweepRun { manifest: want, rows })
+    String::from_utf8_lossy(&w.into_inner().unwrap_or_default()).into_owned()
 }
 
 /// The summary as `--format json` prints it.

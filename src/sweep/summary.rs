@@ -1,6 +1,7 @@
 //! Per variant: the share of samples that converged with nothing violated and its 95 %
 //! Wilson interval, failures by reason, budget exhausted, mean iterations to converge.
 
+use super::manifest::Incomplete;
 use super::{Manifest, Row, SweepRun};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -36,6 +37,9 @@ pub struct Summary {
     /// `--resolution` and `--qp-check`, when the sweep was run with them.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub run_with: Option<String>,
+    /// Present when not every run finished.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub incomplete: Option<Incomplete>,
 }
 
 /// The Wilson score interval of `k` successes in `n` trials at z = 1.96.
@@ -50,44 +54,98 @@ pub fn wilson(k: usize, n: usize) -> [f64; 2] {
     [(centre - half).max(0.0), (centre + half).min(1.0)]
 }
 
-fn variant(name: &str, rows: &[&Row]) -> VariantSummary {
-    let runs: Vec<&&Row> = rows.iter().filter(|r| r.outcome != "invalid").collect();
-    let ok: Vec<&&&Row> = runs.iter().filter(|r| r.ok).collect();
-    let mut failed = BTreeMap::new();
-    for r in runs.iter().filter(|r| r.outcome == "failed") {
-        *failed.entry(r.reason.clone().unwrap_or_default()).or_insert(0) += 1;
+/// The counts of one variant so far.
+#[derive(Clone, Debug, Default)]
+struct Counts {
+    rows: usize,
+    runs: usize,
+    ok: usize,
+    budget_exhausted: usize,
+    converged_violated: usize,
+    failed: BTreeMap<String, usize>,
+    /// Iterations of the samples that converged with nothing violated, summed in row order.
+    ok_iterations: f64,
+}
+
+/// The summary of a sweep built row by row: what [`summarize`] gives, in memory flat in
+/// the number of rows.
+#[derive(Clone, Debug)]
+pub struct Tally {
+    variants: Vec<String>,
+    counts: Vec<Counts>,
+}
+
+impl Tally {
+    pub fn new(m: &Manifest) -> Tally {
+        Tally { variants: m.variants.clone(), counts: vec![Counts::default(); m.variants.len()] }
     }
-    let n = runs.len();
+
+    pub fn add(&mut self, r: &Row) {
+        let Some(v) = self.variants.iter().position(|v| *v == r.variant) else { return };
+        let c = &mut self.counts[v];
+        c.rows += 1;
+        if r.outcome == "invalid" {
+            return;
+        }
+        c.runs += 1;
+        if r.ok {
+            c.ok += 1;
+            c.ok_iterations += r.iterations as f64;
+        }
+        match r.outcome.as_str() {
+            "failed" => *c.failed.entry(r.reason.clone().unwrap_or_default()).or_insert(0) += 1,
+            "budget_exhausted" => c.budget_exhausted += 1,
+            "converged" if !r.ok => c.converged_violated += 1,
+            _ => {}
+        }
+    }
+
+    /// Rows added so far.
+    pub fn rows(&self) -> usize {
+        self.counts.iter().map(|c| c.rows).sum()
+    }
+
+    pub fn summary(&self, m: &Manifest) -> Summary {
+        Summary {
+            script: m.script.clone(),
+            run_with: run_with(m),
+            samples: m.samples,
+            sampling: m.sampling.clone(),
+            seed: m.seed,
+            axes: m.axes.iter().map(|(n, _)| n.clone()).collect(),
+            variants: self.variants.iter().zip(&self.counts).map(|(v, c)| variant(v, c)).collect(),
+            incomplete: m.incomplete.clone(),
+        }
+    }
+}
+
+fn variant(name: &str, c: &Counts) -> VariantSummary {
+    let n = c.runs;
     VariantSummary {
         variant: name.to_string(),
         runs: n,
-        ok: ok.len(),
-        share: if n == 0 { 0.0 } else { ok.len() as f64 / n as f64 },
-        ci95: wilson(ok.len(), n),
-        budget_exhausted: runs.iter().filter(|r| r.outcome == "budget_exhausted").count(),
-        converged_violated: runs.iter().filter(|r| r.outcome == "converged" && !r.ok).count(),
-        failed,
-        invalid: rows.len() - n,
-        mean_iterations: (!ok.is_empty())
-            .then(|| ok.iter().map(|r| r.iterations as f64).sum::<f64>() / ok.len() as f64),
+        ok: c.ok,
+        share: if n == 0 { 0.0 } else { c.ok as f64 / n as f64 },
+        ci95: wilson(c.ok, n),
+        budget_exhausted: c.budget_exhausted,
+        converged_violated: c.converged_violated,
+        failed: c.failed.clone(),
+        invalid: c.rows - n,
+        mean_iterations: (c.ok > 0).then(|| c.ok_iterations / c.ok as f64),
+    }
+}
+
+impl super::Sink for Tally {
+    fn row(&mut self, r: Row) -> Result<(), String> {
+        self.add(&r);
+        Ok(())
     }
 }
 
 pub fn summarize(run: &SweepRun) -> Summary {
-    let m = &run.manifest;
-    Summary {
-        script: m.script.clone(),
-        run_with: run_with(m),
-        samples: m.samples,
-        sampling: m.sampling.clone(),
-        seed: m.seed,
-        axes: m.axes.iter().map(|(n, _)| n.clone()).collect(),
-        variants: m
-            .variants
-            .iter()
-            .map(|v| variant(v, &run.rows.iter().filter(|r| &r.variant == v).collect::<Vec<_>>()))
-            .collect(),
-    }
+    let mut t = Tally::new(&run.manifest);
+    run.rows.iter().for_each(|r| t.add(r));
+    t.summary(&run.manifest)
 }
 
 fn run_with(m: &Manifest) -> Option<String> {
@@ -113,6 +171,9 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
     );
     if let Some(w) = &s.run_with {
         let _ = writeln!(out, "every run with: {w}");
+    }
+    if let Some(i) = &s.incomplete {
+        let _ = writeln!(out, "INCOMPLETE: {} of {} runs finished ({})", i.runs, i.of, i.reason);
     }
     let _ = writeln!(
         out,
