@@ -485,6 +485,67 @@ fn a_typed_import_is_read_beside_the_script() {
     assert!(!reply.ok && reply.text.contains("cannot save a self-contained script"), "{}", reply.text);
 }
 
+/// The script's own imports are rewritten for the saved file's folder: beside the script
+/// and in a folder above it the saved script runs from anywhere; below it, where `run`
+/// could not read the import, `:save` refuses and writes nothing. (Was: the import path was
+/// written with a stray quote, or by a `../` path `run` refuses.)
+#[test]
+fn save_rewrites_the_scripts_imports_for_its_folder() {
+    let root = tempfile::tempdir().unwrap();
+    let p = root.path().join("p");
+    std::fs::create_dir_all(p.join("sub")).unwrap();
+    std::fs::write(p.join("lib.task"), LIB).unwrap();
+    std::fs::write(p.join("x.task"), script_importing("lib.task")).unwrap();
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", p.join("x.task").display())).ok);
+    for line in [":step 150", ":swap a j1", ":run"] {
+        let reply = r.exec(line);
+        assert!(reply.ok, "{line}: {}", reply.text);
+    }
+    let stack = format!("final stack: [{}]", r.runner().unwrap().stack().names().join(", "));
+    let anywhere = tempfile::tempdir().unwrap();
+    for (saved, import) in
+        [(p.join("beside.task"), "import \"lib.task\""), (root.path().join("above.task"), "import \"p/lib.task\"")]
+    {
+        let reply = r.exec(&format!(":save {}", saved.display()));
+        assert!(reply.ok, "{}", reply.text);
+        let text = std::fs::read_to_string(&saved).unwrap();
+        assert!(text.contains(&format!("{import}\n")), "{text}");
+        let (_, out, err) = bin_in(anywhere.path(), &["run", &saved.to_string_lossy()], "").unwrap();
+        assert!(out.contains(&stack), "{}:\n{out}\n{err}", saved.display());
+    }
+    let below = p.join("sub/below.task");
+    let reply = r.exec(&format!(":save {}", below.display()));
+    assert!(!reply.ok && reply.text.contains("cannot save a self-contained script"), "{}", reply.text);
+    assert!(!below.exists());
+}
+
+/// The history goes through the same writer: rustyline's format, never over the script or
+/// a file that is not a history, never through a symlink; an earlier history is replaced.
+#[test]
+fn the_history_is_kept_under_the_same_rules() {
+    let d = project();
+    let p = d.path();
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", p.join("x.task").display())).ok);
+    // The user's files are made first: the output module knows the files it wrote by
+    // inode, and a file made after one it replaced may get that freed inode.
+    std::fs::write(p.join("notes"), "mine").unwrap();
+    std::os::unix::fs::symlink(p.join("notes"), p.join("link")).unwrap();
+    let entries = vec![":step 3".to_string(), "task t = linear(\n  A: [[1, 0, 0, 0]], b: [0.1])".to_string()];
+    let h = p.join("history");
+    r.keep_history(&h, &entries).unwrap();
+    assert_eq!(read(p, "history"), "#V2\n:step 3\ntask t = linear(\\n  A: [[1, 0, 0, 0]], b: [0.1])\n");
+    r.keep_history(&h, &entries[..1]).unwrap();
+    assert_eq!(read(p, "history"), "#V2\n:step 3\n", "an earlier history is replaced");
+    for target in ["x.task", "lib.task", "notes", "link"] {
+        let e = r.keep_history(&p.join(target), &entries).err().unwrap_or_else(|| panic!("{target} was written"));
+        assert!(e.contains("TASKSEQ_HISTORY"), "{target}: {e}");
+    }
+    assert_eq!(read(p, "notes"), "mine");
+    assert_eq!(read(p, "lib.task"), LIB);
+}
+
 // ---- Ctrl-C
 
 /// A script whose run never ends by itself (a very slow task, a budget of 10⁷ iterations).

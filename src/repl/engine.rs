@@ -340,8 +340,19 @@ impl Repl {
         self.next_edits += 1;
         let compiled = candidate.compile_actions(&mut self.session, &journal::actions(&self.state.journal), n)?;
         journal::replay(&mut runner, &self.state.journal, &compiled, &self.stop)?;
-        if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
-            runner.set_sink(Some(s));
+        // The trace goes on with the new runner while its rows keep their shape (the same
+        // tasks and constraints as its header); otherwise it ends here.
+        let shape = |r: &Runner| {
+            let p = r.plan();
+            let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
+            (tasks, p.constraints.iter().map(|c| c.name.clone()).collect::<Vec<String>>())
+        };
+        if self.state.runner.as_ref().is_some_and(|old| shape(old) == shape(&runner)) {
+            if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
+                runner.set_sink(Some(s));
+            }
+        } else if let Some(closed) = self.close_trace() {
+            out += &format!("{} (the new plan has other tasks or constraints than its header)\n", closed.trim_end());
         }
         if !self.state.journal.is_empty() {
             out += &format!("replayed the run so far on the new plan: {}\n", view::status(&self.session.map, &runner));

@@ -45,14 +45,27 @@ pub struct Item {
 
 /// The items of the file the session's last load parsed; `None` when it did not parse.
 pub fn of_root(session: &Session) -> Option<Vec<Item>> {
-    Some(session.root_file()?.items.iter().map(item).collect())
+    let file = session.root_file()?;
+    let text = session.map.get(file.source).map_or("", |f| f.text.as_str());
+    Some(file.items.iter().map(|i| item(i, text)).collect())
 }
 
-fn item(i: &Ast) -> Item {
+/// A span as the parser gives it ends at its last inner token, so a string's closing quote
+/// is outside it: the span with that quote, for a text that can be copied.
+fn whole(text: &str, s: Span) -> Span {
+    let (start, end) = (s.start as usize, s.end as usize);
+    let inside = text.get(start..end).unwrap_or("");
+    if inside.matches('"').count() % 2 == 1 && text.get(end..end + 1) == Some("\"") {
+        return Span::new(s.file, start, end + 1);
+    }
+    s
+}
+
+fn item(i: &Ast, text: &str) -> Item {
     let what = match i {
         Ast::Import(imp) => What::Import(match &imp.path {
             ImportPath::Std(_) => None,
-            ImportPath::Relative(p) => Some((p.clone(), imp.path_span)),
+            ImportPath::Relative(p) => Some((p.clone(), whole(text, imp.path_span))),
         }),
         Ast::Let(l) => What::Let(l.name.name.clone()),
         Ast::Decl(d) => What::Decl(d.kind.word(), d.name.name.clone()),
@@ -64,7 +77,7 @@ fn item(i: &Ast) -> Item {
             off: matches!(s.body, SectionBody::Off(_)),
             fields: match &s.body {
                 SectionBody::Off(_) => vec![],
-                SectionBody::Fields(f) => f.iter().map(|f| (f.key.name.clone(), f.value.span)).collect(),
+                SectionBody::Fields(f) => f.iter().map(|f| (f.key.name.clone(), whole(text, f.value.span))).collect(),
             },
         }),
         Ast::Scenario(_) => What::Scenario,
@@ -72,7 +85,7 @@ fn item(i: &Ast) -> Item {
         Ast::Variant(v) => What::Variant(v.name.name.clone()),
         Ast::Sweep(_) => What::Sweep,
     };
-    Item { what, span: i.span() }
+    Item { what, span: whole(text, i.span()) }
 }
 
 /// What an input declares, in words (`task eP`, `transition settings`), for the
