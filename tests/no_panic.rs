@@ -196,25 +196,43 @@ fn mutate(rng: &mut Rng, src: &str) -> String {
     chars.into_iter().collect()
 }
 
+/// How many inputs [`mutated_scripts_never_panic_and_spans_stay_inside`] tries:
+/// `TASKSEQ_FUZZ_INPUTS` (default 10,000, for CI); at scale outside CI:
+/// `TASKSEQ_FUZZ_INPUTS=100000 cargo test --release --test no_panic mutated`.
+fn fuzz_inputs() -> usize {
+    std::env::var("TASKSEQ_FUZZ_INPUTS").ok().and_then(|v| v.parse().ok()).unwrap_or(10_000)
+}
+
+/// Seeded mutations of the corpus (85 %) and token soup (15 %) through check, fmt and a
+/// short run. A panic is caught and the test goes on, so that one run lists every input
+/// that panics.
 #[test]
-fn ten_thousand_inputs_never_panic_and_spans_stay_inside() {
+fn mutated_scripts_never_panic_and_spans_stay_inside() {
     let corpus = corpus();
     let mut rng = Rng::new(0x0005_EED0_F7A5_C5E9);
-    let (mut count, mut ran) = (0, 0);
-    for k in 0..8_500 {
-        let base = &corpus[k % corpus.len()];
-        ran += usize::from(check_spans(&mutate(&mut rng, base)));
-        count += 1;
+    let total = fuzz_inputs();
+    let mutated = total * 85 / 100;
+    let (mut ran, mut panics) = (0, vec![]);
+    for k in 0..total {
+        let text = if k < mutated {
+            mutate(&mut rng, &corpus[k % corpus.len()])
+        } else {
+            let n = rng.below(60);
+            (0..n).map(|_| TOKENS[rng.below(TOKENS.len())]).collect::<Vec<_>>().join(" ")
+        };
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check_spans(&text))) {
+            Ok(r) => ran += usize::from(r),
+            Err(_) => panics.push(text),
+        }
     }
-    for _ in 0..1_500 {
-        let n = rng.below(60);
-        let text: Vec<&str> = (0..n).map(|_| TOKENS[rng.below(TOKENS.len())]).collect();
-        check_spans(&text.join(" "));
-        count += 1;
-    }
-    eprintln!("no-panic inputs: {count}, of which {ran} checked clean and ran");
-    assert!(count >= 10_000);
-    assert!(ran >= 200, "only {ran} mutated scripts were runnable");
+    eprintln!("no-panic inputs: {total}, of which {ran} checked clean and ran; {} panicked", panics.len());
+    assert!(
+        panics.is_empty(),
+        "{} inputs panicked, the first ones: {:#?}",
+        panics.len(),
+        &panics[..panics.len().min(5)]
+    );
+    assert!(ran >= total / 50, "only {ran} mutated scripts were runnable");
 }
 
 #[test]

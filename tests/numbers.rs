@@ -179,7 +179,7 @@ fn sweep_samples_and_grids_are_bounded_by_max_samples() {
 fn copies_and_chains_of_constants_are_bounded() {
     let mut text = String::from("robot generic { dof: 2 }\nlet a = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]\n");
     for (prev, name) in ["a", "b", "c", "d", "e", "f", "g", "h", "i"].windows(2).map(|w| (w[0], w[1])) {
-        text.push_str(&format!("let {name} = [{}]\n", vec![prev; 10].join(", ")));
+        text.push_str(&format!("let {name} = [{}]\n", [prev; 10].join(", ")));
     }
     text.push_str("task j = joint(j: 1, target: 0.5)\nstack [j]\nexpect final_joint(1) < i\n");
     let (code, msg, _, help) = one_error(&text);

@@ -18,11 +18,6 @@ pub const MAX_VALUES: usize = 1 << 20;
 /// Nested evaluation (a `let` naming a `let` naming …, inside brackets): kept well inside
 /// the stack of a thread.
 pub const MAX_EVAL_DEPTH: usize = 500;
-/// The longest time a script may give (s): a horizon, a duration, a period.
-pub const MAX_SECONDS: f64 = 1e6;
-/// The shortest period `run.dt` (s): a duration over the period is a count of iterations,
-/// which stays far inside an integer.
-pub const MIN_DT: f64 = 1e-6;
 /// Seeds are whole numbers up to 2^53, each exactly a number of the language.
 pub const MAX_SEED: f64 = 9_007_199_254_740_992.0;
 
