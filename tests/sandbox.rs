@@ -285,3 +285,15 @@ fn terminal_escapes_in_import_paths_are_shown_escaped() {
     assert!(shown.contains("\\x1b[2J\\x1b[31mred\\x07\\u{9b}1m.task"), "the file's name, escaped:\n{shown}");
     assert!(shown.contains("gone\\x1b]0;title\\x07.task`"), "the import's path, escaped:\n{shown}");
 }
+
+/// A symlink out of the script's folder into an `--allow-import` folder is read: it is
+/// opened beneath the library's handle, not followed from the script's folder.
+#[test]
+fn a_symlink_into_an_allowed_library_is_read() {
+    let (dir, main) = layout("import \"link.task\"\n");
+    write(&dir.path().join("lib/real.task"), SECRET);
+    std::os::unix::fs::symlink(dir.path().join("lib/real.task"), dir.path().join("root/link.task")).unwrap();
+    assert_eq!(check(&main, &[]).0, vec![Code::ImportOutside]);
+    let lib = dir.path().join("lib");
+    assert_eq!(check(&main, &[&lib]).0, vec![], "the library's file is read through the link");
+}
