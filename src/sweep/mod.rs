@@ -33,8 +33,8 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 /// The most samples a sweep may draw (`--samples`, a grid's combinations): checked before
-/// anything is drawn. The checker bounds a script's `samples:` by the same number.
-pub const MAX_SAMPLES: usize = 10_000_000;
+/// anything is drawn, by the limit the checker holds a script's `samples:` to.
+pub use crate::check::MAX_SAMPLES;
 
 /// What the command line asks of a sweep.
 #[derive(Clone, Debug, Default)]
