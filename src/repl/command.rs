@@ -143,7 +143,7 @@ pub fn help(topic: Option<&str>) -> Result<String, ReplError> {
             Ok(out)
         }
         Some(t) => {
-            let t = t.trim_start_matches(':');
+            let t = t.trim_start_matches(':').trim_end_matches('!');
             let info = find(t).ok_or_else(|| {
                 let help = did_you_mean(t, COMMANDS.iter().map(|c| c.name))
                     .map(|c| format!("did you mean `:help {c}`?"))

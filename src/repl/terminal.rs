@@ -128,7 +128,7 @@ impl Completer for PromptHelper {
 
     fn complete(&self, line: &str, pos: usize, ctx: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
         let cmd = line.trim_start();
-        if [":trace ", ":save ", ":load "].iter().any(|c| cmd.starts_with(c)) {
+        if [":trace ", ":save ", ":trace! ", ":save! ", ":load "].iter().any(|c| cmd.starts_with(c)) {
             return self.files.complete(line, pos, ctx);
         }
         let (start, words) = complete::complete(line, pos, &self.words.borrow());
