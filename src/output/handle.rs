@@ -1,7 +1,7 @@
 //! One file being written: an exclusive temporary file opened through a handle on the
 //! target's folder, renamed over the target on commit, removed if the write is abandoned.
 
-use super::{FileId, ForceHint, Kind, Output, OutputError, kind_of, split};
+use super::{FileId, ForceHint, Kind, Output, OutputError, Stamp, kind_of, split};
 use cap_std::fs::{Dir, OpenOptions, OpenOptionsExt};
 use std::ffi::{OsStr, OsString};
 use std::io::{Read, Write};
@@ -20,7 +20,7 @@ pub struct Pending {
     file: std::fs::File,
     /// The replaced file's mode and owner.
     keep: Option<Keep>,
-    made: Arc<Mutex<Vec<FileId>>>,
+    made: Arc<Mutex<Vec<Stamp>>>,
     committed: bool,
 }
 
@@ -118,7 +118,7 @@ pub(super) fn may_replace(
         return Err(OutputError::refused(path, "it is an input of this session (the script or one of its imports)")
             .help("write to another path"));
     }
-    if force || out.made_here(id) || meta.len() == 0 {
+    if force || out.made_here(&meta) || meta.len() == 0 {
         return Ok(Some(meta));
     }
     let ours = kind.is_some_and(|k| head(dir, name).is_ok_and(|h| k.recognises(&h)));
@@ -187,7 +187,7 @@ impl Pending {
         self.committed = true;
         sync_dir(&self.dir);
         if let (Ok(m), Ok(mut made)) = (self.file.metadata(), self.made.lock()) {
-            made.push(FileId::of(&m));
+            made.push(Stamp::of(&m));
         }
         Ok(())
     }

@@ -100,6 +100,30 @@ impl FileId {
     }
 }
 
+/// A file as this session left it: its identity, size and modification time. A file the
+/// session wrote and someone changed since, or a new file that reuses a freed inode, no
+/// longer matches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Stamp {
+    id: FileId,
+    len: u64,
+    mtime: (i64, i64),
+}
+
+impl Stamp {
+    #[cfg(unix)]
+    pub(crate) fn of(meta: &std::fs::Metadata) -> Stamp {
+        use std::os::unix::fs::MetadataExt;
+        Stamp { id: FileId::of(meta), len: meta.len(), mtime: (meta.mtime(), meta.mtime_nsec()) }
+    }
+
+    #[cfg(unix)]
+    fn of_cap(meta: &cap_std::fs::Metadata) -> Stamp {
+        use cap_std::fs::MetadataExt;
+        Stamp { id: FileId::of_cap(meta), len: meta.len(), mtime: (meta.mtime(), meta.mtime_nsec()) }
+    }
+}
+
 /// What is being written: how an earlier output of the same kind is recognised (so a rerun
 /// may replace it), and how the user asks to replace anything else.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -150,7 +174,7 @@ impl ForceHint {
 #[derive(Debug, Default)]
 pub struct Output {
     inputs: Vec<FileId>,
-    made: Arc<Mutex<Vec<FileId>>>,
+    made: Arc<Mutex<Vec<Stamp>>>,
 }
 
 impl Output {
@@ -170,8 +194,10 @@ impl Output {
         self.inputs.contains(&id)
     }
 
-    pub(crate) fn made_here(&self, id: FileId) -> bool {
-        self.made.lock().is_ok_and(|m| m.contains(&id))
+    /// Is the file as this session wrote it (not changed since, not a reused inode)?
+    pub(crate) fn made_here(&self, meta: &cap_std::fs::Metadata) -> bool {
+        let stamp = Stamp::of_cap(meta);
+        self.made.lock().is_ok_and(|m| m.contains(&stamp))
     }
 
     /// Starts writing the file `path` (see the module's rules); nothing is at `path` until

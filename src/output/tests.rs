@@ -156,3 +156,17 @@ fn rewrite_keeps_mode_and_hard_links_and_writes_through_a_symlink() {
     assert!(!out.rewrite(&f, b"newer\n").unwrap(), "unchanged text writes nothing");
     assert_eq!(names(dir.path()), ["link.task", "x.task"]);
 }
+
+#[test]
+fn a_file_made_here_and_changed_since_or_a_new_file_on_its_inode_needs_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Output::default();
+    let saved = dir.path().join("s.task");
+    out.write(&saved, Kind::SavedScript, false, FLAG, b"stack []\n").unwrap();
+    // The user replaces it with their own text (the freed inode may well be reused).
+    std::fs::remove_file(&saved).unwrap();
+    std::fs::write(&saved, "my own script, longer than the saved one\n").unwrap();
+    let e = out.write(&saved, Kind::SavedScript, false, FLAG, b"x").unwrap_err();
+    assert!(e.to_string().contains("taskseq did not write it"), "{e}");
+    assert_eq!(std::fs::read_to_string(&saved).unwrap(), "my own script, longer than the saved one\n");
+}
