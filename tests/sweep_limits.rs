@@ -106,7 +106,7 @@ fn ten_million_samples_start_in_little_memory_and_stop_on_sigterm() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("out");
     let c = concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task");
-    let child = Command::new(env!("CARGO_BIN_EXE_taskseq"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_taskseq"))
         .args(["sweep", c, "--samples", "10000000", "--out", out.to_str().unwrap()])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -121,7 +121,10 @@ fn ten_million_samples_start_in_little_memory_and_stop_on_sigterm() {
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     // Before, every sample was drawn before the folder was opened (480 MB of values).
-    assert!(marker.exists(), "the sweep never opened its folder");
+    if !marker.exists() {
+        let _ = child.kill();
+        panic!("the sweep never opened its folder");
+    }
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
     let kb: u64 = status
         .lines()

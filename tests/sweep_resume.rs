@@ -54,7 +54,10 @@ fn interrupted(args: &[&str], marker: &Path, signal: &str) -> (i32, String) {
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    assert!(marker.exists(), "the sweep never opened its folder");
+    if !marker.exists() {
+        let _ = Command::new("kill").args(["-KILL", pid.trim()]).status();
+        panic!("the sweep never opened its folder");
+    }
     let sent = Command::new("kill").args([signal, pid.trim()]).status().expect("kill runs");
     assert!(sent.success());
     let out = sh.wait_with_output().expect("sh ends");
