@@ -64,7 +64,7 @@ pub fn run(mut s: Session, path: &str, opts: &SweepOptions, dest: Dest, render: 
         Ok(f) => f,
         Err(e) => return fail(out, &format!("the sweep: {}", e.render())),
     };
-    let mut report = match Report::new(&prepared.manifest, folder.as_ref().map(|f| (&writer, f))) {
+    let mut report = match Report::new(&prepared.manifest, folder.as_ref()) {
         Ok(r) => r,
         Err(e) => return fail(out, &format!("the sweep: {}", e.render())),
     };
@@ -128,7 +128,7 @@ pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &
         Ok(f) => f,
         Err(e) => return fail(out, &e.render()),
     };
-    let mut report = match Report::new(&parts.manifest, folder.as_ref().map(|f| (&writer, f))) {
+    let mut report = match Report::new(&parts.manifest, folder.as_ref()) {
         Ok(r) => r,
         Err(e) => return fail(out, &e.render()),
     };

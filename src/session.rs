@@ -58,6 +58,12 @@ impl Request {
 
     /// Applies the settings of the request to a compiled plan.
     fn apply(&self, plan: Arc<Plan>) -> Result<Arc<Plan>, Diagnostics> {
+        if let Some(n) = self.steps.filter(|&n| n > crate::check::MAX_STEPS) {
+            let m = format!("--steps {n}: over the limit of {} iterations", crate::check::MAX_STEPS);
+            let d = Diagnostic::new(Code::BadOverride, Span::default(), m)
+                .help("a longer run cannot be traced or plotted whole; split it, or lower dt's count");
+            return Err(Diagnostics(vec![d]));
+        }
         if self.steps == Some(0) {
             let d =
                 Diagnostic::new(Code::BadOverride, Span::default(), "--steps 0: a run of no iteration proves nothing")
@@ -169,7 +175,7 @@ impl Session {
             s.load_diags.push(Diagnostic::new(
                 Code::ImportNotFound,
                 Span::default(),
-                format!("cannot read `{path}`: {e}"),
+                format!("cannot read `{}`: {e}", crate::diag::escape(path)),
             ));
         }
         s

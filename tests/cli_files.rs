@@ -174,7 +174,7 @@ fn interrupt(signal: &str) -> (i32, String, Vec<serde_json::Value>) {
     std::fs::write(&script, ENDLESS).unwrap();
     let t = dir.path().join("t.jsonl");
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq"))
-        .args(["run", &s(&script), "--steps", "1000000000000", "--trace", &s(&t)])
+        .args(["run", &s(&script), "--steps", "10000000", "--trace", &s(&t)])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -292,4 +292,34 @@ fn plot_out_writes_only_into_its_own_folders_and_follows_no_planted_symlink() {
     let (code, _, err) = run(vec!["plot".into(), "scripts/generic_limits.task".into(), "--out".into(), String::new()]);
     assert_eq!(code, 2);
     assert!(err.contains("empty"), "{err}");
+}
+
+/// Issue 20: `sweep --out` followed a symlink planted in its folder (a file outside it was
+/// overwritten); the rows' files, streamed as the sweep runs, replace it instead.
+#[test]
+fn sweep_out_follows_no_symlink_planted_in_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let args = ["sweep", "scripts/experiment_a.task", "--samples", "2", "--variant", "base", "--out", &s(&out)];
+    assert_eq!(taskseq(&args).0, 0);
+    let victim = dir.path().join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    for name in ["samples.jsonl", "samples.csv", "summary.json"] {
+        std::fs::remove_file(out.join(name)).unwrap();
+        std::os::unix::fs::symlink(&victim, out.join(name)).unwrap();
+    }
+    let (code, _, err) = taskseq(&args);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    for name in ["samples.jsonl", "samples.csv", "summary.json"] {
+        assert!(!std::fs::symlink_metadata(out.join(name)).unwrap().file_type().is_symlink(), "{name}");
+    }
+    // A folder of the user's own files is not written into without --force.
+    let mine = dir.path().join("mine");
+    std::fs::create_dir(&mine).unwrap();
+    std::fs::write(mine.join("notes.txt"), "x").unwrap();
+    let (code, _, err) = taskseq(&["sweep", "scripts/experiment_a.task", "--samples", "2", "--out", &s(&mine)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--force"), "{err}");
+    assert_eq!(names(&mine), ["notes.txt"]);
 }

@@ -146,3 +146,31 @@ fn plot_refuses_a_budget_of_zero() {
     assert_eq!(code, 2, "{err}");
     assert!(!dir.path().join("p").exists());
 }
+
+/// A budget over the limit is refused before the run, as the script's `max_steps` is.
+#[test]
+fn a_budget_over_the_limit_is_refused() {
+    let over = (taskseq::check::MAX_STEPS + 1).to_string();
+    let (code, out, err) = taskseq(&["run", "scripts/generic_limits.task", "--steps", &over]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(err.contains("over the limit"), "{err}");
+}
+
+/// Issue 20 (found by the fuzz): a joint limit near 1e308 made the joint-limit cost
+/// infinite; the run went on deciding on infinity and its trace failed on `inf`. It now
+/// ends at once as a numeric failure pointing at the constraint.
+#[test]
+fn an_infinite_constraint_cost_is_a_numeric_failure() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("huge.task");
+    let text = std::fs::read_to_string("scripts/generic_limits.task")
+        .unwrap()
+        .replace("q_min: [-1, -1, -1]", "q_min: [-0.50011e308, -1, -1]");
+    std::fs::write(&script, text).unwrap();
+    let (code, out, err) = taskseq(&["run", &script.to_string_lossy(), "--format", "json"]);
+    assert_eq!(code, 1, "{out}{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["outcome"], "failed", "{out}");
+    assert_eq!(v["code"], "R0301", "{out}");
+    assert!(v["message"].as_str().unwrap().contains("limits"), "{out}");
+}

@@ -78,10 +78,12 @@ fn a_trace_cut_by_a_full_disk_ends_in_a_whole_marker_line() {
     let t = dir.path().join("t.jsonl");
     // 4 blocks of 512 bytes: the header and a few rows fit, the run's rows do not.
     let mut cmd = Command::new("sh");
-    cmd.arg("-c")
-        .arg("trap '' XFSZ; ulimit -f 4; exec \"$0\" \"$@\"")
-        .arg(env!("CARGO_BIN_EXE_taskseq"))
-        .args(["run", "scripts/generic_limits.task", "--trace", &t.to_string_lossy()]);
+    cmd.arg("-c").arg("trap '' XFSZ; ulimit -f 4; exec \"$0\" \"$@\"").arg(env!("CARGO_BIN_EXE_taskseq")).args([
+        "run",
+        "scripts/generic_limits.task",
+        "--trace",
+        &t.to_string_lossy(),
+    ]);
     let (code, err) = run(&mut cmd);
     assert_eq!(code, 2, "{err}");
     let text = std::fs::read_to_string(&t).expect("the trace is kept");

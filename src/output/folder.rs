@@ -55,6 +55,17 @@ impl<'a> Folder<'a> {
     /// Writes the file `name` (a plain name: no folder, no `..`) whole, or not at all. A
     /// symlink planted at `name` is replaced, never followed.
     pub fn file(&mut self, name: &str, bytes: &[u8]) -> Result<(), OutputError> {
+        let mut p = self.stream(name)?;
+        p.write_all(bytes)?;
+        let path = p.path().to_path_buf();
+        p.commit()?;
+        self.written.push(path);
+        Ok(())
+    }
+
+    /// Starts the file `name` to be written as it goes (a sweep's rows), through the
+    /// folder's handle: nothing is at `name` until [`Pending::commit`].
+    pub fn stream(&self, name: &str) -> Result<Pending, OutputError> {
         let path = self.path.join(name);
         let plain = !name.is_empty() && name != "." && name != ".." && !name.contains(['/', '\\', '\0']);
         if !plain {
@@ -64,11 +75,7 @@ impl<'a> Folder<'a> {
         if dir.symlink_metadata(name).is_ok_and(|m| m.file_type().is_symlink()) {
             dir.remove_file(name).map_err(|e| OutputError::io(&path, e))?;
         }
-        let mut p = Pending::in_dir(self.out, dir, name.into(), &path, None, true, ForceHint::Flag)?;
-        p.write_all(bytes)?;
-        p.commit()?;
-        self.written.push(path);
-        Ok(())
+        Pending::in_dir(self.out, dir, name.into(), &path, None, true, ForceHint::Flag)
     }
 
     /// The folder's path.

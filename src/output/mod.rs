@@ -73,10 +73,7 @@ impl OutputError {
 /// A path as printed in a message: control characters escaped, so a hostile name cannot
 /// drive the terminal.
 pub fn shown(path: &Path) -> String {
-    path.to_string_lossy()
-        .chars()
-        .flat_map(|c| if c.is_control() { c.escape_debug().collect() } else { vec![c] })
-        .collect()
+    crate::diag::escape(&path.to_string_lossy()).into_owned()
 }
 
 /// A file on disk, by identity: the same file under any name or link.

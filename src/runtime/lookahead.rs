@@ -187,7 +187,7 @@ fn special_task(v: &View, m: &mut Memory, strategy: &Strategy, watched: usize) -
             }
             let dir = DVector::from_fn(k, |_, _| xorshift(&mut m.rng) * 2.0 - 1.0);
             task.open_loop = Some(dir.normalize() * *amplitude);
-            task.until = Some(v.state.it + (duration / v.plan.run.dt).round() as usize);
+            task.until = Some(v.state.it.saturating_add((duration / v.plan.run.dt).round() as usize));
             task.name = "e_random".into();
             format!("random displacement for {duration} s")
         }

@@ -55,7 +55,17 @@ impl Snapshot {
         }
         let mut constraints = Vec::with_capacity(plan.constraints.len());
         for c in &plan.constraints {
-            constraints.push(model.constraint(c, q, sensed.as_ref(), scene).map_err(|f| f.at(c.span))?);
+            let v = model.constraint(c, q, sensed.as_ref(), scene).map_err(|f| f.at(c.span))?;
+            // A cost that overflows (a limit near 1e308) would decide layer 2 on infinity.
+            let parts = v.phi.iter().chain(v.dphi.iter()).chain(v.grad.iter());
+            if !v.v.is_finite() || parts.clone().any(|x| !x.is_finite()) {
+                return Err(Fault::new(
+                    Failure::Numeric,
+                    format!("constraint `{}` has a cost or gradient too large to be finite", c.name),
+                )
+                .at(c.span));
+            }
+            constraints.push(v);
         }
         Ok(Snapshot { sensed, tasks, constraints })
     }

@@ -7,7 +7,7 @@ use super::manifest::Manifest;
 use super::map::Kept;
 use super::summary::{Summary, Tally};
 use super::{Row, Sink, SweepRun};
-use crate::output::{Folder, ForceHint, Kind, Output, OutputError, Pending};
+use crate::output::{Folder, OutputError, Pending};
 use std::path::Path;
 
 use std::io::Write;
@@ -32,13 +32,13 @@ pub struct Report {
 
 impl Report {
     /// Counts the rows of the sweep of `manifest`, and writes them into `folder` if given.
-    pub fn new(manifest: &Manifest, folder: Option<(&Output, &Folder)>) -> Result<Report, OutputError> {
+    pub fn new(manifest: &Manifest, folder: Option<&Folder>) -> Result<Report, OutputError> {
         let files = match folder {
             None => None,
-            Some((out, folder)) => {
+            Some(folder) => {
                 // The folder was opened (and, without --force, found empty or taskseq's) by
                 // `Output::folder`; its row files are replaced as its other files are.
-                let file = |name: &str| out.file(&folder.path().join(name), Kind::Trace, true, ForceHint::Flag);
+                let file = |name: &str| folder.stream(name);
                 let (jsonl, csv_file) = (file("samples.jsonl")?, file("samples.csv")?);
                 let clone = |p: &Pending| p.file().try_clone().map_err(|e| OutputError::io(p.path(), e));
                 let mut csv = csv_writer(clone(&csv_file)?);
@@ -130,8 +130,8 @@ fn record(r: &Row) -> Vec<String> {
 }
 
 /// Writes every file of a sweep held in memory into the output folder.
-pub fn write_dir(run: &SweepRun, out: &Output, dir: &mut Folder) -> Result<Summary, OutputError> {
-    let mut report = Report::new(&run.manifest, Some((out, dir)))?;
+pub fn write_dir(run: &SweepRun, dir: &mut Folder) -> Result<Summary, OutputError> {
+    let mut report = Report::new(&run.manifest, Some(dir))?;
     for r in &run.rows {
         report.row(r.clone()).map_err(|e| OutputError::io(dir.path(), std::io::Error::other(e)))?;
     }
