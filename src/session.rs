@@ -8,6 +8,8 @@ use crate::source::{SourceId, SourceMap, Span};
 use crate::syntax::{self, ast::File};
 use std::sync::Arc;
 
+pub mod items;
+
 /// A finished run with its plan and the verdict of every `expect`.
 pub struct Run {
     pub plan: Arc<Plan>,
@@ -193,6 +195,11 @@ impl Session {
 
     pub fn root(&self) -> Option<SourceId> {
         self.root
+    }
+
+    /// What the root file declares (imports, lets, declarations, sections …), when it parsed.
+    pub fn root_items(&self) -> Option<Vec<items::Item>> {
+        items::of_root(self)
     }
 
     /// The parsed root file, when it parsed.

@@ -3,7 +3,6 @@
 use super::complete::Words;
 use super::error::{Kind, ReplError};
 use super::files::Trace;
-use super::items;
 use super::journal::{self, Done};
 use super::script::{self, Base, Entry, Script};
 use super::view;
@@ -278,7 +277,7 @@ impl Repl {
         // The session parses the input (and reads what it imports) as a file of the
         // script's folder; the root imports it by that name.
         self.session.load_text(&name, text);
-        let Some(items) = items::of_root(&self.session) else {
+        let Some(items) = self.session.root_items() else {
             let (_, diags) = self.session.program(None, &[]);
             let detail = script::render(&self.session, &self.state.script, &diags, self.opts);
             return Err(ReplError::new(Kind::Declaration, "not added: the input does not parse")
@@ -289,7 +288,7 @@ impl Repl {
             self.unchanged = true;
             return Ok(String::new());
         }
-        let declared = items::declared(&items).join(", ");
+        let declared = crate::session::items::declared(&items).join(", ");
         let mut candidate = self.state.script.clone();
         candidate.entries.push(Entry { name, text: text.to_string(), items });
         let mut out = self.replan(candidate, Adopt::Input)?;
@@ -434,7 +433,7 @@ impl Repl {
         let name = script::normalise(path);
         let mut session = self.fresh_session();
         session.load_path(&name).map_err(cannot)?;
-        let items = items::of_root(&session).unwrap_or_default();
+        let items = session.root_items().unwrap_or_default();
         // A fresh session, so that a file loaded again is read again; `:undo` gets the old one back.
         let old = std::mem::replace(&mut self.session, session);
         let saved = (std::mem::take(&mut self.state.journal), std::mem::take(&mut self.state.errors));

@@ -22,7 +22,6 @@ pub mod complete;
 mod engine;
 pub mod error;
 mod files;
-pub mod items;
 pub mod journal;
 pub mod save;
 pub mod script;

@@ -9,12 +9,12 @@
 //! read is a refusal that says where to save instead).
 
 use super::error::{Kind, ReplError};
-use super::items::{Item, Section, What};
 use super::journal::{Done, Edit};
 use super::script::Script;
 use crate::output::SAVED_MARK;
 use crate::runtime::Runner;
 use crate::session::Session;
+use crate::session::items::{Item, Section, What};
 use crate::source::Span;
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};

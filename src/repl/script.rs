@@ -9,9 +9,9 @@
 //! source (`<input N>`, in that folder too), so its diagnostics point into the typed text.
 
 use super::error::{Kind, ReplError};
-use super::items::Item;
 use super::journal::Compiled;
 use crate::diag::{self, Code, Diagnostic, Diagnostics, RenderOptions, Severity};
+use crate::session::items::Item;
 use crate::session::{Planned, Session};
 use std::path::{Component, Path, PathBuf};
 

@@ -1,6 +1,5 @@
-//! What a file declares, read from the parse [`Session`] made of it: the one file of the
-//! REPL that names the AST's types (the session has no method that describes the items of
-//! a file yet), turned into the REPL's own plain records.
+//! What a file declares, as plain records read from the parse a [`Session`] made of it: how
+//! the REPL learns what an input declared without seeing the AST.
 //!
 //! Nothing here parses: [`of_root`] reads `Session::root_file`, the file the session's
 //! last `load_path` / `load_text` parsed.
