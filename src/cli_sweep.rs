@@ -60,7 +60,8 @@ pub fn run(mut s: Session, path: &str, opts: &SweepOptions, dest: Dest, render: 
     };
     let writer = Output::new(&s.input_paths());
     let dir = dest.dir.or(dest.resume);
-    let mut folder = match dir.map(|d| writer.folder(Path::new(d), dest.force, ForceHint::Flag)).transpose() {
+    let open = |d: &str| writer.folder(Path::new(d), &crate::sweep::output::FILES, dest.force, ForceHint::Flag);
+    let folder = match dir.map(open).transpose() {
         Ok(f) => f,
         Err(e) => return fail(out, &format!("the sweep: {}", e.render())),
     };
@@ -78,7 +79,7 @@ pub fn run(mut s: Session, path: &str, opts: &SweepOptions, dest: Dest, render: 
         let reason = "interrupted".to_string();
         manifest.incomplete = Some(sweep::Incomplete { runs: ended.runs, of: ended.of, reason });
     }
-    if let Err(code) = finish(report, &manifest, folder.as_mut(), dest.json, out) {
+    if let Err(code) = finish(report, &manifest, folder, dest.json, out) {
         return Ended::Code(code);
     }
     if ended.complete() {
@@ -123,8 +124,12 @@ pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &
         Ok(p) => p,
         Err(e) => return fail(out, &e),
     };
-    let writer = Output::default();
-    let mut folder = match dir.map(|d| writer.folder(Path::new(d), force, ForceHint::Flag)).transpose() {
+    // The shards' folders are inputs: the merge may not be written over one of them.
+    let writer = Output::new(&dirs.iter().map(std::path::PathBuf::from).collect::<Vec<_>>());
+    let folder = match dir
+        .map(|d| writer.folder(Path::new(d), &crate::sweep::output::FILES, force, ForceHint::Flag))
+        .transpose()
+    {
         Ok(f) => f,
         Err(e) => return fail(out, &e.render()),
     };
@@ -136,7 +141,7 @@ pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &
         Ok(m) => m,
         Err(e) => return fail(out, &e),
     };
-    if let Err(code) = finish(report, &merged.manifest, folder.as_mut(), json, out) {
+    if let Err(code) = finish(report, &merged.manifest, folder, json, out) {
         return code;
     }
     if !merged.ended.complete() {
@@ -166,11 +171,13 @@ pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &
 fn finish(
     report: Report,
     manifest: &Manifest,
-    folder: Option<&mut Folder>,
+    mut folder: Option<Folder>,
     json: bool,
     out: &mut Out,
 ) -> Result<(), ExitCode> {
-    let s = match report.finish(manifest, folder) {
+    let written =
+        report.finish(manifest, folder.as_mut()).and_then(|s| folder.map(Folder::finish).transpose().map(|_| s));
+    let s = match written {
         Ok(s) => s,
         Err(e) => {
             out.stderr(&format!("error: the sweep: {}\n", e.render()));

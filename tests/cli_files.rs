@@ -323,3 +323,57 @@ fn sweep_out_follows_no_symlink_planted_in_its_folder() {
     assert!(err.contains("--force"), "{err}");
     assert_eq!(names(&mine), ["notes.txt"]);
 }
+
+/// Found by a hostile probe: `plot --out` wrote a figure over an import of the script
+/// (named `joints.svg`), with or without --force.
+#[test]
+fn plot_never_writes_a_figure_over_an_import_of_its_script() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("P");
+    std::fs::create_dir(&p).unwrap();
+    std::fs::write(p.join("joints.svg"), "let k = 1\n").unwrap();
+    let text = std::fs::read_to_string("scripts/generic_limits.task").unwrap();
+    std::fs::write(p.join("g.task"), format!("import \"joints.svg\"\n{text}")).unwrap();
+    for force in [false, true] {
+        let mut args = vec!["plot".to_string(), s(&p.join("g.task")), "--out".into(), s(&p)];
+        if force {
+            args.push("--force".into());
+        }
+        let (code, _, err) = taskseq(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("an input of this session"), "{err}");
+    }
+    assert_eq!(std::fs::read_to_string(p.join("joints.svg")).unwrap(), "let k = 1\n");
+    assert_eq!(names(&p), ["g.task", "joints.svg"], "nothing written, no marker left");
+}
+
+/// Found by a hostile probe: `sweep merge --out` could name one of the shards it merges
+/// (that shard was replaced), and a sweep whose script sits in its --out folder under the
+/// name of one of the sweep's files ran every sample, then failed, leaving a partial folder
+/// and a marker that later let the script be overwritten without --force.
+#[test]
+fn sweep_and_merge_refuse_their_inputs_as_outputs_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let part = |i: u8| dir.path().join(format!("p{i}"));
+    for i in [1u8, 2] {
+        let shard = format!("{i}/2");
+        let args = ["sweep", "scripts/experiment_a.task", "--samples", "2", "--shard", &shard, "--out", &s(&part(i))];
+        assert_eq!(taskseq(&args).0, 0);
+    }
+    let before = std::fs::read(part(2).join("samples.jsonl")).unwrap();
+    for out in [s(&part(2)), format!("{}/", s(&part(1)))] {
+        let (code, _, err) = taskseq(&["sweep", "merge", &s(&part(1)), &s(&part(2)), "--out", &out]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("an input of this command"), "{err}");
+    }
+    assert_eq!(std::fs::read(part(2).join("samples.jsonl")).unwrap(), before);
+    // The script as `samples.csv` of its own --out folder: refused before any run.
+    let x = dir.path().join("X");
+    std::fs::create_dir(&x).unwrap();
+    std::fs::copy("scripts/experiment_a.task", x.join("samples.csv")).unwrap();
+    let script = s(&x.join("samples.csv"));
+    let (code, out, err) = taskseq(&["--force", "sweep", &script, "--samples", "2", "--out", &s(&x)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("an input of this session") && out.is_empty(), "{out}{err}");
+    assert_eq!(names(&x), ["samples.csv"], "no file and no marker left");
+}

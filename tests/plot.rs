@@ -203,8 +203,7 @@ fn the_readme_figures_of_experiment_c_are_up_to_date() {
     let mut want: Vec<(String, String)> = figs.iter().map(|f| (format!("{}.svg", f.name), f.svg.clone())).collect();
     want.push(("index.html".into(), plot::index_html(&trace, &figs)));
     if std::env::var_os("UPDATE_GOLDEN").is_some() {
-        let out = taskseq::output::Output::default();
-        plot::write(&trace, &mut out.folder(Path::new(DOCS), true, taskseq::output::ForceHint::Flag).unwrap()).unwrap();
+        plot::write(&trace, &taskseq::output::Output::default(), Path::new(DOCS), true).unwrap();
     }
     let stale: Vec<&str> = want
         .iter()

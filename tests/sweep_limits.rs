@@ -113,15 +113,16 @@ fn ten_million_samples_start_in_little_memory_and_stop_on_sigterm() {
         .spawn()
         .unwrap();
     let pid = child.id().to_string();
-    let marker = out.join(".taskseq-output");
+    // The folder is made when the sweep opens it, its rows' files as they start.
+    let started = || std::fs::read_dir(&out).is_ok_and(|d| d.count() > 0);
     for _ in 0..6000 {
-        if marker.exists() {
+        if started() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     // Before, every sample was drawn before the folder was opened (480 MB of values).
-    if !marker.exists() {
+    if !started() {
         let _ = child.kill();
         panic!("the sweep never opened its folder");
     }
@@ -140,4 +141,5 @@ fn ten_million_samples_start_in_little_memory_and_stop_on_sigterm() {
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     assert_eq!(m["incomplete"]["of"], 30_000_000);
     assert_eq!(m["samples"], 10_000_000);
+    assert!(out.join(".taskseq-output").is_file(), "the folder is marked as taskseq's once written");
 }

@@ -525,6 +525,7 @@ fn plot_trace(
     sets: &[String],
     steps: Option<usize>,
     out: &mut Out,
+    inputs: &mut Vec<std::path::PathBuf>,
 ) -> Result<crate::plot::Trace, ExitCode> {
     let parsed = match std::path::Path::new(input).extension().and_then(|e| e.to_str()) {
         Some("jsonl") => {
@@ -537,6 +538,7 @@ fn plot_trace(
                 _ => return Err(fail(out, format!("cannot read `{input}`: it is not a regular file"))),
             };
             let file = std::fs::File::open(input).map_err(|e| read_error(out, input, &e))?;
+            inputs.push(input.into());
             crate::plot::read(file, Some(size))
         }
         Some("task") => {
@@ -545,6 +547,7 @@ fn plot_trace(
             s.load_path(input).map_err(|e| read_error(out, input, &e))?;
             let req = crate::session::Request { steps, ..crate::session::Request::new(variant, &overrides) };
             let planned = s.plan_for(&req).map_err(|diags| refused(&s, &diags, ctx.opts, out))?;
+            inputs.extend(s.input_paths());
             let header = crate::report::trace::header(&planned.plan, input);
             crate::plot::collector(&header).and_then(|(sink, collected)| {
                 Session::run_plan(planned, &crate::runtime::RunOptions::default(), Some(sink));
@@ -576,25 +579,24 @@ fn plot(
     dir: Option<&str>,
     out: &mut Out,
 ) -> ExitCode {
-    let trace = match plot_trace(ctx, input, variant, sets, steps, out) {
+    let mut inputs = vec![];
+    let trace = match plot_trace(ctx, input, variant, sets, steps, out, &mut inputs) {
         Ok(t) => t,
         Err(code) => return code,
     };
     let dir = dir.map_or_else(|| crate::plot::default_dir(&trace), std::path::PathBuf::from);
-    let writer = Output::default();
-    let mut folder = match writer.folder(&dir, ctx.force, ForceHint::Flag) {
-        Ok(f) => f,
-        Err(e) => return fail(out, e.render()),
-    };
-    match crate::plot::write(&trace, &mut folder) {
+    // The script, its imports or the trace read are never written over.
+    let writer = Output::new(&inputs);
+    match crate::plot::write(&trace, &writer, &dir, ctx.force) {
         Ok(files) => {
-            let mut text = format!("{}\n", crate::plot::html::title(&trace));
+            let mut text = format!("{}\n", diag::escape(&crate::plot::html::title(&trace)));
             for f in files {
-                text.push_str(&format!("wrote {}\n", f.display()));
+                text.push_str(&format!("wrote {}\n", crate::output::shown(&f)));
             }
             out.stdout(&text);
             ExitCode::SUCCESS
         }
+        Err(crate::plot::PlotError::Output(e)) => fail(out, e.render()),
         Err(e) => fail(out, e.to_string()),
     }
 }

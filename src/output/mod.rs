@@ -91,7 +91,7 @@ impl FileId {
     }
 
     #[cfg(unix)]
-    fn of_cap(meta: &cap_std::fs::Metadata) -> FileId {
+    pub(crate) fn of_cap(meta: &cap_std::fs::Metadata) -> FileId {
         use cap_std::fs::MetadataExt;
         FileId { dev: meta.dev(), ino: meta.ino() }
     }
@@ -217,9 +217,11 @@ impl Output {
         p.commit()
     }
 
-    /// Opens the folder `path` for an output of several files (created when missing).
-    pub fn folder(&self, path: &Path, force: bool, hint: ForceHint) -> Result<Folder<'_>, OutputError> {
-        Folder::open(self, path, force, hint)
+    /// Opens the folder `path` for an output of the files `names` (created when missing);
+    /// every rule is checked for each of them before anything is written.
+    /// [`Folder::finish`] marks it as taskseq's.
+    pub fn folder(&self, path: &Path, names: &[&str], force: bool, hint: ForceHint) -> Result<Folder<'_>, OutputError> {
+        Folder::open(self, path, names, force, hint)
     }
 
     /// `fmt --write`: rewrites an input in place with `text` (a symlink is written through to

@@ -97,7 +97,7 @@ fn an_empty_path_and_a_missing_folder_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let e = out.write(&dir.path().join("no/t.jsonl"), Kind::Trace, false, FLAG, b"x").unwrap_err();
     assert!(e.to_string().contains("no folder"), "{e}");
-    assert!(out.folder(Path::new(""), false, FLAG).is_err());
+    assert!(out.folder(Path::new(""), &[], false, FLAG).is_err());
 }
 
 #[test]
@@ -110,7 +110,7 @@ fn a_symlink_planted_in_an_output_folder_is_replaced_not_followed() {
     std::fs::write(sweep.join(folder::MARKER), "").unwrap();
     std::os::unix::fs::symlink(&outside, sweep.join("summary.json")).unwrap();
     let out = Output::default();
-    let mut f = out.folder(&sweep, false, FLAG).unwrap();
+    let mut f = out.folder(&sweep, &["summary.json"], false, FLAG).unwrap();
     f.file("summary.json", b"{}\n").unwrap();
     assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep me");
     assert_eq!(std::fs::read_to_string(sweep.join("summary.json")).unwrap(), "{}\n");
@@ -126,13 +126,13 @@ fn a_folder_of_the_users_files_or_a_symlink_to_one_is_refused_unless_forced() {
     std::fs::create_dir(&mine).unwrap();
     std::fs::write(mine.join("thesis.tex"), "x").unwrap();
     let out = Output::default();
-    let e = out.folder(&mine, false, FLAG).err().expect("refused");
+    let e = out.folder(&mine, &[], false, FLAG).err().expect("refused");
     assert!(e.render().contains("--force"), "{}", e.render());
     let link = dir.path().join("link");
     std::os::unix::fs::symlink(&mine, &link).unwrap();
-    assert!(out.folder(&link, true, FLAG).is_err(), "a symlinked folder is refused even forced");
-    assert!(out.folder(&mine, true, FLAG).is_ok());
-    assert!(out.folder(&dir.path().join("new/deep"), false, FLAG).is_ok(), "a missing folder is made");
+    assert!(out.folder(&link, &[], true, FLAG).is_err(), "a symlinked folder is refused even forced");
+    assert!(out.folder(&mine, &[], true, FLAG).is_ok());
+    assert!(out.folder(&dir.path().join("new/deep"), &[], false, FLAG).is_ok(), "a missing folder is made");
 }
 
 #[test]

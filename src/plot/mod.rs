@@ -104,12 +104,22 @@ fn plain(label: &str) -> String {
     if s.chars().all(|c| c == '.') { s.replace('.', "_") } else { s }
 }
 
-/// Writes every figure and `index.html` into the output folder; returns the files written.
-pub fn write(trace: &Trace, dir: &mut crate::output::Folder) -> Result<Vec<PathBuf>, PlotError> {
+/// Every file of the figures: `NAME.svg` for each figure, then `index.html`.
+pub fn render(trace: &Trace) -> Result<Vec<(String, String)>, PlotError> {
     let figs = figures(trace)?;
-    for f in &figs {
-        dir.file(&format!("{}.svg", f.name), f.svg.as_bytes())?;
+    let mut files: Vec<(String, String)> = figs.iter().map(|f| (format!("{}.svg", f.name), f.svg.clone())).collect();
+    files.push(("index.html".into(), index_html(trace, &figs)));
+    Ok(files)
+}
+
+/// Draws every figure and writes them and `index.html` into the folder `dir` through `out`
+/// (every file checked before any is written); returns the files written.
+pub fn write(trace: &Trace, out: &crate::output::Output, dir: &Path, force: bool) -> Result<Vec<PathBuf>, PlotError> {
+    let files = render(trace)?;
+    let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+    let mut folder = out.folder(dir, &names, force, crate::output::ForceHint::Flag)?;
+    for (name, text) in &files {
+        folder.file(name, text.as_bytes())?;
     }
-    dir.file("index.html", index_html(trace, &figs).as_bytes())?;
-    Ok(dir.written().to_vec())
+    Ok(folder.finish()?)
 }

@@ -22,6 +22,9 @@ struct Files {
     kept: Kept,
 }
 
+/// The files of a sweep's folder.
+pub const FILES: [&str; 5] = ["sweep.json", "samples.jsonl", "samples.csv", "summary.json", "map.svg"];
+
 /// Where a sweep's rows go: the summary's counts, and the folder's files when there is one.
 pub struct Report {
     tally: Tally,
