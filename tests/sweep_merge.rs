@@ -156,3 +156,111 @@ fn a_missing_shard_or_cut_part_is_named() {
     assert_eq!(code, 2);
     assert!(err.contains("p3` holds 3 of its 4 runs but is not marked incomplete"), "{err}");
 }
+
+/// Sets `key` of line `n` of a part's rows (a JSON edit).
+fn set_field(path: &Path, n: usize, key: &str, value: serde_json::Value) {
+    edit_row(path, n, |l| {
+        let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+        v[key] = value.clone();
+        v.to_string()
+    });
+}
+
+#[test]
+fn rows_that_contradict_the_sweep_are_refused_by_part_sample_and_what() {
+    let t = Setup::new();
+    t.shard(1, 2, "p1", &[]);
+    t.shard(2, 2, "p2", &[]);
+    let clean = std::fs::read_to_string(t.rows("p2")).unwrap();
+    let first: serde_json::Value = serde_json::from_str(clean.lines().next().unwrap()).unwrap();
+    assert_eq!(first["sample"], 1);
+    let value = first["values"][0].as_f64().unwrap();
+    // A value moved, even by the last bit.
+    for moved in [-0.5, f64::from_bits(value.to_bits() + 1)] {
+        std::fs::write(t.rows("p2"), &clean).unwrap();
+        let mut values = first["values"].clone();
+        values[0] = moved.into();
+        set_field(&t.rows("p2"), 0, "values", values);
+        let (code, out, err) = t.merge(&["p1", "p2"]);
+        assert_eq!(code, 2, "merged: {out}");
+        assert!(err.contains("p2/samples.jsonl` line 1: sample 1 of `base`: value 1 (`q1`)"), "{err}");
+        assert!(err.contains(&format!("is {moved:?}, but the sweep's sample 1 has {value:?}")), "{err}");
+    }
+    // Iterations past the budget (`max_steps: 300`).
+    std::fs::write(t.rows("p2"), &clean).unwrap();
+    set_field(&t.rows("p2"), 0, "iterations", 99_999_999.into());
+    let (code, out, err) = t.merge(&["p1", "p2"]);
+    assert_eq!(code, 2, "merged: {out}");
+    assert!(err.contains("sample 1 of `base`: 99999999 iterations, over the budget of 300"), "{err}");
+    // The untouched rows still merge.
+    std::fs::write(t.rows("p2"), &clean).unwrap();
+    let (code, _, err) = t.merge(&["p1", "p2"]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn a_part_whose_recorded_draw_or_budget_was_edited_is_not_merged() {
+    let t = Setup::new();
+    t.shard(1, 2, "p1", &[]);
+    t.shard(2, 2, "p2", &[]);
+    let path = t.dir.path().join("p2").join("sweep.json");
+    let clean = std::fs::read_to_string(&path).unwrap();
+    let edits: [(&str, fn(&mut serde_json::Value)); 2] = [
+        ("the axes' values", |m| m["draw"][0]["values"]["range"][0] = (-0.5).into()),
+        ("the iteration budgets: 99999999", |m| m["budgets"][0] = 99_999_999.into()),
+    ];
+    for (want, edit) in edits {
+        let mut m: serde_json::Value = serde_json::from_str(&clean).unwrap();
+        edit(&mut m);
+        std::fs::write(&path, m.to_string()).unwrap();
+        let (code, out, err) = t.merge(&["p1", "p2"]);
+        assert_eq!(code, 2, "merged: {out}");
+        assert!(err.contains(want), "{want}: {err}");
+        // The edited part alone: its fingerprint no longer matches.
+        let (code, _, err) = t.merge(&["p2"]);
+        assert_eq!(code, 2);
+        assert!(err.contains("was edited"), "{err}");
+    }
+}
+
+#[test]
+fn text_from_a_part_is_escaped_in_merge_errors() {
+    let t = Setup::new();
+    t.shard(1, 2, "p1", &[]);
+    t.shard(2, 2, "p2", &[]);
+    let path = t.dir.path().join("p2").join("sweep.json");
+    let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    m["script"] = "a\u{1b}[31m.task".into();
+    std::fs::write(&path, m.to_string()).unwrap();
+    let (code, _, err) = t.merge(&["p1", "p2"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("a\\x1b[31m.task") && !err.contains('\u{1b}'), "{err:?}");
+    t.shard(2, 2, "p2", &["--force"]);
+    let clean = std::fs::read_to_string(t.rows("p2")).unwrap();
+    let edits: [(&str, Edit); 3] = [
+        (
+            "unknown outcome `x\\x1b[2J`",
+            Box::new(|l: &str| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v["outcome"] = "x\u{1b}[2J".into();
+                v.to_string()
+            }),
+        ),
+        ("unknown field `y\\x1b[2J`", Box::new(|l: &str| l.replacen('{', "{\"y\\u001b[2J\":1,", 1))),
+        ("no variant `z\\x1b]0;`", Box::new(|l: &str| l.replace("\"base\"", "\"z\\u001b]0;\""))),
+    ];
+    for (want, edit) in edits {
+        std::fs::write(t.rows("p2"), &clean).unwrap();
+        edit_row(&t.rows("p2"), 0, edit);
+        let (code, _, err) = t.merge(&["p1", "p2"]);
+        assert_eq!(code, 2, "{want}");
+        assert!(err.contains(want) && !err.contains('\u{1b}'), "{want}: {err:?}");
+    }
+    // A sweep.json with an unknown field: the serde error names it, escaped.
+    let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    m["w\u{1b}[31m"] = 1.into();
+    std::fs::write(&path, m.to_string()).unwrap();
+    let (code, _, err) = t.merge(&["p1", "p2"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("w\\x1b[31m") && !err.contains('\u{1b}'), "{err:?}");
+}

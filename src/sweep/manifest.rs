@@ -3,6 +3,8 @@
 //! version — that merged shards and a resumed sweep must agree on.
 
 use super::sha256;
+use crate::compile::sweep::SweepValues;
+use crate::diag::escape;
 use crate::session::Session;
 use crate::source::SourceId;
 use serde::{Deserialize, Serialize};
@@ -19,6 +21,11 @@ pub struct Manifest {
     pub samples: usize,
     pub sampling: String,
     pub seed: u64,
+    /// What each axis draws its values from, one per axis: with `sampling`, `seed` and
+    /// `samples`, every sample's values are redrawn from its index (a row's are checked).
+    pub draw: Vec<AxisDraw>,
+    /// The iteration budget (`max_steps`) of each variant, one per variant.
+    pub budgets: Vec<usize>,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub shard: Option<(usize, usize)>,
     /// `--resolution` and `--qp-check` when given (every run of the sweep had them).
@@ -30,6 +37,49 @@ pub struct Manifest {
     /// Present when not every run of the sweep (or shard) finished.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub incomplete: Option<Incomplete>,
+}
+
+/// How one axis of a sweep draws its values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisDraw {
+    pub values: AxisValues,
+    /// The script's value of the axis (what `within` and `normal` centre on), SI units.
+    pub base: f64,
+}
+
+/// An axis' values as the script's `sweep { … }` gives them, in SI units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum AxisValues {
+    /// `lo .. hi`.
+    Range([f64; 2]),
+    /// `[a, b, c]`.
+    List(Vec<f64>),
+    /// `within(d)`.
+    Within(f64),
+    /// `normal(σ)`, around `mean` or the script's value.
+    Normal { mean: Option<f64>, sigma: f64 },
+}
+
+impl AxisValues {
+    pub fn of(v: &SweepValues) -> AxisValues {
+        match v {
+            SweepValues::Range(lo, hi) => AxisValues::Range([*lo, *hi]),
+            SweepValues::List(xs) => AxisValues::List(xs.clone()),
+            SweepValues::Within(d) => AxisValues::Within(*d),
+            SweepValues::Normal { mean, sigma } => AxisValues::Normal { mean: *mean, sigma: *sigma },
+        }
+    }
+
+    pub fn to_plan(&self) -> SweepValues {
+        match self {
+            AxisValues::Range([lo, hi]) => SweepValues::Range(*lo, *hi),
+            AxisValues::List(xs) => SweepValues::List(xs.clone()),
+            AxisValues::Within(d) => SweepValues::Within(*d),
+            AxisValues::Normal { mean, sigma } => SweepValues::Normal { mean: *mean, sigma: *sigma },
+        }
+    }
 }
 
 /// What the runs read besides the sampling: every source text, the overrides, the version.
@@ -121,7 +171,9 @@ impl Manifest {
 /// when they are parts of one sweep. `here` and `there` name them.
 pub fn differs(this: &Manifest, other: &Manifest, here: &str, there: &str) -> Option<String> {
     let (a, b) = (&this.setup, &other.setup);
-    let what = |field: &str, x: String, y: String| Some(format!("{field}: {x} in {here}, {y} in {there}"));
+    let what = |field: &str, x: String, y: String| {
+        Some(format!("{}: {} in {here}, {} in {there}", escape(field), escape(&x), escape(&y)))
+    };
     let list = |v: &[String], flag: &str| {
         if v.is_empty() {
             "none".to_string()
@@ -170,6 +222,14 @@ pub fn differs(this: &Manifest, other: &Manifest, here: &str, there: &str) -> Op
     if this.seed != other.seed {
         return what("the seed", this.seed.to_string(), other.seed.to_string());
     }
+    if this.draw != other.draw {
+        let shown = |m: &Manifest| serde_json::to_string(&m.draw).unwrap_or_default();
+        return what("the axes' values", shown(this), shown(other));
+    }
+    if this.budgets != other.budgets {
+        let shown = |m: &Manifest| m.budgets.iter().map(|b| b.to_string()).collect::<Vec<_>>().join(", ");
+        return what("the iteration budgets", shown(this), shown(other));
+    }
     if this.resolution != other.resolution {
         return what("--resolution", opt(&this.resolution), opt(&other.resolution));
     }
@@ -178,7 +238,10 @@ pub fn differs(this: &Manifest, other: &Manifest, here: &str, there: &str) -> Op
     }
     for (m, name) in [(this, here), (other, there)] {
         if m.setup.fingerprint != m.fingerprint() {
-            return Some(format!("the fingerprint of {name} does not match its sweep.json (the file was edited)"));
+            return Some(format!(
+                "the fingerprint of {} does not match its sweep.json (the file was edited)",
+                escape(name)
+            ));
         }
     }
     None

@@ -115,7 +115,8 @@ impl Parts {
         let (mut expected, mut missing) = (0, vec![]);
         let mut gap = |upto: usize, missing: &mut Vec<(String, usize)>| {
             for k in (expected..upto).take(LISTED.saturating_sub(missing.len())) {
-                missing.push((m.variants.get(k / m.samples.max(1)).cloned().unwrap_or_default(), k % m.samples.max(1)));
+                let variant = m.variants.get(k / m.samples.max(1)).map(|v| crate::diag::escape(v).into_owned());
+                missing.push((variant.unwrap_or_default(), k % m.samples.max(1)));
             }
             expected = upto + 1;
         };

@@ -85,6 +85,8 @@ pub fn prepare(session: &mut Session, script: &str, opts: &SweepOptions) -> Resu
         samples: sampler.len(),
         sampling: format!("{:?}", spec.sampling).to_lowercase(),
         seed: spec.seed,
+        draw: sampler.draw(),
+        budgets: planned.iter().map(|(_, p)| p.plan.run.max_steps).collect(),
         shard: opts.shard,
         resolution: opts.resolution.map(|r| r.name().to_string()),
         qp_check: opts.qp_check.map(|m| m.name().to_string()),

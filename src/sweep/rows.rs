@@ -3,6 +3,8 @@
 
 use super::Row;
 use super::manifest::{Layout, Manifest};
+use super::sample::Sampler;
+use crate::diag::escape;
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
@@ -17,12 +19,15 @@ pub fn manifest(dir: &Path) -> Result<Manifest, String> {
     let shown = crate::output::shown(&path);
     let text = read_small(&path).map_err(|e| format!("cannot read `{shown}`: {e}"))?;
     serde_json::from_str(&text).map_err(|e| {
-        let old = if e.to_string().contains("missing field `setup`") {
+        let e = e.to_string();
+        let old = if e.contains("missing field `setup`") {
             " (written by a taskseq before sweeps recorded their setup: run the sweep again)"
+        } else if e.contains("missing field `draw`") || e.contains("missing field `budgets`") {
+            " (written by a taskseq before sweeps recorded their axes' values and budgets: run the sweep again)"
         } else {
             ""
         };
-        format!("`{shown}`: {e}{old}")
+        format!("`{shown}`: {}{old}", escape(&e))
     })
 }
 
@@ -49,6 +54,8 @@ pub struct Rows {
     line: usize,
     manifest: Manifest,
     layout: Layout,
+    /// The sweep's samples, redrawn: a row's values are checked against its sample's.
+    sampler: Sampler,
     /// The position of the last row read.
     last: Option<usize>,
 }
@@ -62,6 +69,10 @@ impl Rows {
             .and_then(|m| if m.is_file() { Ok(()) } else { Err(std::io::Error::other("it is not a regular file")) })
             .and_then(|()| std::fs::File::open(&path))
             .map_err(|e| format!("cannot read `{shown}`: {e}"))?;
+        let sampler = Sampler::of_manifest(manifest).map_err(|why| {
+            let m = crate::output::shown(&dir.join("sweep.json"));
+            format!("`{m}`: the sweep's samples cannot be redrawn: {why}")
+        })?;
         Ok(Rows {
             path,
             shown,
@@ -69,6 +80,7 @@ impl Rows {
             line: 0,
             manifest: manifest.clone(),
             layout: manifest.layout(),
+            sampler,
             last: None,
         })
     }
@@ -89,16 +101,21 @@ impl Rows {
         if !text.ends_with('\n') {
             return Err(at(format!("the line is cut off (or over {MAX_LINE} bytes)")));
         }
-        let row: Row = serde_json::from_str(&text).map_err(|e| at(e.to_string()))?;
+        let row: Row = serde_json::from_str(&text).map_err(|e| at(escape(&e.to_string()).into_owned()))?;
         check(&row, &self.manifest).map_err(at)?;
         let v = self.manifest.variants.iter().position(|x| *x == row.variant).unwrap_or(usize::MAX);
         let Some(j) = self.layout.index(v, row.sample) else {
             let part = self.manifest.shard.map(|(i, n)| format!(" of shard {i}/{n}")).unwrap_or_default();
-            return Err(at(format!("sample {} of `{}` is not a sample{part}", row.sample, row.variant)));
+            return Err(at(format!("sample {} of `{}` is not a sample{part}", row.sample, escape(&row.variant))));
         };
         if self.last.is_some_and(|l| j <= l) {
-            return Err(at(format!("sample {} of `{}` is out of order or given twice", row.sample, row.variant)));
+            return Err(at(format!(
+                "sample {} of `{}` is out of order or given twice",
+                row.sample,
+                escape(&row.variant)
+            )));
         }
+        drawn(&row, &self.manifest, &self.sampler).map_err(at)?;
         self.last = Some(j);
         Ok(Some((j, row)))
     }
@@ -108,11 +125,42 @@ impl Rows {
     }
 }
 
+/// A row whose values are not those of its sample as the sweep draws it (to the bits:
+/// both are written as the shortest text that reads back as the same number).
+pub fn drawn(r: &Row, m: &Manifest, sampler: &Sampler) -> Result<(), String> {
+    if r.sample >= sampler.len() {
+        return Ok(());
+    }
+    let want = sampler.at(r.sample);
+    let Some(a) = (0..want.len()).find(|&a| r.values.get(a).map(|v| v.to_bits()) != Some(want[a].to_bits())) else {
+        return Ok(());
+    };
+    let name = m.axes.get(a).map_or(String::new(), |(n, _)| format!(" (`{}`)", escape(n)));
+    let got = r.values.get(a).map_or("missing".into(), |v| format!("{v:?}"));
+    Err(format!(
+        "sample {} of `{}`: value {}{name} is {got}, but the sweep's sample {} has {:?} ({} sampling, seed {}): the row contradicts its sweep",
+        r.sample,
+        escape(&r.variant),
+        a + 1,
+        r.sample,
+        want[a],
+        escape(&m.sampling),
+        m.seed
+    ))
+}
+
 /// A row that contradicts itself or its sweep.
 pub fn check(r: &Row, m: &Manifest) -> Result<(), String> {
-    let bad = |why: String| Err(format!("sample {} of `{}`: {why}", r.sample, r.variant));
-    if !m.variants.contains(&r.variant) {
-        return bad(format!("the sweep has no variant `{}`", r.variant));
+    let bad = |why: String| Err(format!("sample {} of `{}`: {why}", r.sample, escape(&r.variant)));
+    let Some(v) = m.variants.iter().position(|v| *v == r.variant) else {
+        return bad(format!("the sweep has no variant `{}`", escape(&r.variant)));
+    };
+    match m.budgets.get(v) {
+        None => return bad(format!("the sweep records no iteration budget for `{}`", escape(&r.variant))),
+        Some(&b) if r.iterations > b => {
+            return bad(format!("{} iterations, over the budget of {b} of `{}`", r.iterations, escape(&r.variant)));
+        }
+        Some(_) => {}
     }
     if r.sample >= m.samples {
         return bad(format!("the sweep has samples 0 to {}", m.samples.saturating_sub(1)));
@@ -136,12 +184,12 @@ pub fn check(r: &Row, m: &Manifest) -> Result<(), String> {
                 return bad(format!(
                     "`ok: {}` contradicts its outcome `{}`{}",
                     r.ok,
-                    r.outcome,
+                    escape(&r.outcome),
                     if clean { "" } else { " with violations" }
                 ));
             }
             Ok(())
         }
-        other => bad(format!("unknown outcome `{other}`")),
+        other => bad(format!("unknown outcome `{}`", escape(other))),
     }
 }

@@ -2,7 +2,8 @@
 //! seeded uniform points of the unit cube, mapped to each axis' values. Every sample is
 //! drawn from its index alone, so a sweep of any size holds one sample at a time.
 
-use crate::compile::sweep::{Sampling, SweepAxisPlan, SweepPlan, SweepValues};
+use super::manifest::{AxisDraw, AxisValues, Manifest};
+use crate::compile::sweep::{Sampling, SweepPlan, SweepValues};
 
 /// The samples of a sweep, each computed from its index.
 #[derive(Clone, Debug)]
@@ -55,17 +56,66 @@ impl Sampler {
     /// `within` and `normal` centre on). Refused when a value could be infinite or not a
     /// number, or when there would be more than `limit` samples.
     pub fn new(plan: &SweepPlan, n: usize, base: &[f64], limit: usize) -> Result<Sampler, SampleError> {
-        for (a, axis) in plan.axes.iter().enumerate() {
-            finite(axis, base.get(a).copied().unwrap_or(0.0)).map_err(|why| SampleError::NotFinite { axis: a, why })?;
+        let names: Vec<&str> = plan.axes.iter().map(|a| a.name.as_str()).collect();
+        let values: Vec<SweepValues> = plan.axes.iter().map(|a| a.values.clone()).collect();
+        Sampler::build(&names, values, plan.sampling, plan.seed, n, base, limit)
+    }
+
+    /// The sampler of a sweep as its manifest records it (`draw`, `sampling`, `seed`,
+    /// `samples`): the samples the sweep drew, redrawn; or why they cannot be.
+    pub fn of_manifest(m: &Manifest) -> Result<Sampler, String> {
+        use crate::diag::escape;
+        if m.draw.len() != m.axes.len() {
+            return Err(format!("`draw` holds {} axes, `axes` {}", m.draw.len(), m.axes.len()));
         }
-        let d = plan.axes.len();
-        let (kind, total) = match plan.sampling {
-            Sampling::Halton => {
-                (Kind::Halton((0..d).map(|a| SplitMix::at(plan.seed, a as u64 + 1)).collect()), n as u128)
+        let sampling = match m.sampling.as_str() {
+            "grid" => Sampling::Grid,
+            "halton" => Sampling::Halton,
+            "uniform" => Sampling::Uniform,
+            other => return Err(format!("unknown sampling `{}`", escape(other))),
+        };
+        let names: Vec<&str> = m.axes.iter().map(|(n, _)| n.as_str()).collect();
+        let values = m.draw.iter().map(|d| d.values.to_plan()).collect();
+        let base: Vec<f64> = m.draw.iter().map(|d| d.base).collect();
+        let s = Sampler::build(&names, values, sampling, m.seed, m.samples, &base, super::MAX_SAMPLES).map_err(
+            |e| match e {
+                SampleError::TooMany { samples, limit } => format!("{samples} samples, over the limit of {limit}"),
+                SampleError::NotFinite { why, .. } => escape(&why).into_owned(),
+            },
+        )?;
+        if s.len() != m.samples {
+            return Err(format!("its {} draws {} samples, not {}", m.sampling, s.len(), m.samples));
+        }
+        Ok(s)
+    }
+
+    /// What redraws this sampler's samples, one entry per axis (a manifest's `draw`).
+    pub fn draw(&self) -> Vec<AxisDraw> {
+        self.axes.iter().zip(&self.base).map(|(v, &base)| AxisDraw { values: AxisValues::of(v), base }).collect()
+    }
+
+    fn build(
+        names: &[&str],
+        values: Vec<SweepValues>,
+        sampling: Sampling,
+        seed: u64,
+        n: usize,
+        base: &[f64],
+        limit: usize,
+    ) -> Result<Sampler, SampleError> {
+        for (a, v) in values.iter().enumerate() {
+            if matches!(v, SweepValues::List(xs) if xs.is_empty()) {
+                return Err(SampleError::NotFinite { axis: a, why: format!("`{}` lists no values", names[a]) });
             }
-            Sampling::Uniform => (Kind::Uniform(plan.seed), n as u128),
+            finite(names[a], v, base.get(a).copied().unwrap_or(0.0))
+                .map_err(|why| SampleError::NotFinite { axis: a, why })?;
+        }
+        let d = values.len();
+        let (kind, total) = match sampling {
+            Sampling::Halton => (Kind::Halton((0..d).map(|a| SplitMix::at(seed, a as u64 + 1)).collect()), n as u128),
+            Sampling::Uniform => (Kind::Uniform(seed), n as u128),
             Sampling::Grid => {
-                let axes = grid(plan, n);
+                let axes = grid(&values, n);
                 let total = axes.iter().fold(1u128, |t, a| t.saturating_mul(a.count() as u128));
                 (Kind::Grid(axes), total)
             }
@@ -73,8 +123,8 @@ impl Sampler {
         if total > limit as u128 {
             return Err(SampleError::TooMany { samples: total, limit });
         }
-        let axes = plan.axes.iter().map(|a| a.values.clone()).collect();
-        Ok(Sampler { axes, base: base.to_vec(), kind, total: total as usize })
+        let base = (0..d).map(|a| base.get(a).copied().unwrap_or(0.0)).collect();
+        Ok(Sampler { axes: values, base, kind, total: total as usize })
     }
 
     /// How many samples there are.
@@ -127,8 +177,8 @@ pub fn samples(plan: &SweepPlan, n: usize, base: &[f64]) -> Vec<Vec<f64>> {
 }
 
 /// Every value of an axis is a finite number: its ends are, and so is their distance.
-fn finite(axis: &SweepAxisPlan, base: f64) -> Result<(), String> {
-    let ends: Vec<f64> = match &axis.values {
+fn finite(name: &str, values: &SweepValues, base: f64) -> Result<(), String> {
+    let ends: Vec<f64> = match values {
         SweepValues::Range(lo, hi) => vec![*lo, *hi, hi - lo],
         SweepValues::List(xs) => xs.clone(),
         SweepValues::Within(d) => vec![base, *d, base - d, base + d, 2.0 * d],
@@ -140,7 +190,7 @@ fn finite(axis: &SweepAxisPlan, base: f64) -> Result<(), String> {
     };
     match ends.iter().find(|x| !x.is_finite()) {
         None => Ok(()),
-        Some(_) => Err(format!("the values of `{}` would not all be finite numbers", axis.name)),
+        Some(_) => Err(format!("the values of `{name}` would not all be finite numbers")),
     }
 }
 
@@ -159,21 +209,19 @@ fn value(v: &SweepValues, base: f64, u: f64) -> f64 {
 /// The points of each axis of a grid of about `n` samples: a list's values, or about
 /// `n^(1/d)` evenly spaced points of a continuous axis (its ends included; a normal's at
 /// its quantiles).
-fn grid(plan: &SweepPlan, n: usize) -> Vec<GridAxis> {
-    let listed: usize = plan
-        .axes
+fn grid(axes: &[SweepValues], n: usize) -> Vec<GridAxis> {
+    let listed: usize = axes
         .iter()
-        .filter_map(|a| if let SweepValues::List(xs) = &a.values { Some(xs.len()) } else { None })
+        .filter_map(|a| if let SweepValues::List(xs) = a { Some(xs.len()) } else { None })
         .fold(1usize, usize::saturating_mul);
-    let continuous = plan.axes.iter().filter(|a| !matches!(a.values, SweepValues::List(_))).count();
+    let continuous = axes.iter().filter(|a| !matches!(a, SweepValues::List(_))).count();
     let per = if continuous == 0 {
         1
     } else {
         ((n as f64 / listed.max(1) as f64).powf(1.0 / continuous as f64).round() as usize).max(2)
     };
-    plan.axes
-        .iter()
-        .map(|axis| match &axis.values {
+    axes.iter()
+        .map(|axis| match axis {
             SweepValues::List(xs) => GridAxis::List(xs.len()),
             SweepValues::Normal { .. } => GridAxis::Cells(per),
             _ => GridAxis::Ends(per),
@@ -250,6 +298,7 @@ pub fn normal_quantile(p: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::check::value::Dim;
+    use crate::compile::sweep::SweepAxisPlan;
     use crate::source::Span;
 
     fn axis(name: &str, values: SweepValues) -> SweepAxisPlan {

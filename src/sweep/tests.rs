@@ -12,6 +12,8 @@ fn manifest() -> Manifest {
         samples: 10,
         sampling: "halton".into(),
         seed: 1,
+        draw: vec![super::manifest::AxisDraw { values: super::manifest::AxisValues::Range([-1.0, 1.0]), base: 0.0 }],
+        budgets: vec![300, 300],
         shard: None,
         resolution: None,
         qp_check: None,
