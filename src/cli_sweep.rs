@@ -145,8 +145,11 @@ pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &
         return code;
     }
     if !merged.ended.complete() {
-        let parts: Vec<String> =
-            merged.incomplete.iter().map(|(n, i)| format!("{n} ({} of {} runs)", i.runs, i.of)).collect();
+        let parts: Vec<String> = merged
+            .incomplete
+            .iter()
+            .map(|(n, i)| format!("{} ({} of {} runs)", crate::diag::escape(n), i.runs, i.of))
+            .collect();
         let missing: Vec<String> = merged.missing.iter().map(|(v, s)| format!("{s} of {v}")).collect();
         let more = if merged.ended.of - merged.ended.runs > missing.len() { ", …" } else { "" };
         let resume = match dir {

@@ -174,3 +174,21 @@ fn an_infinite_constraint_cost_is_a_numeric_failure() {
     assert_eq!(v["code"], "R0301", "{out}");
     assert!(v["message"].as_str().unwrap().contains("limits"), "{out}");
 }
+
+/// Found by a hostile probe: `dt: 1e300 s` checked clean and the run printed 300-digit
+/// times (`dt: 1.7e308 s` made `t` infinite); a period over a minute is refused, and the
+/// message shows the number as written.
+#[test]
+fn a_period_past_a_minute_is_refused_with_the_number_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("dt.task");
+    let text = "robot generic { dof: 1\n q_min: [-1]\n q_max: [1]\n start: [0] }\n\
+                task a = linear(A: [[1]], b: [0.3]) gain 1 tol 1e-6\nstack [a]\nrun { dt: 1e300 s, max_steps: 50 }\n";
+    std::fs::write(&script, text).unwrap();
+    let (code, _, err) = taskseq(&["check", &script.to_string_lossy()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("value 1e300 out of range: must lie in (0, 60]"), "{err}");
+    let (code, _, err) = taskseq(&["fmt", "--write", ""]);
+    assert_eq!(code, 2);
+    assert!(err.contains("the path is empty"), "{err}");
+}

@@ -32,7 +32,7 @@ const FILES: [&str; 5] = ["sweep.json", "samples.jsonl", "samples.csv", "summary
 /// ignored, as any shell without job control does), waits until `marker` exists (the
 /// output folder is opened once the signal handlers are in place), sends `signal`, and
 /// returns the exit code and stderr of the sweep.
-fn interrupted(args: &[&str], marker: &Path, signal: &str) -> (i32, String) {
+fn interrupted(args: &[&str], folder: &Path, signal: &str) -> (i32, String) {
     let bin = env!("CARGO_BIN_EXE_taskseq");
     let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
     let script = format!("'{bin}' {} >/dev/null & echo $!; wait $!", quoted.join(" "));
@@ -48,13 +48,15 @@ fn interrupted(args: &[&str], marker: &Path, signal: &str) -> (i32, String) {
         let stdout = sh.stdout.as_mut().expect("stdout");
         std::io::BufReader::new(stdout).read_line(&mut pid).expect("the pid");
     }
+    // The folder is opened (its rows' temporary files made) before the first run.
+    let opened = || std::fs::read_dir(folder).is_ok_and(|d| d.count() > 0);
     for _ in 0..6000 {
-        if marker.exists() {
+        if opened() {
             break;
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    if !marker.exists() {
+    if !opened() {
         let _ = Command::new("kill").args(["-KILL", pid.trim()]).status();
         panic!("the sweep never opened its folder");
     }
@@ -87,7 +89,7 @@ fn an_interrupted_sweep_resumes_to_the_bytes_of_an_uninterrupted_one() {
     let (p, a) = (part.to_str().unwrap(), again.to_str().unwrap());
 
     // SIGINT to a background job: the runs in flight finish, exit 130.
-    let (code, err) = interrupted(&["sweep", s, "--out", p], &part.join(".taskseq-output"), "-INT");
+    let (code, err) = interrupted(&["sweep", s, "--out", p], &part, "-INT");
     assert_eq!(code, 130, "{err}");
     let first = finished(&err);
     assert!(err.contains(" of 2000 runs finished") && err.contains(&format!("--resume {p}")), "{err}");
@@ -102,7 +104,7 @@ fn an_interrupted_sweep_resumes_to_the_bytes_of_an_uninterrupted_one() {
 
     // Resumed into another folder, and that interrupted by SIGTERM: exit 143, the rows of
     // both runs kept.
-    let (code, err) = interrupted(&["sweep", s, "--resume", p, "--out", a], &again.join(".taskseq-output"), "-TERM");
+    let (code, err) = interrupted(&["sweep", s, "--resume", p, "--out", a], &again, "-TERM");
     assert_eq!(code, 143, "{err}");
     assert!(finished(&err) >= first, "{err}");
 

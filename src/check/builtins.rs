@@ -147,7 +147,7 @@ use Category as C;
 use Dflt as D;
 
 const POSINF: f64 = f64::INFINITY;
-use super::sizes::{MAX_DOF, MAX_SEED, MAX_STEPS};
+use super::sizes::{MAX_DOF, MAX_DT, MAX_SEED, MAX_STEPS};
 pub const FAILURES: &[&str] =
     &["joint_limit", "occlusion", "collision", "behind_camera", "degenerate", "singular", "numeric"];
 pub const CRITERIA: &[&str] = &["c1", "c2", "both"];
@@ -509,7 +509,8 @@ pub static SETTINGS: &[Setting] = &[
     s("scene", p("target", Ty::Call(C::Target), D::Optional)),
     s("scene", p("start", Ty::Joints, D::Optional)),
     s("scene", p("desired", Ty::Call(C::Camera), D::Optional)),
-    s("run", pr("dt", T, D::Num(0.04), 0.0, POSINF, true)),
+    // At most a minute: a control period; dt × max_steps then stays a finite time.
+    s("run", pr("dt", T, D::Num(0.04), 0.0, MAX_DT, true)),
     s("run", pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, MAX_STEPS as f64, false)),
     s("run", pr("seed", Ty::Count, D::Num(1.0), 0.0, MAX_SEED, false)),
     s("run", pr("settle", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),

@@ -458,16 +458,17 @@ impl Conform<'_> {
         if let Some((lo, hi, strict)) = range {
             let below = if strict { x <= lo } else { x < lo };
             if below || x > hi {
-                let code = if strict && lo == 0.0 && hi.is_infinite() { Code::NotPositive } else { Code::OutOfRange };
+                let code = if strict && lo == 0.0 && below { Code::NotPositive } else { Code::OutOfRange };
+                let n = crate::diag::number;
                 let want = if code == Code::NotPositive {
                     "must be greater than 0".to_string()
                 } else if hi.is_infinite() {
-                    format!("must be at least {lo}")
+                    format!("must be at least {}", n(lo))
                 } else {
-                    format!("must lie in [{lo}, {hi}]")
+                    format!("must lie in {}{}, {}]", if strict { "(" } else { "[" }, n(lo), n(hi))
                 };
                 self.err(
-                    Diagnostic::new(code, v.span, format!("value {x} out of range: {want}")).label("out of range"),
+                    Diagnostic::new(code, v.span, format!("value {} out of range: {want}", n(x))).label("out of range"),
                 );
                 return false;
             }

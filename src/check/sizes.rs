@@ -29,6 +29,10 @@ pub fn over(what: &str, x: f64, max: f64, span: Span, help: impl Into<String>) -
         .help(help)
 }
 
+/// The longest control period, s (`run { dt }`): with [`MAX_STEPS`] iterations, every time
+/// of a run stays finite and prints as a number a person reads.
+pub const MAX_DT: f64 = 60.0;
+
 /// The help of an over-limit count, by the setting's name.
 pub fn help(owner: &str, name: &str, max: f64) -> String {
     match (owner, name) {

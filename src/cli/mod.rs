@@ -333,6 +333,9 @@ fn check(ctx: &Ctx, files: &[String], format: Format, out: &mut Out) -> ExitCode
 
 fn fmt(ctx: &Ctx, path: &str, write: bool, out: &mut Out) -> ExitCode {
     // Refused before reading: a FIFO would block, a device would never end.
+    if path.is_empty() {
+        return fail(out, "the path is empty: name the script to format".into());
+    }
     if write && !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
         return fail(out, format!("cannot rewrite `{path}`: it is not a regular file"));
     }

@@ -93,6 +93,13 @@ codes! {
     LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
 }
 
+/// A number as a message shows it: as written for ordinary sizes (`0.04`, `1000`), with an
+/// exponent when very large or very small (`1e300`, `3.95e-7`), never 300 digits.
+pub fn number(x: f64) -> String {
+    let a = x.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e9).contains(&a) { format!("{x:e}") } else { format!("{x}") }
+}
+
 /// Text a user controls (a path, a name from the command line) as a diagnostic shows it:
 /// control characters (ESC, BEL, backspace, the C1 codes) and the bidirectional overrides
 /// become escapes like `\x1b` or `\u{9b}`, so printing a diagnostic never sends a terminal
