@@ -398,7 +398,8 @@ fn a_trace_appears_whole_when_it_is_closed() {
     assert!(reply.ok && reply.text.contains("closed"), "{}", reply.text);
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.starts_with("{\"schema\":"), "{text}");
-    assert_eq!(text.lines().count(), 1 + 7, "the header and seven rows:\n{text}");
+    assert_eq!(text.lines().count(), 1 + 7 + 1, "the header, seven rows and why it ends there:\n{text}");
+    assert!(text.lines().last().unwrap_or("").starts_with("{\"incomplete\":true"), "{text}");
     no_partial_files(d.path());
 }
 
@@ -714,4 +715,234 @@ fn bin_in(dir: &Path, args: &[&str], input: &str) -> Option<(i32, String, String
             None
         }
     }
+}
+
+// ---- a trace is of one run, in order; never over an input; replies escape typed text
+
+/// A folder with `servo.task` and `other.task` (servo with joint limits).
+fn servo_dir() -> tempfile::TempDir {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::copy("scripts/servo.task", d.path().join("servo.task")).unwrap();
+    std::fs::copy("scripts/servo_jl.task", d.path().join("other.task")).unwrap();
+    d
+}
+
+fn servo_session(d: &Path) -> Repl {
+    let mut r = Repl::new(RenderOptions::default());
+    let reply = r.exec(&format!(":load {}", d.join("servo.task").display()));
+    assert!(reply.ok, "{}", reply.text);
+    r
+}
+
+/// The lines of a JSON Lines trace, parsed.
+fn trace_lines(path: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines().map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}"))).collect()
+}
+
+/// The `it` of every row.
+fn rows_it(lines: &[serde_json::Value]) -> Vec<u64> {
+    lines.iter().filter_map(|l| l.get("it").and_then(serde_json::Value::as_u64)).collect()
+}
+
+/// The last line says the trace was cut, and why.
+fn assert_incomplete(lines: &[serde_json::Value], why: &str) {
+    let last = lines.last().expect("a trace with lines");
+    assert_eq!(last["incomplete"], true, "no incomplete line at the end: {last}");
+    assert_eq!(last["reason"], "interrupted", "{last}");
+    let message = last["message"].as_str().unwrap_or("");
+    assert!(message.contains(why), "`{why}` not in the message: {last}");
+}
+
+/// `:trace`, `:step 3`, `:reset`, `:step 2`, `:undo`, `:step 1`, `:run`, `:trace off`: the
+/// rows are those of the run the trace started in, 0, 1, 2, and the trace says the reset
+/// ended it; an `:undo` back in time ends a trace too, one that stays at the iteration
+/// does not. (Was: rows 0,1,2,0,1,0,1,2,… under one header.)
+#[test]
+fn a_trace_ends_when_reset_or_undo_takes_the_run_back() {
+    let d = servo_dir();
+    let p = d.path();
+    let mut r = servo_session(p);
+    let t3 = p.join("t3.jsonl");
+    assert!(r.exec(&format!(":trace {}", t3.display())).ok);
+    assert!(r.exec(":step 3").ok);
+    let reply = r.exec(":reset");
+    assert!(reply.ok && reply.text.contains("closed, incomplete"), "{}", reply.text);
+    for line in [":step 2", ":undo", ":step 1", ":run"] {
+        assert!(r.exec(line).ok, "{line}");
+    }
+    let reply = r.exec(":trace off");
+    assert!(reply.text.contains("no trace was being written"), "{}", reply.text);
+    let lines = trace_lines(&t3);
+    assert!(lines[0].get("schema").is_some(), "no header: {}", lines[0]);
+    assert_eq!(rows_it(&lines), vec![0, 1, 2]);
+    assert_incomplete(&lines, "reset");
+
+    // An undo back in time ends the trace; an undo at the same iteration keeps it.
+    let mut r = servo_session(p);
+    let t4 = p.join("t4.jsonl");
+    assert!(r.exec(":step 2").ok);
+    assert!(r.exec(&format!(":trace {}", t4.display())).ok);
+    assert!(r.exec(":protect eZ").ok);
+    let reply = r.exec(":undo");
+    assert!(reply.ok && !reply.text.contains("closed"), "an undo at the same iteration: {}", reply.text);
+    assert!(r.exec(":step 2").ok);
+    let reply = r.exec(":undo");
+    assert!(reply.ok && reply.text.contains("closed, incomplete"), "{}", reply.text);
+    assert!(r.exec(":step 3").ok);
+    drop(r);
+    let lines = trace_lines(&t4);
+    assert_eq!(rows_it(&lines), vec![2, 3]);
+    assert_incomplete(&lines, "undo");
+    no_partial_files(p);
+}
+
+/// A trace closed before the run's end — `:trace off`, `:quit`, `:load`, a session dropped
+/// — ends with an `incomplete` line; `:load` ends it before a row of the other script is
+/// written. A run that ended gets its `end` line and no `incomplete` one. (Was: `:load`
+/// put rows of other.task under servo.task's header, and no trace closed mid-run said so.)
+#[test]
+fn a_trace_closed_mid_run_says_it_is_incomplete() {
+    let d = servo_dir();
+    let p = d.path();
+    let cases: [(&str, &str, &str); 4] = [
+        ("off", ":trace off", "`:trace off`"),
+        ("quit", ":quit", "`:quit`"),
+        ("load", ":load OTHER", "another script"),
+        ("drop", "", "session ended"),
+    ];
+    for (name, close, why) in cases {
+        let mut r = servo_session(p);
+        let path = p.join(format!("{name}.jsonl"));
+        assert!(r.exec(&format!(":trace {}", path.display())).ok);
+        assert!(r.exec(":step 2").ok);
+        if !close.is_empty() {
+            let reply = r.exec(&close.replace("OTHER", &p.join("other.task").display().to_string()));
+            assert!(reply.ok && reply.text.contains("closed, incomplete"), "{name}: {}", reply.text);
+            assert!(r.exec(":step 2").ok || name == "quit");
+        }
+        drop(r);
+        let lines = trace_lines(&path);
+        assert_eq!(lines[0]["script"].as_str().map(|s| s.ends_with("servo.task")), Some(true), "{}", lines[0]);
+        assert_eq!(rows_it(&lines), vec![0, 1], "{name}");
+        assert_incomplete(&lines, why);
+    }
+    // The run ended: its own end line, nothing after it.
+    let mut r = servo_session(p);
+    let path = p.join("done.jsonl");
+    assert!(r.exec(&format!(":trace {}", path.display())).ok);
+    assert!(r.exec(":run").ok);
+    let reply = r.exec(":trace off");
+    assert!(reply.text.contains("closed") && !reply.text.contains("incomplete"), "{}", reply.text);
+    let lines = trace_lines(&path);
+    let last = lines.last().unwrap();
+    assert_eq!(last["end"]["outcome"], "converged", "{last}");
+    assert!(lines.iter().all(|l| l.get("incomplete").is_none()));
+    // CSV: the same last line, as a comment.
+    let mut r = servo_session(p);
+    let csv = p.join("t.csv");
+    assert!(r.exec(&format!(":trace {}", csv.display())).ok);
+    assert!(r.exec(":step 2").ok);
+    assert!(r.exec(":trace off").ok);
+    let text = read(p, "t.csv");
+    assert!(text.lines().last().unwrap_or("").starts_with("# incomplete (interrupted): "), "{text}");
+    no_partial_files(p);
+}
+
+/// A trace being written to a file that a typed `import` or a `:load` then reads is
+/// stopped and not written: the input is left as it was. (Was: `:trace! lib3.task`, then
+/// `import "lib3.task"`, then `:trace off` wrote the rows over the import.)
+#[test]
+fn a_trace_never_writes_over_a_file_that_became_an_input() {
+    let d = servo_dir();
+    let p = d.path();
+    let lib = "let zz = 0.3\n";
+    std::fs::write(p.join("lib3.task"), lib).unwrap();
+    let mut r = servo_session(p);
+    assert!(r.exec(&format!(":trace! {}", p.join("lib3.task").display())).ok);
+    assert!(r.exec(":step 2").ok);
+    let reply = r.exec("import \"lib3.task\"");
+    assert!(reply.ok, "{}", reply.text);
+    assert!(reply.text.contains("was stopped and not written: its path is now an input"), "{}", reply.text);
+    assert!(r.exec(":step 2").ok);
+    let reply = r.exec(":trace off");
+    assert!(reply.text.contains("no trace was being written"), "{}", reply.text);
+    // And it stays protected: `:trace!` and `:save!` refuse it now.
+    let reply = r.exec(&format!(":trace! {}", p.join("lib3.task").display()));
+    assert!(!reply.ok && reply.text.contains("it is an input of this session"), "{}", reply.text);
+    drop(r);
+    assert_eq!(read(p, "lib3.task"), lib, "the import was written over");
+
+    // `:load` of the file the trace is being written to.
+    let mine = read(p, "other.task");
+    let mut r = servo_session(p);
+    assert!(r.exec(&format!(":trace! {}", p.join("other.task").display())).ok);
+    assert!(r.exec(":step 2").ok);
+    let reply = r.exec(&format!(":load {}", p.join("other.task").display()));
+    assert!(reply.ok && reply.text.contains("was stopped and not written"), "{}", reply.text);
+    assert!(r.exec(":step 2").ok);
+    drop(r);
+    assert_eq!(read(p, "other.task"), mine, "the loaded script was written over");
+    no_partial_files(p);
+}
+
+/// Typed text with terminal escape codes is echoed escaped in every reply and error.
+/// (Was: `:show ESC[31mX`, `:load ESC[31m.task` … printed the codes raw.)
+#[test]
+fn replies_never_echo_terminal_escape_codes() {
+    let d = servo_dir();
+    let p = d.path();
+    let mut r = servo_session(p);
+    let esc = "\x1b[31m";
+    std::fs::copy(p.join("servo.task"), p.join(format!("{esc}.task"))).unwrap();
+    let lines = [
+        format!(":show {esc}X"),
+        format!(":push {esc}X"),
+        format!(":remove {esc}X"),
+        format!(":swap {esc}X eZ"),
+        ":\x1b[2Jfoo".to_string(),
+        format!(":set {esc}.gain 3"),
+        format!(":set eZ.{esc} 3"),
+        format!(":set eZ.gain {esc}"),
+        format!(":until {esc}"),
+        format!(":until remove {esc}"),
+        format!(":step {esc}"),
+        format!(":help {esc}"),
+        format!(":protect eZ {esc}"),
+        format!(":load {}", p.join(format!("{esc}no.task")).display()),
+        format!(":trace {}", p.join(format!("{esc}/t.jsonl")).display()),
+        format!(":save {}", p.join(format!("{esc}/s.task")).display()),
+        format!("let a{esc} = 1"),
+        format!("let b = 1 // {esc}"),
+        ":undo".to_string(),
+        format!(":load {}", p.join(format!("{esc}.task")).display()),
+    ];
+    for line in &lines {
+        let reply = r.exec(line);
+        assert!(!reply.text.contains('\x1b'), "{line:?} echoed an escape code:\n{}", reply.text.escape_debug());
+    }
+}
+
+/// `:save` / `:trace` to a FIFO or a folder say what is wrong with the target, not that
+/// the folder must be writable; `:load` refuses a script over the limit `run` reads.
+#[test]
+fn file_refusals_give_their_own_help() {
+    let d = servo_dir();
+    let p = d.path();
+    let made = std::process::Command::new("mkfifo").arg(p.join("pipe.jsonl")).status().unwrap();
+    assert!(made.success(), "mkfifo");
+    std::fs::create_dir(p.join("folder.jsonl")).unwrap();
+    let mut r = servo_session(p);
+    for line in [":trace! pipe.jsonl", ":save! pipe.jsonl", ":trace! folder.jsonl", ":save! folder.jsonl"] {
+        let (cmd, name) = line.split_once(' ').unwrap();
+        let reply = r.exec(&format!("{cmd} {}", p.join(name).display()));
+        assert!(!reply.ok, "{line}: {}", reply.text);
+        assert!(!reply.text.contains("the folder must exist and be writable"), "{line}: {}", reply.text);
+    }
+    // Over `run`'s limit for one script (1 MiB): refused, and the help says the same limit.
+    let big = std::fs::File::create(p.join("big.task")).unwrap();
+    big.set_len((1 << 20) + 1).unwrap();
+    let reply = r.exec(&format!(":load {}", p.join("big.task").display()));
+    assert!(!reply.ok && reply.text.contains("at most 1 MiB"), "{}", reply.text);
+    assert!(!reply.text.contains("8 MiB"), "{}", reply.text);
 }

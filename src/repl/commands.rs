@@ -5,7 +5,7 @@ use super::engine::{Out, Repl};
 use super::error::{Kind, ReplError};
 use super::journal::{self, Done, Edit, Field};
 use super::view;
-use crate::diag::did_you_mean;
+use crate::diag::{did_you_mean, escape};
 use crate::runtime::{Event, StepStatus};
 use std::sync::atomic::Ordering;
 
@@ -257,13 +257,14 @@ impl Repl {
         if let Some(s) = u.session {
             self.session = s;
         }
-        self.restore(u.state);
+        let label = escape(&u.label).into_owned();
+        let closed = self.restore(u.state, Some(&format!("the REPL went back (`:undo` of `{label}`)")));
         let at = match &self.state.runner {
             Some(r) => view::status(&self.session.map, r),
             None => "nothing runs".into(),
         };
         let note = if self.trace.is_some() { " (the trace file keeps the rows already written)" } else { "" };
-        Ok(format!("undid `{}`{note}: {at}\n", u.label))
+        Ok(format!("undid `{label}`{note}: {at}\n{closed}"))
     }
 }
 

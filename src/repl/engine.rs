@@ -6,7 +6,7 @@ use super::files::Trace;
 use super::journal::{self, Done};
 use super::script::{self, Base, Entry, Script};
 use super::view;
-use crate::diag::{Diagnostic, Diagnostics, RenderOptions, Severity};
+use crate::diag::{Diagnostic, Diagnostics, RenderOptions, Severity, escape};
 use crate::output::Output;
 use crate::runtime::{RunOptions, Runner};
 use crate::session::{Planned, Session};
@@ -95,6 +95,9 @@ pub struct Repl {
     /// and whether one of them is the sandbox refusing an import.
     pub(super) broken: bool,
     pub(super) refused: bool,
+    /// What the command said besides its reply (a trace stopped because its path became
+    /// an input), printed after it whether it succeeded or not.
+    pub(super) notes: String,
 }
 
 pub(super) type Out = Result<String, ReplError>;
@@ -132,6 +135,7 @@ impl Repl {
             interrupted: false,
             broken: false,
             refused: false,
+            notes: String::new(),
         }
     }
 
@@ -201,13 +205,16 @@ impl Repl {
         self.interrupted = false;
         let mut reply = if let Some(cmd) = text.strip_prefix(':') {
             if matches!(cmd.trim(), "quit" | "q") {
-                let text = self.close_trace().unwrap_or_default();
+                let text = self.close_trace("`:quit`").unwrap_or_default();
                 return Reply { text, ok: true, quit: true, interrupted: false };
             }
             Reply::of(self.command(cmd))
         } else {
             Reply::of(self.transaction(text, |r| r.declare(input)))
         };
+        // A typed import or a `:load` may have made the trace's path an input.
+        self.guard_inputs();
+        reply.text += &std::mem::take(&mut self.notes);
         reply.interrupted = std::mem::take(&mut self.interrupted);
         reply
     }
@@ -235,19 +242,33 @@ impl Repl {
                 Ok(out)
             }
             Err(e) => {
-                self.restore(before);
+                self.restore(before, None);
                 Err(e)
             }
         }
     }
 
-    /// Puts a saved state back, handing the trace sink over to its runner.
-    pub(super) fn restore(&mut self, mut saved: State) {
-        let sink = self.state.runner.as_mut().and_then(Runner::take_sink);
-        if let (Some(r), Some(s)) = (saved.runner.as_mut(), sink) {
-            r.set_sink(Some(s));
+    /// Puts a saved state back, handing the trace sink over to its runner: as it is after a
+    /// failed command (`why` is `None`: the state is the one the command started from), or,
+    /// for `:undo` (`why` says it), only when the trace's rows stay in order under its
+    /// header — otherwise the trace ends, incomplete. What was said about the trace.
+    pub(super) fn restore(&mut self, mut saved: State, why: Option<&str>) -> String {
+        let mut out = String::new();
+        match (why, saved.runner.as_mut()) {
+            (Some(why), Some(r)) => {
+                let script = saved.script.base.as_ref().map_or(script::ROOT, |b| b.path.as_str()).to_string();
+                out = self.hand_over_trace(r, &script, why);
+            }
+            (Some(why), None) => out = self.close_trace(why).unwrap_or_default(),
+            (None, r) => {
+                let sink = self.state.runner.as_mut().and_then(Runner::take_sink);
+                if let (Some(r), Some(s)) = (r, sink) {
+                    r.set_sink(Some(s));
+                }
+            }
         }
         self.state = saved;
+        out
     }
 
     pub(super) fn need_runner(&self) -> Result<&Runner, ReplError> {
@@ -277,6 +298,8 @@ impl Repl {
         // The session parses the input (and reads what it imports) as a file of the
         // script's folder; the root imports it by that name.
         self.session.load_text(&name, text);
+        // What it imports is an input now: a trace being written to it stops first.
+        self.guard_inputs();
         let Some(items) = self.session.root_items() else {
             let (_, diags) = self.session.program(None, &[]);
             let detail = script::render(&self.session, &self.state.script, &diags, self.opts);
@@ -330,6 +353,9 @@ impl Repl {
         };
         let (error_keys, warning_keys) = (keys(Severity::Error), keys(Severity::Warning));
         let Some(planned) = checked.planned else {
+            if let Some(closed) = self.close_trace("the script no longer runs") {
+                out += &closed;
+            }
             self.adopt(candidate, None, None, error_keys, warning_keys);
             self.state.journal.clear();
             return Ok(out);
@@ -339,19 +365,13 @@ impl Repl {
         self.next_edits += 1;
         let compiled = candidate.compile_actions(&mut self.session, &journal::actions(&self.state.journal), n)?;
         journal::replay(&mut runner, &self.state.journal, &compiled, &self.stop)?;
-        // The trace goes on with the new runner while its rows keep their shape (the same
-        // tasks and constraints as its header); otherwise it ends here.
-        let shape = |r: &Runner| {
-            let p = r.plan();
-            let tasks: Vec<String> = p.tasks.iter().map(|t| t.name.clone()).collect();
-            (tasks, p.constraints.iter().map(|c| c.name.clone()).collect::<Vec<String>>())
-        };
-        if self.state.runner.as_ref().is_some_and(|old| shape(old) == shape(&runner)) {
-            if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
-                runner.set_sink(Some(s));
-            }
-        } else if let Some(closed) = self.close_trace() {
-            out += &format!("{} (the new plan has other tasks or constraints than its header)\n", closed.trim_end());
+        // A trace is of one script: a `:load` ends it. On a new plan it goes on while its
+        // rows stay in order under its header; otherwise it ends here.
+        if adopt == Adopt::Input {
+            let script = candidate.base.as_ref().map_or(script::ROOT, |b| b.path.as_str()).to_string();
+            out += &self.hand_over_trace(&mut runner, &script, "the REPL re-planned the run");
+        } else if let Some(closed) = self.close_trace("the REPL loaded another script (`:load`)") {
+            out += &closed;
         }
         if !self.state.journal.is_empty() {
             out += &format!("replayed the run so far on the new plan: {}\n", view::status(&self.session.map, &runner));
@@ -368,10 +388,6 @@ impl Repl {
         errors: Vec<String>,
         warnings: Vec<String>,
     ) {
-        // A runner left behind hands its trace sink on (or the trace stops with it).
-        if runner.is_none() {
-            self.close_trace();
-        }
         self.state.script = script;
         self.state.planned = planned;
         self.state.runner = runner;
@@ -406,11 +422,10 @@ impl Repl {
     pub(super) fn reset(&mut self) -> Out {
         let planned = self.state.planned.clone().ok_or_else(|| self.not_runnable())?;
         let mut runner = Session::runner(&planned, &RunOptions::default()).map_err(cannot_start)?;
-        if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
-            runner.set_sink(Some(s));
-        }
+        let script = self.state.script.base.as_ref().map_or(script::ROOT, |b| b.path.as_str()).to_string();
+        let closed = self.hand_over_trace(&mut runner, &script, "the REPL reset the run (`:reset`)");
         self.state.journal.clear();
-        let out = format!("reset: {}\n", view::status(&self.session.map, &runner));
+        let out = format!("reset: {}\n", view::status(&self.session.map, &runner)) + &closed;
         self.state.runner = Some(runner);
         Ok(out)
     }
@@ -420,13 +435,15 @@ impl Repl {
     /// session starts over: no typed declarations, no journal.
     pub(super) fn load(&mut self, path: &str, adopt: Adopt) -> Out {
         let cannot = |e: std::io::Error| {
-            ReplError::new(Kind::Io, format!("cannot read `{}`: {e}", path.escape_debug()))
+            ReplError::new(Kind::Io, format!("cannot read `{}`: {e}", escape(path)))
                 .help("paths are relative to the folder the REPL was started in")
         };
         script::readable(std::path::Path::new(path)).map_err(|e| match e.kind() {
             std::io::ErrorKind::Other => {
-                ReplError::new(Kind::Io, format!("cannot read `{}`: {e}", path.escape_debug()))
-                    .help(format!("the REPL loads a regular file of at most {} MiB", script::MAX_FILE >> 20))
+                ReplError::new(Kind::Io, format!("cannot read `{}`: {e}", escape(path))).help(format!(
+                    "the REPL loads a regular file of at most {}, as `taskseq run` reads a script",
+                    script::size_text(script::max_file())
+                ))
             }
             _ => cannot(e),
         })?;
@@ -436,20 +453,23 @@ impl Repl {
         let items = session.root_items().unwrap_or_default();
         // A fresh session, so that a file loaded again is read again; `:undo` gets the old one back.
         let old = std::mem::replace(&mut self.session, session);
+        // The script and its imports are inputs now: a trace being written to one of them
+        // stops before anything could write it.
+        self.guard_inputs();
         let saved = (std::mem::take(&mut self.state.journal), std::mem::take(&mut self.state.errors));
         let warnings = std::mem::take(&mut self.state.warnings);
         let candidate = Script { base: Some(Base { path: name, items }), entries: vec![] };
         match self.replan(candidate, adopt) {
             Ok(out) => {
-                // Whatever this session loaded stays protected from its outputs.
-                self.output.protect(&self.session.input_paths());
+                // Whatever this session loaded stays protected from its outputs (and a
+                // trace being written to one of them stops).
                 self.replaced = Some(old);
                 let head = match &self.state.runner {
-                    Some(r) => format!("loaded {path}: {}\n", view::status(&self.session.map, r)),
+                    Some(r) => format!("loaded {}: {}\n", escape(path), view::status(&self.session.map, r)),
                     None if self.refused => {
-                        format!("loaded {path}, but an import was refused (above), so nothing runs\n")
+                        format!("loaded {}, but an import was refused (above), so nothing runs\n", escape(path))
                     }
-                    None => format!("loaded {path}; it does not check yet, so nothing runs\n"),
+                    None => format!("loaded {}; it does not check yet, so nothing runs\n", escape(path)),
                 };
                 Ok(head + &out)
             }

@@ -86,13 +86,21 @@ impl ReplError {
 
     /// `error[kind]: message`, the help line, then any diagnostics.
     pub fn render(&self) -> String {
-        let mut out = format!("error[{}]: {}\n", self.kind.name(), self.message);
+        // What a user typed may be in the message or the help: no control character of it
+        // reaches the terminal.
+        let mut out = format!("error[{}]: {}\n", self.kind.name(), clean(&self.message));
         if let Some(h) = &self.help {
-            out.push_str(&format!("  help: {h}\n"));
+            out.push_str(&format!("  help: {}\n", clean(h)));
         }
         if let Some(d) = &self.detail {
             out.push_str(d);
         }
         out
     }
+}
+
+/// `text` with its control characters escaped (`\x1b` …), line by line, so that the
+/// lines of a message stay lines.
+pub fn clean(text: &str) -> String {
+    text.split('\n').map(crate::diag::escape).collect::<Vec<_>>().join("\n")
 }

@@ -5,22 +5,48 @@
 
 use super::engine::{Out, Repl};
 use super::error::{Kind, ReplError};
+use crate::diag::escape;
 use crate::output::{ForceHint, Incomplete, Kind as Written, OutputError, TraceFile, shown};
 use crate::runtime::{Outcome, Runner};
+use std::os::unix::fs::MetadataExt;
 use std::path::Path;
 
 /// A trace being written: its rows stream into a temporary file, renamed over the target
-/// when the trace is closed (`:trace off`, another `:trace`, `:quit`).
+/// when the trace is closed (`:trace off`, another `:trace`, `:quit`, or a change of the
+/// run its rows can no longer follow in order: `:reset`, `:undo` back in time, `:load`, a
+/// new plan with another header).
 pub struct Trace {
     /// The path as typed.
     pub path: String,
     file: TraceFile,
+    /// The header's JSON: the rows go on with another runner only under the same header.
+    header: String,
 }
 
-/// A refusal or an I/O failure of the output module, as a REPL error.
+/// Why a trace was cut before the run's end: the last line of the file says so.
+fn interrupted(message: impl Into<String>) -> Incomplete {
+    Incomplete { reason: "interrupted", message: message.into() }
+}
+
+/// The header of a trace of `runner`'s plan, as its first line shows it.
+fn header_of(runner: &Runner, script: &str) -> String {
+    serde_json::to_string(&crate::report::trace::header(runner.plan(), script)).unwrap_or_default()
+}
+
+/// A refusal or an I/O failure of the output module, as a REPL error: the output error's
+/// own help when it has one (a FIFO, a folder, a file taskseq did not write …); a help
+/// about the folder only when the system refused the write.
 fn io(e: OutputError) -> ReplError {
-    let help = e.help_text().map(str::to_string).unwrap_or_else(|| "the folder must exist and be writable".into());
-    ReplError::new(Kind::Io, e.to_string()).help(help)
+    let help = match (&e, e.help_text()) {
+        (_, Some(h)) => Some(h.to_string()),
+        (OutputError::Io { .. }, None) => Some("the folder must exist and be writable".to_string()),
+        (OutputError::Refused { .. }, None) => None,
+    };
+    let err = ReplError::new(Kind::Io, e.to_string());
+    match help {
+        Some(h) => err.help(h),
+        None => err,
+    }
 }
 
 impl Repl {
@@ -47,12 +73,13 @@ impl Repl {
     /// `:trace PATH` (`force`: `:trace!`) or `:trace off`.
     pub(super) fn set_trace(&mut self, path: &str, force: bool) -> Out {
         if path == "off" && !force {
-            return Ok(match self.close_trace() {
+            return Ok(match self.close_trace("`:trace off`") {
                 Some(text) => text,
                 None => "no trace was being written\n".into(),
             });
         }
-        let plan = self.need_runner()?.plan().clone();
+        let runner = self.need_runner()?;
+        let plan = runner.plan().clone();
         self.protect_inputs();
         let file = TraceFile::create(&self.output, Path::new(path), force, ForceHint::Bang("trace")).map_err(io)?;
         let script = self.state.script.base.as_ref().map_or(super::script::ROOT, |b| b.path.as_str());
@@ -61,11 +88,12 @@ impl Repl {
             ReplError::new(Kind::Io, format!("cannot write the trace `{}`: {e}", shown(Path::new(path))))
                 .help("the folder must exist and be writable")
         })?;
-        let mut out = self.close_trace().unwrap_or_default();
+        let header = serde_json::to_string(&header).unwrap_or_default();
+        let mut out = self.close_trace("another `:trace`").unwrap_or_default();
         if let Some(r) = self.state.runner.as_mut() {
             r.set_sink(Some(sink));
         }
-        self.trace = Some(Trace { path: path.to_string(), file });
+        self.trace = Some(Trace { path: path.to_string(), file, header });
         out += &format!(
             "tracing every following iteration to {} (written when the trace is closed)\n",
             shown(Path::new(path))
@@ -73,19 +101,71 @@ impl Repl {
         Ok(out)
     }
 
-    /// Ends the trace being written, if one is: its end (the outcome, when the run is over),
-    /// flushed and renamed into place. What it printed, or `None` when there was no trace.
-    pub(super) fn close_trace(&mut self) -> Option<String> {
+    /// Ends the trace being written, if one is: its end (the outcome, when the run is over;
+    /// otherwise a last `incomplete` line saying it was cut by `cut`), flushed and renamed
+    /// into place. What it printed, or `None` when there was no trace.
+    pub(super) fn close_trace(&mut self, cut: &str) -> Option<String> {
         let trace = self.trace.take()?;
-        let mut incomplete = None;
-        if let Some(r) = self.state.runner.as_mut() {
-            incomplete = finish_sink(r);
-        }
+        let incomplete = match self.state.runner.as_mut() {
+            Some(r) => finish_sink(r, cut),
+            None => Some(interrupted(format!("the run stopped before its end: {cut}"))),
+        };
         let shown_path = shown(Path::new(&trace.path));
-        Some(match trace.file.close(incomplete.as_ref()) {
-            Ok(()) => format!("trace to {shown_path} closed\n"),
-            Err(e) => format!("warning: the trace to {shown_path} is lost: {}\n", e.render()),
+        Some(match (trace.file.close(incomplete.as_ref()), &incomplete) {
+            (Ok(()), None) => format!("trace to {shown_path} closed\n"),
+            (Ok(()), Some(why)) => {
+                format!("trace to {shown_path} closed, incomplete ({}): {}\n", why.reason, escape(&why.message))
+            }
+            (Err(e), _) => format!("warning: the trace to {shown_path} is lost: {}\n", e.render()),
         })
+    }
+
+    /// The trace goes on with `next` (a reset, an undo, a new plan) instead of the runner in
+    /// force when its rows stay in order under its header: the same header and an
+    /// iteration that does not go back. Otherwise it ends here, incomplete because of
+    /// `why`; what was said about it.
+    pub(super) fn hand_over_trace(&mut self, next: &mut Runner, script: &str, why: &str) -> String {
+        let Some(trace) = &self.trace else { return String::new() };
+        let it = self.state.runner.as_ref().map_or(0, |r| r.state().it);
+        let next_it = next.state().it;
+        if next_it >= it && header_of(next, script) == trace.header {
+            if let Some(s) = self.state.runner.as_mut().and_then(Runner::take_sink) {
+                next.set_sink(Some(s));
+            }
+            return String::new();
+        }
+        let why = if next_it < it {
+            format!("{why} (its iteration went back from {it} to {next_it})")
+        } else {
+            format!("{why} (its header changed)")
+        };
+        let mut out = self.close_trace(&why).unwrap_or_default();
+        out += "  (`:trace PATH` starts a new trace of the run from here)\n";
+        out
+    }
+
+    /// Protects every input of the session (a typed import or a `:load` adds some) and,
+    /// when the trace being written is now one of them, stops it without writing it: its
+    /// temporary file is removed and its target left as it is (said in the notes).
+    pub(super) fn guard_inputs(&mut self) {
+        let inputs = self.session.input_paths();
+        self.output.protect(&inputs);
+        let Some(trace) = &self.trace else { return };
+        let Ok(target) = std::fs::metadata(&trace.path) else { return };
+        let same = |p: &std::path::PathBuf| {
+            std::fs::metadata(p).is_ok_and(|m| m.dev() == target.dev() && m.ino() == target.ino())
+        };
+        if !inputs.iter().any(same) {
+            return;
+        }
+        let trace = self.trace.take();
+        drop(self.state.runner.as_mut().and_then(Runner::take_sink));
+        let path = trace.as_ref().map(|t| shown(Path::new(&t.path))).unwrap_or_default();
+        // Dropped without `close`: its temporary file goes, the target is not touched.
+        drop(trace);
+        self.notes += &format!(
+            "warning: the trace to {path} was stopped and not written: its path is now an input of this session\n"
+        );
     }
 
     /// Keeps the history (`entries`, oldest first) in `path`, in rustyline's format, through
@@ -108,16 +188,17 @@ impl Repl {
 }
 
 /// Ends the runner's trace sink: the run's end when it is over, then a flush. Why the
-/// trace is incomplete, if it is (a write error, a failed run).
-fn finish_sink(r: &mut Runner) -> Option<Incomplete> {
-    let mut sink = r.take_sink()?;
+/// trace is incomplete, if it is (a write error, a failed run, or a run cut by `cut`
+/// before its end).
+fn finish_sink(r: &mut Runner, cut: &str) -> Option<Incomplete> {
     let (it, t) = (r.state().it, r.state().t());
     let mut result = Ok(());
-    if let Some(o) = r.outcome() {
-        result = sink.end(&o.trace_end(it, t));
+    if let Some(mut sink) = r.take_sink() {
+        if let Some(o) = r.outcome() {
+            result = sink.end(&o.trace_end(it, t));
+        }
+        result = result.and_then(|()| sink.finish());
     }
-    let result = result.and_then(|()| sink.finish());
-    drop(sink);
     let earlier = r.fork().finish().trace_error;
     if let Some(e) = earlier.or_else(|| result.err().map(|e| e.to_string())) {
         return Some(Incomplete { reason: "write_error", message: e });
@@ -127,13 +208,14 @@ fn finish_sink(r: &mut Runner) -> Option<Incomplete> {
             reason: "failed",
             message: format!("failed[{}] ({}): {message}", reason.code(), reason.name()),
         }),
-        _ => None,
+        Some(_) => None,
+        None => Some(interrupted(format!("the run stopped at it {it} before its end: {cut}"))),
     }
 }
 
 impl Drop for Repl {
     /// A session dropped without `:quit` still puts its trace in place.
     fn drop(&mut self) {
-        self.close_trace();
+        self.close_trace("the REPL session ended");
     }
 }

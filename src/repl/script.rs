@@ -15,8 +15,20 @@ use crate::session::items::Item;
 use crate::session::{Planned, Session};
 use std::path::{Component, Path, PathBuf};
 
-/// The largest script the REPL reads (a guard against `:load /dev/zero`).
-pub const MAX_FILE: u64 = 8 << 20;
+/// The largest script the REPL reads (a guard against `:load /dev/zero`): the limit
+/// `taskseq run` reads a root script or an import up to (1 MiB).
+pub fn max_file() -> u64 {
+    crate::check::Limits::default().file_bytes
+}
+
+/// A size in bytes as the refusals say it: whole MiB when it is, otherwise KiB.
+pub fn size_text(bytes: u64) -> String {
+    if bytes >= 1 << 20 && bytes.is_multiple_of(1 << 20) {
+        format!("{} MiB", bytes >> 20)
+    } else {
+        format!("{} KiB", bytes.div_ceil(1 << 10))
+    }
+}
 
 /// Whether `path` is a regular file the REPL may read: a FIFO, a device or a folder is
 /// refused before anything opens it (opening a FIFO would wait for a writer).
@@ -26,8 +38,8 @@ pub fn readable(path: &Path) -> std::io::Result<()> {
         let what = if m.is_dir() { "a folder" } else { "not a regular file (a FIFO, a device or a socket)" };
         return Err(std::io::Error::other(format!("refused: it is {what}")));
     }
-    if m.len() > MAX_FILE {
-        return Err(std::io::Error::other(format!("refused: it is larger than {} MiB", MAX_FILE >> 20)));
+    if m.len() > max_file() {
+        return Err(std::io::Error::other(format!("refused: it is larger than {}", size_text(max_file()))));
     }
     Ok(())
 }
