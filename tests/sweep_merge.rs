@@ -205,7 +205,8 @@ fn a_part_whose_recorded_draw_or_budget_was_edited_is_not_merged() {
     t.shard(2, 2, "p2", &[]);
     let path = t.dir.path().join("p2").join("sweep.json");
     let clean = std::fs::read_to_string(&path).unwrap();
-    let edits: [(&str, fn(&mut serde_json::Value)); 2] = [
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(&str, Edit); 2] = [
         ("the axes' values", |m| m["draw"][0]["values"]["range"][0] = (-0.5).into()),
         ("the iteration budgets: 99999999", |m| m["budgets"][0] = 99_999_999.into()),
     ];
