@@ -285,7 +285,8 @@ fn plot_out_writes_only_into_its_own_folders_and_follows_no_planted_symlink() {
     std::fs::write(&victim, "precious").unwrap();
     std::fs::remove_file(plots.join("joints.svg")).unwrap();
     std::os::unix::fs::symlink(&victim, plots.join("joints.svg")).unwrap();
-    assert_eq!(run(args(&plots, false)).0, 0);
+    assert_eq!(run(args(&plots, false)).0, 2, "not a file taskseq wrote");
+    assert_eq!(run(args(&plots, true)).0, 0);
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
     assert!(std::fs::read_to_string(plots.join("joints.svg")).unwrap().starts_with("<svg"));
     // An empty --out names no folder.
@@ -308,7 +309,12 @@ fn sweep_out_follows_no_symlink_planted_in_its_folder() {
         std::fs::remove_file(out.join(name)).unwrap();
         std::os::unix::fs::symlink(&victim, out.join(name)).unwrap();
     }
+    // taskseq did not put them there: refused before any run, then replaced with --force.
     let (code, _, err) = taskseq(&args);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("did not write") && err.contains("samples.csv"), "{err}");
+    let forced: Vec<&str> = args.iter().copied().chain(["--force"]).collect();
+    let (code, _, err) = taskseq(&forced);
     assert_eq!(code, 0, "{err}");
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
     for name in ["samples.jsonl", "samples.csv", "summary.json"] {
@@ -376,4 +382,22 @@ fn sweep_and_merge_refuse_their_inputs_as_outputs_before_running() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("an input of this session") && out.is_empty(), "{out}{err}");
     assert_eq!(names(&x), ["samples.csv"], "no file and no marker left");
+}
+
+/// Found by a hostile probe: once a folder was marked as taskseq's, a later command replaced
+/// any user file in it (an `index.html` of notes, an edited figure) without --force.
+#[test]
+fn a_marked_folder_still_keeps_the_files_the_user_put_or_changed_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let res = dir.path().join("res");
+    let sweep = ["sweep", "scripts/experiment_a.task", "--samples", "2", "--variant", "base", "--out", &s(&res)];
+    assert_eq!(taskseq(&sweep).0, 0);
+    let plot = ["plot", "scripts/generic_limits.task", "--out", &s(&res)];
+    assert_eq!(taskseq(&plot).0, 0, "the sweep's own files are taskseq's");
+    std::fs::write(res.join("index.html"), "<h1>my notes</h1>").unwrap();
+    let (code, _, err) = taskseq(&plot);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`index.html`") && err.contains("--force"), "{err}");
+    assert_eq!(std::fs::read_to_string(res.join("index.html")).unwrap(), "<h1>my notes</h1>");
+    assert_eq!(taskseq(&sweep).0, 2, "a rerun of the sweep is refused too");
 }

@@ -107,10 +107,11 @@ fn a_symlink_planted_in_an_output_folder_is_replaced_not_followed() {
     std::fs::write(&outside, "keep me").unwrap();
     let sweep = dir.path().join("sweep");
     std::fs::create_dir(&sweep).unwrap();
-    std::fs::write(sweep.join(folder::MARKER), "").unwrap();
     std::os::unix::fs::symlink(&outside, sweep.join("summary.json")).unwrap();
     let out = Output::default();
-    let mut f = out.folder(&sweep, &["summary.json"], false, FLAG).unwrap();
+    // taskseq did not plant it: without --force the folder is refused.
+    assert!(out.folder(&sweep, &["summary.json"], false, FLAG).is_err());
+    let mut f = out.folder(&sweep, &["summary.json"], true, FLAG).unwrap();
     f.file("summary.json", b"{}\n").unwrap();
     assert_eq!(std::fs::read_to_string(&outside).unwrap(), "keep me");
     assert_eq!(std::fs::read_to_string(sweep.join("summary.json")).unwrap(), "{}\n");
@@ -169,4 +170,39 @@ fn a_file_made_here_and_changed_since_or_a_new_file_on_its_inode_needs_force() {
     let e = out.write(&saved, Kind::SavedScript, false, FLAG, b"x").unwrap_err();
     assert!(e.to_string().contains("taskseq did not write it"), "{e}");
     assert_eq!(std::fs::read_to_string(&saved).unwrap(), "my own script, longer than the saved one\n");
+}
+
+#[test]
+fn the_ledger_lets_a_rerun_replace_only_what_taskseq_wrote_as_it_wrote_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let res = dir.path().join("res");
+    let out = Output::default();
+    let mut f = out.folder(&res, &["a.svg", "index.html"], false, FLAG).unwrap();
+    f.file("a.svg", b"<svg/>").unwrap();
+    f.file("index.html", b"<html/>").unwrap();
+    f.finish().unwrap();
+    // A rerun (another session) replaces them.
+    let again = Output::default();
+    let mut f = again.folder(&res, &["a.svg", "index.html"], false, FLAG).unwrap();
+    f.file("a.svg", b"<svg>2</svg>").unwrap();
+    f.finish().unwrap();
+    // A file the user changed, or added, is not replaced without --force.
+    std::fs::write(res.join("index.html"), "<h1>my notes</h1>").unwrap();
+    let e = Output::default().folder(&res, &["index.html"], false, FLAG).err().expect("refused");
+    assert!(e.to_string().contains("`index.html`"), "{e}");
+    std::fs::write(res.join("notes.txt"), "mine").unwrap();
+    assert!(Output::default().folder(&res, &["a.svg"], false, FLAG).is_err());
+    assert_eq!(std::fs::read_to_string(res.join("index.html")).unwrap(), "<h1>my notes</h1>");
+}
+
+#[test]
+fn a_refused_folder_output_leaves_no_folder_it_made() {
+    let dir = tempfile::tempdir().unwrap();
+    let script = dir.path().join("x.task");
+    std::fs::write(&script, "stack []\n").unwrap();
+    let out = Output::new(std::slice::from_ref(&script));
+    let deep = dir.path().join("nm/a/b");
+    let f = out.folder(&deep, &["x.svg"], false, FLAG).unwrap();
+    drop(f);
+    assert_eq!(names(dir.path()), ["x.task"], "nm/, nm/a/ and nm/a/b/ are removed again");
 }

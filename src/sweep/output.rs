@@ -63,8 +63,8 @@ impl Report {
         if let (Some(mut f), Some(dir)) = (self.files, folder) {
             f.jsonl_out.flush().map_err(|e| OutputError::io(f.jsonl.path(), e))?;
             f.csv.flush().map_err(|e| OutputError::io(f.csv_file.path(), e))?;
-            f.jsonl.commit()?;
-            f.csv_file.commit()?;
+            dir.commit(f.jsonl)?;
+            dir.commit(f.csv_file)?;
             let err = |e: serde_json::Error| OutputError::io(Path::new("sweep.json"), std::io::Error::other(e));
             let (summary_text, manifest_text) = (json(&summary).map_err(err)?, json(manifest).map_err(err)?);
             dir.file("summary.json", (summary_text + "\n").as_bytes())?;
