@@ -41,7 +41,7 @@ pub enum Ended {
 }
 
 fn fail(out: &mut Out, m: &str) -> Ended {
-    out.stderr(&format!("error: {m}\n"));
+    out.stderr(&format!("error: {}\n", crate::diag::escape_lines(m)));
     Ended::Code(ExitCode::from(2))
 }
 
@@ -117,7 +117,7 @@ fn previous(dir: &Path, want: &Manifest) -> Result<Rows, String> {
 
 pub fn merge(dirs: &[String], dir: Option<&str>, json: bool, force: bool, out: &mut Out) -> ExitCode {
     let fail = |out: &mut Out, m: &str| {
-        out.stderr(&format!("error: {m}\n"));
+        out.stderr(&format!("error: {}\n", crate::diag::escape_lines(m)));
         ExitCode::from(2)
     };
     let parts = match merge::open(dirs) {
@@ -183,7 +183,7 @@ fn finish(
     let s = match written {
         Ok(s) => s,
         Err(e) => {
-            out.stderr(&format!("error: the sweep: {}\n", e.render()));
+            out.stderr(&format!("error: the sweep: {}\n", crate::diag::escape_lines(&e.render())));
             return Err(ExitCode::from(2));
         }
     };

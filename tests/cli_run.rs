@@ -192,3 +192,31 @@ fn a_period_past_a_minute_is_refused_with_the_number_as_written() {
     assert_eq!(code, 2);
     assert!(err.contains("the path is empty"), "{err}");
 }
+
+/// Found by a hostile probe: a file name with terminal escape codes was echoed raw by
+/// `check` and `sweep` of a missing file, by `plot`'s refusals, by a bad `--shard` and by
+/// the sweep table's header; `plot` of a missing trace said "not a regular file".
+#[test]
+fn no_command_echoes_a_terminal_escape_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let hostile = dir.path().join("esc\u{1b}[31mRED.task");
+    std::fs::copy("scripts/experiment_a.task", &hostile).unwrap();
+    let h = hostile.to_string_lossy().to_string();
+    let missing = dir.path().join("nof\u{1b}[31mX").to_string_lossy().to_string();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["check".into(), format!("{missing}.task")],
+        vec!["sweep".into(), format!("{missing}.task")],
+        vec!["plot".into(), format!("{missing}.csv")],
+        vec!["plot".into(), format!("{missing}.jsonl")],
+        vec!["sweep".into(), h.clone(), "--shard".into(), "\u{1b}[31m".into()],
+        vec!["sweep".into(), h, "--samples".into(), "2".into(), "--variant".into(), "base".into()],
+    ];
+    for args in cases {
+        let (_, out, err) = taskseq(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(!out.contains('\u{1b}') && !err.contains('\u{1b}'), "{args:?}: {out}{err}");
+        assert!(out.contains("\\x1b") || err.contains("\\x1b"), "{args:?}: {out}{err}");
+    }
+    let (code, _, err) = taskseq(&["plot", &format!("{missing}.jsonl")]);
+    assert_eq!(code, 2);
+    assert!(err.contains("No such file"), "{err}");
+}

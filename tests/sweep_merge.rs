@@ -265,3 +265,28 @@ fn text_from_a_part_is_escaped_in_merge_errors() {
     assert_eq!(code, 2);
     assert!(err.contains("w\\x1b[31m") && !err.contains('\u{1b}'), "{err:?}");
 }
+
+/// Found by a hostile probe: the setup compared by merge and --resume included how the
+/// script's path was typed (`servo.task` against `./servo.task`), though the texts are one.
+#[test]
+fn a_script_spelled_another_way_is_the_same_setup() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy("scripts/experiment_a.task", dir.path().join("a.task")).unwrap();
+    let run = |script: &str, shard: &str, out: &str| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq"))
+            .args(["sweep", script, "--samples", "2", "--variant", "base", "--shard", shard, "--out", out])
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run("a.task", "1/2", "p1");
+    let abs = dir.path().join("a.task").to_string_lossy().to_string();
+    run(&abs, "2/2", "p2");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq"))
+        .args(["sweep", "merge", "p1", "p2", "--out", "m"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -285,8 +285,10 @@ impl Ctx<'_> {
     }
 }
 
+/// One error line (and its help lines); text a user controls in it is escaped, so no
+/// message sends the terminal an escape sequence.
 fn fail(out: &mut Out, line: String) -> ExitCode {
-    out.stderr(&format!("error: {line}\n"));
+    out.stderr(&format!("error: {}\n", diag::escape_lines(&line)));
     ExitCode::from(2)
 }
 
@@ -538,7 +540,8 @@ fn plot_trace(
             // Only a regular file: a FIFO would block, a device would never end.
             let size = match std::fs::metadata(input) {
                 Ok(m) if m.is_file() => m.len(),
-                _ => return Err(fail(out, format!("cannot read `{input}`: it is not a regular file"))),
+                Ok(_) => return Err(fail(out, format!("cannot read `{input}`: it is not a regular file"))),
+                Err(e) => return Err(read_error(out, input, &e)),
             };
             let file = std::fs::File::open(input).map_err(|e| read_error(out, input, &e))?;
             inputs.push(input.into());
@@ -568,7 +571,7 @@ fn plot_trace(
         }
     };
     parsed.map_err(|e| {
-        out.stderr(&format!("error: cannot read the trace `{input}`: {e}\n"));
+        out.stderr(&format!("error: {}\n", diag::escape_lines(&format!("cannot read the trace `{input}`: {e}"))));
         ExitCode::from(1)
     })
 }

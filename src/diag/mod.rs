@@ -93,6 +93,11 @@ codes! {
     LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
 }
 
+/// [`escape`] line by line: a message of several lines keeps its line breaks.
+pub fn escape_lines(text: &str) -> String {
+    text.split('\n').map(|l| escape(l).into_owned()).collect::<Vec<_>>().join("\n")
+}
+
 /// A number as a message shows it: as written for ordinary sizes (`0.04`, `1000`), with an
 /// exponent when very large or very small (`1e300`, `3.95e-7`), never 300 digits.
 pub fn number(x: f64) -> String {

@@ -185,12 +185,15 @@ pub fn differs(this: &Manifest, other: &Manifest, here: &str, there: &str) -> Op
     if a.taskseq != b.taskseq {
         return what("the taskseq version", a.taskseq.clone(), b.taskseq.clone());
     }
-    if this.script != other.script {
+    // A path is compared by its file name: `servo.task`, `./servo.task` and `/abs/servo.task`
+    // (or a shard run from another folder) are one script when their texts are one.
+    let file = |p: &str| std::path::Path::new(p).file_name().map(|n| n.to_os_string());
+    if file(&this.script) != file(&other.script) {
         return what("the script", format!("`{}`", this.script), format!("`{}`", other.script));
     }
     for (i, (x, y)) in a.sources.iter().zip(&b.sources).enumerate() {
         let role = if i == 0 { "the script's text" } else { "an import's text" };
-        if x.name != y.name {
+        if file(&x.name) != file(&y.name) {
             return what(&format!("the source {}", i + 1), format!("`{}`", x.name), format!("`{}`", y.name));
         }
         if x.sha256 != y.sha256 {

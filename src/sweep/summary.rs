@@ -163,7 +163,7 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
     let _ = writeln!(
         out,
         "sweep of {}: {} samples ({}, seed {}{part}) over {}",
-        s.script,
+        crate::diag::escape(&s.script),
         s.samples,
         s.sampling,
         s.seed,
