@@ -162,3 +162,25 @@ fn a_merge_of_an_incomplete_part_is_incomplete_and_resumes() {
     assert_eq!(code, 0, "{err}");
     same_files(Path::new(&at("merged")), Path::new(&at("whole")));
 }
+
+/// Found by a hostile probe: `--resume DIR` read its rows through a symlink planted at
+/// `DIR/samples.jsonl` pointing outside the folder.
+#[test]
+fn resume_reads_no_row_file_through_a_symlink() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = dir.path().join("r");
+    let s = "scripts/experiment_a.task";
+    let out = r.to_string_lossy().to_string();
+    let args = ["sweep", s, "--samples", "2", "--variant", "base", "--out", &out];
+    assert!(Command::new(env!("CARGO_BIN_EXE_taskseq")).args(args).status().unwrap().success());
+    let outside = dir.path().join("outside.jsonl");
+    std::fs::rename(r.join("samples.jsonl"), &outside).unwrap();
+    std::os::unix::fs::symlink(&outside, r.join("samples.jsonl")).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_taskseq"))
+        .args(["sweep", s, "--samples", "2", "--variant", "base", "--resume", &out])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
+}

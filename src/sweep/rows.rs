@@ -34,9 +34,10 @@ pub fn manifest(dir: &Path) -> Result<Manifest, String> {
 /// A regular file of at most [`MAX_MANIFEST`] bytes, as text.
 fn read_small(path: &Path) -> std::io::Result<String> {
     use std::io::Read;
-    let meta = std::fs::metadata(path)?;
+    // Not through a symlink: a folder's own files are read, never one planted to point out.
+    let meta = std::fs::symlink_metadata(path)?;
     if !meta.is_file() {
-        return Err(std::io::Error::other("it is not a regular file"));
+        return Err(std::io::Error::other("it is not a regular file (a symlink, a FIFO or a folder)"));
     }
     if meta.len() > MAX_MANIFEST {
         return Err(std::io::Error::other(format!("it is over {MAX_MANIFEST} bytes")));
@@ -65,8 +66,14 @@ impl Rows {
     pub fn open(dir: &Path, manifest: &Manifest) -> Result<Rows, String> {
         let path = dir.join("samples.jsonl");
         let shown = crate::output::shown(&path);
-        let file = std::fs::metadata(&path)
-            .and_then(|m| if m.is_file() { Ok(()) } else { Err(std::io::Error::other("it is not a regular file")) })
+        let file = std::fs::symlink_metadata(&path)
+            .and_then(|m| {
+                if m.is_file() {
+                    Ok(())
+                } else {
+                    Err(std::io::Error::other("it is not a regular file (a symlink, a FIFO or a folder)"))
+                }
+            })
             .and_then(|()| std::fs::File::open(&path))
             .map_err(|e| format!("cannot read `{shown}`: {e}"))?;
         let sampler = Sampler::of_manifest(manifest).map_err(|why| {
