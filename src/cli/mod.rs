@@ -95,18 +95,26 @@ pub enum Format {
 #[derive(Subcommand)]
 pub enum Command {
     /// Parse and check scripts; print every diagnostic.
+    #[command(after_help = "Examples:\n  taskseq check scripts/*.task\n  taskseq check --format json my_robot.task")]
     Check {
         #[arg(required = true)]
+        /// The scripts to check (each with its imports).
         files: Vec<String>,
+        /// `text`: rustc-style diagnostics on stderr; `json`: one array of them on stdout.
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
     /// Run a script: the event timeline, the outcome and every `expect`.
+    #[command(
+        after_help = "Examples:\n  taskseq run scripts/experiment_c.task\n  taskseq run scripts/experiment_c.task --variant classical --trace c.jsonl --steps 500"
+    )]
     Run {
+        /// The script to run.
         file: String,
         /// Run this variant of the script (`variant NAME { ... }`).
         #[arg(long)]
         variant: Option<String>,
+        /// `text`: the timeline and the report; `json`: one object with the outcome, events and expects.
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
         /// Write the whole run: JSON Lines, or CSV when PATH ends in `.csv`.
@@ -123,6 +131,9 @@ pub enum Command {
     },
     /// Draw the paper's figures of a run (a script, run in memory, or a JSON Lines trace):
     /// one SVG per figure and an index.html.
+    #[command(
+        after_help = "Examples:\n  taskseq plot scripts/experiment_c.task --out figures/c\n  taskseq run scripts/experiment_b.task --trace b.jsonl && taskseq plot b.jsonl"
+    )]
     Plot {
         /// A script (`FILE.task`) or a trace written by `run --trace` (`TRACE.jsonl`).
         input: String,
@@ -141,7 +152,10 @@ pub enum Command {
     },
     /// Measure the convergence domain: run the script and its variants on the samples of
     /// its `sweep { … }` (or `sweep merge DIR...`: combine shards).
-    #[command(args_conflicts_with_subcommands = true)]
+    #[command(
+        args_conflicts_with_subcommands = true,
+        after_help = "Examples:\n  taskseq sweep scripts/experiment_c.task --samples 200 --out domain-c\n  taskseq sweep scripts/experiment_c.task --shard 2/8 --out parts/2 && taskseq sweep merge parts/* --out domain-c"
+    )]
     Sweep {
         #[command(subcommand)]
         merge: Option<SweepCommand>,
@@ -149,31 +163,51 @@ pub enum Command {
         args: SweepArgs,
     },
     /// Edit the stack while the robot moves: an interactive session over a script.
+    #[command(
+        after_help = "Examples:\n  taskseq repl scripts/experiment_a.task\n  printf ':step 100\\n:stack\\n' | taskseq repl scripts/servo.task --echo"
+    )]
     Repl {
+        /// The script to load (or `:load PATH` at the prompt).
         file: Option<String>,
         /// With piped input: print each input after `> ` before its output (transcripts).
         #[arg(long)]
         echo: bool,
     },
     /// Print the canonical formatting of a script.
+    #[command(after_help = "Examples:\n  taskseq fmt scripts/servo.task\n  taskseq fmt --write my_robot.task")]
     Fmt {
+        /// The script to format.
         file: String,
         /// Rewrite the file in place (through a temporary file and a rename; a symlink is
         /// written through to its target).
         #[arg(long)]
         write: bool,
     },
+    /// Print a shell completion script: `source <(taskseq completions bash)`.
+    #[command(
+        after_help = "Examples:\n  source <(taskseq completions bash)\n  taskseq completions zsh > ~/.zfunc/_taskseq"
+    )]
+    Completions {
+        /// The shell to complete for.
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff): `taskseq man | man -l -`.
+    #[command(after_help = "Example:\n  taskseq man > taskseq.1 && man -l taskseq.1")]
+    Man,
 }
 
 #[derive(Subcommand)]
 pub enum SweepCommand {
     /// Combine the folders of a sweep's shards into the folder of the whole sweep.
+    #[command(after_help = "Example:\n  taskseq sweep merge parts/1 parts/2 --out domain")]
     Merge {
+        /// The shards' folders (`sweep --shard I/N --out DIR`).
         #[arg(required = true)]
         dirs: Vec<String>,
         /// Write the merged sweep's files here.
         #[arg(long, value_name = "DIR")]
         out: Option<String>,
+        /// `text`: the table of the domain; `json`: the summary as one object.
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
@@ -204,6 +238,7 @@ pub struct SweepArgs {
     /// Write sweep.json, samples.jsonl, samples.csv, summary.json and map.svg here.
     #[arg(long, value_name = "DIR")]
     out: Option<String>,
+    /// `text`: the table of the domain; `json`: the summary as one object.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     format: Format,
     /// Run sample K alone (of the first --variant, else the script) and print its start and its report, as `taskseq run` does
@@ -249,6 +284,22 @@ pub fn main_with(cli: Cli) -> ExitCode {
     let code = match cli.command {
         Command::Check { files, format } => check(&ctx, &files, format, &mut out),
         Command::Fmt { file, write } => fmt(&ctx, &file, write, &mut out),
+        Command::Completions { shell } => {
+            let mut text = Vec::new();
+            clap_complete::generate(shell, &mut <Cli as clap::CommandFactory>::command(), "taskseq", &mut text);
+            out.stdout(&String::from_utf8_lossy(&text));
+            ExitCode::SUCCESS
+        }
+        Command::Man => {
+            let mut text = Vec::new();
+            match clap_mangen::Man::new(<Cli as clap::CommandFactory>::command()).render(&mut text) {
+                Ok(()) => {
+                    out.stdout(&String::from_utf8_lossy(&text));
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(&mut out, format!("cannot render the manual page: {e}")),
+            }
+        }
         Command::Sweep { merge: Some(SweepCommand::Merge { dirs, out: dir, format }), .. } => {
             crate::cli_sweep::merge(&dirs, dir.as_deref(), format == Format::Json, ctx.force, &mut out)
         }
