@@ -11,6 +11,7 @@ pub mod loader;
 pub mod program;
 mod rules;
 mod sandbox;
+pub use sandbox::kind_of as file_kind;
 pub mod sizes;
 pub mod sweep;
 pub mod value;

@@ -248,8 +248,9 @@ fn kind(meta: &std::fs::Metadata) -> Option<&'static str> {
     describe(t.is_file(), t.is_dir(), special)
 }
 
-/// [`kind`], from the type cap-std gives before the open.
-fn kind_of(t: cap_std::fs::FileType) -> Option<&'static str> {
+/// [`kind`], from the type cap-std gives before the open (the output module's refusals
+/// say it the same way).
+pub fn kind_of(t: cap_std::fs::FileType) -> Option<&'static str> {
     #[cfg(unix)]
     let special = {
         use cap_std::fs::FileTypeExt;

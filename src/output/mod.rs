@@ -246,28 +246,22 @@ fn split(path: &Path) -> Result<(PathBuf, std::ffi::OsString), OutputError> {
     Ok((dir.to_path_buf(), name.to_os_string()))
 }
 
-/// What a file is when it is not a regular file, for a refusal.
+/// What a file is when it is not a regular file, for a refusal: the import sandbox's
+/// words, and a symlink (which an output never follows).
 fn kind_of(t: cap_std::fs::FileType) -> &'static str {
-    if t.is_dir() {
-        return "a folder";
-    }
     if t.is_symlink() {
         return "a symlink";
     }
-    #[cfg(unix)]
-    {
-        use cap_std::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a FIFO";
-        }
-        if t.is_char_device() || t.is_block_device() {
-            return "a device";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
+    crate::check::file_kind(t).unwrap_or("a regular file")
+}
+
+/// Makes the folders above `path` that are missing (the REPL's history folder): the one
+/// place besides the outputs themselves that creates anything on disk.
+pub fn make_parent(path: &Path) -> std::io::Result<()> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => std::fs::create_dir_all(dir),
+        None => Ok(()),
     }
-    "not a regular file"
 }
 
 #[cfg(test)]

@@ -225,9 +225,8 @@ pub fn interactive(repl: &mut Repl, banner: &str) -> rustyline::Result<()> {
     }
     print!("{}", repl.exec(":quit").text);
     if let Some(h) = &history {
-        if let Some(dir) = h.parent() {
-            let _ = std::fs::create_dir_all(dir);
-        }
+        // A missing folder is reported by the write below.
+        let _ = crate::output::make_parent(h);
         let entries: Vec<String> = rl.history().iter().cloned().collect();
         if let Err(e) = repl.keep_history(h, &entries) {
             eprintln!("warning: {e}");
