@@ -12,10 +12,15 @@ use taskseq::diag::Code;
 #[test]
 fn check_corpus() {
     let outputs = run_golden("check", "stderr", check_output);
-    // Every diagnostic code has a case that shows it.
+    // Every diagnostic code a script can cause has a case that shows it (an internal error
+    // is taskseq's fault: the compile tests reach it by hand).
     let all: String = outputs.concat();
-    let missing: Vec<&str> =
-        Code::ALL.iter().map(|c| c.as_str()).filter(|c| !all.contains(&format!("[{c}]"))).collect();
+    let missing: Vec<&str> = Code::ALL
+        .iter()
+        .filter(|c| **c != Code::Internal)
+        .map(|c| c.as_str())
+        .filter(|c| !all.contains(&format!("[{c}]")))
+        .collect();
     assert!(missing.is_empty(), "codes without a golden case: {missing:?}");
     assert!(outputs.len() >= 30, "only {} golden check cases", outputs.len());
 }
@@ -89,7 +94,7 @@ fn every_runtime_failure_code_has_a_golden_run() {
     for e in std::fs::read_dir(golden_dir("run")).unwrap() {
         all.push_str(&std::fs::read_to_string(e.unwrap().path()).unwrap());
     }
-    for f in taskseq::runtime::Failure::ALL {
+    for f in <taskseq::runtime::Failure as taskseq::vocab::IntoEnumIterator>::iter() {
         let shown = format!("outcome: failed[{}] ({}): ", f.code(), f.name());
         let at = all.find(&shown).unwrap_or_else(|| panic!("no golden run fails with {}", f.code()));
         let line = all[at..].lines().nth(1).unwrap_or("");

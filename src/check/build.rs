@@ -1,6 +1,7 @@
-//! Builds a [`Program`] from parsed files: merge, resolve, type-check, fill defaults.
+//! Builds a [`Program`] from parsed files: merge, resolve, type-check, fill defaults — one
+//! function per pass, in the order [`build_with`] runs them.
 
-use super::builtins::{self, Category, SECTIONS, SWITCHABLE};
+use super::builtins::{self, Category};
 use super::conform::{Args, Conform, Names, Scope};
 use super::eval::Env;
 use super::program::*;
@@ -8,6 +9,7 @@ use super::value::{Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean, escape};
 use crate::source::Span;
 use crate::syntax::ast::*;
+use crate::vocab::{IntoEnumIterator, RobotKind, Section, Word};
 use std::collections::BTreeMap;
 
 /// Builds the program for `variant` (`None`: the base script). `overrides` replace `let`s.
@@ -25,276 +27,24 @@ pub fn build_with(
     let mut diags = Diagnostics::default();
     let root = files.last().map(|f| f.source).unwrap_or_default();
     let root_span = Span::new(root, 0, 0);
-
-    // Variants are declared in any file; the chosen one's items come last.
-    let mut variants: Vec<&Variant> = vec![];
-    for f in files {
-        for i in &f.items {
-            if let Item::Variant(v) = i {
-                if let Some(prev) = variants.iter().find(|p| p.name.name == v.name.name) {
-                    diags.push(dup(&v.name, prev.name.span, "variant"));
-                } else {
-                    variants.push(v);
-                }
-            }
-        }
-    }
-    let chosen = match variant {
-        None => None,
-        Some(name) => match variants.iter().find(|v| v.name.name == name) {
-            Some(v) => Some(*v),
-            None => {
-                let hint = did_you_mean(name, variants.iter().map(|v| v.name.name.as_str()))
-                    .map(|c| format!("did you mean `{c}`?"))
-                    .unwrap_or_else(|| {
-                        let all: Vec<&str> = variants.iter().map(|v| v.name.name.as_str()).collect();
-                        if all.is_empty() {
-                            "this script declares no variant".into()
-                        } else {
-                            format!("variants: {}", all.join(", "))
-                        }
-                    });
-                diags.push(
-                    Diagnostic::new(
-                        Code::UnknownVariant,
-                        root_span,
-                        format!("no variant `{}` in this script", escape(name)),
-                    )
-                    .help(hint),
-                );
-                return (None, diags);
-            }
-        },
+    let variants = variants(files, &mut diags);
+    let Some(chosen) = choose(&variants, variant, root_span, &mut diags) else {
+        return (None, diags);
     };
-    if let Some(v) = chosen {
-        for i in &v.items {
-            let bad = match i {
-                Item::Decl(d) => Some(d.kind.word()),
-                Item::Import(_) => Some("import"),
-                Item::Scenario(_) => Some("scenario"),
-                Item::Variant(_) => Some("variant"),
-                _ => None,
-            };
-            if let Some(what) = bad {
-                diags.push(
-                    Diagnostic::new(Code::NotInVariant, i.span(), format!("a variant cannot declare a {what}"))
-                        .label("not allowed in a variant")
-                        .help("a variant overrides settings, constants, the stack and expectations; declare this in the script"),
-                );
-            }
-        }
-    }
     // Layers: each file in import order, then the variant.
     let mut layers: Vec<&[Item]> = files.iter().map(|f| f.items.as_slice()).collect();
     if let Some(v) = chosen {
         layers.push(&v.items);
     }
-
-    // ---- constants
-    let mut lets: BTreeMap<String, (Expr, Span)> = BTreeMap::new();
-    let mut let_spans: BTreeMap<String, Span> = BTreeMap::new();
-    for (li, layer) in layers.iter().enumerate() {
-        let is_variant = chosen.is_some() && li == layers.len() - 1;
-        for i in *layer {
-            if let Item::Let(l) = i {
-                match let_spans.get(&l.name.name) {
-                    Some(prev) if !is_variant => diags.push(dup(&l.name, *prev, "constant")),
-                    _ => {
-                        let_spans.insert(l.name.name.clone(), l.name.span);
-                        lets.insert(l.name.name.clone(), (l.value.clone(), l.span));
-                    }
-                }
-            }
-        }
-    }
-    for (name, expr) in overrides {
-        match lets.get_mut(name) {
-            Some(slot) => slot.0 = expr.clone(),
-            None => {
-                let hint = did_you_mean(name, lets.keys().map(String::as_str))
-                    .map(|c| format!("did you mean `{c}`?"))
-                    .unwrap_or_else(|| "--set overrides a `let` constant of the script".into());
-                diags.push(
-                    Diagnostic::new(
-                        Code::BadOverride,
-                        expr.span,
-                        format!("--set names no constant `{}`", escape(name)),
-                    )
-                    .help(hint),
-                );
-            }
-        }
-    }
-    let declared: std::collections::HashSet<&str> = layers
-        .iter()
-        .flat_map(|l| l.iter())
-        .filter_map(|i| match i {
-            Item::Decl(d) => Some(d.name.name.as_str()),
-            _ => None,
-        })
-        .collect();
+    let (lets, let_spans) = constants(&layers, chosen.is_some(), overrides, &mut diags);
+    let decls = declarations(&layers, &let_spans, &mut diags);
+    let declared: std::collections::HashSet<&str> = decls.iter().map(|d| d.name.name.as_str()).collect();
     let mut env = Env::new(&lets);
     env.check_names(|n| declared.contains(n) || builtins::is_word(n));
     env.eval_all();
-    diags.0.append(&mut env.diags);
+    let merged = merge_sections(&layers, &mut env, root_span, &mut diags);
+    let robot = robot_model(&merged[&Section::Robot], root_span, &mut diags);
 
-    // ---- sections, merged: later layers override earlier fields
-    struct Merged {
-        off: bool,
-        model: Option<Ident>,
-        fields: BTreeMap<String, (Option<(String, Span)>, Val)>,
-        span: Span,
-        written: bool,
-    }
-    let mut merged: BTreeMap<&'static str, Merged> = SECTIONS
-        .iter()
-        .map(|s| (*s, Merged { off: false, model: None, fields: BTreeMap::new(), span: root_span, written: false }))
-        .collect();
-    for layer in &layers {
-        let mut seen_here: BTreeMap<&str, Span> = BTreeMap::new();
-        for i in *layer {
-            let Item::Section(s) = i else { continue };
-            let Some(key) = SECTIONS.iter().find(|k| **k == s.keyword.name) else {
-                diags.push(unknown_section(&s.keyword));
-                continue;
-            };
-            if let Some(prev) = seen_here.get(key) {
-                diags.push(
-                    Diagnostic::new(Code::DuplicateSection, s.keyword.span, format!("`{key}` given twice in one file"))
-                        .label("second block")
-                        .note(*prev, "first block")
-                        .help("merge the two blocks into one"),
-                );
-                continue;
-            }
-            seen_here.insert(key, s.keyword.span);
-            let m = merged.get_mut(key).expect("every section is pre-inserted");
-            m.written = true;
-            m.span = s.span;
-            if let Some(model) = &s.model {
-                if *key != "robot" {
-                    diags.push(
-                        Diagnostic::new(Code::UnknownArgument, model.span, format!("`{key}` takes no model name"))
-                            .label("unexpected name")
-                            .help(format!("write `{key} {{ ... }}`")),
-                    );
-                } else if let Some(prev) = &m.model {
-                    if prev.name != model.name {
-                        diags.push(
-                            Diagnostic::new(
-                                Code::DuplicateSection,
-                                model.span,
-                                format!("robot redeclared as `{}`, was `{}`", model.name, prev.name),
-                            )
-                            .label("another model")
-                            .note(prev.span, "first declared here")
-                            .help("a script drives one robot: drop one of the two, or its import"),
-                        );
-                        continue;
-                    }
-                } else {
-                    m.model = Some(model.clone());
-                }
-            }
-            match &s.body {
-                SectionBody::Off(sp) => {
-                    if SWITCHABLE.contains(key) {
-                        m.off = true;
-                    } else {
-                        diags.push(
-                            Diagnostic::new(Code::WrongType, *sp, format!("`{key}` cannot be switched off"))
-                                .label("not switchable")
-                                .help(format!("only {} can be `off`", SWITCHABLE.join(", "))),
-                        );
-                    }
-                }
-                SectionBody::Fields(fields) => {
-                    m.off = false;
-                    let mut here: BTreeMap<&str, Span> = BTreeMap::new();
-                    for f in fields {
-                        if let Some(prev) = here.get(f.key.name.as_str()) {
-                            diags.push(
-                                Diagnostic::new(
-                                    Code::RepeatedArgument,
-                                    f.key.span,
-                                    format!("field `{}` given twice", f.key.name),
-                                )
-                                .label("again here")
-                                .note(*prev, "first given here")
-                                .help("keep one of them"),
-                            );
-                            continue;
-                        }
-                        here.insert(&f.key.name, f.key.span);
-                        if let Some(v) = env.eval(&f.value) {
-                            m.fields.insert(f.key.name.clone(), (Some((f.key.name.clone(), f.key.span)), v));
-                        }
-                    }
-                }
-            }
-        }
-    }
-    diags.0.append(&mut env.diags);
-
-    // ---- robot
-    let robot_m = &merged["robot"];
-    let model = match &robot_m.model {
-        Some(m) if builtins::ROBOT_MODELS.contains(&m.name.as_str()) => Some(m.name.clone()),
-        Some(m) => {
-            let hint = did_you_mean(&m.name, builtins::ROBOT_MODELS.iter().copied())
-                .map(|c| format!("did you mean `{c}`?"))
-                .unwrap_or_else(|| format!("models: {}", builtins::ROBOT_MODELS.join(", ")));
-            diags.push(
-                Diagnostic::new(Code::UnknownKind, m.span, format!("unknown robot model `{}`", m.name))
-                    .label("not a robot model")
-                    .help(hint),
-            );
-            None
-        }
-        None => {
-            let span = if robot_m.written { robot_m.span } else { root_span };
-            diags.push(
-                Diagnostic::new(Code::MissingArgument, span, "no robot declared")
-                    .help("add `import std.gantry`, or declare `robot generic { dof: 3 }`"),
-            );
-            None
-        }
-    };
-    let dof = match model.as_deref() {
-        Some("gantry") => Some(6),
-        Some(_) => robot_m
-            .fields
-            .get("dof")
-            .and_then(|(_, v)| v.num())
-            // Over the limit is reported when the field is bound; nothing is sized by it.
-            .filter(|d| (1.0..=super::sizes::MAX_DOF as f64).contains(d) && d.fract() == 0.0)
-            .map(|d| d as usize),
-        None => None,
-    };
-    let joint_dims = match model.as_deref() {
-        Some("gantry") => Some(vec![Dim::LENGTH, Dim::LENGTH, Dim::LENGTH, Dim::ANGLE, Dim::ANGLE, Dim::ANGLE]),
-        _ => None,
-    };
-
-    // ---- declarations
-    let mut names: BTreeMap<String, Span> = BTreeMap::new();
-    let mut decls: Vec<&Decl> = vec![];
-    for layer in &layers {
-        for i in *layer {
-            if let Item::Decl(d) = i {
-                if let Some(prev) = names.get(&d.name.name) {
-                    diags.push(dup(&d.name, *prev, d.kind.word()));
-                    continue;
-                }
-                if let Some(l) = let_spans.get(&d.name.name) {
-                    diags.push(dup(&d.name, *l, "constant"));
-                    continue;
-                }
-                names.insert(d.name.name.clone(), d.name.span);
-                decls.push(d);
-            }
-        }
-    }
     let of = |k: DeclKind| Names::new(decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect());
     let (task_names, constraint_names, object_names) =
         (of(DeclKind::Task), of(DeclKind::Constraint), of(DeclKind::Object));
@@ -304,71 +54,19 @@ pub fn build_with(
             constraints: &constraint_names,
             objects: &object_names,
             lets: lets.keys().map(String::as_str).collect(),
-            joint_dims: joint_dims.clone(),
-            dof,
-            vision: model.as_deref().map(|m| m == "gantry"),
+            joint_dims: robot.joint_dims.clone(),
+            dof: robot.dof,
+            vision: robot.model.map(|m| m == RobotKind::Gantry),
         },
         diags: vec![],
     };
-    let mut tasks = vec![];
-    let mut constraints = vec![];
-    let mut objects = vec![];
-    for d in &decls {
-        let cat = match d.kind {
-            DeclKind::Task => Category::Feature,
-            DeclKind::Constraint => Category::Constraint,
-            DeclKind::Object => Category::Shape,
-        };
-        let Some(callv) = env.eval(&Expr { kind: ExprKind::Call(d.call.clone()), span: d.call.span }) else {
-            continue;
-        };
-        let Some((kind, Val { kind: ValKind::Bound(bound), .. })) = cf.call(&callv, cat) else {
-            continue;
-        };
-        let args = bound.args;
-        let mods = modifiers(&mut cf, &mut env, d);
-        let Some(modifiers) = mods else { continue };
-        let item = Declared { name: d.name.name.clone(), name_span: d.name.span, kind, args, modifiers, span: d.span };
-        match d.kind {
-            DeclKind::Task => tasks.push(item),
-            DeclKind::Constraint => constraints.push(item),
-            DeclKind::Object => objects.push(item),
-        }
-    }
-
-    // ---- sections against the settings table
-    let mut robot = RobotDecl { model: model.clone().unwrap_or_default(), fields: Args::new(), span: robot_m.span };
-    let mut sections = BTreeMap::new();
-    for (key, m) in &merged {
-        let table: Vec<_> = builtins::settings(key, model.as_deref().unwrap_or("")).map(|s| s.param).collect();
-        if *key == "robot" && model.is_none() {
-            continue;
-        }
-        if matches!(*key, "camera" | "scene") && model.as_deref() != Some("gantry") {
-            if m.written && model.is_some() {
-                cf.diags.push(
-                    Diagnostic::new(Code::Unavailable, m.span, format!("`{key}` is not available on this robot"))
-                        .label("needs the gantry world")
-                        .help("cameras and scenes belong to the gantry: `import std.gantry`"),
-                );
-            }
-            sections.insert(*key, SectionDecl { off: m.off, fields: Args::new(), span: m.span });
-            continue;
-        }
-        let pairs: Vec<_> = m.fields.values().cloned().collect();
-        let owner = if *key == "robot" { format!("robot {}", robot.model) } else { key.to_string() };
-        let fields = cf.bind(&owner, &table, &pairs, m.span, "field").unwrap_or_default();
-        if *key == "robot" {
-            robot.fields = fields;
-        } else {
-            sections.insert(*key, SectionDecl { off: m.off, fields, span: m.span });
-        }
-    }
+    let (tasks, constraints, objects) = bind_declarations(&decls, &mut cf, &mut env);
+    let (robot_decl, sections) = bind_sections(&merged, robot.model, &mut cf);
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
 
     let mut program = Program {
-        robot,
+        robot: robot_decl,
         sections,
         tasks,
         constraints,
@@ -387,9 +85,9 @@ pub fn build_with(
     super::rules::scenario(&mut program, &layers, &mut env, &mut cf, &mut diags);
     super::rules::expects(&mut program, &layers, chosen.is_some(), &mut env, &mut cf, &mut diags);
     let scope = super::sweep::Scope {
-        gantry: model.as_deref() == Some("gantry"),
-        dof,
-        joint_dims: joint_dims.as_deref(),
+        gantry: robot.model == Some(RobotKind::Gantry),
+        dof: robot.dof,
+        joint_dims: robot.joint_dims.as_deref(),
         objects: object_names.as_slice(),
         lets: lets.keys().map(String::as_str).collect(),
         variants: &program.variants,
@@ -403,6 +101,360 @@ pub fn build_with(
     diags.normalize();
     let ok = !diags.has_errors();
     (ok.then_some(program), diags)
+}
+
+/// Pass 1: every variant, declared in any file, each name once.
+fn variants<'f>(files: &'f [File], diags: &mut Diagnostics) -> Vec<&'f Variant> {
+    let mut variants: Vec<&Variant> = vec![];
+    for i in files.iter().flat_map(|f| f.items.iter()) {
+        if let Item::Variant(v) = i {
+            match variants.iter().find(|p| p.name.name == v.name.name) {
+                Some(prev) => diags.push(dup(&v.name, prev.name.span, "variant")),
+                None => variants.push(v),
+            }
+        }
+    }
+    variants
+}
+
+/// Pass 2: the variant asked for (`Some(None)`: the base script), and what it may not hold;
+/// `None` when there is no such variant.
+fn choose<'f>(
+    variants: &[&'f Variant],
+    variant: Option<&str>,
+    root_span: Span,
+    diags: &mut Diagnostics,
+) -> Option<Option<&'f Variant>> {
+    let Some(name) = variant else { return Some(None) };
+    let Some(v) = variants.iter().find(|v| v.name.name == name) else {
+        let all: Vec<&str> = variants.iter().map(|v| v.name.name.as_str()).collect();
+        let hint =
+            did_you_mean(name, all.iter().copied()).map(|c| format!("did you mean `{c}`?")).unwrap_or_else(|| {
+                if all.is_empty() {
+                    "this script declares no variant".into()
+                } else {
+                    format!("variants: {}", all.join(", "))
+                }
+            });
+        let m = format!("no variant `{}` in this script", escape(name));
+        diags.push(Diagnostic::new(Code::UnknownVariant, root_span, m).help(hint));
+        return None;
+    };
+    for i in &v.items {
+        let bad = match i {
+            Item::Decl(d) => Some(d.kind.word()),
+            Item::Import(_) => Some("import"),
+            Item::Scenario(_) => Some("scenario"),
+            Item::Variant(_) => Some("variant"),
+            _ => None,
+        };
+        if let Some(what) = bad {
+            diags.push(
+                Diagnostic::new(Code::NotInVariant, i.span(), format!("a variant cannot declare a {what}"))
+                    .label("not allowed in a variant")
+                    .help("a variant overrides settings, constants, the stack and expectations; declare this in the script"),
+            );
+        }
+    }
+    Some(Some(v))
+}
+
+type Lets = BTreeMap<String, (Expr, Span)>;
+
+/// Pass 3: the `let` constants (a variant's replace the script's), then `--set`.
+fn constants(
+    layers: &[&[Item]],
+    has_variant: bool,
+    overrides: &[(String, Expr)],
+    diags: &mut Diagnostics,
+) -> (Lets, BTreeMap<String, Span>) {
+    let mut lets: Lets = BTreeMap::new();
+    let mut spans: BTreeMap<String, Span> = BTreeMap::new();
+    for (li, layer) in layers.iter().enumerate() {
+        let is_variant = has_variant && li == layers.len() - 1;
+        for i in *layer {
+            let Item::Let(l) = i else { continue };
+            match spans.get(&l.name.name) {
+                Some(prev) if !is_variant => diags.push(dup(&l.name, *prev, "constant")),
+                _ => {
+                    spans.insert(l.name.name.clone(), l.name.span);
+                    lets.insert(l.name.name.clone(), (l.value.clone(), l.span));
+                }
+            }
+        }
+    }
+    for (name, expr) in overrides {
+        match lets.get_mut(name) {
+            Some(slot) => slot.0 = expr.clone(),
+            None => {
+                let hint = did_you_mean(name, lets.keys().map(String::as_str))
+                    .map(|c| format!("did you mean `{c}`?"))
+                    .unwrap_or_else(|| "--set overrides a `let` constant of the script".into());
+                let m = format!("--set names no constant `{}`", escape(name));
+                diags.push(Diagnostic::new(Code::BadOverride, expr.span, m).help(hint));
+            }
+        }
+    }
+    (lets, spans)
+}
+
+/// Pass 4: the declarations of every layer, each name once and none a constant's.
+fn declarations<'f>(layers: &[&'f [Item]], lets: &BTreeMap<String, Span>, diags: &mut Diagnostics) -> Vec<&'f Decl> {
+    let mut names: BTreeMap<&str, Span> = BTreeMap::new();
+    let mut decls: Vec<&Decl> = vec![];
+    for i in layers.iter().flat_map(|l| l.iter()) {
+        let Item::Decl(d) = i else { continue };
+        if let Some(prev) = names.get(d.name.name.as_str()) {
+            diags.push(dup(&d.name, *prev, d.kind.word()));
+        } else if let Some(l) = lets.get(&d.name.name) {
+            diags.push(dup(&d.name, *l, "constant"));
+        } else {
+            names.insert(&d.name.name, d.name.span);
+            decls.push(d);
+        }
+    }
+    decls
+}
+
+/// One settings block, merged over the layers: later layers override earlier fields.
+struct Merged {
+    off: bool,
+    model: Option<Ident>,
+    fields: BTreeMap<String, (Option<(String, Span)>, Val)>,
+    span: Span,
+    written: bool,
+}
+
+/// Pass 5: every settings block, merged over the layers (each present, written or not).
+fn merge_sections(
+    layers: &[&[Item]],
+    env: &mut Env,
+    root_span: Span,
+    diags: &mut Diagnostics,
+) -> BTreeMap<Section, Merged> {
+    let empty = || Merged { off: false, model: None, fields: BTreeMap::new(), span: root_span, written: false };
+    let mut merged: BTreeMap<Section, Merged> = Section::iter().map(|s| (s, empty())).collect();
+    for layer in layers {
+        let mut seen_here: BTreeMap<Section, Span> = BTreeMap::new();
+        for i in *layer {
+            let Item::Section(s) = i else { continue };
+            let Some(key) = Section::from_word(&s.keyword.name) else {
+                diags.push(unknown_section(&s.keyword));
+                continue;
+            };
+            if let Some(prev) = seen_here.get(&key) {
+                diags.push(
+                    Diagnostic::new(Code::DuplicateSection, s.keyword.span, format!("`{key}` given twice in one file"))
+                        .label("second block")
+                        .note(*prev, "first block")
+                        .help("merge the two blocks into one"),
+                );
+                continue;
+            }
+            seen_here.insert(key, s.keyword.span);
+            let m = merged.get_mut(&key).expect("every section is pre-inserted");
+            m.written = true;
+            m.span = s.span;
+            if !merge_model(key, s, m, diags) {
+                continue;
+            }
+            match &s.body {
+                SectionBody::Off(_) if key.switchable() => m.off = true,
+                SectionBody::Off(sp) => {
+                    let switchable: Vec<&str> = Section::iter().filter(|s| s.switchable()).map(Section::word).collect();
+                    diags.push(
+                        Diagnostic::new(Code::WrongType, *sp, format!("`{key}` cannot be switched off"))
+                            .label("not switchable")
+                            .help(format!("only {} can be `off`", switchable.join(", "))),
+                    );
+                }
+                SectionBody::Fields(fields) => {
+                    m.off = false;
+                    merge_fields(fields, m, env, diags);
+                }
+            }
+        }
+    }
+    diags.0.append(&mut env.diags);
+    merged
+}
+
+/// The model name of a block (`robot gantry { … }`); false when the block must be skipped.
+fn merge_model(key: Section, s: &crate::syntax::ast::Section, m: &mut Merged, diags: &mut Diagnostics) -> bool {
+    let Some(model) = &s.model else { return true };
+    if key != Section::Robot {
+        diags.push(
+            Diagnostic::new(Code::UnknownArgument, model.span, format!("`{key}` takes no model name"))
+                .label("unexpected name")
+                .help(format!("write `{key} {{ ... }}`")),
+        );
+        return true;
+    }
+    match &m.model {
+        Some(prev) if prev.name != model.name => {
+            diags.push(
+                Diagnostic::new(
+                    Code::DuplicateSection,
+                    model.span,
+                    format!("robot redeclared as `{}`, was `{}`", model.name, prev.name),
+                )
+                .label("another model")
+                .note(prev.span, "first declared here")
+                .help("a script drives one robot: drop one of the two, or its import"),
+            );
+            false
+        }
+        Some(_) => true,
+        None => {
+            m.model = Some(model.clone());
+            true
+        }
+    }
+}
+
+fn merge_fields(fields: &[Field], m: &mut Merged, env: &mut Env, diags: &mut Diagnostics) {
+    let mut here: BTreeMap<&str, Span> = BTreeMap::new();
+    for f in fields {
+        if let Some(prev) = here.get(f.key.name.as_str()) {
+            diags.push(
+                Diagnostic::new(Code::RepeatedArgument, f.key.span, format!("field `{}` given twice", f.key.name))
+                    .label("again here")
+                    .note(*prev, "first given here")
+                    .help("keep one of them"),
+            );
+            continue;
+        }
+        here.insert(&f.key.name, f.key.span);
+        if let Some(v) = env.eval(&f.value) {
+            m.fields.insert(f.key.name.clone(), (Some((f.key.name.clone(), f.key.span)), v));
+        }
+    }
+}
+
+/// The robot the script drives, as far as the checker can tell.
+struct Robot {
+    model: Option<RobotKind>,
+    dof: Option<usize>,
+    /// The dimension of each joint, when the model fixes it.
+    joint_dims: Option<Vec<Dim>>,
+}
+
+/// Pass 6: the robot model, its DOF and its joints' dimensions.
+fn robot_model(m: &Merged, root_span: Span, diags: &mut Diagnostics) -> Robot {
+    let model = match &m.model {
+        Some(id) => match RobotKind::from_word(&id.name) {
+            Some(k) => Some(k),
+            None => {
+                let hint = did_you_mean(&id.name, RobotKind::WORDS.iter().copied())
+                    .map(|c| format!("did you mean `{c}`?"))
+                    .unwrap_or_else(|| format!("models: {}", RobotKind::listed()));
+                diags.push(
+                    Diagnostic::new(Code::UnknownKind, id.span, format!("unknown robot model `{}`", id.name))
+                        .label("not a robot model")
+                        .help(hint),
+                );
+                None
+            }
+        },
+        None => {
+            let span = if m.written { m.span } else { root_span };
+            diags.push(
+                Diagnostic::new(Code::MissingArgument, span, "no robot declared")
+                    .help("add `import std.gantry`, or declare `robot generic { dof: 3 }`"),
+            );
+            None
+        }
+    };
+    let dof = match model {
+        Some(RobotKind::Gantry) => Some(6),
+        Some(RobotKind::Generic) => m
+            .fields
+            .get("dof")
+            .and_then(|(_, v)| v.num())
+            // Over the limit is reported when the field is bound; nothing is sized by it.
+            .filter(|d| (1.0..=super::sizes::MAX_DOF as f64).contains(d) && d.fract() == 0.0)
+            .map(|d| d as usize),
+        None => None,
+    };
+    let joint_dims = (model == Some(RobotKind::Gantry))
+        .then(|| vec![Dim::LENGTH, Dim::LENGTH, Dim::LENGTH, Dim::ANGLE, Dim::ANGLE, Dim::ANGLE]);
+    Robot { model, dof, joint_dims }
+}
+
+/// Pass 7: each declaration bound to its built-in, modifiers with their defaults.
+fn bind_declarations(
+    decls: &[&Decl],
+    cf: &mut Conform,
+    env: &mut Env,
+) -> (Vec<Declared>, Vec<Declared>, Vec<Declared>) {
+    let (mut tasks, mut constraints, mut objects) = (vec![], vec![], vec![]);
+    for d in decls {
+        let cat = match d.kind {
+            DeclKind::Task => Category::Feature,
+            DeclKind::Constraint => Category::Constraint,
+            DeclKind::Object => Category::Shape,
+        };
+        let Some(callv) = env.eval(&Expr { kind: ExprKind::Call(d.call.clone()), span: d.call.span }) else {
+            continue;
+        };
+        let Some((kind, Val { kind: ValKind::Bound(bound), .. })) = cf.call(&callv, cat) else {
+            continue;
+        };
+        let Some(modifiers) = modifiers(cf, env, d) else { continue };
+        let item = Declared {
+            name: d.name.name.clone(),
+            name_span: d.name.span,
+            kind,
+            args: bound.args,
+            modifiers,
+            span: d.span,
+        };
+        match d.kind {
+            DeclKind::Task => tasks.push(item),
+            DeclKind::Constraint => constraints.push(item),
+            DeclKind::Object => objects.push(item),
+        }
+    }
+    (tasks, constraints, objects)
+}
+
+/// Pass 8: every settings block against the settings table, defaults filled in.
+fn bind_sections(
+    merged: &BTreeMap<Section, Merged>,
+    model: Option<RobotKind>,
+    cf: &mut Conform,
+) -> (RobotDecl, BTreeMap<Section, SectionDecl>) {
+    let robot_m = &merged[&Section::Robot];
+    // No program is compiled from a check with errors: an unknown model reads as generic.
+    let kind = model.unwrap_or(RobotKind::Generic);
+    let mut robot = RobotDecl { model: kind, fields: Args::new(), span: robot_m.span };
+    let mut sections = BTreeMap::new();
+    for (&key, m) in merged {
+        if key == Section::Robot && model.is_none() {
+            continue;
+        }
+        if key.needs_vision() && model != Some(RobotKind::Gantry) {
+            if m.written && model.is_some() {
+                cf.diags.push(
+                    Diagnostic::new(Code::Unavailable, m.span, format!("`{key}` is not available on this robot"))
+                        .label("needs the gantry world")
+                        .help("cameras and scenes belong to the gantry: `import std.gantry`"),
+                );
+            }
+            sections.insert(key, SectionDecl { off: m.off, fields: Args::new(), span: m.span });
+            continue;
+        }
+        let table: Vec<_> = builtins::settings(key, model).map(|s| s.param).collect();
+        let pairs: Vec<_> = m.fields.values().cloned().collect();
+        let owner = if key == Section::Robot { format!("robot {kind}") } else { key.to_string() };
+        let fields = cf.bind(&owner, &table, &pairs, m.span, "field").unwrap_or_default();
+        if key == Section::Robot {
+            robot.fields = fields;
+        } else {
+            sections.insert(key, SectionDecl { off: m.off, fields, span: m.span });
+        }
+    }
+    (robot, sections)
 }
 
 fn modifiers(cf: &mut Conform, env: &mut Env, d: &Decl) -> Option<Args> {
@@ -437,8 +489,8 @@ fn modifiers(cf: &mut Conform, env: &mut Env, d: &Decl) -> Option<Args> {
 fn unknown_section(keyword: &Ident) -> Diagnostic {
     let qp = (keyword.name == "qp").then(|| "the QP check is `qp_check { mode: monitor }` (or `enforce`)".to_string());
     let hint = qp
-        .or_else(|| did_you_mean(&keyword.name, SECTIONS.iter().copied()).map(|c| format!("did you mean `{c}`?")))
-        .unwrap_or_else(|| format!("settings blocks: {}", SECTIONS.join(", ")));
+        .or_else(|| did_you_mean(&keyword.name, Section::WORDS.iter().copied()).map(|c| format!("did you mean `{c}`?")))
+        .unwrap_or_else(|| format!("settings blocks: {}", Section::listed()));
     Diagnostic::new(Code::UnknownKind, keyword.span, format!("unknown settings block `{}`", keyword.name))
         .label("not a settings block")
         .help(hint)

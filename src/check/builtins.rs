@@ -3,6 +3,8 @@
 //! The checker validates every call and block against this table; later stages give each
 //! entry its behaviour. Names, parameters, units and row counts live here and nowhere else.
 
+use super::lower::{Lower, Read};
+use super::typed::{ConstraintKind, ExpectPred, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use super::value::Dim;
 
 /// What a parameter accepts.
@@ -81,7 +83,7 @@ pub enum Dflt {
     /// Absent unless given (an optional filter, an optional alternative).
     Optional,
     /// The value of another setting, `(section, field)`: compile reads it from there.
-    Inherit(&'static str, &'static str),
+    Inherit(Section, &'static str),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -123,93 +125,142 @@ pub enum Rows {
 #[derive(Clone, Copy, Debug)]
 pub struct Builtin {
     pub name: &'static str,
-    pub category: Category,
     pub params: &'static [Param],
     pub rows: Rows,
     pub robots: Robots,
     /// Extra positional arguments are collected as the elements of a vector (`joints(...)`).
     pub variadic: bool,
+    /// What the call means: the typed node its bound arguments lower to.
+    pub lower: Lower,
     pub doc: &'static str,
+}
+
+/// A built-in is one row of the table: two are equal when they are the same row.
+impl PartialEq for Builtin {
+    fn eq(&self, o: &Builtin) -> bool {
+        self.name == o.name && self.category() == o.category()
+    }
+}
+
+impl Builtin {
+    /// The category follows from what the built-in lowers to.
+    pub fn category(&self) -> Category {
+        match self.lower {
+            Lower::Task(_) => Category::Feature,
+            Lower::Constraint(_) => Category::Constraint,
+            Lower::Shape(_) => Category::Shape,
+            Lower::Target(_) => Category::Target,
+            Lower::Camera(_) => Category::Camera,
+            Lower::Joints => Category::Pose,
+            Lower::Strategy(_) => Category::Strategy,
+            Lower::Event(_) => Category::Event,
+            Lower::Outcome(_) => Category::Outcome,
+            Lower::Measure(_) => Category::Measure,
+        }
+    }
 }
 
 const fn b(
     name: &'static str,
-    category: Category,
     params: &'static [Param],
     rows: Rows,
     robots: Robots,
+    lower: Lower,
     doc: &'static str,
 ) -> Builtin {
-    Builtin { name, category, params, rows, robots, variadic: false, doc }
+    Builtin { name, params, rows, robots, variadic: false, lower, doc }
 }
 
-use Category as C;
+/// A feature of the image: `rows` rows, on the gantry's camera.
+const fn feature(
+    name: &'static str,
+    params: &'static [Param],
+    rows: usize,
+    f: fn(&Read) -> TaskKind,
+    doc: &'static str,
+) -> Builtin {
+    b(name, params, Rows::Fixed(rows), Robots::Vision, Lower::Task(f), doc)
+}
+
+/// An event `expect event …` counts, with its filters.
+const fn event(kind: EventKind, name: &'static str, params: &'static [Param], doc: &'static str) -> Builtin {
+    b(name, params, Rows::None, Robots::Any, Lower::Event(kind), doc)
+}
+
+const fn outcome(
+    name: &'static str,
+    params: &'static [Param],
+    f: fn(&Read) -> ExpectPred,
+    doc: &'static str,
+) -> Builtin {
+    b(name, params, Rows::None, Robots::Any, Lower::Outcome(f), doc)
+}
+
+const fn measure(name: &'static str, params: &'static [Param], f: fn(&Read) -> Measure, doc: &'static str) -> Builtin {
+    b(name, params, Rows::None, Robots::Any, Lower::Measure(f), doc)
+}
+
 use Dflt as D;
 
 const POSINF: f64 = f64::INFINITY;
 use super::sizes::{MAX_DOF, MAX_DT, MAX_SEED, MAX_STEPS};
-pub const FAILURES: &[&str] =
-    &["joint_limit", "occlusion", "collision", "behind_camera", "degenerate", "singular", "numeric"];
-pub const CRITERIA: &[&str] = &["c1", "c2", "both"];
-pub const DETECTORS: &[&str] = &["local_minimum", "deadlock"];
-pub const PREDICTORS: &[&str] = &["linear", "full"];
-pub const STOP_RULES: &[&str] = &["safe", "decreasing"];
-/// C1′ as printed, `⟨J⁺e, f⟩ / ‖e‖`, or its direction-only reading, the cosine.
-pub const C1_FORMS: &[&str] = &["printed", "cosine"];
-pub const ROBOT_MODELS: &[&str] = &["gantry", "generic"];
+use crate::vocab::{C1Form, Criterion, Detector, EventKind, Failure, Predictor, QpMode, Resolution, StopRule, Word};
+use crate::vocab::{RobotKind, Section};
+
+const TASK_FILTER: &[Param] = &[p("task", Ty::Task, D::Optional)];
+const GAIN: Param = pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true);
 
 pub static BUILTINS: &[Builtin] = &[
     // ---- features (task kinds) --------------------------------------------------------
-    b("centroid", C::Feature, &[], Rows::Fixed(2), Robots::Vision, "centre of gravity (xg, yg) of the image points"),
-    b("area", C::Feature, &[], Rows::Fixed(1), Robots::Vision, "normalised area an = Z* sqrt(a*/a)"),
-    b("orientation", C::Feature, &[], Rows::Fixed(1), Robots::Vision, "orientation α = ½ atan2(2μ11, μ20 − μ02)"),
-    b("moments3", C::Feature, &[], Rows::Fixed(2), Robots::Vision, "third-order invariants (Sx, Sy)"),
-    b("point", C::Feature, &[p("k", Ty::Index, D::Required)], Rows::Fixed(2), Robots::Vision, "one image point (x, y)"),
-    b("pose", C::Feature, &[], Rows::Fixed(6), Robots::Vision, "the 6-D camera pose relative to the desired one"),
+    feature("centroid", &[], 2, |_| TaskKind::Centroid, "centre of gravity (xg, yg) of the image points"),
+    feature("area", &[], 1, |_| TaskKind::Area, "normalised area an = Z* sqrt(a*/a)"),
+    feature("orientation", &[], 1, |_| TaskKind::Orientation, "orientation α = ½ atan2(2μ11, μ20 − μ02)"),
+    feature("moments3", &[], 2, |_| TaskKind::Moments3, "third-order invariants (Sx, Sy)"),
+    feature("point", &[p("k", Ty::Index, D::Required)], 2, |r| TaskKind::Point(r.index("k")), "one image point (x, y)"),
+    feature("pose", &[], 6, |_| TaskKind::Pose, "the 6-D camera pose relative to the desired one"),
     b(
         "joint",
-        C::Feature,
         &[p("j", Ty::Joint, D::Required), p("target", Ty::JointValue, D::Required)],
         Rows::Fixed(1),
         Robots::Any,
+        Lower::Task(|r| TaskKind::Joint { j: r.index("j"), target: r.num("target") }),
         "one joint to a value: e = q_j − target",
     ),
     b(
         "posture",
-        C::Feature,
         &[p("q", Ty::Joints, D::Required)],
         Rows::Dof,
         Robots::Any,
+        Lower::Task(|r| TaskKind::Posture { q: r.nums("q") }),
         "every joint to a posture: e = q − q*",
     ),
     b(
         "linear",
-        C::Feature,
         &[p("A", Ty::Matrix, D::Required), p("b", Ty::Numbers, D::Required)],
         Rows::MatrixRows,
         Robots::Any,
+        Lower::Task(|r| TaskKind::Linear { a: r.rows("A"), b: r.nums("b") }),
         "e = A q − b, J = A",
     ),
     // ---- constraints ---------------------------------------------------------------------
     b(
         "joint_limits",
-        C::Constraint,
         &[pr("rho", Ty::Quantity(Dim::NONE), D::Num(0.1), 0.0, 0.5, false)],
         Rows::None,
         Robots::Any,
+        Lower::Constraint(|r| ConstraintKind::JointLimits { rho: r.num("rho") }),
         "joint-limit cost (43) with activation band ρ",
     ),
     b(
         "occlusion",
-        C::Constraint,
         &[p("object", Ty::Object, D::Required), pr("beta", Ty::Quantity(Dim::NONE), D::Num(2000.0), 0.0, POSINF, true)],
         Rows::None,
         Robots::Vision,
+        Lower::Constraint(|r| ConstraintKind::Occlusion { object: r.object("object"), beta: r.num("beta") }),
         "occlusion cost (44)–(46): exp(−β d²) in the image",
     ),
     b(
         "obstacle",
-        C::Constraint,
         &[
             p("object", Ty::Object, D::Required),
             pr("n_bar", Ty::Quantity(Dim::LENGTH), D::Num(0.1), 0.0, POSINF, true),
@@ -218,39 +269,44 @@ pub static BUILTINS: &[Builtin] = &[
         ],
         Rows::None,
         Robots::Vision,
+        Lower::Constraint(|r| ConstraintKind::Obstacle {
+            object: r.object("object"),
+            n_bar: r.num("n_bar"),
+            k1: r.num("k1"),
+            k2: r.num("k2"),
+        }),
         "obstacle cost (47)–(48) with a rotational part",
     ),
     b(
         "field_of_view",
-        C::Constraint,
         &[pr("margin", Ty::Quantity(Dim::PIXEL), D::Num(40.0), 0.0, POSINF, false)],
         Rows::None,
         Robots::Vision,
+        Lower::Constraint(|r| ConstraintKind::FieldOfView { margin: r.num("margin") }),
         "field-of-view cost: (43) on every dot's pixel coordinates, band `margin` px inside the image",
     ),
     // ---- object shapes -----------------------------------------------------------------
     b(
         "ball",
-        C::Shape,
         &[
             pr("radius", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, true),
             p("center", Ty::Point3, D::Required),
         ],
         Rows::None,
         Robots::Vision,
+        Lower::Shape(|r| Shape { shape: ShapePlan::Ball { radius: r.num("radius") }, center: r.xyz("center") }),
         "a sphere",
     ),
     b(
         "cuboid",
-        C::Shape,
         &[p("half", Ty::Point3, D::Required), p("center", Ty::Point3, D::Required)],
         Rows::None,
         Robots::Vision,
+        Lower::Shape(|r| Shape { shape: ShapePlan::Cuboid { half: r.xyz("half") }, center: r.xyz("center") }),
         "an axis-aligned box given its half extents",
     ),
     b(
         "capsule",
-        C::Shape,
         &[
             p("a", Ty::Point3, D::Required),
             p("b", Ty::Point3, D::Required),
@@ -258,12 +314,12 @@ pub static BUILTINS: &[Builtin] = &[
         ],
         Rows::None,
         Robots::Vision,
+        Lower::Shape(capsule),
         "a segment from a to b, thickened by radius",
     ),
     // ---- targets and poses ----------------------------------------------------------------
     b(
         "rectangle",
-        C::Target,
         &[
             pr("width", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, true),
             pr("height", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, true),
@@ -271,23 +327,33 @@ pub static BUILTINS: &[Builtin] = &[
         ],
         Rows::None,
         Robots::Vision,
+        Lower::Target(|r| {
+            let (w, h) = (r.num("width") / 2.0, r.num("height") / 2.0);
+            in_plane(r.xyz("center"), &[[-w, -h], [w, -h], [w, h], [-w, h]])
+        }),
         "four dots at the corners of a rectangle in a plane facing the camera",
     ),
     b(
         "dots",
-        C::Target,
         &[p("points", Ty::Matrix, D::Required), p("center", Ty::Point3, D::Required)],
         Rows::None,
         Robots::Vision,
+        Lower::Target(|r| {
+            let offsets: Vec<[f64; 2]> = r
+                .rows("points")
+                .iter()
+                .map(|p| [p.first().copied().unwrap_or(0.0), p.get(1).copied().unwrap_or(0.0)])
+                .collect();
+            in_plane(r.xyz("center"), &offsets)
+        }),
         "dots at (x, y) offsets in the target plane",
     ),
     Builtin {
         variadic: true,
-        ..b("joints", C::Pose, &[], Rows::None, Robots::Any, "a joint configuration, one value per joint")
+        ..b("joints", &[], Rows::None, Robots::Any, Lower::Joints, "a joint configuration, one value per joint")
     },
     b(
         "camera_pose",
-        C::Camera,
         &[
             p("x", Ty::Quantity(Dim::LENGTH), D::Num(0.0)),
             p("y", Ty::Quantity(Dim::LENGTH), D::Num(0.0)),
@@ -298,163 +364,190 @@ pub static BUILTINS: &[Builtin] = &[
         ],
         Rows::None,
         Robots::Vision,
+        Lower::Camera(|r| ["x", "y", "z", "rx", "ry", "rz"].map(|k| r.num(k))),
         "the camera pose in the target frame (translation, then x-y-z rotations)",
     ),
     // ---- look-ahead strategies -----------------------------------------------------------
     b(
         "opposite_joint_limit",
-        C::Strategy,
-        &[pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true)],
+        &[GAIN],
         Rows::None,
         Robots::Any,
+        Lower::Strategy(|r| Strategy::OppositeJointLimit { gain: r.opt("gain") }),
         "servo the blocking joint to its opposite limit (49)",
     ),
     b(
         "intermediate",
-        C::Strategy,
-        &[
-            p("joints", Ty::Joints, D::Optional),
-            p("camera", Ty::Call(C::Camera), D::Optional),
-            pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true),
-        ],
+        &[p("joints", Ty::Joints, D::Optional), p("camera", Ty::Call(Category::Camera), D::Optional), GAIN],
         Rows::None,
         Robots::Any,
+        Lower::Strategy(intermediate),
         "servo to a secondary goal (joints or a camera pose)",
     ),
     b(
         "path",
-        C::Strategy,
-        &[
-            p("waypoints", Ty::JointPath, D::Required),
-            pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true),
-        ],
+        &[p("waypoints", Ty::JointPath, D::Required), GAIN],
         Rows::None,
         Robots::Any,
+        Lower::Strategy(|r| Strategy::Path { waypoints: r.rows("waypoints"), gain: r.opt("gain") }),
         "follow joint waypoints in order",
     ),
     b(
         "random",
-        C::Strategy,
         &[
-            pr("seed", Ty::Count, D::Inherit("run", "seed"), 0.0, MAX_SEED, false),
+            pr("seed", Ty::Count, D::Inherit(Section::Run, "seed"), 0.0, MAX_SEED, false),
             pr("amplitude", Ty::Quantity(Dim::NONE), D::Num(0.2), 0.0, POSINF, true),
             pr("duration", Ty::Quantity(Dim::TIME), D::Num(2.0), 0.0, POSINF, true),
         ],
         Rows::None,
         Robots::Any,
+        Lower::Strategy(|r| Strategy::Random {
+            seed: r.opt("seed").map_or_else(|| r.run_seed(), |s| s as u64),
+            amplitude: r.num("amplitude"),
+            duration: r.num("duration"),
+        }),
         "an open-loop random joint displacement (seeded; the seed defaults to the run's)",
     ),
     // ---- events, outcomes and measures for `expect` ---------------------------------------
-    b(
+    event(
+        EventKind::Remove,
         "remove",
-        C::Event,
         &[p("task", Ty::Task, D::Optional), p("by", Ty::Constraint, D::Optional)],
-        Rows::None,
-        Robots::Any,
         "layer 2 removed a subtask",
     ),
-    b("pushback", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "layer 3 put a subtask back"),
-    b("lookahead_start", C::Event, &[], Rows::None, Robots::Any, "layer 4 started a look-ahead"),
-    b("lookahead_stop", C::Event, &[], Rows::None, Robots::Any, "layer 4 stopped a look-ahead"),
-    b("push", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "the scenario pushed a task"),
-    b("pop", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "the scenario removed a task"),
-    b("swap", C::Event, &[], Rows::None, Robots::Any, "the scenario swapped two tasks"),
-    b("converged", C::Outcome, &[], Rows::None, Robots::Any, "every subtask in the stack and under its tolerance"),
-    b("budget_exhausted", C::Outcome, &[], Rows::None, Robots::Any, "the iteration budget ran out"),
-    b(
+    event(EventKind::Pushback, "pushback", TASK_FILTER, "layer 3 put a subtask back"),
+    event(EventKind::LookaheadStart, "lookahead_start", &[], "layer 4 started a look-ahead"),
+    event(EventKind::LookaheadStop, "lookahead_stop", &[], "layer 4 stopped a look-ahead"),
+    event(EventKind::Push, "push", TASK_FILTER, "the scenario pushed a task"),
+    event(EventKind::Pop, "pop", TASK_FILTER, "the scenario (or a user) removed a task"),
+    event(EventKind::Swap, "swap", &[], "the scenario swapped two tasks"),
+    event(EventKind::Set, "set", &[], "the scenario set a gain, a tolerance, a weight or a threshold"),
+    event(EventKind::Move, "move", &[], "the scenario moved an object"),
+    event(EventKind::QpCorrect, "qp_correct", &[], "the QP check found a command breaking a hard limit"),
+    event(EventKind::QpInfeasible, "qp_infeasible", &[], "the QP check found no command meeting every hard limit"),
+    outcome("converged", &[], |_| ExpectPred::Converged, "every subtask in the stack and under its tolerance"),
+    outcome("budget_exhausted", &[], |_| ExpectPred::BudgetExhausted, "the iteration budget ran out"),
+    outcome(
         "failed",
-        C::Outcome,
-        &[p("reason", Ty::Word(FAILURES), D::Optional)],
-        Rows::None,
-        Robots::Any,
+        &[p("reason", Ty::Word(Failure::WORDS), D::Optional)],
+        |r| ExpectPred::Failed(r.opt_choice("reason")),
         "the run failed (optionally: for this reason)",
     ),
-    b("all_in_stack", C::Outcome, &[], Rows::None, Robots::Any, "every declared stack task is in the final stack"),
-    b(
+    outcome("all_in_stack", &[], |_| ExpectPred::AllInStack, "every declared stack task is in the final stack"),
+    measure(
         "error",
-        C::Measure,
         &[p("task", Ty::Task, D::Required)],
-        Rows::None,
-        Robots::Any,
+        |r| Measure::Error(r.task("task")),
         "the final error norm of a task",
     ),
-    b(
+    measure(
         "max_error",
-        C::Measure,
         &[p("task", Ty::Task, D::Required)],
-        Rows::None,
-        Robots::Any,
+        |r| Measure::MaxError(r.task("task")),
         "the largest error norm of a task over the run",
     ),
-    b(
+    measure(
         "travel",
-        C::Measure,
         &[p("joint", Ty::Joint, D::Required)],
-        Rows::None,
-        Robots::Any,
+        |r| Measure::Travel(r.index("joint")),
         "final minus start value of a joint",
     ),
-    b(
+    measure(
         "final_joint",
-        C::Measure,
         &[p("joint", Ty::Joint, D::Required)],
-        Rows::None,
-        Robots::Any,
+        |r| Measure::FinalJoint(r.index("joint")),
         "the final value of a joint",
     ),
-    b(
+    measure(
         "max_cost",
-        C::Measure,
         &[p("constraint", Ty::Constraint, D::Required)],
-        Rows::None,
-        Robots::Any,
+        |r| Measure::MaxCost(r.constraint("constraint")),
         "the largest cost V of a constraint over the run",
     ),
-    b("iterations", C::Measure, &[], Rows::None, Robots::Any, "the number of iterations run"),
-    b(
+    measure("iterations", &[], |_| Measure::Iterations, "the number of iterations run"),
+    measure(
         "events",
-        C::Measure,
-        &[p("kind", Ty::Word(EVENT_KINDS), D::Required)],
-        Rows::None,
-        Robots::Any,
+        &[p("kind", Ty::Word(EventKind::WORDS), D::Required)],
+        |r| Measure::Events(r.choice("kind").unwrap_or(EventKind::Remove)),
         "how many events of a kind happened",
     ),
 ];
 
-pub const EVENT_KINDS: &[&str] =
-    &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap", "qp_correct", "qp_infeasible"];
+/// Dots at `(x, y)` offsets from `center`, in the plane `z = center.z`.
+fn in_plane(center: [f64; 3], offsets: &[[f64; 2]]) -> Vec<[f64; 3]> {
+    offsets.iter().map(|o| [center[0] + o[0], center[1] + o[1], center[2]]).collect()
+}
+
+/// A capsule's centre is its segment's midpoint; its ends are kept relative to it.
+fn capsule(r: &Read) -> Shape {
+    let (pa, pb) = (r.xyz("a"), r.xyz("b"));
+    let c = [(pa[0] + pb[0]) / 2.0, (pa[1] + pb[1]) / 2.0, (pa[2] + pb[2]) / 2.0];
+    let rel = |q: [f64; 3]| [q[0] - c[0], q[1] - c[1], q[2] - c[2]];
+    Shape { shape: ShapePlan::Capsule { a: rel(pa), b: rel(pb), radius: r.num("radius") }, center: c }
+}
+
+/// The checker accepts exactly one of `joints` and `camera`.
+fn intermediate(r: &Read) -> Strategy {
+    let gain = r.opt("gain");
+    match (r.opt_nums("joints"), r.opt_bound("camera")) {
+        (Some(q), _) => Strategy::IntermediateJoints { q, gain },
+        (None, camera) => {
+            Strategy::IntermediateCamera { pose: camera.map(|c| camera_pose(&r.nested(c))).unwrap_or_default(), gain }
+        }
+    }
+}
+
+/// A `Ty::Call(Camera)` argument, lowered by its own row.
+pub fn camera_pose(r: &Read) -> [f64; 6] {
+    match find(Category::Camera, "camera_pose").map(|b| b.lower) {
+        Some(Lower::Camera(f)) => f(r),
+        _ => [0.0; 6],
+    }
+}
 
 /// Whether a bare name is a word of the language: a built-in or one of the choices.
 pub fn is_word(name: &str) -> bool {
     BUILTINS.iter().any(|b| b.name == name)
-        || [FAILURES, CRITERIA, DETECTORS, PREDICTORS, STOP_RULES, ROBOT_MODELS, EVENT_KINDS]
-            .iter()
-            .any(|words| words.contains(&name))
+        || [
+            Failure::WORDS,
+            Criterion::WORDS,
+            C1Form::WORDS,
+            Detector::WORDS,
+            Predictor::WORDS,
+            StopRule::WORDS,
+            QpMode::WORDS,
+            Resolution::WORDS,
+            crate::vocab::Sampling::WORDS,
+            crate::vocab::RobotKind::WORDS,
+            EventKind::WORDS,
+        ]
+        .iter()
+        .any(|words| words.contains(&name))
 }
 
 pub fn find(category: Category, name: &str) -> Option<&'static Builtin> {
-    BUILTINS.iter().find(|b| b.category == category && b.name == name)
+    BUILTINS.iter().find(|b| b.category() == category && b.name == name)
 }
 
 pub fn names(category: Category) -> impl Iterator<Item = &'static str> {
-    BUILTINS.iter().filter(move |b| b.category == category).map(|b| b.name)
+    BUILTINS.iter().filter(move |b| b.category() == category).map(|b| b.name)
 }
 
 /// One field of a settings block.
 #[derive(Clone, Copy, Debug)]
 pub struct Setting {
-    pub section: &'static str,
-    /// For `robot`: the model the field belongs to; otherwise "".
-    pub model: &'static str,
+    pub section: Section,
+    /// For `robot`: the model the field belongs to.
+    pub model: Option<RobotKind>,
     pub param: Param,
 }
 
-const fn s(section: &'static str, param: Param) -> Setting {
-    Setting { section, model: "", param }
+const fn s(section: Section, param: Param) -> Setting {
+    Setting { section, model: None, param }
 }
 
-const fn sm(model: &'static str, param: Param) -> Setting {
-    Setting { section: "robot", model, param }
+const fn sm(model: RobotKind, param: Param) -> Setting {
+    Setting { section: Section::Robot, model: Some(model), param }
 }
 
 const L: Ty = Ty::Quantity(Dim::LENGTH);
@@ -463,88 +556,65 @@ const T: Ty = Ty::Quantity(Dim::TIME);
 const PX: Ty = Ty::Quantity(Dim::PIXEL);
 const RATE: Ty = Ty::Quantity(Dim::RATE);
 
-pub const SECTIONS: &[&str] = &[
-    "robot",
-    "camera",
-    "scene",
-    "run",
-    "solver",
-    "transition",
-    "avoidance",
-    "remove",
-    "pushback",
-    "lookahead",
-    "qp_check",
-    "resolution",
-];
-
-/// Sections that may be switched `off`.
-pub const SWITCHABLE: &[&str] = &["transition", "avoidance", "remove", "pushback", "lookahead", "qp_check"];
-/// `qp_check { mode: … }`.
-pub const QP_MODES: &[&str] = &["monitor", "enforce"];
-/// `resolution { method: … }`: the paper's law, or a hierarchy of QPs.
-pub const RESOLUTIONS: &[&str] = &["paper", "hqp", "hqp_layers"];
-
 pub static SETTINGS: &[Setting] = &[
-    sm("gantry", p("coupling", N, D::Required)),
-    sm("gantry", p("wrist_offset", L, D::Required)),
-    sm("gantry", p("q_min", Ty::Joints, D::Required)),
-    sm("gantry", p("q_max", Ty::Joints, D::Required)),
-    sm("gantry", pr("v_max", Ty::Quantity(Dim::SPEED), D::Required, 0.0, POSINF, true)),
-    sm("gantry", pr("w_max", Ty::Quantity(Dim::ANGULAR_SPEED), D::Required, 0.0, POSINF, true)),
-    sm("gantry", p("emc_t", Ty::Point3, D::Required)),
-    sm("gantry", p("emc_r", Ty::Numbers, D::Required)),
-    sm("generic", pr("dof", Ty::Count, D::Required, 1.0, MAX_DOF as f64, false)),
-    sm("generic", p("q_min", Ty::Joints, D::Optional)),
-    sm("generic", p("q_max", Ty::Joints, D::Optional)),
-    sm("generic", pr("v_max", N, D::Num(POSINF), 0.0, POSINF, true)),
+    sm(RobotKind::Gantry, p("coupling", N, D::Required)),
+    sm(RobotKind::Gantry, p("wrist_offset", L, D::Required)),
+    sm(RobotKind::Gantry, p("q_min", Ty::Joints, D::Required)),
+    sm(RobotKind::Gantry, p("q_max", Ty::Joints, D::Required)),
+    sm(RobotKind::Gantry, pr("v_max", Ty::Quantity(Dim::SPEED), D::Required, 0.0, POSINF, true)),
+    sm(RobotKind::Gantry, pr("w_max", Ty::Quantity(Dim::ANGULAR_SPEED), D::Required, 0.0, POSINF, true)),
+    sm(RobotKind::Gantry, p("emc_t", Ty::Point3, D::Required)),
+    sm(RobotKind::Gantry, p("emc_r", Ty::Numbers, D::Required)),
+    sm(RobotKind::Generic, pr("dof", Ty::Count, D::Required, 1.0, MAX_DOF as f64, false)),
+    sm(RobotKind::Generic, p("q_min", Ty::Joints, D::Optional)),
+    sm(RobotKind::Generic, p("q_max", Ty::Joints, D::Optional)),
+    sm(RobotKind::Generic, pr("v_max", N, D::Num(POSINF), 0.0, POSINF, true)),
     // Absent limits: unlimited joints.
-    sm("generic", p("start", Ty::Joints, D::Num(0.0))),
-    s("camera", pr("px", PX, D::Required, 0.0, POSINF, true)),
-    s("camera", pr("py", PX, D::Required, 0.0, POSINF, true)),
-    s("camera", p("u0", PX, D::Required)),
-    s("camera", p("v0", PX, D::Required)),
-    s("camera", pr("width", PX, D::Required, 0.0, POSINF, true)),
-    s("camera", pr("height", PX, D::Required, 0.0, POSINF, true)),
-    s("scene", p("target", Ty::Call(C::Target), D::Optional)),
-    s("scene", p("start", Ty::Joints, D::Optional)),
-    s("scene", p("desired", Ty::Call(C::Camera), D::Optional)),
+    sm(RobotKind::Generic, p("start", Ty::Joints, D::Num(0.0))),
+    s(Section::Camera, pr("px", PX, D::Required, 0.0, POSINF, true)),
+    s(Section::Camera, pr("py", PX, D::Required, 0.0, POSINF, true)),
+    s(Section::Camera, p("u0", PX, D::Required)),
+    s(Section::Camera, p("v0", PX, D::Required)),
+    s(Section::Camera, pr("width", PX, D::Required, 0.0, POSINF, true)),
+    s(Section::Camera, pr("height", PX, D::Required, 0.0, POSINF, true)),
+    s(Section::Scene, p("target", Ty::Call(Category::Target), D::Optional)),
+    s(Section::Scene, p("start", Ty::Joints, D::Optional)),
+    s(Section::Scene, p("desired", Ty::Call(Category::Camera), D::Optional)),
     // At most a minute: a control period; dt × max_steps then stays a finite time.
-    s("run", pr("dt", T, D::Num(0.04), 0.0, MAX_DT, true)),
-    s("run", pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, MAX_STEPS as f64, false)),
-    s("run", pr("seed", Ty::Count, D::Num(1.0), 0.0, MAX_SEED, false)),
-    s("run", pr("settle", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
-    s("solver", pr("rel_tol", N, D::Num(1e-6), 0.0, 1.0, true)),
-    s("solver", pr("abs_tol", N, D::Num(1e-10), 0.0, POSINF, true)),
-    s("solver", pr("damping", N, D::Num(0.0), 0.0, 1.0, false)),
-    s("transition", pr("mu", RATE, D::Optional, 0.0, POSINF, true)),
-    s("avoidance", pr("kappa", N, D::Num(0.5), 0.0, POSINF, true)),
-    s("remove", pr("horizon", T, D::Num(0.08), 0.0, POSINF, true)),
-    s("remove", p("criterion", Ty::Word(CRITERIA), D::Word("both"))),
-    s("remove", p("c1", Ty::Word(C1_FORMS), D::Word("printed"))),
-    s("pushback", pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false)),
-    s("pushback", p("predict", Ty::Word(PREDICTORS), D::Word("linear"))),
-    s("pushback", pr("delay", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),
-    s("pushback", pr("hysteresis", N, D::Num(0.25), 0.0, 1.0, false)),
-    s("lookahead", p("when", Ty::Words(DETECTORS), D::Word("local_minimum"))),
-    s("lookahead", p("strategy", Ty::Call(C::Strategy), D::Word("opposite_joint_limit"))),
-    s("lookahead", p("stop", Ty::Word(STOP_RULES), D::Word("decreasing"))),
-    s("lookahead", pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false)),
-    s("lookahead", pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false)),
-    s("lookahead", pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
-    s("lookahead", pr("epsilon", N, D::Num(1e-3), 0.0, POSINF, true)),
-    s("lookahead", pr("min_duration", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),
-    s("qp_check", p("mode", Ty::Word(QP_MODES), D::Optional)),
-    s("qp_check", pr("tol_feas", N, D::Optional, 0.0, 1.0, true)),
-    s("qp_check", pr("tol_gap", N, D::Optional, 0.0, 1.0, true)),
-    s("qp_check", pr("max_iter", Ty::Count, D::Optional, 1.0, 1e5, false)),
-    s("qp_check", pr("margin", L, D::Optional, 0.0, POSINF, false)),
-    s("resolution", p("method", Ty::Word(RESOLUTIONS), D::Optional)),
+    s(Section::Run, pr("dt", T, D::Num(0.04), 0.0, MAX_DT, true)),
+    s(Section::Run, pr("max_steps", Ty::Count, D::Num(2000.0), 1.0, MAX_STEPS as f64, false)),
+    s(Section::Run, pr("seed", Ty::Count, D::Num(1.0), 0.0, MAX_SEED, false)),
+    s(Section::Run, pr("settle", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
+    s(Section::Solver, pr("rel_tol", N, D::Num(1e-6), 0.0, 1.0, true)),
+    s(Section::Solver, pr("abs_tol", N, D::Num(1e-10), 0.0, POSINF, true)),
+    s(Section::Solver, pr("damping", N, D::Num(0.0), 0.0, 1.0, false)),
+    s(Section::Transition, pr("mu", RATE, D::Optional, 0.0, POSINF, true)),
+    s(Section::Avoidance, pr("kappa", N, D::Num(0.5), 0.0, POSINF, true)),
+    s(Section::Remove, pr("horizon", T, D::Num(0.08), 0.0, POSINF, true)),
+    s(Section::Remove, p("criterion", Ty::Word(Criterion::WORDS), D::Word("both"))),
+    s(Section::Remove, p("c1", Ty::Word(C1Form::WORDS), D::Word("printed"))),
+    s(Section::Pushback, pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false)),
+    s(Section::Pushback, p("predict", Ty::Word(Predictor::WORDS), D::Word("linear"))),
+    s(Section::Pushback, pr("delay", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),
+    s(Section::Pushback, pr("hysteresis", N, D::Num(0.25), 0.0, 1.0, false)),
+    s(Section::Lookahead, p("when", Ty::Words(Detector::WORDS), D::Word("local_minimum"))),
+    s(Section::Lookahead, p("strategy", Ty::Call(Category::Strategy), D::Word("opposite_joint_limit"))),
+    s(Section::Lookahead, p("stop", Ty::Word(StopRule::WORDS), D::Word("decreasing"))),
+    s(Section::Lookahead, pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false)),
+    s(Section::Lookahead, pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false)),
+    s(Section::Lookahead, pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),
+    s(Section::Lookahead, pr("epsilon", N, D::Num(1e-3), 0.0, POSINF, true)),
+    s(Section::Lookahead, pr("min_duration", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),
+    s(Section::QpCheck, p("mode", Ty::Word(QpMode::WORDS), D::Optional)),
+    s(Section::QpCheck, pr("tol_feas", N, D::Optional, 0.0, 1.0, true)),
+    s(Section::QpCheck, pr("tol_gap", N, D::Optional, 0.0, 1.0, true)),
+    s(Section::QpCheck, pr("max_iter", Ty::Count, D::Optional, 1.0, 1e5, false)),
+    s(Section::QpCheck, pr("margin", L, D::Optional, 0.0, POSINF, false)),
+    s(Section::Resolution, p("method", Ty::Word(Resolution::WORDS), D::Optional)),
 ];
 
-pub fn settings(section: &str, model: &str) -> impl Iterator<Item = &'static Setting> {
-    let (section, model) = (section.to_string(), model.to_string());
-    SETTINGS.iter().filter(move |s| s.section == section && (s.model.is_empty() || s.model == model))
+pub fn settings(section: Section, model: Option<RobotKind>) -> impl Iterator<Item = &'static Setting> {
+    SETTINGS.iter().filter(move |s| s.section == section && (s.model.is_none() || s.model == model))
 }
 
 /// Modifiers after a declaration: `gain`, `tol` on tasks; `weight`, `threshold` on constraints.

@@ -311,9 +311,7 @@ impl Conform<'_> {
     /// Checks that a value is a call (or a bare name) of a built-in of `cat`; returns it bound.
     pub fn call(&mut self, v: &Val, cat: Category) -> Option<(&'static Builtin, Val)> {
         let call = match &v.kind {
-            ValKind::Bound(b) if builtins::find(cat, b.name).is_some() => {
-                return builtins::find(cat, b.name).map(|found| (found, v.clone()));
-            }
+            ValKind::Bound(b) if b.builtin.category() == cat => return Some((b.builtin, v.clone())),
             ValKind::Call(c) => c.clone(),
             ValKind::Name(n) => CallVal { name: n.clone(), name_span: v.span, args: vec![] },
             _ => {
@@ -365,7 +363,7 @@ impl Conform<'_> {
             }
             args.insert("q".into(), as_list(v));
         }
-        Some((b, Val { kind: ValKind::Bound(Bound { name: b.name, args }), span: v.span }))
+        Some((b, Val { kind: ValKind::Bound(Bound { builtin: b, args }), span: v.span }))
     }
 
     fn reference(&mut self, v: &Val, what: &str, known: &Names, code: Code) -> bool {

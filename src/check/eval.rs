@@ -1,10 +1,10 @@
 //! Constant folding: `let` values, arithmetic with units, cycle detection.
 
 use super::sizes::{MAX_EVAL_DEPTH, MAX_VALUES};
-use super::value::{CallVal, Dim, Val, ValKind, unit_scale};
+use super::value::{CallVal, Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, did_you_mean};
 use crate::source::Span;
-use crate::syntax::ast::{BinOp, Expr, ExprKind};
+use crate::syntax::ast::{BinOp, Expr, ExprKind, Unit};
 use std::collections::{BTreeMap, HashMap};
 
 /// The constants of one program, evaluated on demand.
@@ -241,7 +241,7 @@ impl<'a> Env<'a> {
                     );
                     return None;
                 }
-                let (k, d) = unit.map(unit_scale).unwrap_or((1.0, Dim::NONE));
+                let (k, d) = unit.map(Unit::scale).unwrap_or((1.0, Dim::NONE));
                 ValKind::Num(value * k, d)
             }
             ExprKind::Name(n) => ValKind::Name(n.clone()),

@@ -4,6 +4,7 @@
 use super::program::Program;
 use super::value::{Val, ValKind};
 use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::vocab::{RobotKind, Section};
 
 /// The elements of a list field, when it is one.
 fn items(v: Option<&Val>) -> Option<&[Val]> {
@@ -33,8 +34,11 @@ pub fn limits(p: &Program, diags: &mut Diagnostics) {
             }
         }
     }
-    let start =
-        if p.robot.model == "gantry" { items(p.section("scene").fields.get("start")) } else { items(f.get("start")) };
+    let start = if p.robot.model == RobotKind::Gantry {
+        items(p.section(Section::Scene).fields.get("start"))
+    } else {
+        items(f.get("start"))
+    };
     if let Some(start) = start {
         for (j, q) in start.iter().enumerate() {
             let Some(x) = q.num() else { continue };

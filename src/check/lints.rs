@@ -4,6 +4,7 @@ use super::program::Program;
 use super::value::Val;
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::syntax::ast::*;
+use crate::vocab::{RobotKind, Section};
 use std::collections::HashSet;
 
 pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) {
@@ -62,9 +63,9 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
             _ => {}
         }
     }
-    let gantry = p.robot.model == "gantry";
+    let gantry = p.robot.model == RobotKind::Gantry;
     if gantry && clean {
-        let scene = p.section("scene");
+        let scene = p.section(Section::Scene);
         for key in ["target", "start", "desired"] {
             if !scene.fields.contains_key(key) {
                 diags.push(
@@ -81,7 +82,7 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
     let in_stack: HashSet<&str> = p.stack.iter().map(|(n, _)| n.as_str()).collect();
     let stack_tasks: Vec<&super::program::Declared> =
         p.stack.iter().filter_map(|(n, _)| by_name.get(n.as_str()).copied()).collect();
-    let transition = p.section("transition");
+    let transition = p.section(Section::Transition);
     if !transition.off {
         if let Some(mu) = transition.fields.get("mu") {
             let mv = mu.num().unwrap_or(0.0);
@@ -100,7 +101,7 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
         }
     }
     // e(t+dt) = (1 − λ dt) e(t): past λ dt = 1 the error changes sign every period.
-    let dt = p.section("run").fields.get("dt").and_then(Val::num).unwrap_or(0.04);
+    let dt = p.section(Section::Run).fields.get("dt").and_then(Val::num).unwrap_or(0.04);
     for t in p.tasks.iter().filter(|t| t.span.file == p.root_span.file) {
         let gain = t.modifier("gain");
         if gain * dt >= 1.0 {
@@ -164,8 +165,8 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
             );
         }
     }
-    let avoid_off = p.section("avoidance").off;
-    let remove_off = p.section("remove").off;
+    let avoid_off = p.section(Section::Avoidance).off;
+    let remove_off = p.section(Section::Remove).off;
     if avoid_off && remove_off {
         for c in &p.constraints {
             diags.push(
@@ -206,12 +207,18 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
 }
 
 fn target_points(p: &Program) -> usize {
-    let Some(t) = p.section("scene").fields.get("target") else {
+    let Some(t) = p.section(Section::Scene).fields.get("target") else {
         return 0;
     };
     match &t.kind {
-        super::value::ValKind::Bound(b) if b.name == "rectangle" => 4,
-        super::value::ValKind::Bound(b) => b.args.get("points").and_then(Val::elements).map(|e| e.len()).unwrap_or(0),
+        // The target's own lowering says how many dots it has.
+        super::value::ValKind::Bound(b) => match b.builtin.lower {
+            super::lower::Lower::Target(dots) => {
+                let missing = super::lower::Missing::default();
+                dots(&missing.of(b.builtin.name, &b.args, t.span, p)).len()
+            }
+            _ => 0,
+        },
         _ => 0,
     }
 }

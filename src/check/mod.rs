@@ -8,12 +8,14 @@ mod eval;
 mod limits;
 mod lints;
 pub mod loader;
+pub mod lower;
 pub mod program;
 mod rules;
 mod sandbox;
 pub use sandbox::kind_of as file_kind;
 pub mod sizes;
 pub mod sweep;
+pub mod typed;
 pub mod value;
 
 pub use build::{build, build_with};

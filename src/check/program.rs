@@ -3,13 +3,14 @@
 use super::builtins::Builtin;
 use super::value::{Args, Val};
 use crate::source::Span;
+use crate::vocab::{RobotKind, Section};
 use std::collections::BTreeMap;
 
 #[derive(Clone, Debug)]
 pub struct Program {
     pub robot: RobotDecl,
     /// Every settings section but `robot`, present with defaults even when not written.
-    pub sections: BTreeMap<&'static str, SectionDecl>,
+    pub sections: BTreeMap<Section, SectionDecl>,
     pub tasks: Vec<Declared>,
     pub constraints: Vec<Declared>,
     pub objects: Vec<Declared>,
@@ -29,7 +30,7 @@ pub struct Program {
 
 #[derive(Clone, Debug)]
 pub struct RobotDecl {
-    pub model: String,
+    pub model: RobotKind,
     pub fields: Args,
     pub span: Span,
 }
@@ -88,40 +89,24 @@ pub struct ExpectDecl {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum PredDecl {
-    Converged,
-    BudgetExhausted,
-    Failed(Option<String>),
-    AllInStack,
-    Event { kind: String, task: Option<String>, by: Option<String>, count: Option<(CmpOp, f64)> },
+    /// An outcome, an event or a measure: the built-in (which lowers itself), its bound
+    /// arguments, and the comparison of a count or a measure (`>= 2`, `~= -300 deg`, SI).
+    Call {
+        builtin: &'static Builtin,
+        args: Args,
+        cmp: Option<(CmpOp, f64)>,
+    },
     Never(String),
     FinalStack(Vec<String>),
-    Measure { measure: String, arg: Option<MeasureArg>, op: CmpOp, value: f64 },
 }
 
-/// How an `expect` compares a measure with its value.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CmpOp {
-    Lt,
-    Le,
-    Gt,
-    Ge,
-    Eq,
-    Ne,
-    /// `~=`: equal within 5 %.
-    Approx,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum MeasureArg {
-    Name(String),
-    Index(usize),
-}
+pub use crate::vocab::CmpOp;
 
 impl Program {
-    pub fn section(&self, name: &str) -> &SectionDecl {
+    pub fn section(&self, name: Section) -> &SectionDecl {
         // Every section is inserted by the builder; fall back to an empty one for safety.
         static EMPTY: std::sync::OnceLock<SectionDecl> = std::sync::OnceLock::new();
-        self.sections.get(name).unwrap_or_else(|| {
+        self.sections.get(&name).unwrap_or_else(|| {
             EMPTY.get_or_init(|| SectionDecl { off: false, fields: Args::new(), span: Span::default() })
         })
     }
@@ -131,9 +116,9 @@ impl Program {
     }
 
     pub fn dof(&self) -> usize {
-        match self.robot.model.as_str() {
-            "gantry" => 6,
-            _ => {
+        match self.robot.model {
+            RobotKind::Gantry => 6,
+            RobotKind::Generic => {
                 let dof = self.robot.fields.get("dof").and_then(Val::num).unwrap_or(0.0);
                 // The checker refused any other; a program is only built from a clean check.
                 if (0.0..=super::sizes::MAX_DOF as f64).contains(&dof) { dof as usize } else { 0 }

@@ -3,12 +3,11 @@
 use super::builtins::{self, Category, Ty};
 use super::conform::{Args, Conform, Names};
 use super::eval::Env;
-use super::program::CmpOp;
 use super::program::*;
 use super::value::Dim;
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean};
 use crate::source::Span;
-use crate::syntax::ast::{self, *};
+use crate::syntax::ast::*;
 use crate::syntax::pretty;
 use std::collections::HashMap;
 
@@ -289,160 +288,122 @@ pub fn expects(
 }
 
 fn predicate(pred: &Predicate, env: &mut Env, cf: &mut Conform, diags: &mut Diagnostics) -> Option<PredDecl> {
-    let tasks = cf.scope.tasks;
-    let bind = |cf: &mut Conform, env: &mut Env, b: &builtins::Builtin, c: &Call| -> Option<Args> {
-        let v = env.eval(&Expr { kind: ExprKind::Call(c.clone()), span: c.span })?;
-        match &v.kind {
-            super::value::ValKind::Call(cv) => cf.bind_call(b, cv, c.span),
-            _ => Some(Args::new()),
-        }
-    };
-    let name_of = |a: &Args, k: &str| a.get(k).and_then(|v| v.name()).map(str::to_string);
     match pred {
         Predicate::Bare(c) => {
-            let Some(b) = builtins::find(Category::Outcome, &c.name.name) else {
-                let is_event = builtins::find(Category::Event, &c.name.name).is_some();
-                let help = if is_event {
-                    format!("events are expected with `expect event {}`", pretty::call(c))
-                } else {
-                    did_you_mean(
-                        &c.name.name,
-                        builtins::names(Category::Outcome).chain(builtins::names(Category::Measure)),
-                    )
-                    .map(|s| format!("did you mean `{s}`?"))
-                    .unwrap_or_else(|| {
-                        format!("outcomes: {}", builtins::names(Category::Outcome).collect::<Vec<_>>().join(", "))
-                    })
-                };
-                diags.push(
-                    Diagnostic::new(
-                        Code::UnknownExpectation,
-                        c.name.span,
-                        format!("unknown expectation `{}`", c.name.name),
-                    )
-                    .label("not an expectation")
-                    .help(help),
-                );
-                return None;
-            };
-            let args = bind(cf, env, b, c)?;
-            Some(match b.name {
-                "converged" => PredDecl::Converged,
-                "budget_exhausted" => PredDecl::BudgetExhausted,
-                "all_in_stack" => PredDecl::AllInStack,
-                _ => PredDecl::Failed(name_of(&args, "reason")),
-            })
+            let b = expectation(c, Category::Outcome, diags)?;
+            let args = bind_expectation(cf, env, b, c)?;
+            Some(PredDecl::Call { builtin: b, args, cmp: None })
         }
         Predicate::Event(c, cmp) => {
-            let Some(b) = builtins::find(Category::Event, &c.name.name) else {
-                let hint = did_you_mean(&c.name.name, builtins::names(Category::Event))
-                    .map(|s| format!("did you mean `{s}`?"))
-                    .unwrap_or_else(|| format!("events: {}", builtins::EVENT_KINDS.join(", ")));
-                diags.push(
-                    Diagnostic::new(Code::UnknownEvent, c.name.span, format!("unknown event kind `{}`", c.name.name))
-                        .label("not an event")
-                        .help(hint),
-                );
-                return None;
-            };
-            let args = bind(cf, env, b, c)?;
+            let b = expectation(c, Category::Event, diags)?;
+            let args = bind_expectation(cf, env, b, c)?;
             let count = match cmp {
                 Some((op, e)) => {
                     let v = env.eval(e)?;
                     if !cf.value(&v, &Ty::Count, None, &Args::new()) {
                         return None;
                     }
-                    Some((cmp_op(*op), v.num().unwrap_or(0.0)))
+                    Some((*op, v.num().unwrap_or(0.0)))
                 }
                 None => None,
             };
-            Some(PredDecl::Event {
-                kind: b.name.to_string(),
-                task: name_of(&args, "task"),
-                by: name_of(&args, "by"),
-                count,
-            })
+            Some(PredDecl::Call { builtin: b, args, cmp: count })
         }
         Predicate::Never(c) => {
             if cf.scope.constraints.contains(&c.name) {
-                Some(PredDecl::Never(c.name.clone()))
-            } else {
-                let hint = did_you_mean(&c.name, cf.scope.constraints.iter())
-                    .map(|s| format!("did you mean `{s}`?"))
-                    .unwrap_or_else(|| format!("declare it with `constraint {} = ...`", c.name));
-                diags.push(
-                    Diagnostic::new(Code::UnknownConstraint, c.span, format!("unknown constraint `{}`", c.name))
-                        .label("not declared")
-                        .help(hint),
-                );
-                None
+                return Some(PredDecl::Never(c.name.clone()));
             }
+            let hint = did_you_mean(&c.name, cf.scope.constraints.iter())
+                .map(|s| format!("did you mean `{s}`?"))
+                .unwrap_or_else(|| format!("declare it with `constraint {} = ...`", c.name));
+            diags.push(
+                Diagnostic::new(Code::UnknownConstraint, c.span, format!("unknown constraint `{}`", c.name))
+                    .label("not declared")
+                    .help(hint),
+            );
+            None
         }
         Predicate::FinalStack(names) => {
-            let mut ok = true;
-            for n in names {
-                if !tasks.contains(&n.name) {
-                    diags.push(unknown_task(n, tasks));
-                    ok = false;
-                }
+            let tasks = cf.scope.tasks;
+            let unknown: Vec<&Ident> = names.iter().filter(|n| !tasks.contains(&n.name)).collect();
+            for n in &unknown {
+                diags.push(unknown_task(n, tasks));
             }
-            ok.then(|| PredDecl::FinalStack(names.iter().map(|n| n.name.clone()).collect()))
+            unknown.is_empty().then(|| PredDecl::FinalStack(names.iter().map(|n| n.name.clone()).collect()))
         }
         Predicate::Compare(c, op, e) => {
-            let Some(b) = builtins::find(Category::Measure, &c.name.name) else {
-                let hint = did_you_mean(&c.name.name, builtins::names(Category::Measure))
-                    .map(|s| format!("did you mean `{s}`?"))
-                    .unwrap_or_else(|| {
-                        format!("measures: {}", builtins::names(Category::Measure).collect::<Vec<_>>().join(", "))
-                    });
-                diags.push(
-                    Diagnostic::new(
-                        Code::UnknownExpectation,
-                        c.name.span,
-                        format!("unknown measure `{}`", c.name.name),
-                    )
-                    .label("not a measure")
-                    .help(hint),
-                );
-                return None;
-            };
-            let args = bind(cf, env, b, c)?;
+            let b = expectation(c, Category::Measure, diags)?;
+            let args = bind_expectation(cf, env, b, c)?;
             let v = env.eval(e)?;
-            let arg = args.values().next().map(|a| match a.num() {
-                Some(x) => MeasureArg::Index(x as usize),
-                None => MeasureArg::Name(a.name().unwrap_or_default().to_string()),
-            });
-            // The joint number was checked against the robot's DOF when it was bound.
-            let want = match (b.name, &arg, &cf.scope.joint_dims) {
-                ("travel" | "final_joint", Some(MeasureArg::Index(j)), Some(dims)) => {
-                    dims.get(j.saturating_sub(1)).copied().unwrap_or(Dim::NONE)
-                }
-                ("travel" | "final_joint", ..) => {
-                    // Any unit on a generic robot: accept the number as written.
-                    match &v.kind {
-                        super::value::ValKind::Num(_, d) => *d,
-                        _ => Dim::NONE,
-                    }
-                }
-                _ => Dim::NONE,
-            };
+            let want = measure_dim(b, &args, &v, cf);
             if !cf.value(&v, &Ty::Quantity(want), None, &Args::new()) {
                 return None;
             }
-            Some(PredDecl::Measure { measure: b.name.to_string(), arg, op: cmp_op(*op), value: v.num().unwrap_or(0.0) })
+            Some(PredDecl::Call { builtin: b, args, cmp: Some((*op, v.num().unwrap_or(0.0))) })
         }
     }
 }
 
-/// The comparison of the syntax, in the checked program's own type.
-fn cmp_op(op: ast::CmpOp) -> CmpOp {
-    match op {
-        ast::CmpOp::Lt => CmpOp::Lt,
-        ast::CmpOp::Le => CmpOp::Le,
-        ast::CmpOp::Gt => CmpOp::Gt,
-        ast::CmpOp::Ge => CmpOp::Ge,
-        ast::CmpOp::Eq => CmpOp::Eq,
-        ast::CmpOp::Ne => CmpOp::Ne,
-        ast::CmpOp::Approx => CmpOp::Approx,
+/// The built-in an expectation names, in the category its form asks for.
+fn expectation(c: &Call, cat: Category, diags: &mut Diagnostics) -> Option<&'static builtins::Builtin> {
+    if let Some(b) = builtins::find(cat, &c.name.name) {
+        return Some(b);
+    }
+    let listed = |cat| builtins::names(cat).collect::<Vec<_>>().join(", ");
+    let suggest = |cats: &[Category]| {
+        did_you_mean(&c.name.name, cats.iter().flat_map(|&k| builtins::names(k)))
+            .map(|s| format!("did you mean `{s}`?"))
+    };
+    let (code, message, label, help) = match cat {
+        Category::Event => (
+            Code::UnknownEvent,
+            format!("unknown event kind `{}`", c.name.name),
+            "not an event",
+            suggest(&[Category::Event]).unwrap_or_else(|| format!("events: {}", listed(Category::Event))),
+        ),
+        Category::Measure => (
+            Code::UnknownExpectation,
+            format!("unknown measure `{}`", c.name.name),
+            "not a measure",
+            suggest(&[Category::Measure]).unwrap_or_else(|| format!("measures: {}", listed(Category::Measure))),
+        ),
+        _ if builtins::find(Category::Event, &c.name.name).is_some() => (
+            Code::UnknownExpectation,
+            format!("unknown expectation `{}`", c.name.name),
+            "not an expectation",
+            format!("events are expected with `expect event {}`", pretty::call(c)),
+        ),
+        _ => (
+            Code::UnknownExpectation,
+            format!("unknown expectation `{}`", c.name.name),
+            "not an expectation",
+            suggest(&[Category::Outcome, Category::Measure])
+                .unwrap_or_else(|| format!("outcomes: {}", listed(Category::Outcome))),
+        ),
+    };
+    diags.push(Diagnostic::new(code, c.name.span, message).label(label).help(help));
+    None
+}
+
+fn bind_expectation(cf: &mut Conform, env: &mut Env, b: &builtins::Builtin, c: &Call) -> Option<Args> {
+    let v = env.eval(&Expr { kind: ExprKind::Call(c.clone()), span: c.span })?;
+    match &v.kind {
+        super::value::ValKind::Call(cv) => cf.bind_call(b, cv, c.span),
+        _ => Some(Args::new()),
+    }
+}
+
+/// The dimension a measure's value is compared in: a joint's unit for a measure of a
+/// joint (its number was checked against the robot's DOF when it was bound), else none.
+fn measure_dim(b: &builtins::Builtin, args: &Args, v: &super::value::Val, cf: &Conform) -> Dim {
+    let joint = b.params.iter().find(|p| p.ty == Ty::Joint).and_then(|p| args.get(p.name)).and_then(|a| a.num());
+    match (joint, &cf.scope.joint_dims) {
+        (Some(j), Some(dims)) => dims.get((j as usize).saturating_sub(1)).copied().unwrap_or(Dim::NONE),
+        // Any unit on a generic robot: accept the number as written.
+        (Some(_), None) => match &v.kind {
+            super::value::ValKind::Num(_, d) => *d,
+            _ => Dim::NONE,
+        },
+        (None, _) => Dim::NONE,
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::diag::{Code, Diagnostic};
 use crate::source::Span;
+use crate::vocab::Section;
 
 /// Joints of a generic robot (`robot generic { dof: … }`).
 pub const MAX_DOF: usize = 1000;
@@ -45,8 +46,8 @@ pub fn help(owner: &str, name: &str, max: f64) -> String {
 /// Durations the runtime counts in iterations (`duration / dt`): at most [`MAX_STEPS`].
 pub fn iterations(p: &super::Program, diags: &mut crate::diag::Diagnostics) {
     use super::value::{Fields, ValKind};
-    let Some(dt) = p.section("run").fields.num("dt").filter(|dt| *dt > 0.0) else { return };
-    let strategy = p.section("lookahead").fields.get("strategy");
+    let Some(dt) = p.section(Section::Run).fields.num("dt").filter(|dt| *dt > 0.0) else { return };
+    let strategy = p.section(Section::Lookahead).fields.get("strategy");
     let Some(ValKind::Bound(b)) = strategy.map(|s| &s.kind) else { return };
     let Some(d) = b.args.get("duration") else { return };
     let Some(seconds) = d.num() else { return };

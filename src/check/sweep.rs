@@ -35,15 +35,8 @@ pub enum SweepValues {
     Normal { mean: Option<f64>, sigma: f64 },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Sampling {
-    /// Every combination of the axes' points.
-    Grid,
-    /// Seeded low-discrepancy points (Halton, randomly shifted).
-    Halton,
-    /// Seeded independent uniform points.
-    Uniform,
-}
+pub use crate::vocab::Sampling;
+use crate::vocab::Word;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct SweepAxis {
@@ -229,15 +222,13 @@ impl Checker<'_, '_, '_> {
                     decl.samples = n as usize;
                 }
             }
-            "sampling" => match v.name() {
-                Some("grid") => decl.sampling = Sampling::Grid,
-                Some("halton") => decl.sampling = Sampling::Halton,
-                Some("uniform") => decl.sampling = Sampling::Uniform,
-                other => {
-                    let hint = other.and_then(|o| did_you_mean(o, ["grid", "halton", "uniform"]));
+            "sampling" => match v.name().and_then(Sampling::from_word) {
+                Some(s) => decl.sampling = s,
+                None => {
+                    let hint = v.name().and_then(|o| did_you_mean(o, Sampling::WORDS.iter().copied()));
                     self.diags.push(
                         Diagnostic::new(Code::UnknownKind, v.span, "unknown sampling")
-                            .label("not grid, halton or uniform")
+                            .label(format!("not {}", Sampling::alternatives()))
                             .help(hint.map_or(
                                 "sampling is `grid`, `halton` (low-discrepancy, the default) or `uniform`".into(),
                                 |h| format!("did you mean `{h}`?"),

@@ -1,243 +1,154 @@
 //! compile: checked [`Program`] → runtime [`Plan`]. The checker has bound every argument
-//! (defaults from the built-in table filled in); compile maps names to indices.
+//! (defaults from the built-in table filled in), and each built-in lowers itself
+//! (`check::lower`): compile calls the row's lowering, maps names to indices and reads the
+//! settings blocks into their plan types. It matches no built-in's name.
 
 pub mod plan;
-mod read;
 pub mod sweep;
 mod world;
 
-use crate::check::program::{ActionDecl, Declared, MeasureArg, PredDecl, Program};
+use crate::check::lower::{Lower, Missing, Read};
+use crate::check::program::{ActionDecl, Declared, ExpectDecl, PredDecl, Program, TimedDecl};
 use crate::diag::Diagnostics;
+use crate::vocab::{C1Form, Detector, Predictor, Section, StopRule, Word};
 pub use plan::*;
-use read::Missing;
 
 /// Compiles a checked program. A clean check compiles: a value the checker should have
 /// filled in and did not is reported as an internal error, never replaced by a default.
 pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
-    let mut diags = Diagnostics::default();
     let m = Missing::default();
-    let robot = world::robot(p, &m);
-    let world = world::world(p, &m);
-    let start = world::start(p, &m);
-    let index = |names: &[Declared], n: &str| names.iter().position(|d| d.name == n);
-    let tasks: Vec<TaskPlan> = p
-        .tasks
-        .iter()
-        .map(|t| TaskPlan {
-            name: t.name.clone(),
-            kind: task_kind(t, &m),
-            gain: t.modifier("gain"),
-            tol: t.modifier("tol"),
-            rows: p.rows(t),
-            span: t.span,
-        })
-        .collect();
-    let objects: Vec<ObjectPlan> = p.objects.iter().map(|o| world::object(o, &m)).collect();
-    let constraints: Vec<ConstraintPlan> = p
-        .constraints
-        .iter()
-        .map(|c| {
-            let a = m.of(&c.name, &c.args, c.span);
-            let object = || index(&p.objects, a.word("object")).unwrap_or(0);
-            let kind = match c.kind.name {
-                "joint_limits" => ConstraintKind::JointLimits { rho: a.num("rho") },
-                "occlusion" => ConstraintKind::Occlusion { object: object(), beta: a.num("beta") },
-                "field_of_view" => ConstraintKind::FieldOfView { margin: a.num("margin") },
-                _ => ConstraintKind::Obstacle {
-                    object: object(),
-                    n_bar: a.num("n_bar"),
-                    k1: a.num("k1"),
-                    k2: a.num("k2"),
-                },
-            };
-            ConstraintPlan {
-                name: c.name.clone(),
-                kind,
-                weight: c.modifier("weight"),
-                threshold: c.modifier("threshold"),
-                span: c.span,
-            }
-        })
-        .collect();
+    let tasks: Vec<TaskPlan> = p.tasks.iter().map(|t| task(p, t, &m)).collect();
+    let constraints = p.constraints.iter().map(|c| constraint(p, c, &m)).collect();
+    let objects = p.objects.iter().map(|o| world::object(p, o, &m)).collect();
     let stack: Vec<usize> = p.stack.iter().filter_map(|(n, _)| index(&p.tasks, n)).collect();
     let mut protected = vec![false; tasks.len()];
-    for (n, _) in &p.protect {
-        if let Some(i) = index(&p.tasks, n) {
-            protected[i] = true;
-        }
+    for i in p.protect.iter().filter_map(|(n, _)| index(&p.tasks, n)) {
+        protected[i] = true;
     }
-    let section = |s: &'static str| {
+    let section = |s: Section| {
         let sec = p.section(s);
-        (!sec.off).then(|| m.of(s, &sec.fields, sec.span))
+        (!sec.off).then(|| m.of(s.word(), &sec.fields, sec.span, p))
     };
     // The transition's default is a rule, not a number: μ = 10 · the largest gain (17).
     let max_gain = stack.iter().map(|&i| tasks[i].gain).fold(0.0, f64::max);
-    let transition = section("transition").map(|t| t.opt("mu").unwrap_or(10.0 * max_gain));
-    let kappa = section("avoidance").map(|a| a.num("kappa"));
-    let remove = section("remove").map(|r| RemovePlan {
-        horizon: r.num("horizon"),
-        cosine: r.word("c1") == "cosine",
-        criterion: match r.word("criterion") {
-            "c1" => Criterion::C1,
-            "c2" => Criterion::C2,
-            _ => Criterion::Both,
-        },
-    });
-    let pushback = section("pushback").map(|b| PushbackPlan {
-        samples: b.count("samples"),
-        full_model: b.word("predict") == "full",
-        delay: b.count("delay"),
-        hysteresis: b.num("hysteresis"),
-    });
-    let run_s = p.section("run");
-    let r = m.of("run", &run_s.fields, run_s.span);
-    let run = RunPlan {
-        dt: r.num("dt"),
-        max_steps: r.count("max_steps"),
-        seed: r.num("seed") as u64,
-        settle: r.count("settle"),
-    };
-    let lookahead = section("lookahead").map(|l| lookahead(&l, &run, &m));
-    let sv = p.section("solver");
-    let sv = m.of("solver", &sv.fields, sv.span);
-    let solver = SolverPlan { rel_tol: sv.num("rel_tol"), abs_tol: sv.num("abs_tol"), damping: sv.num("damping") };
-    let qp_check = qp_check(p);
-    let resolution =
-        match p.section("resolution").fields.get("method").and_then(crate::check::value::Val::name).unwrap_or("") {
-            "hqp" => Resolution::Hqp,
-            "hqp_layers" => Resolution::HqpLayers,
-            _ => Resolution::Paper,
-        };
-    let scenario = p
-        .scenario
-        .iter()
-        .filter_map(|t| {
-            let action = match &t.action {
-                ActionDecl::Push(n) => ActionPlan::Push(index(&p.tasks, n)?),
-                ActionDecl::Remove(n) => ActionPlan::Pop(index(&p.tasks, n)?),
-                ActionDecl::Swap(a, b) => ActionPlan::Swap(index(&p.tasks, a)?, index(&p.tasks, b)?),
-                ActionDecl::Set(target, f, v) => match index(&p.tasks, target) {
-                    Some(task) => ActionPlan::SetTask {
-                        task,
-                        field: if f == "gain" { TaskField::Gain } else { TaskField::Tol },
-                        value: *v,
-                    },
-                    None => ActionPlan::SetConstraint {
-                        constraint: index(&p.constraints, target)?,
-                        field: if f == "weight" { ConstraintField::Weight } else { ConstraintField::Threshold },
-                        value: *v,
-                    },
-                },
-                ActionDecl::Move(o, to, over) => {
-                    ActionPlan::Move { object: index(&p.objects, o)?, to: *to, over: *over }
-                }
-            };
-            Some(TimedAction { time: t.time, action, span: t.span })
-        })
-        .collect();
-    let expects = p
-        .expects
-        .iter()
-        .map(|e| {
-            let task = |n: &Option<String>| n.as_deref().and_then(|n| index(&p.tasks, n));
-            let pred = match &e.pred {
-                PredDecl::Converged => ExpectPred::Converged,
-                PredDecl::BudgetExhausted => ExpectPred::BudgetExhausted,
-                PredDecl::Failed(r) => ExpectPred::Failed(r.clone()),
-                PredDecl::AllInStack => ExpectPred::AllInStack,
-                PredDecl::Event { kind, task: t, by, count } => ExpectPred::Event {
-                    kind: kind.clone(),
-                    task: task(t),
-                    by: by.as_deref().and_then(|n| index(&p.constraints, n)),
-                    count: *count,
-                },
-                PredDecl::Never(c) => ExpectPred::Never(index(&p.constraints, c).unwrap_or(0)),
-                PredDecl::FinalStack(names) => {
-                    ExpectPred::FinalStack(names.iter().filter_map(|n| index(&p.tasks, n)).collect())
-                }
-                PredDecl::Measure { measure, arg, op, value } => {
-                    let name = |a: &Option<MeasureArg>, list: &[Declared]| match a {
-                        Some(MeasureArg::Name(n)) => index(list, n).unwrap_or(0),
-                        _ => 0,
-                    };
-                    let joint = match arg {
-                        Some(MeasureArg::Index(j)) => j.saturating_sub(1),
-                        _ => 0,
-                    };
-                    let m = match measure.as_str() {
-                        "error" => Measure::Error(name(arg, &p.tasks)),
-                        "max_error" => Measure::MaxError(name(arg, &p.tasks)),
-                        "travel" => Measure::Travel(joint),
-                        "final_joint" => Measure::FinalJoint(joint),
-                        "max_cost" => Measure::MaxCost(name(arg, &p.constraints)),
-                        "events" => Measure::Events(match arg {
-                            Some(MeasureArg::Name(n)) => n.clone(),
-                            _ => String::new(),
-                        }),
-                        _ => Measure::Iterations,
-                    };
-                    ExpectPred::Measure { measure: m, op: *op, value: *value }
-                }
-            };
-            ExpectPlan { negated: e.negated, pred, text: e.text.clone(), span: e.span }
-        })
-        .collect();
-    m.into_diags(&mut diags);
-    if diags.has_errors() {
-        return Err(diags);
-    }
-    Ok(Plan {
-        robot,
-        world,
-        start,
-        tasks,
+    let run = run(p, &m);
+    let plan = Plan {
+        robot: world::robot(p, &m),
+        world: world::world(p, &m),
+        start: world::start(p, &m),
         constraints,
         objects,
-        stack,
         protected,
-        transition,
-        kappa,
-        remove,
-        pushback,
-        lookahead,
-        solver,
-        qp_check,
-        resolution,
+        transition: section(Section::Transition).map(|t| t.opt("mu").unwrap_or(10.0 * max_gain)),
+        kappa: section(Section::Avoidance).map(|a| a.num("kappa")),
+        remove: section(Section::Remove).map(|r| remove(&r)),
+        pushback: section(Section::Pushback).map(|b| pushback(&b)),
+        lookahead: section(Section::Lookahead).map(|l| lookahead(&l)),
+        solver: solver(p, &m),
+        qp_check: qp_check(p, &m),
+        resolution: m
+            .of("resolution", &p.section(Section::Resolution).fields, p.root_span, p)
+            .opt_choice("method")
+            .unwrap_or_default(),
         run,
-        scenario,
-        expects,
+        scenario: p.scenario.iter().filter_map(|t| timed(p, t)).collect(),
+        expects: p.expects.iter().map(|e| expect(p, e, &m)).collect(),
+        tasks,
+        stack,
         variant: p.variant.clone(),
         sweep: sweep::sweep(p),
         span: p.root_span,
-    })
+    };
+    let mut diags = Diagnostics::default();
+    m.into_diags(&mut diags);
+    if diags.has_errors() { Err(diags) } else { Ok(plan) }
 }
 
-fn task_kind(t: &Declared, m: &Missing) -> TaskKind {
-    let a = m.of(&t.name, &t.args, t.span);
-    match t.kind.name {
-        "linear" => TaskKind::Linear { a: a.rows("A"), b: a.nums("b") },
-        "joint" => TaskKind::Joint { j: a.count("j").saturating_sub(1), target: a.num("target") },
-        "posture" => TaskKind::Posture { q: a.nums("q") },
-        "centroid" => TaskKind::Centroid,
-        "area" => TaskKind::Area,
-        "orientation" => TaskKind::Orientation,
-        "moments3" => TaskKind::Moments3,
-        "point" => TaskKind::Point(a.count("k").saturating_sub(1)),
-        _ => TaskKind::Pose,
+fn index(names: &[Declared], n: &str) -> Option<usize> {
+    names.iter().position(|d| d.name == n)
+}
+
+/// A task: its built-in's lowering, gain, tolerance and rows.
+fn task(p: &Program, t: &Declared, m: &Missing) -> TaskPlan {
+    let r = m.of(&t.name, &t.args, t.span, p);
+    let kind = match t.kind.lower {
+        Lower::Task(lower) => lower(&r),
+        _ => internal(&r, "a task of a feature", TaskKind::Centroid),
+    };
+    let modifiers = m.of(&t.name, &t.modifiers, t.span, p);
+    TaskPlan {
+        name: t.name.clone(),
+        kind,
+        gain: modifiers.num("gain"),
+        tol: modifiers.num("tol"),
+        rows: p.rows(t),
+        span: t.span,
     }
 }
 
-fn lookahead(l: &read::Read, run: &RunPlan, m: &Missing) -> LookaheadPlan {
-    let when = l.words("when");
-    let strategy = match l.bound("strategy") {
-        Some(b) => strategy(b, run, m),
-        None => Strategy::OppositeJointLimit { gain: None },
+fn constraint(p: &Program, c: &Declared, m: &Missing) -> ConstraintPlan {
+    let r = m.of(&c.name, &c.args, c.span, p);
+    let kind = match c.kind.lower {
+        Lower::Constraint(lower) => lower(&r),
+        _ => internal(&r, "a constraint kind", ConstraintKind::JointLimits { rho: 0.0 }),
+    };
+    let modifiers = m.of(&c.name, &c.modifiers, c.span, p);
+    ConstraintPlan {
+        name: c.name.clone(),
+        kind,
+        weight: modifiers.num("weight"),
+        threshold: modifiers.num("threshold"),
+        span: c.span,
+    }
+}
+
+/// A row whose lowering is not of the kind its place asks for: the checker let through
+/// what it should not have (an internal error, reported through `Missing`).
+fn internal<T>(r: &Read, what: &str, none: T) -> T {
+    r.missing(what);
+    none
+}
+
+fn run(p: &Program, m: &Missing) -> RunPlan {
+    let s = p.section(Section::Run);
+    let r = m.of("run", &s.fields, s.span, p);
+    RunPlan { dt: r.num("dt"), max_steps: r.count("max_steps"), seed: r.num("seed") as u64, settle: r.count("settle") }
+}
+
+fn solver(p: &Program, m: &Missing) -> SolverPlan {
+    let s = p.section(Section::Solver);
+    let r = m.of("solver", &s.fields, s.span, p);
+    SolverPlan { rel_tol: r.num("rel_tol"), abs_tol: r.num("abs_tol"), damping: r.num("damping") }
+}
+
+fn remove(r: &Read) -> RemovePlan {
+    RemovePlan {
+        horizon: r.num("horizon"),
+        cosine: r.choice("c1") == Some(C1Form::Cosine),
+        criterion: r.choice("criterion").unwrap_or(Criterion::Both),
+    }
+}
+
+fn pushback(r: &Read) -> PushbackPlan {
+    PushbackPlan {
+        samples: r.count("samples"),
+        full_model: r.choice("predict") == Some(Predictor::Full),
+        delay: r.count("delay"),
+        hysteresis: r.num("hysteresis"),
+    }
+}
+
+fn lookahead(l: &Read) -> LookaheadPlan {
+    let when: Vec<Detector> = l.choices("when");
+    let strategy = match l.bound("strategy").map(|b| (b.builtin.lower, b)) {
+        Some((Lower::Strategy(lower), b)) => lower(&l.nested(b)),
+        _ => internal(l, "a look-ahead strategy", Strategy::OppositeJointLimit { gain: None }),
     };
     LookaheadPlan {
-        local_minimum: when.contains(&"local_minimum"),
-        deadlock: when.contains(&"deadlock"),
+        local_minimum: when.contains(&Detector::LocalMinimum),
+        deadlock: when.contains(&Detector::Deadlock),
         strategy,
-        stop_when_safe: l.word("stop") == "safe",
+        stop_when_safe: l.choice("stop") == Some(StopRule::Safe),
         window: l.count("window"),
         settle: l.count("settle"),
         cycles: l.count("cycles"),
@@ -246,44 +157,106 @@ fn lookahead(l: &read::Read, run: &RunPlan, m: &Missing) -> LookaheadPlan {
     }
 }
 
-fn strategy(b: &crate::check::value::Bound, run: &RunPlan, m: &Missing) -> Strategy {
-    let a = m.of(b.name, &b.args, Default::default());
-    let gain = a.opt("gain");
-    match b.name {
-        // The checker accepts exactly one of `joints` and `camera`.
-        "intermediate" => match (a.opt_nums("joints"), a.opt_bound("camera")) {
-            (Some(q), _) => Strategy::IntermediateJoints { q, gain },
-            (None, camera) => {
-                Strategy::IntermediateCamera { pose: camera.map(|c| world::pose(c, m)).unwrap_or_default(), gain }
-            }
-        },
-        "path" => Strategy::Path { waypoints: a.rows("waypoints"), gain },
-        // `seed` inherits the run's seed (the table's default for it).
-        "random" => Strategy::Random {
-            seed: a.opt("seed").map(|s| s as u64).unwrap_or(run.seed),
-            amplitude: a.num("amplitude"),
-            duration: a.num("duration"),
-        },
-        _ => Strategy::OppositeJointLimit { gain },
-    }
-}
-
 /// The `qp_check` block: on when the script writes any of its fields (and not `off`).
-fn qp_check(p: &Program) -> QpCheckPlan {
-    let sec = p.section("qp_check");
+fn qp_check(p: &Program, m: &Missing) -> QpCheckPlan {
+    let sec = p.section(Section::QpCheck);
     let d = QpCheckPlan::default();
     if sec.off || sec.fields.is_empty() {
         return d;
     }
-    let num = |k: &str| sec.fields.get(k).and_then(crate::check::value::Val::num);
+    let r = m.of("qp_check", &sec.fields, sec.span, p);
     QpCheckPlan {
-        mode: match sec.fields.get("mode").and_then(crate::check::value::Val::name) {
-            Some("enforce") => QpMode::Enforce,
-            _ => QpMode::Monitor,
+        mode: r.opt_choice("mode").unwrap_or(QpMode::Monitor),
+        tol_feas: r.opt("tol_feas").unwrap_or(d.tol_feas),
+        tol_gap: r.opt("tol_gap").unwrap_or(d.tol_gap),
+        max_iter: r.opt("max_iter").map_or(d.max_iter, |n| n as u32),
+        margin: r.opt("margin").unwrap_or(d.margin),
+    }
+}
+
+fn timed(p: &Program, t: &TimedDecl) -> Option<TimedAction> {
+    let task = |n: &str| index(&p.tasks, n);
+    let action = match &t.action {
+        ActionDecl::Push(n) => ActionPlan::Push(task(n)?),
+        ActionDecl::Remove(n) => ActionPlan::Pop(task(n)?),
+        ActionDecl::Swap(a, b) => ActionPlan::Swap(task(a)?, task(b)?),
+        ActionDecl::Set(target, f, v) => match task(target) {
+            Some(task) => ActionPlan::SetTask {
+                task,
+                field: if f == "gain" { TaskField::Gain } else { TaskField::Tol },
+                value: *v,
+            },
+            None => ActionPlan::SetConstraint {
+                constraint: index(&p.constraints, target)?,
+                field: if f == "weight" { ConstraintField::Weight } else { ConstraintField::Threshold },
+                value: *v,
+            },
         },
-        tol_feas: num("tol_feas").unwrap_or(d.tol_feas),
-        tol_gap: num("tol_gap").unwrap_or(d.tol_gap),
-        max_iter: num("max_iter").map_or(d.max_iter, |n| n as u32),
-        margin: num("margin").unwrap_or(d.margin),
+        ActionDecl::Move(o, to, over) => ActionPlan::Move { object: index(&p.objects, o)?, to: *to, over: *over },
+    };
+    Some(TimedAction { time: t.time, action, span: t.span })
+}
+
+/// An `expect`: its built-in's lowering, with the comparison the checker read.
+fn expect(p: &Program, e: &ExpectDecl, m: &Missing) -> ExpectPlan {
+    let pred = match &e.pred {
+        PredDecl::Never(c) => ExpectPred::Never(index(&p.constraints, c).unwrap_or(0)),
+        PredDecl::FinalStack(names) => {
+            ExpectPred::FinalStack(names.iter().filter_map(|n| index(&p.tasks, n)).collect())
+        }
+        PredDecl::Call { builtin, args, cmp } => {
+            let r = m.of(builtin.name, args, e.span, p);
+            match (builtin.lower, cmp) {
+                (Lower::Outcome(lower), _) => lower(&r),
+                (Lower::Event(kind), count) => {
+                    ExpectPred::Event { kind, task: r.opt_task("task"), by: r.opt_constraint("by"), count: *count }
+                }
+                (Lower::Measure(lower), Some((op, value))) => {
+                    ExpectPred::Measure { measure: lower(&r), op: *op, value: *value }
+                }
+                _ => internal(&r, "an expectation", ExpectPred::Converged),
+            }
+        }
+    };
+    ExpectPlan { negated: e.negated, pred, text: e.text.clone(), span: e.span }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::diag::Code;
+    use crate::session::Session;
+    use crate::vocab::Section;
+
+    fn program(text: &str) -> crate::check::Program {
+        let mut s = Session::new();
+        s.load_text("t.task", text);
+        let (p, d) = s.program(None, &[]);
+        p.unwrap_or_else(|| panic!("{:?}", d.0))
+    }
+
+    const SCRIPT: &str = "import std.gantry\ntask eG = centroid()\nconstraint occ = occlusion(object: wall) threshold 0.5\nobject wall = ball(radius: 2 cm, center: [0, 0, 0.3])\nstack [eG]\n";
+
+    /// A value the checker should have filled in is an internal error naming it, never a
+    /// default put in its place.
+    #[test]
+    fn a_value_the_checker_left_out_is_an_internal_error() {
+        let mut p = program(SCRIPT);
+        p.sections.get_mut(&Section::Remove).unwrap().fields.remove("horizon");
+        p.constraints[0].args.remove("object");
+        let d = super::compile(&p).expect_err("refused");
+        let shown: Vec<String> = d.0.iter().map(|d| format!("{} {}", d.code.as_str(), d.message)).collect();
+        assert!(d.0.iter().all(|d| d.code == Code::Internal), "{shown:?}");
+        assert!(shown.iter().any(|m| m.contains("`remove.horizon` was not checked")), "{shown:?}");
+        assert!(shown.iter().any(|m| m.contains("`occ.object` was not checked")), "{shown:?}");
+    }
+
+    /// Each built-in lowers itself: the plan's nodes come from the table's rows.
+    #[test]
+    fn builtins_lower_to_their_typed_nodes() {
+        let plan = super::compile(&program(SCRIPT)).expect("compiles");
+        assert_eq!(plan.tasks[0].kind, super::TaskKind::Centroid);
+        assert_eq!(plan.constraints[0].kind, super::ConstraintKind::Occlusion { object: 0, beta: 2000.0 });
+        assert_eq!(plan.objects[0].shape, super::ShapePlan::Ball { radius: 0.02 });
+        assert_eq!(plan.objects[0].center, [0.0, 0.0, 0.3]);
     }
 }

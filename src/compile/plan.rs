@@ -1,7 +1,8 @@
 //! The runtime plan: plain numbers and indices, no AST, every element with its span.
 
-pub use crate::check::program::CmpOp;
+pub use crate::check::typed::{ConstraintKind, ExpectPred, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use crate::source::Span;
+pub use crate::vocab::{CmpOp, Criterion, QpMode, Resolution};
 
 /// Everything the runtime needs to run one script (or one variant of it).
 #[derive(Clone, Debug)]
@@ -87,37 +88,6 @@ pub struct TaskPlan {
     pub span: Span,
 }
 
-#[derive(Clone, Debug, PartialEq)]
-pub enum TaskKind {
-    /// e = A q − b (A row-major, `rows × dof`).
-    Linear {
-        a: Vec<Vec<f64>>,
-        b: Vec<f64>,
-    },
-    /// e = q_j − target (j 0-based).
-    Joint {
-        j: usize,
-        target: f64,
-    },
-    /// e = q − q*.
-    Posture {
-        q: Vec<f64>,
-    },
-    Centroid,
-    Area,
-    Orientation,
-    Moments3,
-    /// One image point (0-based dot index).
-    Point(usize),
-    Pose,
-}
-
-impl TaskKind {
-    pub fn is_visual(&self) -> bool {
-        !matches!(self, TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. })
-    }
-}
-
 #[derive(Clone, Debug)]
 pub struct ConstraintPlan {
     pub name: String,
@@ -127,56 +97,12 @@ pub struct ConstraintPlan {
     pub span: Span,
 }
 
-#[derive(Clone, Debug, PartialEq)]
-pub enum ConstraintKind {
-    JointLimits {
-        rho: f64,
-    },
-    Occlusion {
-        object: usize,
-        beta: f64,
-    },
-    Obstacle {
-        object: usize,
-        n_bar: f64,
-        k1: f64,
-        k2: f64,
-    },
-    /// Every dot's pixel coordinates kept `margin` px inside the image (beyond the paper).
-    FieldOfView {
-        margin: f64,
-    },
-}
-
 #[derive(Clone, Debug)]
 pub struct ObjectPlan {
     pub name: String,
     pub shape: ShapePlan,
     pub center: [f64; 3],
     pub span: Span,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum ShapePlan {
-    Ball {
-        radius: f64,
-    },
-    Cuboid {
-        half: [f64; 3],
-    },
-    /// Segment ends relative to `center` (their midpoint), and the radius.
-    Capsule {
-        a: [f64; 3],
-        b: [f64; 3],
-        radius: f64,
-    },
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Criterion {
-    C1,
-    C2,
-    Both,
 }
 
 #[derive(Clone, Debug)]
@@ -213,32 +139,12 @@ pub struct LookaheadPlan {
     pub min_duration: usize,
 }
 
-#[derive(Clone, Debug, PartialEq)]
-pub enum Strategy {
-    OppositeJointLimit { gain: Option<f64> },
-    IntermediateJoints { q: Vec<f64>, gain: Option<f64> },
-    IntermediateCamera { pose: [f64; 6], gain: Option<f64> },
-    Path { waypoints: Vec<Vec<f64>>, gain: Option<f64> },
-    Random { seed: u64, amplitude: f64, duration: f64 },
-}
-
 #[derive(Clone, Copy, Debug)]
 pub struct SolverPlan {
     pub rel_tol: f64,
     pub abs_tol: f64,
     /// Damped least squares near singularities, relative to each task's size (0: off).
     pub damping: f64,
-}
-
-/// What the QP check does with its verdict.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum QpMode {
-    /// No check (the default).
-    Off,
-    /// Check and record; the stack's command is applied.
-    Monitor,
-    /// Check and apply the QP's command `qd_qp`.
-    Enforce,
 }
 
 /// The `qp_check { mode, tol_feas, tol_gap, max_iter, margin }` block.
@@ -256,40 +162,6 @@ impl Default for QpCheckPlan {
     fn default() -> Self {
         QpCheckPlan { mode: QpMode::Off, tol_feas: 1e-9, tol_gap: 1e-9, max_iter: 50, margin: 0.01 }
     }
-}
-
-impl QpMode {
-    pub fn name(self) -> &'static str {
-        match self {
-            QpMode::Off => "off",
-            QpMode::Monitor => "monitor",
-            QpMode::Enforce => "enforce",
-        }
-    }
-}
-
-impl Resolution {
-    /// The script's word (`resolution { method: hqp }`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Resolution::Paper => "paper",
-            Resolution::Hqp => "hqp",
-            Resolution::HqpLayers => "hqp_layers",
-        }
-    }
-}
-
-/// How layer 1 resolves the stack.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Resolution {
-    /// The paper's law (6), (7) with removal, push-back and look-ahead.
-    #[default]
-    Paper,
-    /// A hierarchy of QPs, the hard limits above every task (`qp::HqpSolver`), in place of
-    /// the law and of layers 2–4 (removal, push-back and look-ahead are off).
-    Hqp,
-    /// The hierarchy of QPs in place of the law, layers 2–4 kept as the script sets them.
-    HqpLayers,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -336,27 +208,4 @@ pub struct ExpectPlan {
     pub pred: ExpectPred,
     pub text: String,
     pub span: Span,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum ExpectPred {
-    Converged,
-    BudgetExhausted,
-    Failed(Option<String>),
-    AllInStack,
-    Event { kind: String, task: Option<usize>, by: Option<usize>, count: Option<(CmpOp, f64)> },
-    Never(usize),
-    FinalStack(Vec<usize>),
-    Measure { measure: Measure, op: CmpOp, value: f64 },
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum Measure {
-    Error(usize),
-    MaxError(usize),
-    Travel(usize),
-    FinalJoint(usize),
-    MaxCost(usize),
-    Iterations,
-    Events(String),
 }

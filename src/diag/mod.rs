@@ -91,6 +91,7 @@ codes! {
     ImportTooLarge = "E0407", "taskseq::check::import_too_large", "an import over 1 MiB, or imports over 8 MiB in all";
     ImportLimit = "E0408", "taskseq::check::import_limit", "more than 256 imported files, or an import chain more than 64 deep";
     LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
+    Internal = "E9001", "taskseq::internal", "a fault of taskseq itself, not of the script (please report it): a value the checker should have filled in, a stage given what it cannot take";
 }
 
 /// [`escape`] line by line: a message of several lines keeps its line breaks.

@@ -7,6 +7,7 @@ use super::journal::{self, Done, Edit, Field};
 use super::view;
 use crate::diag::{did_you_mean, escape};
 use crate::runtime::{Event, StepStatus};
+use crate::vocab::{EventKind, Section, Word};
 use std::sync::atomic::Ordering;
 
 impl Repl {
@@ -181,10 +182,13 @@ impl Repl {
             return Err(p.usage());
         }
         let kind = p.args[0].to_string();
-        if !super::complete::UNTIL.contains(&kind.as_str()) {
-            let help = match did_you_mean(&kind, super::complete::UNTIL.iter().copied()) {
+        // `done`: no event, the end of the run.
+        let wanted = EventKind::from_word(&kind);
+        if wanted.is_none() && kind != super::complete::UNTIL_END {
+            let words = super::complete::until();
+            let help = match did_you_mean(&kind, words.iter().copied()) {
                 Some(c) => format!("did you mean `{c}`?"),
-                None => format!("events: {}", super::complete::UNTIL.join(", ")),
+                None => format!("events: {}", words.join(", ")),
             };
             return Err(ReplError::new(Kind::UnknownName, format!("unknown event kind `{kind}`")).help(help));
         }
@@ -193,7 +197,7 @@ impl Repl {
             journal::task(r, t)?;
         }
         let matches = move |ev: &[Event]| {
-            ev.iter().any(|e| e.kind.name() == kind && task.as_ref().is_none_or(|t| e.task.as_ref() == Some(t)))
+            ev.iter().any(|e| Some(e.kind) == wanted && task.as_ref().is_none_or(|t| e.task.as_ref() == Some(t)))
         };
         self.transaction(label, |r| r.steps(usize::MAX, matches))
     }
@@ -203,7 +207,7 @@ impl Repl {
             return Err(p.usage());
         };
         let value = value.trim();
-        let sections = crate::check::builtins::SECTIONS;
+        let sections = Section::WORDS;
         if !name.contains('.') {
             if sections.contains(&name) && value == "off" {
                 return self.transaction(label, |r| r.declare(&format!("{name} off")));

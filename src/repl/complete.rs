@@ -2,6 +2,7 @@
 //! words a session knows (the terminal helper and the tests share them).
 
 use super::command::{COMMANDS, find};
+use crate::vocab::{EventKind, Section, Word};
 
 /// Every word the prompt can complete.
 #[derive(Clone, Debug, Default)]
@@ -46,16 +47,20 @@ pub const KEYWORDS: &[&str] = &[
     "std.moments",
 ];
 
-/// What `:until` waits for.
-pub const UNTIL: &[&str] =
-    &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap", "set", "move", "done"];
+/// `:until done`: the end of the run, not an event.
+pub const UNTIL_END: &str = "done";
+
+/// What `:until` waits for: every event kind, or the end of the run.
+pub fn until() -> Vec<&'static str> {
+    EventKind::WORDS.iter().copied().chain([UNTIL_END]).collect()
+}
 
 fn builtins() -> impl Iterator<Item = &'static str> {
     crate::check::builtins::BUILTINS.iter().map(|b| b.name)
 }
 
 fn sections() -> impl Iterator<Item = &'static str> {
-    crate::check::builtins::SECTIONS.iter().copied()
+    Section::WORDS.iter().copied()
 }
 
 /// How many brackets are still open (outside strings and comments); negative when more
@@ -146,7 +151,7 @@ fn arguments(command: &str, w: &Words) -> Vec<String> {
             }
             v
         }
-        "until" => UNTIL.iter().map(|s| s.to_string()).collect(),
+        "until" => until().into_iter().map(str::to_string).collect(),
         "help" => COMMANDS.iter().map(|c| c.name.to_string()).collect(),
         "trace" => vec!["off".into()],
         _ => vec![],

@@ -2,49 +2,7 @@
 
 use serde::Serialize;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EventKind {
-    /// The scenario pushed a task at the top of the stack.
-    Push,
-    /// The scenario removed a task.
-    Pop,
-    Swap,
-    Set,
-    Move,
-    /// Layer 2 removed a subtask.
-    Remove,
-    /// Layer 3 put a subtask back.
-    Pushback,
-    LookaheadStart,
-    LookaheadStop,
-    /// The QP check: the stack's command breaks a hard limit the QP can meet (once per episode).
-    QpCorrect,
-    /// The QP check: no velocity meets every hard limit (once per episode).
-    QpInfeasible,
-}
-
-impl EventKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            EventKind::Push => "push",
-            EventKind::Pop => "pop",
-            EventKind::Swap => "swap",
-            EventKind::Set => "set",
-            EventKind::Move => "move",
-            EventKind::Remove => "remove",
-            EventKind::Pushback => "pushback",
-            EventKind::LookaheadStart => "lookahead_start",
-            EventKind::LookaheadStop => "lookahead_stop",
-            EventKind::QpCorrect => "qp_correct",
-            EventKind::QpInfeasible => "qp_infeasible",
-        }
-    }
-
-    pub fn changes_stack(self) -> bool {
-        !matches!(self, EventKind::Set | EventKind::Move | EventKind::QpCorrect | EventKind::QpInfeasible)
-    }
-}
+pub use crate::vocab::EventKind;
 
 /// The removal criteria of one candidate (figures 11 and 19 of the paper).
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -1,8 +1,8 @@
 //! `expect` statements checked against a finished run.
 
 use super::outcome::{Outcome, RunResult};
-use crate::compile::CmpOp;
 use crate::compile::{ExpectPlan, ExpectPred, Measure, Plan};
+use crate::vocab::EventKind;
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ExpectResult {
@@ -12,18 +12,6 @@ pub struct ExpectResult {
     pub got: String,
     #[serde(skip)]
     pub span: crate::source::Span,
-}
-
-fn cmp(op: CmpOp, a: f64, b: f64) -> bool {
-    match op {
-        CmpOp::Lt => a < b,
-        CmpOp::Le => a <= b,
-        CmpOp::Gt => a > b,
-        CmpOp::Ge => a >= b,
-        CmpOp::Eq => a == b,
-        CmpOp::Ne => a != b,
-        CmpOp::Approx => (a - b).abs() <= 0.05 * b.abs().max(1e-12),
-    }
 }
 
 /// A measured value as a person reads it: six decimals (`0.989922`, `-300.012345`), and
@@ -60,7 +48,7 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
         ExpectPred::BudgetExhausted => (r.outcome == Outcome::BudgetExhausted, r.outcome.name().to_string()),
         ExpectPred::Failed(reason) => match &r.outcome {
             Outcome::Failed { reason: got, .. } => {
-                (reason.as_ref().is_none_or(|x| x == got.name()), format!("failed ({})", got.name()))
+                (reason.is_none_or(|x| x == *got), format!("failed ({})", got.name()))
             }
             o => (false, o.name().to_string()),
         },
@@ -77,14 +65,14 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
                 .events
                 .iter()
                 .filter(|ev| {
-                    ev.kind.name() == kind
+                    ev.kind == *kind
                         && t.is_none_or(|t| ev.task.as_deref() == Some(task(t)))
                         && by.is_none_or(|b| ev.by.as_deref() == Some(plan.constraints[b].name.as_str()))
-                        && !(kind == "remove" && ev.task.is_none())
+                        && !(*kind == EventKind::Remove && ev.task.is_none())
                 })
                 .count() as f64;
             let holds = match count {
-                Some((op, c)) => cmp(*op, n, *c),
+                Some((op, c)) => op.holds(n, *c),
                 None => n >= 1.0,
             };
             (holds, format!("{n} such events"))
@@ -106,9 +94,9 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
                 Measure::FinalJoint(j) => r.final_q.get(*j).copied().unwrap_or(0.0),
                 Measure::MaxCost(c) => r.max_cost[*c],
                 Measure::Iterations => r.iterations as f64,
-                Measure::Events(k) => r.events.iter().filter(|e| e.kind.name() == k).count() as f64,
+                Measure::Events(k) => r.events.iter().filter(|e| e.kind == *k).count() as f64,
             };
-            (cmp(*op, x, *value), measured(x))
+            (op.holds(x, *value), measured(x))
         }
     };
     let pass = holds != e.negated;

@@ -9,6 +9,7 @@ use crate::compile::Plan;
 use crate::compile::sweep::{SweepPlan, SweepTargetPlan};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::session::{Planned, Request, Session};
+use crate::vocab::Word;
 use std::sync::Arc;
 
 /// A sweep ready to run.
@@ -55,7 +56,7 @@ pub fn prepare(session: &mut Session, script: &str, opts: &SweepOptions) -> Resu
     let sampler = Sampler::new(&spec, n, &base_values(&base.plan, &spec), MAX_SAMPLES).map_err(|e| match e {
         SampleError::TooMany { samples, limit } => SweepError::Usage(format!(
             "the {} of this sweep has {samples} samples, over the limit of {limit}: give fewer --samples or shorter lists",
-            format!("{:?}", spec.sampling).to_lowercase()
+            spec.sampling.word()
         )),
         SampleError::NotFinite { axis, why } => {
             let at = spec.axes.get(axis).map(|a| a.span).unwrap_or_default();
@@ -83,7 +84,7 @@ pub fn prepare(session: &mut Session, script: &str, opts: &SweepOptions) -> Resu
         axes: spec.axes.iter().map(|a| (a.name.clone(), unit(a.dim).to_string())).collect(),
         variants: planned.iter().map(|(n, _)| n.clone()).collect(),
         samples: sampler.len(),
-        sampling: format!("{:?}", spec.sampling).to_lowercase(),
+        sampling: spec.sampling.word().to_string(),
         seed: spec.seed,
         draw: sampler.draw(),
         budgets: planned.iter().map(|(_, p)| p.plan.run.max_steps).collect(),

@@ -4,6 +4,7 @@
 
 use super::manifest::{AxisDraw, AxisValues, Manifest};
 use crate::compile::sweep::{Sampling, SweepPlan, SweepValues};
+use crate::vocab::Word;
 
 /// The samples of a sweep, each computed from its index.
 #[derive(Clone, Debug)]
@@ -68,11 +69,8 @@ impl Sampler {
         if m.draw.len() != m.axes.len() {
             return Err(format!("`draw` holds {} axes, `axes` {}", m.draw.len(), m.axes.len()));
         }
-        let sampling = match m.sampling.as_str() {
-            "grid" => Sampling::Grid,
-            "halton" => Sampling::Halton,
-            "uniform" => Sampling::Uniform,
-            other => return Err(format!("unknown sampling `{}`", escape(other))),
+        let Some(sampling) = Sampling::from_word(&m.sampling) else {
+            return Err(format!("unknown sampling `{}`", escape(&m.sampling)));
         };
         let names: Vec<&str> = m.axes.iter().map(|(n, _)| n.as_str()).collect();
         let values = m.draw.iter().map(|d| d.values.to_plan()).collect();

@@ -1,6 +1,7 @@
 //! The syntax tree of one script file: what was written, with spans, nothing resolved.
 
 use crate::source::{SourceId, Span};
+pub use crate::vocab::{CmpOp, Unit};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ident {
@@ -163,32 +164,6 @@ pub struct Expect {
     pub span: Span,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CmpOp {
-    Lt,
-    Le,
-    Gt,
-    Ge,
-    Eq,
-    Ne,
-    /// `~=`: equal within 5 %.
-    Approx,
-}
-
-impl CmpOp {
-    pub fn symbol(self) -> &'static str {
-        match self {
-            CmpOp::Lt => "<",
-            CmpOp::Le => "<=",
-            CmpOp::Gt => ">",
-            CmpOp::Ge => ">=",
-            CmpOp::Eq => "==",
-            CmpOp::Ne => "!=",
-            CmpOp::Approx => "~=",
-        }
-    }
-}
-
 #[derive(Clone, Debug, PartialEq)]
 pub enum Predicate {
     /// `converged`, `failed(joint_limit)`, `all_in_stack` …
@@ -224,47 +199,6 @@ pub struct Call {
 pub struct Arg {
     pub name: Option<Ident>,
     pub value: Expr,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Unit {
-    M,
-    Cm,
-    Mm,
-    Deg,
-    Rad,
-    S,
-    Ms,
-    Px,
-}
-
-impl Unit {
-    pub fn parse(s: &str) -> Option<Unit> {
-        Some(match s {
-            "m" => Unit::M,
-            "cm" => Unit::Cm,
-            "mm" => Unit::Mm,
-            "deg" => Unit::Deg,
-            "rad" => Unit::Rad,
-            "s" => Unit::S,
-            "ms" => Unit::Ms,
-            "px" => Unit::Px,
-            _ => return None,
-        })
-    }
-
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Unit::M => "m",
-            Unit::Cm => "cm",
-            Unit::Mm => "mm",
-            Unit::Deg => "deg",
-            Unit::Rad => "rad",
-            Unit::S => "s",
-            Unit::Ms => "ms",
-            Unit::Px => "px",
-        }
-    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,6 +3,7 @@
 use super::ast::*;
 use crate::diag::{Code, Diagnostic};
 use crate::source::{SourceId, Span};
+use crate::vocab::Word;
 use pest::Parser as _;
 use pest::iterators::Pair;
 
@@ -538,13 +539,6 @@ fn not_punct(p: &Pair<Rule>) -> bool {
 }
 
 fn cmp_op(s: &str) -> CmpOp {
-    match s {
-        "<" => CmpOp::Lt,
-        "<=" => CmpOp::Le,
-        ">" => CmpOp::Gt,
-        ">=" => CmpOp::Ge,
-        "==" => CmpOp::Eq,
-        "!=" => CmpOp::Ne,
-        _ => CmpOp::Approx,
-    }
+    // The grammar's `cmp_op` matches exactly the vocabulary's symbols.
+    CmpOp::from_word(s).unwrap_or(CmpOp::Approx)
 }

@@ -1,0 +1,112 @@
+//! What a built-in means, as data: the typed task, constraint, shape, strategy, outcome
+//! and measure that each row of the built-in table lowers its bound arguments to
+//! (`check::lower`). The plan carries these; names are indices into the plan's lists.
+
+use crate::vocab::{CmpOp, EventKind, Failure};
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskKind {
+    /// e = A q − b (A row-major, `rows × dof`).
+    Linear {
+        a: Vec<Vec<f64>>,
+        b: Vec<f64>,
+    },
+    /// e = q_j − target (j 0-based).
+    Joint {
+        j: usize,
+        target: f64,
+    },
+    /// e = q − q*.
+    Posture {
+        q: Vec<f64>,
+    },
+    Centroid,
+    Area,
+    Orientation,
+    Moments3,
+    /// One image point (0-based dot index).
+    Point(usize),
+    Pose,
+}
+
+impl TaskKind {
+    pub fn is_visual(&self) -> bool {
+        !matches!(self, TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. })
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConstraintKind {
+    JointLimits {
+        rho: f64,
+    },
+    Occlusion {
+        object: usize,
+        beta: f64,
+    },
+    Obstacle {
+        object: usize,
+        n_bar: f64,
+        k1: f64,
+        k2: f64,
+    },
+    /// Every dot's pixel coordinates kept `margin` px inside the image (beyond the paper).
+    FieldOfView {
+        margin: f64,
+    },
+}
+
+/// An object's shape and where its centre is (base frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    pub shape: ShapePlan,
+    pub center: [f64; 3],
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShapePlan {
+    Ball {
+        radius: f64,
+    },
+    Cuboid {
+        half: [f64; 3],
+    },
+    /// Segment ends relative to `center` (their midpoint), and the radius.
+    Capsule {
+        a: [f64; 3],
+        b: [f64; 3],
+        radius: f64,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Strategy {
+    OppositeJointLimit { gain: Option<f64> },
+    IntermediateJoints { q: Vec<f64>, gain: Option<f64> },
+    IntermediateCamera { pose: [f64; 6], gain: Option<f64> },
+    Path { waypoints: Vec<Vec<f64>>, gain: Option<f64> },
+    Random { seed: u64, amplitude: f64, duration: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExpectPred {
+    Converged,
+    BudgetExhausted,
+    Failed(Option<Failure>),
+    AllInStack,
+    Event { kind: EventKind, task: Option<usize>, by: Option<usize>, count: Option<(CmpOp, f64)> },
+    Never(usize),
+    FinalStack(Vec<usize>),
+    Measure { measure: Measure, op: CmpOp, value: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Measure {
+    Error(usize),
+    MaxError(usize),
+    Travel(usize),
+    FinalJoint(usize),
+    MaxCost(usize),
+    Iterations,
+    Events(EventKind),
+}
