@@ -367,7 +367,7 @@ impl Dim {
             Dim::PIXEL => "px",
             Dim::SPEED => "m / s",
             Dim::ANGULAR_SPEED => "rad / s or deg / s",
-            Dim::RATE => "1 / s",
+            Dim::RATE => "a bare number (read in 1/s)",
             _ => "no unit",
         }
     }

@@ -56,7 +56,7 @@ fn plan_corpus() {
 fn run_corpus() {
     let update = std::env::var_os("UPDATE_GOLDEN").is_some();
     let mut files: Vec<std::path::PathBuf> = vec![];
-    for dir in ["scripts", "tests/golden/fail"] {
+    for dir in ["scripts", "tests/golden/fail", "tests/golden/forms"] {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "task") {

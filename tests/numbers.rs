@@ -222,6 +222,8 @@ fn a_random_displacement_longer_than_any_run_is_refused() {
     let (code, msg, at, _) = one_error(text);
     assert_eq!((code, at.as_str()), (taskseq::diag::Code::OutOfRange, "1e300 s"));
     assert!(msg.contains("iterations, over the limit of 10000000"), "{msg}");
+    // Numbers a message shows are short: an exponent, not 300 digits.
+    assert!(msg.contains("(1e300 s / 0.04 s) is 2.5e301 iterations"), "{msg}");
     let seed = "import std.gantry\nimport std.moments\nstack [eG, eAlpha, eR, eZ]\nrun { seed: 1e300 }\n";
     let (code, msg, _, _) = one_error(seed);
     assert_eq!(code, taskseq::diag::Code::OutOfRange);

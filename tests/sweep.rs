@@ -164,10 +164,33 @@ fn a_sample_whose_goal_is_hidden_is_not_run() {
     args.extend(["--out", out.to_str().unwrap()]);
     let (code, text, err) = taskseq(&args);
     assert_eq!(code, 0, "{err}");
-    assert!(text.contains("1 samples not run"), "{text}");
+    // The table says why, not a guess at it.
+    assert!(text.contains("1 samples not run; the first, sample 0: at the desired view: dot 1 is hidden"), "{text}");
     let row: serde_json::Value =
         serde_json::from_str(std::fs::read_to_string(out.join("samples.jsonl")).unwrap().lines().next().unwrap())
             .unwrap();
     assert_eq!(row["outcome"], "invalid");
     assert!(row["reason"].as_str().unwrap().starts_with("at the desired view: dot 1 is hidden by `pillar`"), "{row}");
+}
+
+/// A sweep over a `let` of a unit that is no base unit (a rate, `1/s`) hands each sample's
+/// value back to the checker in that unit: every sample runs (it used to be refused as "a
+/// plain number, found a rate", every sample marked not run and the start blamed).
+#[test]
+fn a_swept_let_with_a_rate_unit_runs_every_sample() {
+    let d = dir();
+    let path = d.path().join("rate.task");
+    let script = "robot generic { dof: 1, start: [0] }\nlet lam = 0.5 / 1 s\n\
+                  task a = joint(j: 1, target: 0.2) gain lam tol 1e-3\nstack [a]\nrun { max_steps: 400 }\n\
+                  sweep { samples: 3, lam: 0.3 / 1 s .. 0.8 / 1 s }\n";
+    std::fs::write(&path, script).unwrap();
+    let (code, text, err) = taskseq(&["sweep", path.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let base = &v["variants"][0];
+    assert_eq!(
+        (base["runs"].as_u64(), base["invalid"].as_u64(), base["ok"].as_u64()),
+        (Some(3), Some(0), Some(3)),
+        "{v}"
+    );
 }

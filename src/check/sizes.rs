@@ -53,7 +53,13 @@ pub fn iterations(p: &super::Program, diags: &mut crate::diag::Diagnostics) {
     let Some(seconds) = d.num() else { return };
     let steps = seconds / dt;
     if steps > MAX_STEPS as f64 {
-        let what = format!("`duration` / `dt` ({seconds} s / {dt} s) is {steps:.0} iterations, over the limit");
+        let n = crate::diag::number;
+        let what = format!(
+            "`duration` / `dt` ({} s / {} s) is {} iterations, over the limit",
+            n(seconds),
+            n(dt),
+            n(steps.round())
+        );
         diags.push(
             Diagnostic::new(Code::OutOfRange, d.span, format!("{what} of {MAX_STEPS}"))
                 .label("too long for any run")

@@ -9,7 +9,7 @@ use crate::compile::Plan;
 use crate::compile::sweep::{SweepPlan, SweepTargetPlan};
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::session::{Planned, Request, Session};
-use crate::vocab::Word;
+use crate::vocab::{Dim, Word};
 use std::sync::Arc;
 
 /// A sweep ready to run.
@@ -81,7 +81,7 @@ pub fn prepare(session: &mut Session, script: &str, opts: &SweepOptions) -> Resu
     }
     let manifest = Manifest {
         script: script.to_string(),
-        axes: spec.axes.iter().map(|a| (a.name.clone(), unit(a.dim).to_string())).collect(),
+        axes: spec.axes.iter().map(|a| (a.name.clone(), unit(a.dim))).collect(),
         variants: planned.iter().map(|(n, _)| n.clone()).collect(),
         samples: sampler.len(),
         sampling: spec.sampling.word().to_string(),
@@ -157,7 +157,7 @@ impl Prepared {
                 for (a, v) in self.spec.axes.iter().zip(values) {
                     if let SweepTargetPlan::Let(name) = &a.target {
                         req.sets.retain(|(n, _)| n != name);
-                        req.sets.push((name.clone(), format!("{v:?} {}", unit(a.dim))));
+                        req.sets.push((name.clone(), quantity(*v, a.dim)));
                     }
                 }
                 match session.plan_for(&req) {
@@ -193,16 +193,23 @@ impl Prepared {
     }
 }
 
-/// The SI unit word of a dimension.
-fn unit(d: crate::check::value::Dim) -> &'static str {
-    use crate::check::value::Dim;
-    match d {
-        Dim::LENGTH => "m",
-        Dim::ANGLE => "rad",
-        Dim::TIME => "s",
-        Dim::PIXEL => "px",
-        _ => "",
+/// The SI unit of a dimension, as the manifest records it (`m`, `rad`, `s^-1`; `` for none).
+fn unit(d: Dim) -> String {
+    if d.is_none() { String::new() } else { d.to_string() }
+}
+
+/// A value of dimension `d` in SI units, as an expression of the language: `0.3 m`,
+/// `0.5 / 1 s` (a rate), `0.1 * 1 m / 1 s` (a speed). Multiplying and dividing by 1 keeps
+/// the value exact.
+fn quantity(v: f64, d: Dim) -> String {
+    let mut text = format!("{v:?}");
+    for (e, u) in [(d.length, "m"), (d.angle, "rad"), (d.time, "s"), (d.pixel, "px")] {
+        let op = if e > 0 { "*" } else { "/" };
+        for _ in 0..e.unsigned_abs() {
+            text.push_str(&format!(" {op} 1 {u}"));
+        }
     }
+    text
 }
 
 /// The script's value of every axis (what `within` and `normal` centre on).

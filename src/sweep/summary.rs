@@ -21,6 +21,9 @@ pub struct VariantSummary {
     pub converged_violated: usize,
     pub failed: BTreeMap<String, usize>,
     pub invalid: usize,
+    /// Why the first sample not run (by index) was not: `sample 3: joint 4 starts outside its limits`.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub not_run: Option<String>,
     /// Mean iterations to converge, over the samples that converged with nothing violated.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_iterations: Option<f64>,
@@ -65,6 +68,8 @@ struct Counts {
     failed: BTreeMap<String, usize>,
     /// Iterations of the samples that converged with nothing violated, summed in row order.
     ok_iterations: f64,
+    /// The sample not run with the lowest index, and why (the same whatever the row order).
+    not_run: Option<(usize, String)>,
 }
 
 /// The summary of a sweep built row by row: what [`summarize`] gives, in memory flat in
@@ -85,6 +90,9 @@ impl Tally {
         let c = &mut self.counts[v];
         c.rows += 1;
         if r.outcome == "invalid" {
+            if c.not_run.as_ref().is_none_or(|(s, _)| r.sample < *s) {
+                c.not_run = Some((r.sample, r.reason.clone().unwrap_or_default()));
+            }
             return;
         }
         c.runs += 1;
@@ -131,6 +139,7 @@ fn variant(name: &str, c: &Counts) -> VariantSummary {
         converged_violated: c.converged_violated,
         failed: c.failed.clone(),
         invalid: c.rows - n,
+        not_run: c.not_run.as_ref().map(|(s, why)| format!("sample {s}: {why}")),
         mean_iterations: (c.ok > 0).then(|| c.ok_iterations / c.ok as f64),
     }
 }
@@ -199,11 +208,8 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
             mean
         );
         if v.invalid > 0 {
-            let _ = writeln!(
-                out,
-                "{:<18} ({} samples not run: a start outside the limits or the view, or a goal out of view)",
-                "", v.invalid
-            );
+            let why = v.not_run.as_deref().map(crate::diag::escape).unwrap_or_default();
+            let _ = writeln!(out, "{:<18} ({} samples not run; the first, {why})", "", v.invalid);
         }
     }
     out

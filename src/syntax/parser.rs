@@ -165,9 +165,19 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         Rule::block => "`{`",
         Rule::off => "`off`",
         Rule::timed | Rule::kw_at => "`at TIME: ACTION`",
-        Rule::push_action | Rule::remove_action | Rule::swap_action | Rule::set_action | Rule::move_action => {
-            "an action (push, remove, swap, set, move)"
-        }
+        Rule::push_action
+        | Rule::remove_action
+        | Rule::swap_action
+        | Rule::set_action
+        | Rule::move_action
+        | Rule::kw_push
+        | Rule::kw_remove
+        | Rule::kw_swap
+        | Rule::kw_set
+        | Rule::kw_move => "an action (push, remove, swap, set, move)",
+        Rule::kw_to => "`to`",
+        Rule::kw_over => "`over`",
+        Rule::kw_violated => "`violated`",
         Rule::import_path | Rule::std_path | Rule::string => "`std.NAME` or a \"path\"",
         Rule::cmp_op => "a comparison (<, <=, >, >=, ==, ~=)",
         Rule::add_op | Rule::mul_op => "an operator",
@@ -190,9 +200,15 @@ fn rule_name(r: Rule) -> Option<&'static str> {
         | Rule::kw_expect
         | Rule::kw_variant
         | Rule::section_kw => "a declaration",
-        Rule::event_pred | Rule::never_pred | Rule::stack_pred | Rule::cmp_pred | Rule::bare_pred | Rule::not_kw => {
-            "an expectation"
-        }
+        Rule::event_pred
+        | Rule::never_pred
+        | Rule::stack_pred
+        | Rule::cmp_pred
+        | Rule::bare_pred
+        | Rule::not_kw
+        | Rule::kw_event
+        | Rule::kw_never
+        | Rule::kw_final_stack => "an expectation",
         _ => return None,
     })
 }
@@ -534,8 +550,27 @@ impl Cx {
     }
 }
 
+/// Whether a pair carries a value: punctuation and the words of actions and expectations
+/// are rules (so that an error can name them) that the tree does not keep.
 fn not_punct(p: &Pair<Rule>) -> bool {
-    !matches!(p.as_rule(), Rule::comma | Rule::rbracket | Rule::rparen | Rule::rbrace)
+    !matches!(
+        p.as_rule(),
+        Rule::comma
+            | Rule::rbracket
+            | Rule::rparen
+            | Rule::rbrace
+            | Rule::kw_push
+            | Rule::kw_remove
+            | Rule::kw_swap
+            | Rule::kw_set
+            | Rule::kw_move
+            | Rule::kw_to
+            | Rule::kw_over
+            | Rule::kw_event
+            | Rule::kw_never
+            | Rule::kw_violated
+            | Rule::kw_final_stack
+    )
 }
 
 fn cmp_op(s: &str) -> CmpOp {
