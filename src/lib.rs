@@ -12,7 +12,6 @@
 
 pub mod check;
 pub mod cli;
-pub mod cli_sweep;
 pub mod compile;
 pub mod diag;
 pub mod math;

@@ -1,7 +1,9 @@
-//! `taskseq sweep` and `taskseq sweep merge` on the command line: output, interruption,
+//! `taskseq sweep`, `--replay` and `taskseq sweep merge` on the command line: output, interruption,
 //! `--resume`, and exit codes.
 
-use crate::cli::Out;
+use super::fail::{read_error, refused};
+use super::run::overrides;
+use super::{Ctx, Format, Out, SweepArgs, signals};
 use crate::diag::RenderOptions;
 use crate::output::{Folder, ForceHint, Output, shown};
 use crate::session::Session;
@@ -51,7 +53,7 @@ pub fn run(mut s: Session, path: &str, opts: &SweepOptions, dest: Dest, render: 
     }
     let prepared = match sweep::prepare(&mut s, path, opts) {
         Ok(p) => p,
-        Err(SweepError::Diagnostics(d)) => return Ended::Code(crate::cli::refused(&s, &d, render, out)),
+        Err(SweepError::Diagnostics(d)) => return Ended::Code(refused(&s, &d, render, out)),
         Err(SweepError::Usage(m) | SweepError::Rows(m)) => return fail(out, &m),
     };
     let mut previous = match dest.resume.map(|d| previous(Path::new(d), &prepared.manifest)).transpose() {
@@ -72,7 +74,7 @@ pub fn run(mut s: Session, path: &str, opts: &SweepOptions, dest: Dest, render: 
     let ended = match prepared.run(previous.as_mut(), opts, &mut report) {
         Ok(e) => e,
         Err(SweepError::Rows(m) | SweepError::Usage(m)) => return fail(out, &m),
-        Err(SweepError::Diagnostics(d)) => return Ended::Code(crate::cli::refused(&s, &d, render, out)),
+        Err(SweepError::Diagnostics(d)) => return Ended::Code(refused(&s, &d, render, out)),
     };
     let mut manifest = prepared.manifest.clone();
     if !ended.complete() {
@@ -190,4 +192,82 @@ fn finish(
     let text = if json { summary_json(&s) + "\n" } else { summary::text(&s, manifest.shard) };
     out.stdout(&text);
     Ok(())
+}
+
+pub(super) fn sweep(ctx: &Ctx, a: SweepArgs, out: &mut Out) -> ExitCode {
+    let Some(file) = a.file else {
+        return super::fail::fail(out, "taskseq sweep needs a script (or `taskseq sweep merge DIR...`)".into());
+    };
+    let sets = match overrides(&a.sets) {
+        Ok(s) => s,
+        Err(e) => return super::fail::fail(out, e),
+    };
+    let shard = match a.shard.as_deref().map(parse_shard).transpose() {
+        Ok(s) => s,
+        Err(e) => return super::fail::fail(out, e),
+    };
+    let sweep_opts = crate::sweep::SweepOptions {
+        samples: a.samples,
+        variants: a.variants,
+        seed: a.seed,
+        shard,
+        vary: a.vary,
+        sets,
+        progress: true,
+        qp_check: a.qp.qp_check,
+        resolution: a.qp.resolution,
+        stop: None,
+    };
+    if let Some(k) = a.replay {
+        return replay(ctx, &file, &sweep_opts, k, a.format, out);
+    }
+    // SIGINT/SIGTERM: the runs in flight finish, the finished ones are written (exit 130/143).
+    let signals = signals::Signals::install();
+    let sweep_opts = crate::sweep::SweepOptions { stop: Some(signals.stop.clone()), ..sweep_opts };
+    let dest =
+        Dest { dir: a.out.as_deref(), json: a.format == Format::Json, force: ctx.force, resume: a.resume.as_deref() };
+    match run(ctx.session(), &file, &sweep_opts, dest, ctx.opts, out) {
+        Ended::Code(c) => c,
+        Ended::Interrupted => ExitCode::from(signals.exit_code().unwrap_or(130)),
+    }
+}
+
+/// `taskseq sweep FILE --replay K`: one sample's start, then its run's report.
+fn replay(
+    ctx: &Ctx,
+    file: &str,
+    opts: &crate::sweep::SweepOptions,
+    k: usize,
+    format: Format,
+    out: &mut Out,
+) -> ExitCode {
+    let mut s = ctx.session();
+    if let Err(e) = s.load_path(file) {
+        return read_error(out, file, &e);
+    }
+    let variant = opts.variants.first().map_or("base", String::as_str);
+    let (planned, values) = match crate::sweep::replay(&mut s, file, opts, variant, k) {
+        Ok(r) => r,
+        Err(crate::sweep::SweepError::Diagnostics(d)) => return refused(&s, &d, ctx.opts, out),
+        Err(crate::sweep::SweepError::Usage(m) | crate::sweep::SweepError::Rows(m)) => {
+            return super::fail::fail(out, m);
+        }
+    };
+    // The plan in force: `--qp-check`, `--resolution` and the sample's start are applied.
+    let run_opts = crate::runtime::RunOptions::default();
+    let start = crate::report::start_line(&planned.plan);
+    let run = Session::run_plan(planned, &run_opts, None);
+    let code = ExitCode::from(u8::from(!run.passed()));
+    match format {
+        Format::Text => {
+            let axes: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v}")).collect();
+            out.stdout(&format!("sample {k} of {variant}: {}\nstart: {start}\n", axes.join(", ")));
+            out.stdout(&crate::report::text(&s.map, &run.plan, &run.result, &run.expects));
+        }
+        Format::Json => match crate::report::json(&s.map, &run.plan, &run.result, &run.expects) {
+            Ok(j) => out.stdout(&(j + "\n")),
+            Err(e) => return super::fail::fail(out, format!("cannot write the report as JSON: {e}")),
+        },
+    }
+    code
 }
