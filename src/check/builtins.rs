@@ -132,8 +132,24 @@ pub struct Builtin {
     pub variadic: bool,
     /// What the call means: the typed node its bound arguments lower to.
     pub lower: Lower,
+    /// Exactly one of two arguments must be given (`intermediate`: `joints` or `camera`).
+    pub one_of: Option<OneOf>,
+    /// What the rest of the program must allow (the robot's joints, the target's dots):
+    /// checked once every declaration is bound.
+    pub fits: Option<Fits>,
     pub doc: &'static str,
 }
+
+/// Two arguments of which exactly one is given, and what they are (`a goal`).
+#[derive(Clone, Copy, Debug)]
+pub struct OneOf {
+    pub args: (&'static str, &'static str),
+    pub noun: &'static str,
+    pub example: &'static str,
+}
+
+/// A declaration's check against the whole program.
+pub type Fits = fn(&super::program::Declared, &super::program::Program, &mut crate::diag::Diagnostics);
 
 /// A built-in is one row of the table: two are equal when they are the same row.
 impl PartialEq for Builtin {
@@ -168,7 +184,7 @@ const fn b(
     lower: Lower,
     doc: &'static str,
 ) -> Builtin {
-    Builtin { name, params, rows, robots, variadic: false, lower, doc }
+    Builtin { name, params, rows, robots, variadic: false, lower, one_of: None, fits: None, doc }
 }
 
 /// A feature of the image: `rows` rows, on the gantry's camera.
@@ -216,7 +232,16 @@ pub static BUILTINS: &[Builtin] = &[
     feature("area", &[], 1, |_| TaskKind::Area, "normalised area an = Z* sqrt(a*/a)"),
     feature("orientation", &[], 1, |_| TaskKind::Orientation, "orientation α = ½ atan2(2μ11, μ20 − μ02)"),
     feature("moments3", &[], 2, |_| TaskKind::Moments3, "third-order invariants (Sx, Sy)"),
-    feature("point", &[p("k", Ty::Index, D::Required)], 2, |r| TaskKind::Point(r.index("k")), "one image point (x, y)"),
+    Builtin {
+        fits: Some(super::fits::point),
+        ..feature(
+            "point",
+            &[p("k", Ty::Index, D::Required)],
+            2,
+            |r| TaskKind::Point(r.index("k")),
+            "one image point (x, y)",
+        )
+    },
     feature("pose", &[], 6, |_| TaskKind::Pose, "the 6-D camera pose relative to the desired one"),
     b(
         "joint",
@@ -234,23 +259,29 @@ pub static BUILTINS: &[Builtin] = &[
         Lower::Task(|r| TaskKind::Posture { q: r.nums("q") }),
         "every joint to a posture: e = q − q*",
     ),
-    b(
-        "linear",
-        &[p("A", Ty::Matrix, D::Required), p("b", Ty::Numbers, D::Required)],
-        Rows::MatrixRows,
-        Robots::Any,
-        Lower::Task(|r| TaskKind::Linear { a: r.rows("A"), b: r.nums("b") }),
-        "e = A q − b, J = A",
-    ),
+    Builtin {
+        fits: Some(super::fits::linear),
+        ..b(
+            "linear",
+            &[p("A", Ty::Matrix, D::Required), p("b", Ty::Numbers, D::Required)],
+            Rows::MatrixRows,
+            Robots::Any,
+            Lower::Task(|r| TaskKind::Linear { a: r.rows("A"), b: r.nums("b") }),
+            "e = A q − b, J = A",
+        )
+    },
     // ---- constraints ---------------------------------------------------------------------
-    b(
-        "joint_limits",
-        &[pr("rho", Ty::Quantity(Dim::NONE), D::Num(0.1), 0.0, 0.5, false)],
-        Rows::None,
-        Robots::Any,
-        Lower::Constraint(|r| ConstraintKind::JointLimits { rho: r.num("rho") }),
-        "joint-limit cost (43) with activation band ρ",
-    ),
+    Builtin {
+        fits: Some(super::fits::joint_limits),
+        ..b(
+            "joint_limits",
+            &[pr("rho", Ty::Quantity(Dim::NONE), D::Num(0.1), 0.0, 0.5, false)],
+            Rows::None,
+            Robots::Any,
+            Lower::Constraint(|r| ConstraintKind::JointLimits { rho: r.num("rho") }),
+            "joint-limit cost (43) with activation band ρ",
+        )
+    },
     b(
         "occlusion",
         &[p("object", Ty::Object, D::Required), pr("beta", Ty::Quantity(Dim::NONE), D::Num(2000.0), 0.0, POSINF, true)],
@@ -376,14 +407,21 @@ pub static BUILTINS: &[Builtin] = &[
         Lower::Strategy(|r| Strategy::OppositeJointLimit { gain: r.opt("gain") }),
         "servo the blocking joint to its opposite limit (49)",
     ),
-    b(
-        "intermediate",
-        &[p("joints", Ty::Joints, D::Optional), p("camera", Ty::Call(Category::Camera), D::Optional), GAIN],
-        Rows::None,
-        Robots::Any,
-        Lower::Strategy(intermediate),
-        "servo to a secondary goal (joints or a camera pose)",
-    ),
+    Builtin {
+        one_of: Some(OneOf {
+            args: ("joints", "camera"),
+            noun: "goal",
+            example: "write `intermediate(joints: [...])` or `intermediate(camera: camera_pose(...))`",
+        }),
+        ..b(
+            "intermediate",
+            &[p("joints", Ty::Joints, D::Optional), p("camera", Ty::Call(Category::Camera), D::Optional), GAIN],
+            Rows::None,
+            Robots::Any,
+            Lower::Strategy(intermediate),
+            "servo to a secondary goal (joints or a camera pose)",
+        )
+    },
     b(
         "path",
         &[p("waypoints", Ty::JointPath, D::Required), GAIN],

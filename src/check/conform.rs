@@ -343,17 +343,14 @@ impl Conform<'_> {
             return None;
         }
         let mut args = self.bind_call(b, &call, v.span)?;
-        if b.name == "intermediate" && args.contains_key("joints") == args.contains_key("camera") {
-            let (code, msg) = if args.contains_key("joints") {
-                (Code::RepeatedArgument, "`intermediate` takes `joints` or `camera`, not both")
+        if let Some(o) = b.one_of.filter(|o| args.contains_key(o.args.0) == args.contains_key(o.args.1)) {
+            let (name, (a, c)) = (b.name, o.args);
+            let (code, msg) = if args.contains_key(a) {
+                (Code::RepeatedArgument, format!("`{name}` takes `{a}` or `{c}`, not both"))
             } else {
-                (Code::MissingArgument, "`intermediate` needs a goal: `joints` or `camera`")
+                (Code::MissingArgument, format!("`{name}` needs a {}: `{a}` or `{c}`", o.noun))
             };
-            self.err(
-                Diagnostic::new(code, v.span, msg)
-                    .label("one goal")
-                    .help("write `intermediate(joints: [...])` or `intermediate(camera: camera_pose(...))`"),
-            );
+            self.err(Diagnostic::new(code, v.span, msg).label(format!("one {}", o.noun)).help(o.example));
             return None;
         }
         if b.variadic && cat == Category::Pose {

@@ -1,5 +1,4 @@
-//! The robot's joint limits: `q_min` below `q_max`, a start inside them, and limits for
-//! every constraint that needs them.
+//! The robot's joint limits: `q_min` below `q_max`, and a start inside them.
 
 use super::program::Program;
 use super::value::{Val, ValKind};
@@ -56,15 +55,6 @@ pub fn limits(p: &Program, diags: &mut Diagnostics) {
                         .help("start the robot inside its limits: the first iteration would fail"),
                 );
             }
-        }
-    }
-    if lo.is_none() || hi.is_none() {
-        for c in p.constraints.iter().filter(|c| c.kind.name == "joint_limits") {
-            diags.push(
-                Diagnostic::new(Code::MissingArgument, c.span, "`joint_limits` needs finite joint limits")
-                    .label("the robot has unlimited joints")
-                    .help("give the robot `q_min` and `q_max`"),
-            );
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Whole-program checks: dimensions that must agree, and the warnings.
 
-use super::program::Program;
+use super::program::{Declared, Program};
 use super::value::Val;
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::syntax::ast::*;
@@ -8,139 +8,102 @@ use crate::vocab::{RobotKind, Section};
 use std::collections::HashSet;
 
 pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) {
-    let dof = p.dof();
     super::limits::limits(p, diags);
-    // Errors: indices and shapes that depend on the robot.
-    for t in &p.tasks {
-        match t.kind.name {
-            "linear" => {
-                let rows = t.args.get("A").and_then(Val::elements).unwrap_or_default();
-                let cols = rows.first().and_then(|r| r.elements()).map(|e| e.len()).unwrap_or(0);
-                if dof > 0 && cols != dof {
-                    if let Some(a) = t.args.get("A") {
-                        diags.push(
-                            Diagnostic::new(
-                                Code::WrongLength,
-                                a.span,
-                                format!("`A` has {cols} columns but the robot has {dof} joints"),
-                            )
-                            .label("one column per joint")
-                            .help(format!("give each row of A {dof} values")),
-                        );
-                    }
-                }
-                if let Some(b) = t.args.get("b") {
-                    let n = b.elements().map(|e| e.len()).unwrap_or(0);
-                    if n != rows.len() {
-                        diags.push(
-                            Diagnostic::new(
-                                Code::WrongLength,
-                                b.span,
-                                format!("`b` has {n} values but `A` has {} rows", rows.len()),
-                            )
-                            .label("one value per row of A"),
-                        );
-                    }
-                }
-            }
-            "point" => {
-                if let Some(k) = t.args.get("k") {
-                    let n = target_points(p);
-                    let kv = k.num().unwrap_or(0.0) as usize;
-                    if n > 0 && kv > n {
-                        diags.push(
-                            Diagnostic::new(
-                                Code::OutOfRange,
-                                k.span,
-                                format!("the target has {n} dots, there is no dot {kv}"),
-                            )
-                            .label("no such dot")
-                            .help(format!("dots are numbered 1 to {n}")),
-                        );
-                    }
-                }
-            }
-            _ => {}
-        }
+    // Errors: what each declaration needs of the robot and the scene (its row's `fits`).
+    super::fits::all(p, diags);
+    if p.robot.model == RobotKind::Gantry && clean {
+        scene_complete(p, diags);
     }
-    let gantry = p.robot.model == RobotKind::Gantry;
-    if gantry && clean {
-        let scene = p.section(Section::Scene);
-        for key in ["target", "start", "desired"] {
-            if !scene.fields.contains_key(key) {
-                diags.push(
-                    Diagnostic::new(Code::MissingArgument, scene.span, format!("the gantry scene needs `{key}`"))
-                        .help("declare it in `scene { ... }`, e.g. `import std.gantry` gives defaults"),
-                );
-            }
-        }
-    }
-
     // Warnings.
-    let by_name: std::collections::HashMap<&str, &super::program::Declared> =
-        p.tasks.iter().map(|t| (t.name.as_str(), t)).collect();
-    let in_stack: HashSet<&str> = p.stack.iter().map(|(n, _)| n.as_str()).collect();
-    let stack_tasks: Vec<&super::program::Declared> =
-        p.stack.iter().filter_map(|(n, _)| by_name.get(n.as_str()).copied()).collect();
-    let transition = p.section(Section::Transition);
-    if !transition.off {
-        if let Some(mu) = transition.fields.get("mu") {
-            let mv = mu.num().unwrap_or(0.0);
-            if let Some(t) = stack_tasks.iter().find(|t| t.modifier("gain") >= mv) {
-                diags.push(
-                    Diagnostic::new(
-                        Code::TransitionSlow,
-                        mu.span,
-                        format!("transition μ = {mv} is not above the gain {} of `{}`", t.modifier("gain"), t.name),
-                    )
-                    .label("transition slower than a task")
-                    .note(t.name_span, "task declared here")
-                    .help("the transient should die faster than the tasks converge: the paper uses μ = 10 λ"),
-                );
-            }
+    let stack: Vec<&Declared> = p.stack.iter().filter_map(|(n, _)| p.task(n)).collect();
+    transition_slow(p, &stack, diags);
+    gains_too_high(p, diags);
+    stack_over_dof(p, &stack, diags);
+    tasks_unused(p, files, diags);
+    constraints_inert(p, diags);
+    lets_unused(files, diags);
+}
+
+fn scene_complete(p: &Program, diags: &mut Diagnostics) {
+    let scene = p.section(Section::Scene);
+    for key in ["target", "start", "desired"] {
+        if !scene.fields.contains_key(key) {
+            diags.push(
+                Diagnostic::new(Code::MissingArgument, scene.span, format!("the gantry scene needs `{key}`"))
+                    .help("declare it in `scene { ... }`, e.g. `import std.gantry` gives defaults"),
+            );
         }
     }
-    // e(t+dt) = (1 − λ dt) e(t): past λ dt = 1 the error changes sign every period.
+}
+
+/// The transition's μ above every gain of the stack (17).
+fn transition_slow(p: &Program, stack: &[&Declared], diags: &mut Diagnostics) {
+    let transition = p.section(Section::Transition);
+    let Some(mu) = transition.fields.get("mu").filter(|_| !transition.off) else { return };
+    let mv = mu.num().unwrap_or(0.0);
+    if let Some(t) = stack.iter().find(|t| t.modifier("gain") >= mv) {
+        diags.push(
+            Diagnostic::new(
+                Code::TransitionSlow,
+                mu.span,
+                format!("transition μ = {mv} is not above the gain {} of `{}`", t.modifier("gain"), t.name),
+            )
+            .label("transition slower than a task")
+            .note(t.name_span, "task declared here")
+            .help("the transient should die faster than the tasks converge: the paper uses μ = 10 λ"),
+        );
+    }
+}
+
+/// e(t+dt) = (1 − λ dt) e(t): past λ dt = 1 the error changes sign every period.
+fn gains_too_high(p: &Program, diags: &mut Diagnostics) {
     let dt = p.section(Section::Run).fields.get("dt").and_then(Val::num).unwrap_or(0.04);
     for t in p.tasks.iter().filter(|t| t.span.file == p.root_span.file) {
         let gain = t.modifier("gain");
         if gain * dt >= 1.0 {
             let span = t.modifiers.get("gain").map(|v| v.span).unwrap_or(t.name_span);
+            let m =
+                format!("gain {gain} with dt {dt} s gives λ·dt = {:.2}: the error overshoots every period", gain * dt);
             diags.push(
-                Diagnostic::new(
-                    Code::GainTooHigh,
-                    span,
-                    format!(
-                        "gain {gain} with dt {} s gives λ·dt = {:.2}: the error overshoots every period",
-                        dt,
-                        gain * dt
-                    ),
-                )
-                .label("too high for the period")
-                .help(format!("keep λ·dt well below 1: a gain under {:.3} at this dt, or a shorter dt", 0.5 / dt)),
+                Diagnostic::new(Code::GainTooHigh, span, m)
+                    .label("too high for the period")
+                    .help(format!("keep λ·dt well below 1: a gain under {:.3} at this dt, or a shorter dt", 0.5 / dt)),
             );
         }
     }
-    // A posture at the bottom of the stack is the usual null-space filler: it is meant to be
-    // only partly met, so its rows do not count.
-    let counted = match stack_tasks.split_last() {
-        Some((last, rest)) if last.kind.name == "posture" => rest,
-        _ => &stack_tasks[..],
+}
+
+/// A task on every joint (a posture) at the bottom of the stack is the usual null-space
+/// filler: it is meant to be only partly met, so its rows do not count.
+fn stack_over_dof(p: &Program, stack: &[&Declared], diags: &mut Diagnostics) {
+    let dof = p.dof();
+    let counted = match stack.split_last() {
+        Some((last, rest)) if last.kind.rows == super::builtins::Rows::Dof => rest,
+        _ => stack,
     };
     let rows: usize = counted.iter().map(|t| p.rows(t)).sum();
-    if dof > 0 && rows > dof {
-        if let (Some((_, first)), Some((_, last))) = (p.stack.first(), p.stack.last()) {
-            diags.push(
-                Diagnostic::new(
-                    Code::StackOverDof,
-                    first.join(*last),
-                    format!("the stack has {rows} rows but the robot has {dof} DOF"),
-                )
-                .label("more rows than joints")
-                .help("the lowest tasks can only be partly met; this is intended if you want layer 2 to choose"),
-            );
-        }
+    if dof == 0 || rows <= dof {
+        return;
     }
+    if let (Some((_, first)), Some((_, last))) = (p.stack.first(), p.stack.last()) {
+        diags.push(
+            Diagnostic::new(
+                Code::StackOverDof,
+                first.join(*last),
+                format!("the stack has {rows} rows but the robot has {dof} DOF"),
+            )
+            .label("more rows than joints")
+            .help("the lowest tasks can only be partly met; this is intended if you want layer 2 to choose"),
+        );
+    }
+}
+
+/// Only the script's own tasks: a library (std.moments) declares more than a script uses.
+fn tasks_unused(p: &Program, files: &[File], diags: &mut Diagnostics) {
+    if p.stack.is_empty() {
+        return;
+    }
+    let in_stack: HashSet<&str> = p.stack.iter().map(|(n, _)| n.as_str()).collect();
     let pushed: HashSet<&str> = p
         .scenario
         .iter()
@@ -150,76 +113,51 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
         })
         .collect();
     let in_variant_stacks = variant_stack_names(files);
-    // Only the script's own tasks: a library (std.moments) declares more than a script uses.
-    let root = p.root_span.file;
-    for t in p.tasks.iter().filter(|t| t.span.file == root) {
-        if !p.stack.is_empty()
-            && !in_stack.contains(t.name.as_str())
-            && !pushed.contains(t.name.as_str())
-            && !in_variant_stacks.contains(&t.name)
-        {
+    for t in p.tasks.iter().filter(|t| t.span.file == p.root_span.file) {
+        let n = t.name.as_str();
+        if !in_stack.contains(n) && !pushed.contains(n) && !in_variant_stacks.contains(n) {
             diags.push(
-                Diagnostic::new(Code::TaskUnused, t.name_span, format!("task `{}` is in no stack", t.name))
+                Diagnostic::new(Code::TaskUnused, t.name_span, format!("task `{n}` is in no stack"))
                     .label("never used")
                     .help("add it to the `stack`, push it in the `scenario`, or delete it"),
             );
         }
     }
-    let avoid_off = p.section(Section::Avoidance).off;
-    let remove_off = p.section(Section::Remove).off;
-    if avoid_off && remove_off {
-        for c in &p.constraints {
-            diags.push(
-                Diagnostic::new(
-                    Code::ConstraintInert,
-                    c.name_span,
-                    format!("constraint `{}` has no effect: avoidance and remove are both off", c.name),
-                )
-                .label("nothing acts on it")
-                .help("switch on `avoidance` or `remove`, or delete the constraint"),
-            );
-        }
+}
+
+fn constraints_inert(p: &Program, diags: &mut Diagnostics) {
+    if !(p.section(Section::Avoidance).off && p.section(Section::Remove).off) {
+        return;
     }
-    // Unused constants of the root file (the stdlib's are there to be used or not).
-    if let Some(root) = files.last() {
-        let mut used = HashSet::new();
-        for f in files {
-            for i in &f.items {
-                names_in_item(i, &mut used);
-            }
-        }
-        for i in &root.items {
-            if let Item::Let(l) = i {
-                if !used.contains(&l.name.name) {
-                    diags.push(
-                        Diagnostic::new(
-                            Code::UnusedLet,
-                            l.name.span,
-                            format!("constant `{}` is never used", l.name.name),
-                        )
-                        .label("unused")
-                        .help("delete it, or use it (`--set` can only override constants that are used)"),
-                    );
-                }
-            }
-        }
+    for c in &p.constraints {
+        diags.push(
+            Diagnostic::new(
+                Code::ConstraintInert,
+                c.name_span,
+                format!("constraint `{}` has no effect: avoidance and remove are both off", c.name),
+            )
+            .label("nothing acts on it")
+            .help("switch on `avoidance` or `remove`, or delete the constraint"),
+        );
     }
 }
 
-fn target_points(p: &Program) -> usize {
-    let Some(t) = p.section(Section::Scene).fields.get("target") else {
-        return 0;
-    };
-    match &t.kind {
-        // The target's own lowering says how many dots it has.
-        super::value::ValKind::Bound(b) => match b.builtin.lower {
-            super::lower::Lower::Target(dots) => {
-                let missing = super::lower::Missing::default();
-                dots(&missing.of(b.builtin.name, &b.args, t.span, p)).len()
-            }
-            _ => 0,
-        },
-        _ => 0,
+/// Unused constants of the root file (the stdlib's are there to be used or not).
+fn lets_unused(files: &[File], diags: &mut Diagnostics) {
+    let Some(root) = files.last() else { return };
+    let mut used = HashSet::new();
+    for i in files.iter().flat_map(|f| f.items.iter()) {
+        names_in_item(i, &mut used);
+    }
+    for i in &root.items {
+        let Item::Let(l) = i else { continue };
+        if !used.contains(&l.name.name) {
+            diags.push(
+                Diagnostic::new(Code::UnusedLet, l.name.span, format!("constant `{}` is never used", l.name.name))
+                    .label("unused")
+                    .help("delete it, or use it (`--set` can only override constants that are used)"),
+            );
+        }
     }
 }
 

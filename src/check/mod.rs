@@ -5,6 +5,7 @@ pub mod builtins;
 mod conform;
 mod durations;
 mod eval;
+mod fits;
 mod limits;
 mod lints;
 pub mod loader;

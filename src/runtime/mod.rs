@@ -9,6 +9,7 @@
 //! fault, finite, law, constraints   (leaves)      events, trace → finite
 //! stack → events                  model → constraints, fault
 //! state → stack, law              snapshot → model, state, fault
+//! layer1 → snapshot, law, fault
 //! remove, pushback → snapshot, stack, law          lookahead → pushback
 //! actions → state, stack          qp → snapshot          outcome → events, fault, trace
 //! runner → all of the above       expect → outcome
@@ -21,6 +22,7 @@ pub mod expect;
 pub mod fault;
 pub mod finite;
 pub mod law;
+pub mod layer1;
 pub mod lookahead;
 pub mod model;
 pub mod outcome;

@@ -3,10 +3,10 @@
 //! [`Stack`] and emits the events.
 
 use super::actions;
-use super::constraints::ConstraintEval;
 use super::events::Event;
 use super::fault::{Failure, Fault};
-use super::law::{Level, resolve, resolve_with, saturate, tolerance};
+use super::law::{saturate, tolerance};
+use super::layer1;
 use super::lookahead;
 use super::model::{Model, scene, violates};
 use super::outcome::{Outcome, RunOptions, RunResult, Step, StepStatus};
@@ -373,7 +373,7 @@ impl Runner {
         let decided = lookahead::decide(&self.view(&snap), &mut memory);
         self.lookahead = memory;
         let decided = self.apply(decided, &mut ev).and_then(|()| {
-            let predicted = |order: &[usize], c: usize| self.predicted(&snap, order, c);
+            let predicted = |order: &[usize], c: usize| layer1::predicted(&self.view(&snap), order, c);
             let back = pushback::decide(&self.view(&snap), &predicted);
             self.apply(back, &mut ev)
         });
@@ -419,7 +419,7 @@ impl Runner {
         }
         saturate(&mut qd, &self.plan.robot.v_max);
         if qd.iter().any(|x| !x.is_finite()) {
-            let f = self.numeric_culprit(&snap);
+            let f = layer1::numeric_culprit(&self.view(&snap));
             return self.fail(f, ev);
         }
         self.state.last_qd = qd.clone();
@@ -503,50 +503,13 @@ impl Runner {
         }
     }
 
-    /// The levels of (6): the stack in order, then the look-ahead task (unless open loop).
-    fn levels<'a>(&'a self, snap: &'a Snapshot) -> Vec<Level<'a>> {
-        self.levels_of(snap, self.state.stack.order())
-    }
-
-    fn levels_of<'a>(&'a self, snap: &'a Snapshot, order: &[usize]) -> Vec<Level<'a>> {
-        let s = &self.state;
-        let mut levels: Vec<Level> =
-            order.iter().map(|&i| Level { j: &snap.tasks[i].j, ed: &snap.tasks[i].e * -s.gains[i] }).collect();
-        if let Some(l) = s.stack.lookahead().filter(|l| l.open_loop.is_none()) {
-            let e = &l.select * &s.q - &l.target;
-            levels.push(Level { j: &l.select, ed: e * -l.gain });
-        }
-        levels
-    }
-
-    /// The avoidance force `f = Σ γ_c f_c` (21), (22).                                 (k)
-    fn force(&self, cevals: &[ConstraintEval]) -> DVector<f64> {
-        let mut f = DVector::zeros(self.state.q.len());
-        for (i, c) in cevals.iter().enumerate() {
-            f += c.force(tolerance(self.plan.solver)) * self.state.weights[i];
-        }
-        f
-    }
-
     /// Layer 1: (6)/(7) over the stack (and the look-ahead task), avoidance (23), transition (17).
     fn law(&mut self, snap: &Snapshot, t: f64, changed: bool) -> DVector<f64> {
-        let k = self.state.q.len();
-        if self.hqp.is_some() {
-            let qd_n = self.hqp_law(snap);
-            if changed {
-                let last = self.state.last_qd.clone();
-                self.state.transition.change(t, &last, &qd_n);
-            }
-            return qd_n + self.state.transition.term(t);
-        }
-        let res = resolve(&self.levels(snap), k, self.plan.solver);
-        let mut qd_n = res.qd;
-        if let Some(v) = self.state.stack.lookahead().and_then(|l| l.open_loop.as_ref()) {
-            qd_n += &res.p * v;
-        }
-        if let Some(kappa) = self.plan.kappa {
-            qd_n += &res.p * self.force(&snap.constraints) * kappa; //                     (23)
-        }
+        let qd_n = if self.hqp.is_some() {
+            self.hqp_law(snap)
+        } else {
+            layer1::target(&self.view(snap), self.state.stack.order())
+        };
         if changed {
             let last = self.state.last_qd.clone();
             self.state.transition.change(t, &last, &qd_n);
@@ -563,71 +526,18 @@ impl Runner {
             return DVector::zeros(self.state.q.len());
         };
         qp::rows(&self.view(snap), h.margin, &mut h.rows);
-        let levels: Vec<crate::qp::Level> =
-            self.levels(snap).into_iter().map(|l| crate::qp::Level { j: l.j, ed: l.ed }).collect();
-        let rest = self.plan.kappa.map(|kappa| self.force(&snap.constraints) * kappa); //   (23)
+        let view = self.view(snap);
+        let levels: Vec<crate::qp::Level> = layer1::levels(&view, self.state.stack.order())
+            .into_iter()
+            .map(|l| crate::qp::Level { j: l.j, ed: l.ed })
+            .collect();
+        let rest = self.plan.kappa.map(|kappa| layer1::force(&view) * kappa); //            (23)
         let qd = match h.solver.resolve_toward(&h.rows, &levels, tolerance(self.plan.solver), rest.as_ref()) {
             Ok(r) => r.qd,
             Err(_) => DVector::from_element(self.state.q.len(), f64::NAN),
         };
         self.hqp = Some(h);
         qd
-    }
-
-    /// Constraint `c`'s cost predicted by (24) if the stack were `order`: the law's target
-    /// velocity (no transient), saturated, over layer 2's horizon. Zero without layer 2.
-    fn predicted(&self, snap: &Snapshot, order: &[usize], c: usize) -> f64 {
-        let Some(remove) = &self.plan.remove else { return 0.0 };
-        let k = self.state.q.len();
-        let res = resolve(&self.levels_of(snap, order), k, self.plan.solver);
-        let mut qd = res.qd;
-        if let Some(v) = self.state.stack.lookahead().and_then(|l| l.open_loop.as_ref()) {
-            qd += &res.p * v;
-        }
-        if let Some(kappa) = self.plan.kappa {
-            qd += &res.p * self.force(&snap.constraints) * kappa; //                        (23)
-        }
-        saturate(&mut qd, &self.plan.robot.v_max);
-        let q_hat = &self.state.q + qd * remove.horizon; //                                (24)
-        self.model.cost(&self.plan.constraints[c], &q_hat, &self.scene).unwrap_or(f64::INFINITY)
-    }
-
-    /// The part of the law that gave a non-finite command: a level's pseudo-inverse, the
-    /// avoidance force of a constraint, or the transition.
-    fn numeric_culprit(&self, snap: &Snapshot) -> Fault {
-        let levels = self.levels(snap);
-        let mut first_bad = None;
-        resolve_with(&levels, self.state.q.len(), self.plan.solver, |i, qd| {
-            if first_bad.is_none() && qd.iter().any(|x| !x.is_finite()) {
-                first_bad = Some(i);
-            }
-        });
-        let order = self.state.stack.order();
-        if let Some(i) = first_bad {
-            return match order.get(i) {
-                Some(&task) => Fault::new(
-                    Failure::Numeric,
-                    format!(
-                        "the pseudo-inverse of level {} (task `{}`) gave a non-finite velocity",
-                        i + 1,
-                        self.plan.tasks[task].name
-                    ),
-                )
-                .at(self.plan.tasks[task].span),
-                None => Fault::new(Failure::Numeric, "the look-ahead task gave a non-finite velocity"),
-            };
-        }
-        for (i, c) in snap.constraints.iter().enumerate() {
-            if c.force(tolerance(self.plan.solver)).iter().any(|x| !x.is_finite()) {
-                let decl = &self.plan.constraints[i];
-                return Fault::new(
-                    Failure::Numeric,
-                    format!("the avoidance force of constraint `{}` is not finite", decl.name),
-                )
-                .at(decl.span);
-            }
-        }
-        Fault::new(Failure::Numeric, "the transition (17) gave a non-finite velocity")
     }
 
     /// Applies the scenario actions due at `t`. Returns whether the law must start a

@@ -1,0 +1,92 @@
+//! What a declaration needs of the rest of the program, once everything is bound: the
+//! `fits` of its row in the built-in table (the robot's joints, the target's dots, the
+//! robot's limits).
+
+use super::lower::{Lower, Missing};
+use super::program::{Declared, Program};
+use super::value::Val;
+use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::vocab::Section;
+
+/// Every declaration against its row's `fits`.
+pub fn all(p: &Program, diags: &mut Diagnostics) {
+    for d in p.tasks.iter().chain(&p.constraints).chain(&p.objects) {
+        if let Some(fits) = d.kind.fits {
+            fits(d, p, diags);
+        }
+    }
+}
+
+/// `linear(A, b)`: one column of A per joint, one value of b per row of A.
+pub fn linear(t: &Declared, p: &Program, diags: &mut Diagnostics) {
+    let dof = p.dof();
+    let rows = t.args.get("A").and_then(Val::elements).unwrap_or_default();
+    let cols = rows.first().and_then(|r| r.elements()).map(|e| e.len()).unwrap_or(0);
+    if let Some(a) = t.args.get("A").filter(|_| dof > 0 && cols != dof) {
+        diags.push(
+            Diagnostic::new(
+                Code::WrongLength,
+                a.span,
+                format!("`A` has {cols} columns but the robot has {dof} joints"),
+            )
+            .label("one column per joint")
+            .help(format!("give each row of A {dof} values")),
+        );
+    }
+    if let Some(b) = t.args.get("b") {
+        let n = b.elements().map(|e| e.len()).unwrap_or(0);
+        if n != rows.len() {
+            diags.push(
+                Diagnostic::new(
+                    Code::WrongLength,
+                    b.span,
+                    format!("`b` has {n} values but `A` has {} rows", rows.len()),
+                )
+                .label("one value per row of A"),
+            );
+        }
+    }
+}
+
+/// `point(k)`: a dot the target has.
+pub fn point(t: &Declared, p: &Program, diags: &mut Diagnostics) {
+    let Some(k) = t.args.get("k") else { return };
+    let n = target_dots(p);
+    let kv = k.num().unwrap_or(0.0) as usize;
+    if n > 0 && kv > n {
+        diags.push(
+            Diagnostic::new(Code::OutOfRange, k.span, format!("the target has {n} dots, there is no dot {kv}"))
+                .label("no such dot")
+                .help(format!("dots are numbered 1 to {n}")),
+        );
+    }
+}
+
+/// `joint_limits`: a robot with finite limits.
+pub fn joint_limits(c: &Declared, p: &Program, diags: &mut Diagnostics) {
+    let list = |k: &str| matches!(p.robot.fields.get(k).map(|v| &v.kind), Some(super::value::ValKind::List(_)));
+    if !list("q_min") || !list("q_max") {
+        diags.push(
+            Diagnostic::new(Code::MissingArgument, c.span, "`joint_limits` needs finite joint limits")
+                .label("the robot has unlimited joints")
+                .help("give the robot `q_min` and `q_max`"),
+        );
+    }
+}
+
+/// How many dots the scene's target has: its own lowering says.
+fn target_dots(p: &Program) -> usize {
+    let Some(t) = p.section(Section::Scene).fields.get("target") else {
+        return 0;
+    };
+    match &t.kind {
+        super::value::ValKind::Bound(b) => match b.builtin.lower {
+            Lower::Target(dots) => {
+                let missing = Missing::default();
+                dots(&missing.of(b.builtin.name, &b.args, t.span, p)).len()
+            }
+            _ => 0,
+        },
+        _ => 0,
+    }
+}
