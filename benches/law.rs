@@ -75,7 +75,7 @@ fn law(c: &mut Criterion) {
 fn gantry_iteration(c: &mut Criterion) {
     let mut s = Session::new();
     s.load_path("scripts/servo.task").expect("servo.task");
-    let (program, _) = s.program(None, &[]);
+    let program = s.program(None, &[]).map(|c| c.value).ok();
     let mut plan = taskseq::compile::compile(&program.expect("servo.task checks")).expect("compiles");
     // Never converge, never run out: every step is a full iteration.
     for t in &mut plan.tasks {

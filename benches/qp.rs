@@ -17,7 +17,7 @@ use taskseq::session::Session;
 fn servo_plan() -> Plan {
     let mut s = Session::new();
     s.load_path("scripts/servo.task").expect("servo.task");
-    let (program, _) = s.program(None, &[]);
+    let program = s.program(None, &[]).map(|c| c.value).ok();
     taskseq::compile::compile(&program.expect("servo.task checks")).expect("compiles")
 }
 

@@ -2,7 +2,7 @@
 
 use crate::check::{self, FsLoader, Limits, Loader, Program, Sandbox};
 use crate::compile::Plan;
-use crate::diag::{Code, Diagnostic, Diagnostics};
+use crate::diag::{Checked, Code, Diagnostic, Diagnostics};
 use crate::runtime::{RunOptions, Runner, TraceSink};
 use crate::source::{SourceId, SourceMap, Span};
 use crate::syntax::{self, ast::File};
@@ -25,11 +25,7 @@ impl Run {
 }
 
 /// A compiled plan, ready to run, and the warnings of its check.
-#[derive(Clone)]
-pub struct Planned {
-    pub plan: Arc<Plan>,
-    pub warnings: Diagnostics,
-}
+pub type Planned = Checked<Arc<Plan>>;
 
 /// What a command asks of a script on top of its text: the variant, `--set`, `--vary`, and
 /// the settings a command line or a sweep sample overrides. [`Session::plan_for`] applies
@@ -208,7 +204,11 @@ impl Session {
     }
 
     /// Checks the base script, or one variant, with `--set NAME=VALUE` overrides.
-    pub fn program(&mut self, variant: Option<&str>, overrides: &[(String, String)]) -> (Option<Program>, Diagnostics) {
+    pub fn program(
+        &mut self,
+        variant: Option<&str>,
+        overrides: &[(String, String)],
+    ) -> Result<Checked<Program>, Diagnostics> {
         self.program_with(variant, overrides, &[])
     }
 
@@ -218,11 +218,11 @@ impl Session {
         variant: Option<&str>,
         overrides: &[(String, String)],
         vary: &[String],
-    ) -> (Option<Program>, Diagnostics) {
+    ) -> Result<Checked<Program>, Diagnostics> {
         let mut diags = self.load_diags.clone();
         if diags.has_errors() {
             diags.normalize();
-            return (None, diags);
+            return Err(diags);
         }
         let mut parsed = vec![];
         for (name, text) in overrides {
@@ -249,25 +249,29 @@ impl Session {
             }
         }
         if diags.has_errors() {
-            return (None, diags);
+            return Err(diags);
         }
-        let (p, d) = check::build_with(&self.files, variant, &parsed, &fields);
-        diags.extend(d);
-        diags.normalize();
-        (p, diags)
+        // The load's warnings go with the check's, on either side.
+        let with_load = |mut d: Diagnostics| {
+            d.0.splice(0..0, diags.0.iter().cloned());
+            d.normalize();
+            d
+        };
+        match check::build_with(&self.files, variant, &parsed, &fields) {
+            Ok(c) => Ok(Checked::new(c.value, with_load(c.warnings))),
+            Err(d) => Err(with_load(d)),
+        }
     }
 
     /// Checks the base script and every variant; all diagnostics, each once.
     pub fn check_all(&mut self) -> Diagnostics {
-        let (p, mut diags) = self.program(None, &[]);
-        let variants = match &p {
-            Some(p) => p.variants.clone(),
-            None => self.declared_variants(),
+        let (variants, mut diags) = match self.program(None, &[]) {
+            Ok(p) => (p.value.variants.clone(), p.warnings),
+            Err(d) => (self.declared_variants(), d),
         };
         if !self.load_diags.has_errors() {
             for v in variants {
-                let (_, d) = check::build(&self.files, Some(&v), &[]);
-                diags.extend(d);
+                diags.extend(check::build(&self.files, Some(&v), &[]).map_or_else(|d| d, |c| c.warnings));
             }
         }
         diags.normalize();
@@ -298,23 +302,20 @@ impl Session {
         overrides: &[(String, String)],
         vary: &[String],
     ) -> Result<Planned, Diagnostics> {
-        let (program, diags) = self.program_with(variant, overrides, vary);
-        let Some(program) = program else {
-            return Err(diags);
-        };
-        let plan = crate::compile::compile(&program)?;
-        Ok(Planned { plan: Arc::new(plan), warnings: diags })
+        let program = self.program_with(variant, overrides, vary)?;
+        let plan = crate::compile::compile(&program.value)?;
+        Ok(Checked::new(Arc::new(plan), program.warnings))
     }
 
     /// The plan in force for `req`: checked, compiled, every override of the request applied.
     pub fn plan_for(&mut self, req: &Request) -> Result<Planned, Diagnostics> {
         let planned = self.plan_with(req.variant.as_deref(), &req.sets, &req.vary)?;
-        Ok(Planned { plan: req.apply(planned.plan)?, warnings: planned.warnings })
+        Ok(Checked::new(req.apply(planned.value)?, planned.warnings))
     }
 
     /// A runner over a plan, to step by hand (the REPL) or run to the end.
     pub fn runner(planned: &Planned, opts: &RunOptions) -> Result<Runner, crate::runtime::Fault> {
-        Runner::new(planned.plan.clone(), opts)
+        Runner::new(planned.value.clone(), opts)
     }
 
     /// Checks, compiles and runs (the base script or a variant).
@@ -329,9 +330,9 @@ impl Session {
 
     /// Runs a compiled plan to the end, each trace row sent to `sink` as it is produced.
     pub fn run_plan(planned: Planned, opts: &RunOptions, sink: Option<Box<dyn TraceSink + Send>>) -> Run {
-        let result = crate::runtime::run_with(planned.plan.clone(), opts, sink);
-        let expects = crate::runtime::expect::check(&planned.plan, &result);
-        Run { plan: planned.plan, result, expects, warnings: planned.warnings }
+        let result = crate::runtime::run_with(planned.value.clone(), opts, sink);
+        let expects = crate::runtime::expect::check(&planned.value, &result);
+        Run { plan: planned.value, result, expects, warnings: planned.warnings }
     }
 
     /// The canonical formatting of the root file, or the syntax error that prevents it.

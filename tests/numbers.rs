@@ -86,9 +86,9 @@ fn a_start_outside_the_limits_fails_at_once_without_null_numbers() {
     let mut s = taskseq::session::Session::new();
     s.load_text("out.task", script_text);
     let planned = s.plan(None, &[]).unwrap_or_else(|d| panic!("{:?}", d.0));
-    let mut start = planned.plan.start.clone();
+    let mut start = planned.value.start.clone();
     start[5] = 7.0;
-    let header = taskseq::report::trace::header(&planned.plan, "out.task");
+    let header = taskseq::report::trace::header(&planned.value, "out.task");
     let opts = taskseq::runtime::RunOptions { trace: true, start: Some(start), ..Default::default() };
     let run = taskseq::session::Session::run_plan(planned, &opts, None);
     let json = taskseq::report::json(&s.map, &run.plan, &run.result, &run.expects).unwrap();

@@ -253,8 +253,7 @@ fn short_run(s: &mut Session, text: &str) {
 fn plan_of(text: &str) -> String {
     let mut s = Session::new();
     s.load_text("gen.task", text);
-    let (p, d) = s.program(None, &[]);
-    let p = p.unwrap_or_else(|| panic!("{:?}\n{text}", d.0));
+    let p = s.program(None, &[]).unwrap_or_else(|d| panic!("{:?}\n{text}", d.0)).value;
     strip_spans(&format!("{:?}", taskseq::compile::compile(&p).map_err(|d| d.0)))
 }
 

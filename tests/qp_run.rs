@@ -116,13 +116,13 @@ fn settings_compile_and_the_old_qp_block_points_at_qp_check() {
         s.load_text("qp.task", &FREE.replace("RES", block));
         s.plan(None, &[])
     };
-    let p = with("qp_check { mode: enforce, margin: 2 cm, max_iter: 80, tol_feas: 1e-8 }").unwrap().plan;
+    let p = with("qp_check { mode: enforce, margin: 2 cm, max_iter: 80, tol_feas: 1e-8 }").unwrap().value;
     assert_eq!(p.qp_check.mode, QpMode::Enforce);
     assert!((p.qp_check.margin - 0.02).abs() < 1e-12);
     assert_eq!((p.qp_check.max_iter, p.qp_check.tol_feas, p.qp_check.tol_gap), (80, 1e-8, 1e-9));
-    assert_eq!(with("").unwrap().plan.qp_check.mode, QpMode::Off);
-    assert_eq!(with("qp_check { margin: 5 mm }").unwrap().plan.qp_check.mode, QpMode::Monitor);
-    assert_eq!(with("resolution { method: hqp_layers }").unwrap().plan.resolution, Resolution::HqpLayers);
+    assert_eq!(with("").unwrap().value.qp_check.mode, QpMode::Off);
+    assert_eq!(with("qp_check { margin: 5 mm }").unwrap().value.qp_check.mode, QpMode::Monitor);
+    assert_eq!(with("resolution { method: hqp_layers }").unwrap().value.resolution, Resolution::HqpLayers);
     let Err(bad) = with("qp_check { mode: sometimes }") else { panic!("an unknown mode checks") };
     assert!(bad.0.iter().any(|d| d.code == Code::WrongType || d.code == Code::UnknownKind), "{:?}", bad.0);
     let Err(old) = with("qp { tol: 1e-6 }") else { panic!("the qp block checks") };

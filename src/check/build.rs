@@ -6,14 +6,18 @@ use super::conform::{Args, Conform, Names, Scope};
 use super::eval::Env;
 use super::program::*;
 use super::value::{Dim, Val, ValKind};
-use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean, escape};
+use crate::diag::{Checked, Code, Diagnostic, Diagnostics, did_you_mean, escape};
 use crate::source::Span;
 use crate::syntax::ast::*;
 use crate::vocab::{IntoEnumIterator, RobotKind, Section, Word};
 use std::collections::BTreeMap;
 
 /// Builds the program for `variant` (`None`: the base script). `overrides` replace `let`s.
-pub fn build(files: &[File], variant: Option<&str>, overrides: &[(String, Expr)]) -> (Option<Program>, Diagnostics) {
+pub fn build(
+    files: &[File],
+    variant: Option<&str>,
+    overrides: &[(String, Expr)],
+) -> Result<Checked<Program>, Diagnostics> {
     build_with(files, variant, overrides, &[])
 }
 
@@ -23,13 +27,13 @@ pub fn build_with(
     variant: Option<&str>,
     overrides: &[(String, Expr)],
     vary: &[SweepField],
-) -> (Option<Program>, Diagnostics) {
+) -> Result<Checked<Program>, Diagnostics> {
     let mut diags = Diagnostics::default();
     let root = files.last().map(|f| f.source).unwrap_or_default();
     let root_span = Span::new(root, 0, 0);
     let variants = variants(files, &mut diags);
     let Some(chosen) = choose(&variants, variant, root_span, &mut diags) else {
-        return (None, diags);
+        return Err(diags);
     };
     // Layers: each file in import order, then the variant.
     let mut layers: Vec<&[Item]> = files.iter().map(|f| f.items.as_slice()).collect();
@@ -99,8 +103,7 @@ pub fn build_with(
     let clean = !diags.has_errors();
     super::lints::lints(&program, files, clean, &mut diags);
     diags.normalize();
-    let ok = !diags.has_errors();
-    (ok.then_some(program), diags)
+    if diags.has_errors() { Err(diags) } else { Ok(Checked::new(program, diags)) }
 }
 
 /// Pass 1: every variant, declared in any file, each name once.

@@ -41,7 +41,7 @@ fn plot_trace(
             let req = crate::session::Request { steps, ..crate::session::Request::new(variant, &overrides) };
             let planned = s.plan_for(&req).map_err(|diags| refused(&s, &diags, ctx.opts, out))?;
             inputs.extend(s.input_paths());
-            let header = crate::report::trace::header(&planned.plan, input);
+            let header = crate::report::trace::header(&planned.value, input);
             crate::plot::collector(&header).and_then(|(sink, collected)| {
                 Session::run_plan(planned, &crate::runtime::RunOptions::default(), Some(sink));
                 collected.trace()

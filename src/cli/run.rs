@@ -55,7 +55,7 @@ pub(super) fn run(ctx: &Ctx, a: &RunArgs, sets: &[String], out: &mut Out) -> Exi
         None => None,
         Some(Err(e)) => return fail(out, format!("the trace: {}", e.render())),
     };
-    let header = crate::report::trace::header(&planned.plan, a.path);
+    let header = crate::report::trace::header(&planned.value, a.path);
     let sink = match trace.as_ref().map(|t| t.sink(&header)).transpose() {
         Ok(sink) => sink,
         Err(e) => return fail(out, format!("cannot write the trace `{}`: {e}", a.trace.unwrap_or_default())),

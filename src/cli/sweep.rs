@@ -255,7 +255,7 @@ fn replay(
     };
     // The plan in force: `--qp-check`, `--resolution` and the sample's start are applied.
     let run_opts = crate::runtime::RunOptions::default();
-    let start = crate::report::start_line(&planned.plan);
+    let start = crate::report::start_line(&planned.value);
     let run = Session::run_plan(planned, &run_opts, None);
     let code = ExitCode::from(u8::from(!run.passed()));
     match format {

@@ -230,8 +230,7 @@ mod tests {
     fn program(text: &str) -> crate::check::Program {
         let mut s = Session::new();
         s.load_text("t.task", text);
-        let (p, d) = s.program(None, &[]);
-        p.unwrap_or_else(|| panic!("{:?}", d.0))
+        s.program(None, &[]).unwrap_or_else(|d| panic!("{:?}", d.0)).value
     }
 
     const SCRIPT: &str = "import std.gantry\ntask eG = centroid()\nconstraint occ = occlusion(object: wall) threshold 0.5\nobject wall = ball(radius: 2 cm, center: [0, 0, 0.3])\nstack [eG]\n";

@@ -94,6 +94,33 @@ codes! {
     Internal = "E9001", "taskseq::internal", "a fault of taskseq itself, not of the script (please report it): a value the checker should have filled in, a stage given what it cannot take";
 }
 
+/// What a stage gives when it succeeds: its value and the warnings found on the way. Every
+/// stage returns `Result<Checked<T>, Diagnostics>` (or `Result<T, Diagnostics>` when it
+/// cannot warn): the error side holds every diagnostic, warnings included.
+#[derive(Clone, Debug)]
+pub struct Checked<T> {
+    pub value: T,
+    pub warnings: Diagnostics,
+}
+
+impl<T> Checked<T> {
+    pub fn new(value: T, warnings: Diagnostics) -> Checked<T> {
+        Checked { value, warnings }
+    }
+
+    /// The same warnings beside another value.
+    pub fn map<U>(self, f: impl FnOnce(T) -> U) -> Checked<U> {
+        Checked { value: f(self.value), warnings: self.warnings }
+    }
+}
+
+/// `file:line:column` of a span, the file's name escaped: where every diagnostic and every
+/// runtime failure points.
+pub fn place(map: &SourceMap, span: Span) -> String {
+    let at = map.locate(span);
+    format!("{}:{}:{}", escape(&at.file), at.line, at.column)
+}
+
 /// [`escape`] line by line: a message of several lines keeps its line breaks.
 pub fn escape_lines(text: &str) -> String {
     text.split('\n').map(|l| escape(l).into_owned()).collect::<Vec<_>>().join("\n")

@@ -4,6 +4,7 @@
 //! taken from the source map: rendering costs the size of the window, not of the file, and
 //! the lines (ends at `\n`, `\r\n` or a lone `\r`) are the ones the JSON output gives.
 
+use super::place;
 use super::{Diagnostic, Diagnostics, Severity, escape};
 use crate::source::{SourceFile, SourceMap};
 use miette::{MietteError, MietteSpanContents, SourceCode, SourceSpan, SpanContents};
@@ -169,12 +170,6 @@ fn line_len(map: &SourceMap, d: &Diagnostic) -> usize {
         let line = f.line_of(d.span.start as usize);
         f.line_start(line + 1) - f.line_start(line)
     })
-}
-
-/// `file:line:column`, the file's name escaped.
-fn place(map: &SourceMap, span: crate::source::Span) -> String {
-    let at = map.locate(span);
-    format!("{}:{}:{}", escape(&at.file), at.line, at.column)
 }
 
 /// A diagnostic without its snippet: the header, the place, the help.

@@ -184,9 +184,9 @@ impl Repl {
     pub fn words(&self) -> Words {
         match &self.state.planned {
             Some(p) => Words {
-                tasks: p.plan.tasks.iter().map(|t| t.name.clone()).collect(),
-                constraints: p.plan.constraints.iter().map(|c| c.name.clone()).collect(),
-                objects: p.plan.objects.iter().map(|o| o.name.clone()).collect(),
+                tasks: p.value.tasks.iter().map(|t| t.name.clone()).collect(),
+                constraints: p.value.constraints.iter().map(|c| c.name.clone()).collect(),
+                objects: p.value.objects.iter().map(|o| o.name.clone()).collect(),
             },
             None => Words::default(),
         }
@@ -301,7 +301,7 @@ impl Repl {
         // What it imports is an input now: a trace being written to it stops first.
         self.guard_inputs();
         let Some(items) = self.session.root_items() else {
-            let (_, diags) = self.session.program(None, &[]);
+            let diags = self.session.program(None, &[]).map_or_else(|d| d, |c| c.warnings);
             let detail = script::render(&self.session, &self.state.script, &diags, self.opts);
             return Err(ReplError::new(Kind::Declaration, "not added: the input does not parse")
                 .help("a line without `:` is a declaration of the language; `:help` lists the commands")

@@ -47,7 +47,7 @@ impl Compiled {
 
     /// Applies the `k`-th action to `runner`, as a user's edit.
     fn act(&self, runner: &mut Runner, k: usize) -> Result<Event, ReplError> {
-        let action = self.planned.as_ref().zip(self.at.get(k)).and_then(|(p, &i)| p.plan.scenario.get(i));
+        let action = self.planned.as_ref().zip(self.at.get(k)).and_then(|(p, &i)| p.value.scenario.get(i));
         match action {
             Some(a) => runner.act(&a.action).map_err(stack_error),
             None => Err(ReplError::new(Kind::Replay, "internal: the edit has no compiled action")

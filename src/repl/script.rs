@@ -160,7 +160,7 @@ impl Script {
         match session.plan(None, &[]) {
             Ok(p) => {
                 let at: Vec<usize> =
-                    p.plan.scenario.iter().enumerate().filter(|(_, a)| a.span.file == id).map(|(i, _)| i).collect();
+                    p.value.scenario.iter().enumerate().filter(|(_, a)| a.span.file == id).map(|(i, _)| i).collect();
                 if at.len() != actions.len() {
                     return Err(ReplError::new(Kind::Replay, "internal: an edit did not compile to one action")
                         .help("`:reset`, then make the edit again"));

@@ -41,9 +41,7 @@ pub fn outcome_line(map: &SourceMap, r: &RunResult) -> String {
             format!("outcome: interrupted after {} iterations (t {:.2} s)", r.iterations, r.t)
         }
         Outcome::Failed { reason, message, span } => {
-            let at = span
-                .map(|s| format!("\n  --> {}", crate::diag::escape(&map.locate(s).to_string())))
-                .unwrap_or_default();
+            let at = span.map(|s| format!("\n  --> {}", crate::diag::place(map, s))).unwrap_or_default();
             format!("outcome: failed[{}] ({}): {message}{at}", reason.code(), reason.name())
         }
     }

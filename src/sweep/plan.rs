@@ -43,7 +43,7 @@ pub fn prepare(session: &mut Session, script: &str, opts: &SweepOptions) -> Resu
         ..Request::new(None, &opts.sets)
     };
     let base = session.plan_for(&request).map_err(SweepError::Diagnostics)?;
-    let Some(spec) = base.plan.sweep.clone() else {
+    let Some(spec) = base.value.sweep.clone() else {
         return Err(SweepError::Usage(format!(
             "`{script}` declares no sweep: add `sweep {{ … }}` to the script or give --vary 'NAME: VALUES'"
         )));
@@ -53,7 +53,7 @@ pub fn prepare(session: &mut Session, script: &str, opts: &SweepOptions) -> Resu
         return Err(SweepError::Usage("--samples must be at least 1".into()));
     }
     let spec = SweepPlan { seed: opts.seed.unwrap_or(spec.seed), ..spec };
-    let sampler = Sampler::new(&spec, n, &base_values(&base.plan, &spec), MAX_SAMPLES).map_err(|e| match e {
+    let sampler = Sampler::new(&spec, n, &base_values(&base.value, &spec), MAX_SAMPLES).map_err(|e| match e {
         SampleError::TooMany { samples, limit } => SweepError::Usage(format!(
             "the {} of this sweep has {samples} samples, over the limit of {limit}: give fewer --samples or shorter lists",
             spec.sampling.word()
@@ -87,7 +87,7 @@ pub fn prepare(session: &mut Session, script: &str, opts: &SweepOptions) -> Resu
         sampling: spec.sampling.word().to_string(),
         seed: spec.seed,
         draw: sampler.draw(),
-        budgets: planned.iter().map(|(_, p)| p.plan.run.max_steps).collect(),
+        budgets: planned.iter().map(|(_, p)| p.value.run.max_steps).collect(),
         shard: opts.shard,
         resolution: opts.resolution.map(|r| r.name().to_string()),
         qp_check: opts.qp_check.map(|m| m.name().to_string()),
@@ -127,7 +127,7 @@ pub fn replay(
     let plan = p
         .apply(own.as_mut(), v, &values)
         .map_err(|why| SweepError::Usage(format!("sample {index} is not run: {why}")))?;
-    Ok((Planned { plan, warnings: p.planned[v].1.warnings.clone() }, named))
+    Ok((Planned::new(plan, p.planned[v].1.warnings.clone()), named))
 }
 
 impl Prepared {
@@ -161,11 +161,11 @@ impl Prepared {
                     }
                 }
                 match session.plan_for(&req) {
-                    Ok(p) => (*p.plan).clone(),
+                    Ok(p) => (*p.value).clone(),
                     Err(d) => return Err(format!("the sample does not check: {}", first_message(&d))),
                 }
             }
-            None => (*planned.plan).clone(),
+            None => (*planned.value).clone(),
         };
         let mut camera = [0.0; 6];
         let mut moved_camera = false;

@@ -32,8 +32,11 @@ pub fn check_output(path: &str, text: &str) -> String {
         .and_then(|kv| kv.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
         .into_iter()
         .collect();
-    let diags =
-        if variant.is_some() || !sets.is_empty() { s.program(variant.as_deref(), &sets).1 } else { s.check_all() };
+    let diags = if variant.is_some() || !sets.is_empty() {
+        warnings_or_errors(s.program(variant.as_deref(), &sets))
+    } else {
+        s.check_all()
+    };
     diag::render_all(&s.map, &diags, RenderOptions { color: false, width: 100 })
 }
 
@@ -59,21 +62,16 @@ fn limits(text: &str) -> taskseq::check::Limits {
 pub fn plan_output(path: &str, _text: &str) -> String {
     let mut s = Session::new();
     s.load_path(path).expect("golden case readable");
-    let (program, diags) = s.program(None, &[]);
-    let Some(program) = program else {
-        return diag::render_all(&s.map, &diags, RenderOptions { color: false, width: 100 });
+    let program = match s.program(None, &[]) {
+        Ok(p) => p.value,
+        Err(diags) => return diag::render_all(&s.map, &diags, RenderOptions { color: false, width: 100 }),
     };
     let mut out = String::new();
     for variant in std::iter::once(None).chain(program.variants.iter().map(|v| Some(v.as_str()))) {
-        let (p, diags) = s.program(variant, &[]);
-        let plan = match p.map(|p| taskseq::compile::compile(&p)) {
-            Some(Ok(plan)) => plan,
-            Some(Err(d)) => {
+        let plan = match s.program(variant, &[]).and_then(|p| taskseq::compile::compile(&p.value)) {
+            Ok(plan) => plan,
+            Err(d) => {
                 out.push_str(&diag::render_all(&s.map, &d, RenderOptions { color: false, width: 100 }));
-                continue;
-            }
-            None => {
-                out.push_str(&diag::render_all(&s.map, &diags, RenderOptions { color: false, width: 100 }));
                 continue;
             }
         };
@@ -128,9 +126,9 @@ pub fn run_golden(stage: &str, ext: &str, produce: impl Fn(&str, &str) -> String
 pub fn run_output(path: &str) -> (String, Vec<String>) {
     let mut s = Session::new();
     s.load_path(path).expect("script readable");
-    let (program, diags) = s.program(None, &[]);
-    let Some(program) = program else {
-        return (String::new(), vec![format!("{path}: does not check: {:?}", diags.0)]);
+    let program = match s.program(None, &[]) {
+        Ok(p) => p.value,
+        Err(diags) => return (String::new(), vec![format!("{path}: does not check: {:?}", diags.0)]),
     };
     let mut out = String::new();
     let mut failed = vec![];
@@ -194,4 +192,9 @@ pub fn taskseq_stdin(args: &[String], input: &str) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).to_string(),
         String::from_utf8_lossy(&out.stderr).to_string(),
     )
+}
+
+/// What a check found, on either side: the warnings of a program, or every diagnostic.
+pub fn warnings_or_errors<T>(r: Result<taskseq::diag::Checked<T>, diag::Diagnostics>) -> diag::Diagnostics {
+    r.map_or_else(|d| d, |c| c.warnings)
 }
