@@ -92,10 +92,11 @@ fn hqp(c: &mut Criterion) {
     let (problem, _) = gantry_problem(&plan, &model);
     let q = DVector::from_column_slice(&plan.start);
     let sensed = model.sense(&q).expect("image");
+    let scene = taskseq::runtime::model::scene(&plan.objects);
     let tasks: Vec<_> = plan
         .stack
         .iter()
-        .map(|&i| (model.task(&plan.tasks[i], &q, sensed.as_ref()).expect("task"), plan.tasks[i].gain))
+        .map(|&i| (model.task(&plan.tasks[i], &q, sensed.as_ref(), &scene).expect("task"), plan.tasks[i].gain))
         .collect();
     let tol = law::tolerance(plan.solver);
     let mut g = c.benchmark_group("hqp iteration (4 moment levels, k = 6)");

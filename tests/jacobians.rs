@@ -113,6 +113,22 @@ fn every_task_jacobian_matches_finite_differences() {
     }
 }
 
+/// `distance(object:, target:)`, the built-in ARCHITECTURE.md adds as its example.
+#[test]
+fn distance_jacobian_matches_finite_differences() {
+    let v = vision();
+    let mut rng = Rng::new(18);
+    for _ in 0..CONFIGS {
+        let q = config(&mut rng);
+        let o = Point3::new(0.2 * rng.uniform(), 0.2 * rng.uniform(), 0.3 + 0.1 * rng.uniform());
+        let (e, j) = v.distance(&o, 0.1, &v.sense(&q).unwrap()).unwrap();
+        let c = Point3::from(v.sense(&q).unwrap().f_m_c.translation.vector);
+        assert!((e[0] - ((c - o).norm() - 0.1)).abs() < 1e-12);
+        let num = fd(&q, 1e-6, |x| v.distance(&o, 0.1, &v.sense(x).unwrap()).unwrap().0);
+        assert_close("distance", &j, &num, 1e-7);
+    }
+}
+
 #[test]
 fn joint_limit_gradient_matches_finite_differences() {
     let (lo, hi) = ([-1.0, -0.5, -2.0], [1.0, 0.7, 0.0]);

@@ -243,6 +243,16 @@ pub static BUILTINS: &[Builtin] = &[
         )
     },
     feature("pose", &[], 6, |_| TaskKind::Pose, "the 6-D camera pose relative to the desired one"),
+    feature(
+        "distance",
+        &[
+            p("object", Ty::Object, D::Required),
+            pr("target", Ty::Quantity(Dim::LENGTH), D::Required, 0.0, POSINF, false),
+        ],
+        1,
+        |r| TaskKind::Distance { object: r.object("object"), target: r.num("target") },
+        "the camera's distance to an object's centre: e = ‖c − o‖ − target",
+    ),
     b(
         "joint",
         &[p("j", Ty::Joint, D::Required), p("target", Ty::JointValue, D::Required)],

@@ -27,6 +27,11 @@ pub enum TaskKind {
     /// One image point (0-based dot index).
     Point(usize),
     Pose,
+    /// The camera's distance to an object's centre: e = ‖c − o‖ − target (metres).
+    Distance {
+        object: usize,
+        target: f64,
+    },
 }
 
 impl TaskKind {

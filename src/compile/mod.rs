@@ -10,7 +10,7 @@ mod world;
 use crate::check::lower::{Lower, Missing, Read};
 use crate::check::program::{ActionDecl, Declared, ExpectDecl, PredDecl, Program, TimedDecl};
 use crate::diag::Diagnostics;
-use crate::vocab::{C1Form, Detector, Predictor, Section, StopRule, Word};
+use crate::vocab::{Section, Word};
 pub use plan::*;
 
 /// Compiles a checked program. A clean check compiles: a value the checker should have
@@ -124,7 +124,7 @@ fn solver(p: &Program, m: &Missing) -> SolverPlan {
 fn remove(r: &Read) -> RemovePlan {
     RemovePlan {
         horizon: r.num("horizon"),
-        cosine: r.choice("c1") == Some(C1Form::Cosine),
+        c1: r.choice("c1").unwrap_or(C1Form::Printed),
         criterion: r.choice("criterion").unwrap_or(Criterion::Both),
     }
 }
@@ -132,23 +132,21 @@ fn remove(r: &Read) -> RemovePlan {
 fn pushback(r: &Read) -> PushbackPlan {
     PushbackPlan {
         samples: r.count("samples"),
-        full_model: r.choice("predict") == Some(Predictor::Full),
+        predict: r.choice("predict").unwrap_or(Predictor::Linear),
         delay: r.count("delay"),
         hysteresis: r.num("hysteresis"),
     }
 }
 
 fn lookahead(l: &Read) -> LookaheadPlan {
-    let when: Vec<Detector> = l.choices("when");
     let strategy = match l.bound("strategy").map(|b| (b.builtin.lower, b)) {
         Some((Lower::Strategy(lower), b)) => lower(&l.nested(b)),
         _ => internal(l, "a look-ahead strategy", Strategy::OppositeJointLimit { gain: None }),
     };
     LookaheadPlan {
-        local_minimum: when.contains(&Detector::LocalMinimum),
-        deadlock: when.contains(&Detector::Deadlock),
+        when: l.choices("when"),
         strategy,
-        stop_when_safe: l.choice("stop") == Some(StopRule::Safe),
+        stop: l.choice("stop").unwrap_or(StopRule::Decreasing),
         window: l.count("window"),
         settle: l.count("settle"),
         cycles: l.count("cycles"),

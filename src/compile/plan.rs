@@ -2,7 +2,7 @@
 
 pub use crate::check::typed::{ConstraintKind, ExpectPred, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use crate::source::Span;
-pub use crate::vocab::{CmpOp, Criterion, QpMode, Resolution};
+pub use crate::vocab::{C1Form, CmpOp, Criterion, Detector, Predictor, QpMode, Resolution, StopRule};
 
 /// Everything the runtime needs to run one script (or one variant of it).
 #[derive(Clone, Debug)]
@@ -108,15 +108,16 @@ pub struct ObjectPlan {
 #[derive(Clone, Debug)]
 pub struct RemovePlan {
     pub horizon: f64,
-    /// C1′ as the cosine between J⁺e and f (`c1: cosine`) instead of (26) as printed.
-    pub cosine: bool,
+    /// C1′ as printed (26), or the cosine between J⁺e and f (`c1: cosine`).
+    pub c1: C1Form,
     pub criterion: Criterion,
 }
 
 #[derive(Clone, Debug)]
 pub struct PushbackPlan {
     pub samples: usize,
-    pub full_model: bool,
+    /// The segment's costs by the linearised constraint (32), or by the full model.
+    pub predict: Predictor,
     /// Iterations a removed task stays out before a push-back is tried (0: none).
     pub delay: usize,
     /// A subtask goes back only while its segment stays under `(1 − h)·V_max`: the band
@@ -126,12 +127,12 @@ pub struct PushbackPlan {
 
 #[derive(Clone, Debug)]
 pub struct LookaheadPlan {
-    pub local_minimum: bool,
-    pub deadlock: bool,
+    /// What starts a look-ahead (`when: [local_minimum, deadlock]`).
+    pub when: Vec<Detector>,
     pub strategy: Strategy,
     /// Stop only once layer 3 would put the watched subtask back (`stop: safe`), or on the
     /// decrease of its error alone (`stop: decreasing`, (35) as printed).
-    pub stop_when_safe: bool,
+    pub stop: StopRule,
     pub window: usize,
     pub settle: usize,
     pub cycles: usize,

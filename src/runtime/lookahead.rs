@@ -5,7 +5,7 @@
 use super::pushback::segment_cost;
 use super::snapshot::View;
 use super::stack::{Decision, LookaheadTask};
-use crate::compile::{LookaheadPlan, Strategy};
+use crate::compile::{Detector, LookaheadPlan, StopRule, Strategy};
 use nalgebra::{DMatrix, DVector};
 
 /// What layer 4 remembers between iterations.
@@ -69,7 +69,8 @@ fn running(v: &View, la: &LookaheadPlan, task: &LookaheadTask, m: &mut Memory) -
             .is_none_or(|o| segment_cost(v, o.task, o.by) < v.state.thresholds[o.by])
     };
     let timed_out = task.until.is_some_and(|u| v.state.it >= u);
-    let progressed = elapsed >= la.min_duration && decreasing && task.until.is_none() && (!la.stop_when_safe || safe());
+    let progressed =
+        elapsed >= la.min_duration && decreasing && task.until.is_none() && (la.stop != StopRule::Safe || safe());
     if progressed || timed_out {
         let why = if timed_out {
             "the random displacement is over".to_string()
@@ -97,9 +98,10 @@ fn start(v: &View, la: &LookaheadPlan, m: &mut Memory) -> Option<Decision> {
         return None;
     };
     let tols = &v.state.tols;
-    let local_min = la.local_minimum && stack.order().iter().all(|&i| v.task(i).e.norm() < la.epsilon.max(tols[i]));
+    let local_min = la.when.contains(&Detector::LocalMinimum)
+        && stack.order().iter().all(|&i| v.task(i).e.norm() < la.epsilon.max(tols[i]));
     m.stalled_for = if local_min { m.stalled_for + 1 } else { 0 };
-    let dead = la.deadlock && deadlock(v, m, blocked.task, blocked.by, la.cycles);
+    let dead = la.when.contains(&Detector::Deadlock) && deadlock(v, m, blocked.task, blocked.by, la.cycles);
     let why = if m.stalled_for >= la.settle {
         format!(
             "local minimum: every subtask in the stack converged for {} iterations while {} is out",

@@ -95,7 +95,13 @@ impl Model {
     }
 
     /// Error and Jacobian of one task.
-    pub fn task(&self, t: &TaskPlan, q: &DVector<f64>, sensed: Option<&Sensed>) -> Result<TaskEval, Fault> {
+    pub fn task(
+        &self,
+        t: &TaskPlan,
+        q: &DVector<f64>,
+        sensed: Option<&Sensed>,
+        scene: &Scene,
+    ) -> Result<TaskEval, Fault> {
         let k = q.len();
         let feature = match &t.kind {
             TaskKind::Linear { a, b } => {
@@ -118,6 +124,16 @@ impl Model {
             TaskKind::Moments3 => Feature::Moments3,
             TaskKind::Point(i) => Feature::Point(*i),
             TaskKind::Pose => Feature::Pose,
+            TaskKind::Distance { object, target } => {
+                let (Some(s), Some(v), Some(o)) = (sensed, &self.vision, scene.objects.get(*object)) else {
+                    return Err(Fault::new(
+                        Failure::Numeric,
+                        format!("task `{}` needs a camera and its object", t.name),
+                    ));
+                };
+                let (e, j) = v.distance(&o.center, *target, s).map_err(Fault::from)?;
+                return Ok(TaskEval { e, j });
+            }
         };
         match (sensed, &self.vision) {
             (Some(s), Some(v)) => {

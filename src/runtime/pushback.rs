@@ -74,7 +74,7 @@ fn segment_cost_under(v: &View, task: usize, by: usize, threshold: f64) -> f64 {
     let mut worst: f64 = 0.0;
     for s in 0..=plan.samples {
         let step = &dq * (s as f64 / plan.samples as f64); //                         (k)
-        let cost = if plan.full_model {
+        let cost = if plan.predict == crate::compile::Predictor::Full {
             v.model.cost(c, &(v.q() + &step), v.scene).unwrap_or(f64::INFINITY)
         } else {
             // V(Φ(q) + ∂Φ/∂q · s Δq): the constraint predicted in its own space (32).

@@ -60,7 +60,7 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
         .then(|| eval.grad.iamax())
         .filter(|&j| eval.grad[j] != 0.0)
         .map(|j| (j, eval.grad[j] > 0.0)); // the cost grows towards the limit it nears
-    let criteria = criteria(v, &f, plan.criterion, plan.cosine);
+    let criteria = criteria(v, &f, plan.criterion, plan.c1 == crate::compile::C1Form::Cosine);
     let task = criteria
         .iter()
         .filter(|(_, x)| !x.protected)

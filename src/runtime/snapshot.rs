@@ -42,7 +42,7 @@ impl Snapshot {
         }
         let mut tasks = Vec::with_capacity(plan.tasks.len());
         for t in &plan.tasks {
-            let e = model.task(t, q, sensed.as_ref()).map_err(|f| f.at(t.span))?;
+            let e = model.task(t, q, sensed.as_ref(), scene).map_err(|f| f.at(t.span))?;
             // The norm too: a finite error can still overflow when squared.
             if e.e.iter().chain(e.j.iter()).any(|x| !x.is_finite()) || !e.e.norm().is_finite() {
                 return Err(Fault::new(

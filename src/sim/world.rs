@@ -263,6 +263,23 @@ impl Vision {
     }
 
     /// Obstacle (47), (48) with the rotational part, in the frame F0 = (P0, n0, t0, z0).
+    /// The camera's distance to a point (an object's centre) less `target`, and its
+    /// Jacobian: `e = ‖c − o‖ − d*`, `J = uᵀ ᶠRc J_v` with `u` the unit vector from `o` to
+    /// the camera and `J_v` the camera's linear velocity rows (camera frame).    (1), (1, k)
+    pub fn distance(&self, o: &Point3<f64>, target: f64, s: &Sensed) -> Result<(DVector<f64>, DMatrix<f64>), SimError> {
+        let c = Point3::from(s.f_m_c.translation.vector);
+        let gap = c - o;
+        let n = gap.norm();
+        if n < 1e-9 {
+            return Err(err(SimFault::Degenerate, "the distance is undefined at the object's centre"));
+        }
+        let u = gap / n; //                                                           (3)
+        let f_r_c = s.f_m_c.rotation.to_rotation_matrix().into_inner(); //            (3, 3)
+        let lin = s.jc.rows(0, 3).into_owned(); //                                    (3, k)
+        let j = (u.transpose() * f_r_c) * lin; //                                      (1, k)
+        Ok((DVector::from_element(1, n - target), DMatrix::from_row_slice(1, j.ncols(), j.as_slice())))
+    }
+
     pub fn obstacle(
         &self,
         obj: &SceneObject,
