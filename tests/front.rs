@@ -6,15 +6,21 @@ use common::{strip_spans, taskseq};
 use taskseq::diag::Code;
 use taskseq::session::Session;
 
+/// Every shipped `.task` file: `scripts/` (and its folders) and `stdlib/`.
 fn script_files() -> Vec<String> {
-    let mut out = vec![];
-    for dir in ["scripts", "stdlib"] {
+    fn walk(dir: &std::path::Path, out: &mut Vec<String>) {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "task") {
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "task") {
                 out.push(p.to_string_lossy().to_string());
             }
         }
+    }
+    let mut out = vec![];
+    for dir in ["scripts", "stdlib"] {
+        walk(std::path::Path::new(dir), &mut out);
     }
     out.sort();
     out
@@ -95,6 +101,38 @@ fn fmt_is_a_fixed_point_that_keeps_meaning_and_comments() {
         formatted += 1;
     }
     assert!(formatted >= 40, "only {formatted} files formatted");
+}
+
+/// The shipped scripts and the standard library are in `taskseq fmt`'s canonical form, so
+/// the formatter and the examples agree (`fmt --write` would change nothing).
+#[test]
+fn every_shipped_script_is_a_fixed_point_of_fmt() {
+    let files = script_files();
+    assert!(files.iter().any(|f| f.starts_with("stdlib")) && files.len() >= 13, "found only {files:?}");
+    let mut off = vec![];
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let once = format_text(&text).unwrap_or_else(|e| panic!("{f} does not parse: {e}"));
+        if once != text {
+            let line = text.lines().zip(once.lines()).position(|(a, b)| a != b).unwrap_or(0) + 1;
+            off.push(format!("{f}:{line}"));
+        }
+    }
+    assert!(off.is_empty(), "not in fmt's canonical form (`taskseq fmt --write` them): {off:?}");
+}
+
+/// Trailing comments of consecutive lines start in one column, two spaces past the longest
+/// code; a blank line between items or comments is kept (one); a block written over
+/// several lines stays so.
+#[test]
+fn fmt_aligns_trailing_comments_keeps_blank_lines_and_multi_line_blocks() {
+    let messy = "// head\n\n\n// about a\nlet a = 1 // one\nlet long_name = 2      // two\n// between\nlet c = 3    // alone\n\nscene {\n  start: joints(0, 0)\n}\nrun {dt: 40 ms}\n";
+    let out = format_text(messy).unwrap();
+    assert_eq!(
+        out,
+        "// head\n\n// about a\nlet a = 1          // one\nlet long_name = 2  // two\n// between\nlet c = 3  // alone\n\nscene {\n  start: joints(0, 0)\n}\nrun { dt: 40 ms }\n"
+    );
+    assert_eq!(format_text(&out).unwrap(), out, "not a fixed point");
 }
 
 #[test]

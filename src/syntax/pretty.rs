@@ -11,12 +11,68 @@ struct Comment {
 
 /// Formats `file`, whose source text is `text`. Items are kept in the order written; a
 /// comment in a place the formatter does not lay out keeps its item verbatim.
+///
+/// Layout rules beyond one item per line: a blank line between two items or comments is
+/// kept (one, never at the start of a block); a settings block written over several lines
+/// stays so; the trailing comments of consecutive lines start in one column, two spaces
+/// past the longest code among those lines.
 pub fn format_file(file: &File, text: &str) -> String {
-    let mut p = Printer { text, comments: scan_comments(text), next: 0, out: String::new() };
+    let mut p = Printer { text, comments: scan_comments(text), next: 0, out: String::new(), trailing: vec![] };
     p.items(&file.items, 0, text.len());
-    let mut out = p.out.trim_end().to_string();
+    let out = align_trailing(&p.out, &p.trailing);
+    let mut out = out.trim_end().to_string();
     out.push('\n');
     out
+}
+
+/// Puts the trailing comments of consecutive lines in one column: two spaces past the
+/// longest code of the run of lines. `at` holds, for each trailing comment, the offset in
+/// `out` of the code's end (where `trailing` wrote its two spaces).
+fn align_trailing(out: &str, at: &[usize]) -> String {
+    // Each line as (code, Some(comment)) when a trailing comment was written on it.
+    let mut lines: Vec<(&str, Option<&str>)> = vec![];
+    let mut start = 0;
+    let mut marks = at.iter().copied().peekable();
+    for line in out.split_inclusive('\n') {
+        let end = start + line.len();
+        let body = line.strip_suffix('\n').unwrap_or(line);
+        let mut entry = (body, None);
+        while let Some(&m) = marks.peek() {
+            if m >= end {
+                break;
+            }
+            marks.next();
+            if m >= start {
+                let cut = m - start;
+                entry = (&body[..cut], Some(body[cut..].trim_start()));
+            }
+        }
+        lines.push(entry);
+        start = end;
+    }
+    let mut text = String::with_capacity(out.len() + 64);
+    let mut i = 0;
+    while i < lines.len() {
+        let mut j = i;
+        while j < lines.len() && lines[j].1.is_some() {
+            j += 1;
+        }
+        if j == i {
+            text.push_str(lines[i].0);
+            text.push('\n');
+            i += 1;
+            continue;
+        }
+        let column = lines[i..j].iter().map(|(code, _)| code.chars().count()).max().unwrap_or(0) + 2;
+        for (code, comment) in &lines[i..j] {
+            text.push_str(code);
+            text.extend(std::iter::repeat_n(' ', column - code.chars().count()));
+            text.push_str(comment.unwrap_or_default());
+            text.push('\n');
+        }
+        i = j;
+    }
+    text
 }
 
 fn scan_comments(text: &str) -> Vec<Comment> {
@@ -51,6 +107,8 @@ struct Printer<'a> {
     /// Index of the first comment not yet printed.
     next: usize,
     out: String,
+    /// Where each trailing comment was written in `out` (before its two spaces), in order.
+    trailing: Vec<usize>,
 }
 
 impl Printer<'_> {
@@ -62,12 +120,34 @@ impl Printer<'_> {
 
     /// Prints the comments that start before `pos`, each on its own line.
     fn leading(&mut self, pos: usize, level: usize) {
+        self.leading_from(None, pos, level, false);
+    }
+
+    /// Prints the comments that start before `pos`, each on its own line, keeping one blank
+    /// line where the source has one between `from` (the end of what was printed last), the
+    /// comments and, when `before_pos`, `pos`.
+    fn leading_from(&mut self, from: Option<usize>, pos: usize, level: usize, before_pos: bool) {
+        let mut last = from;
         while self.next < self.comments.len() && self.comments[self.next].start < pos {
-            let c = self.comments[self.next].text.clone();
+            let c = self.comments[self.next].clone();
+            if last.is_some_and(|l| blank_between(self.text, l, c.start)) {
+                self.blank_line();
+            }
             self.indent(level);
-            self.out.push_str(&c);
+            self.out.push_str(&c.text);
             self.out.push('\n');
             self.next += 1;
+            last = last.map(|_| c.start + c.text.len());
+        }
+        if before_pos && last.is_some_and(|l| blank_between(self.text, l, pos)) {
+            self.blank_line();
+        }
+    }
+
+    /// One blank line, but never at the start of the file or of a block, nor a second one.
+    fn blank_line(&mut self) {
+        if !self.out.is_empty() && !self.out.ends_with("{\n") && !self.out.ends_with("\n\n") {
+            self.out.push('\n');
         }
     }
 
@@ -77,6 +157,7 @@ impl Printer<'_> {
             let between = &self.text[end.min(c.start)..c.start];
             if c.start >= end && !between.contains(['\n', '\r']) {
                 let t = c.text.clone();
+                self.trailing.push(self.out.len());
                 self.out.push_str("  ");
                 self.out.push_str(&t);
                 self.next += 1;
@@ -84,23 +165,12 @@ impl Printer<'_> {
         }
     }
 
-    fn blank_before(&self, prev_end: usize, start: usize) -> bool {
-        let gap = &self.text[prev_end.min(start)..start];
-        // A blank line in the source: two newlines with only spaces (or comments) between.
-        gap.lines().skip(1).any(|l| l.trim().is_empty()) && gap.matches('\n').count() >= 2
-    }
-
     fn items(&mut self, items: &[Item], level: usize, end: usize) {
-        let mut prev_end: Option<usize> = None;
+        let mut prev_end = 0;
         for item in items {
             let sp = item.span();
             let (start, stop) = (sp.start as usize, sp.end as usize);
-            if let Some(pe) = prev_end {
-                if self.blank_before(pe, start) {
-                    self.out.push('\n');
-                }
-            }
-            self.leading(start, level);
+            self.leading_from(Some(prev_end), start, level, true);
             self.indent(level);
             let mark = self.out.len();
             let first_comment = self.next;
@@ -108,6 +178,7 @@ impl Printer<'_> {
             // A comment inside the item that was not laid out: keep the item as written.
             if self.next < self.comments.len() && self.comments[self.next].start < stop {
                 self.out.truncate(mark);
+                self.trailing.retain(|&t| t < mark);
                 self.out.push_str(&self.text[start..stop]);
                 self.next = first_comment;
                 while self.next < self.comments.len() && self.comments[self.next].start < stop {
@@ -116,9 +187,9 @@ impl Printer<'_> {
             }
             self.trailing(stop);
             self.out.push('\n');
-            prev_end = Some(stop);
+            prev_end = stop;
         }
-        self.leading(end, level);
+        self.leading_from(Some(prev_end), end, level, false);
     }
 
     fn item(&mut self, item: &Item, level: usize) {
@@ -203,7 +274,11 @@ impl Printer<'_> {
                 let parts: Vec<String> = fields.iter().map(|f| format!("{}: {}", f.key.name, expr(&f.value))).collect();
                 let one_line = format!("{head} {{ {} }}", parts.join(", "));
                 let has_comment = self.comments[self.next..].first().is_some_and(|c| c.start < s.span.end as usize);
-                if !has_comment && one_line.len() + 2 * level <= 80 && parts.len() <= 4 {
+                // Written over several lines (a line break before the first field): kept so.
+                let opened = &self.text
+                    [(s.span.start as usize).min(fields[0].key.span.start as usize)..fields[0].key.span.start as usize];
+                let multi_line = opened.contains(['\n', '\r']);
+                if !has_comment && !multi_line && one_line.chars().count() + 2 * level <= 80 && parts.len() <= 4 {
                     self.out.push_str(&one_line);
                     return;
                 }
@@ -221,6 +296,14 @@ impl Printer<'_> {
             }
         }
     }
+}
+
+/// A blank line in `text[a..b]`: a line with nothing but spaces between two line breaks
+/// (LF, CRLF or a lone CR).
+fn blank_between(text: &str, a: usize, b: usize) -> bool {
+    let gap = text[a.min(b)..b].replace("\r\n", "\n").replace('\r', "\n");
+    let lines: Vec<&str> = gap.split('\n').collect();
+    lines.len() > 2 && lines[1..lines.len() - 1].iter().any(|l| l.trim().is_empty())
 }
 
 /// `q4: 150 deg .. 356 deg`
