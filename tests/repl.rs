@@ -946,3 +946,49 @@ fn file_refusals_give_their_own_help() {
     assert!(!reply.ok && reply.text.contains("at most 1 MiB"), "{}", reply.text);
     assert!(!reply.text.contains("8 MiB"), "{}", reply.text);
 }
+
+/// `:remove T` is logged as the event its scenario action is named, `remove` (was `pop`),
+/// in the REPL, in the saved script's run and in a trace; `expect event remove(T)` counts
+/// it, and the removal has no `by` (no constraint did it).
+#[test]
+fn a_users_remove_is_the_event_remove_as_its_scenario_action() {
+    let d = tempfile::tempdir().unwrap();
+    let script = "robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0.5, 0.5] }
+task a = joint(j: 1, target: 0) gain 1 tol 1e-3
+task b = joint(j: 2, target: 0) gain 1 tol 1e-3
+stack [a, b]
+run { dt: 40 ms, max_steps: 300 }
+expect event remove(b) == 1
+expect final_stack [a]
+";
+    std::fs::write(d.path().join("two.task"), script).unwrap();
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", d.path().join("two.task").display())).ok);
+    let trace = d.path().join("t.jsonl");
+    assert!(r.exec(&format!(":trace {}", trace.display())).ok);
+    assert!(r.exec(":step 3").ok);
+    let reply = r.exec(":remove b");
+    assert!(reply.ok, "{}", reply.text);
+    let line =
+        reply.text.lines().find(|l| l.contains(" b ")).unwrap_or_else(|| panic!("no event line:\n{}", reply.text));
+    assert_eq!(line.split_whitespace().nth(5), Some("remove"), "{line}");
+    assert!(line.contains("user: removed from the stack") && !reply.text.contains("pop"), "{}", reply.text);
+    let ran = r.exec(":run");
+    assert!(ran.ok && ran.text.contains("2 passed, 0 failed"), "the expects do not count it:\n{}", ran.text);
+    assert!(r.exec(":trace off").ok);
+    let kinds: Vec<String> = trace_lines(&trace)
+        .iter()
+        .filter_map(|l| l.get("events"))
+        .flat_map(|e| e.as_array().cloned().unwrap_or_default())
+        .map(|e| format!("{} {} by={}", e["kind"], e["task"], e.get("by").is_some()))
+        .collect();
+    assert_eq!(kinds, vec!["\"remove\" \"b\" by=false"], "the trace's events");
+    let saved = d.path().join("saved.task");
+    assert!(r.exec(&format!(":save {}", saved.display())).ok);
+    let text = std::fs::read_to_string(&saved).unwrap();
+    assert!(text.contains("at 0.12 s: remove b"), "{text}");
+    let (code, out, err) = bin_in(d.path(), &["run", "saved.task"], "").unwrap();
+    assert_eq!(code, 0, "{err}{out}");
+    let line = out.lines().find(|l| l.contains("scenario: removed")).unwrap_or_else(|| panic!("{out}"));
+    assert_eq!(line.split_whitespace().nth(5), Some("remove"), "{line}");
+}

@@ -53,7 +53,7 @@ fn push_remove_swap_up_down_keep_the_order_and_report_the_edit() {
     assert_eq!(s.up(0, Origin::User, C), Err(StackError::AtTop("a".into())));
     assert_eq!(s.down(3, Origin::User, C), Err(StackError::AtBottom("d".into())));
     let e = s.remove(1, Origin::User, C).unwrap();
-    assert_eq!((e.kind, e.why.as_str()), (EventKind::Pop, "user: removed from the stack"));
+    assert_eq!((e.kind, e.why.as_str(), e.by.as_deref()), (EventKind::Remove, "user: removed from the stack", None));
     assert_eq!(s.order(), &[0, 2, 3]);
     assert!(matches!(s.status(1), Status::TakenOut { origin: Origin::User, since: 7 }));
     assert_eq!(s.remove(1, Origin::User, C), Err(StackError::NotIn("b".into())));
@@ -166,8 +166,11 @@ fn layer_three_never_undoes_a_scenario_remove() {
          expect converged"
     ));
     let ev = &r.result.events;
-    let removed = ev.iter().find(|e| e.kind == EventKind::Remove).expect("layer 2 removes reach");
-    let pop = ev.iter().find(|e| e.kind == EventKind::Pop).expect("the scenario removes it");
+    let removed = ev.iter().find(|e| e.kind == EventKind::Remove && e.by.is_some()).expect("layer 2 removes reach");
+    let pop = ev
+        .iter()
+        .find(|e| e.kind == EventKind::Remove && e.why.starts_with("scenario: "))
+        .expect("the scenario removes it, as the event its action is named");
     assert!(removed.it < pop.it);
     assert!(!ev.iter().any(|e| e.kind == EventKind::Pushback), "{ev:#?}");
     assert_eq!(r.result.final_stack, vec![0], "only hold is left");

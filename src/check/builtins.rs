@@ -351,13 +351,12 @@ pub static BUILTINS: &[Builtin] = &[
         &[p("task", Ty::Task, D::Optional), p("by", Ty::Constraint, D::Optional)],
         Rows::None,
         Robots::Any,
-        "layer 2 removed a subtask",
+        "a subtask left the stack: removed by layer 2 (`by`: the constraint), or by the scenario or a user",
     ),
     b("pushback", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "layer 3 put a subtask back"),
     b("lookahead_start", C::Event, &[], Rows::None, Robots::Any, "layer 4 started a look-ahead"),
     b("lookahead_stop", C::Event, &[], Rows::None, Robots::Any, "layer 4 stopped a look-ahead"),
     b("push", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "the scenario pushed a task"),
-    b("pop", C::Event, &[p("task", Ty::Task, D::Optional)], Rows::None, Robots::Any, "the scenario removed a task"),
     b("swap", C::Event, &[], Rows::None, Robots::Any, "the scenario swapped two tasks"),
     b("converged", C::Outcome, &[], Rows::None, Robots::Any, "every subtask in the stack and under its tolerance"),
     b("budget_exhausted", C::Outcome, &[], Rows::None, Robots::Any, "the iteration budget ran out"),
@@ -422,7 +421,7 @@ pub static BUILTINS: &[Builtin] = &[
 ];
 
 pub const EVENT_KINDS: &[&str] =
-    &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap", "qp_correct", "qp_infeasible"];
+    &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "swap", "qp_correct", "qp_infeasible"];
 
 /// Whether a bare name is a word of the language: a built-in or one of the choices.
 pub fn is_word(name: &str) -> bool {

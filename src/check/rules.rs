@@ -335,9 +335,14 @@ fn predicate(pred: &Predicate, env: &mut Env, cf: &mut Conform, diags: &mut Diag
         }
         Predicate::Event(c, cmp) => {
             let Some(b) = builtins::find(Category::Event, &c.name.name) else {
-                let hint = did_you_mean(&c.name.name, builtins::names(Category::Event))
-                    .map(|s| format!("did you mean `{s}`?"))
-                    .unwrap_or_else(|| format!("events: {}", builtins::EVENT_KINDS.join(", ")));
+                let hint = if c.name.name == "pop" {
+                    // The old name of a scenario's or a user's removal.
+                    "a task the scenario or a user takes out is the event `remove` (its `why` says who)".to_string()
+                } else {
+                    did_you_mean(&c.name.name, builtins::names(Category::Event))
+                        .map(|s| format!("did you mean `{s}`?"))
+                        .unwrap_or_else(|| format!("events: {}", builtins::EVENT_KINDS.join(", ")))
+                };
                 diags.push(
                     Diagnostic::new(Code::UnknownEvent, c.name.span, format!("unknown event kind `{}`", c.name.name))
                         .label("not an event")

@@ -114,7 +114,7 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
         .filter_map(|t| {
             let action = match &t.action {
                 ActionDecl::Push(n) => ActionPlan::Push(index(&p.tasks, n)?),
-                ActionDecl::Remove(n) => ActionPlan::Pop(index(&p.tasks, n)?),
+                ActionDecl::Remove(n) => ActionPlan::Remove(index(&p.tasks, n)?),
                 ActionDecl::Swap(a, b) => ActionPlan::Swap(index(&p.tasks, a)?, index(&p.tasks, b)?),
                 ActionDecl::Set(target, f, v) => match index(&p.tasks, target) {
                     Some(task) => ActionPlan::SetTask {

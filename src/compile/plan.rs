@@ -311,7 +311,7 @@ pub struct TimedAction {
 #[derive(Clone, Debug, PartialEq)]
 pub enum ActionPlan {
     Push(usize),
-    Pop(usize),
+    Remove(usize),
     Swap(usize, usize),
     SetTask { task: usize, field: TaskField, value: f64 },
     SetConstraint { constraint: usize, field: ConstraintField, value: f64 },

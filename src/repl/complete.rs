@@ -48,7 +48,7 @@ pub const KEYWORDS: &[&str] = &[
 
 /// What `:until` waits for.
 pub const UNTIL: &[&str] =
-    &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "pop", "swap", "set", "move", "done"];
+    &["remove", "pushback", "lookahead_start", "lookahead_stop", "push", "swap", "set", "move", "done"];
 
 fn builtins() -> impl Iterator<Item = &'static str> {
     crate::check::builtins::BUILTINS.iter().map(|b| b.name)

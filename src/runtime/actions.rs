@@ -29,7 +29,7 @@ pub fn apply(
     let stack_edit = |event| Ok(Applied { event, changed: true });
     match action {
         ActionPlan::Push(i) => stack_edit(state.stack.push(*i, origin, c)?),
-        ActionPlan::Pop(i) => stack_edit(state.stack.remove(*i, origin, c)?),
+        ActionPlan::Remove(i) => stack_edit(state.stack.remove(*i, origin, c)?),
         ActionPlan::Swap(a, b) => stack_edit(state.stack.swap(*a, *b, origin, c)?),
         ActionPlan::SetTask { task, field, value } => {
             let (slot, what) = match field {

@@ -5,14 +5,14 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
-    /// The scenario pushed a task at the top of the stack.
+    /// The scenario or a user pushed a task at the top of the stack.
     Push,
-    /// The scenario removed a task.
-    Pop,
     Swap,
     Set,
     Move,
-    /// Layer 2 removed a subtask.
+    /// A subtask left the stack: layer 2 removed it (`by` names the constraint), or the
+    /// scenario's `remove` or a user's `:remove` took it out (no `by`; `why` says who) —
+    /// one kind, named as the action that does it.
     Remove,
     /// Layer 3 put a subtask back.
     Pushback,
@@ -28,7 +28,6 @@ impl EventKind {
     pub fn name(self) -> &'static str {
         match self {
             EventKind::Push => "push",
-            EventKind::Pop => "pop",
             EventKind::Swap => "swap",
             EventKind::Set => "set",
             EventKind::Move => "move",

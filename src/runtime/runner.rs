@@ -739,7 +739,7 @@ fn rejected(state: &State, plan: &Plan, action: &ActionPlan, e: &StackError) -> 
     use super::events::EventKind;
     let (kind, task) = match action {
         ActionPlan::Push(i) => (EventKind::Push, Some(*i)),
-        ActionPlan::Pop(i) => (EventKind::Pop, Some(*i)),
+        ActionPlan::Remove(i) => (EventKind::Remove, Some(*i)),
         ActionPlan::Swap(a, _) => (EventKind::Swap, Some(*a)),
         _ => (EventKind::Set, None),
     };

@@ -278,7 +278,7 @@ impl Stack {
         };
         self.status[task] = Status::TakenOut { origin, since: c.it };
         self.edited();
-        Ok(self.event(c, EventKind::Pop, Some(task), why))
+        Ok(self.event(c, EventKind::Remove, Some(task), why))
     }
 
     /// Swaps the priorities of two subtasks in the stack.
