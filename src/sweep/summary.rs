@@ -175,43 +175,99 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
     if let Some(i) = &s.incomplete {
         let _ = writeln!(out, "INCOMPLETE: {} of {} runs finished ({})", i.runs, i.of, i.reason);
     }
-    let _ = writeln!(
-        out,
-        "{:<18} {:>5} {:>5} {:>7}  {:<15} {:>6} {:>9}  {:<28} mean it",
-        "variant", "runs", "ok", "share", "95% CI", "budget", "violated", "failed (reason)"
-    );
+    let head = ["variant", "runs", "ok", "share", "95% CI", "budget", "violated", "failed (reason)", "mean it"];
+    let mut rows: Vec<(Vec<String>, usize)> = vec![];
     for v in &s.variants {
         let failed: Vec<String> = v.failed.iter().map(|(r, n)| format!("{r} {n}")).collect();
         let failed = if failed.is_empty() { "-".to_string() } else { failed.join(", ") };
         let mean = v.mean_iterations.map_or("-".into(), |m| format!("{m:.0}"));
         let ci = format!("[{:.1}, {:.1}]", 100.0 * v.ci95[0], 100.0 * v.ci95[1]);
-        let _ = writeln!(
-            out,
-            "{:<18} {:>5} {:>5} {:>6.1}%  {:<15} {:>6} {:>9}  {:<28} {}",
-            v.variant,
-            v.runs,
-            v.ok,
-            100.0 * v.share,
+        let cells = vec![
+            crate::diag::escape(&v.variant).into_owned(),
+            v.runs.to_string(),
+            v.ok.to_string(),
+            format!("{:.1}%", 100.0 * v.share),
             ci,
-            v.budget_exhausted,
-            v.converged_violated,
+            v.budget_exhausted.to_string(),
+            v.converged_violated.to_string(),
             failed,
-            mean
-        );
-        if v.invalid > 0 {
+            mean,
+        ];
+        rows.push((cells, v.invalid));
+    }
+    let head: Vec<String> = head.iter().map(|h| h.to_string()).collect();
+    let widths = column_widths(&head, rows.iter().map(|(c, _)| c));
+    let _ = writeln!(out, "{}", table_row(&head, &widths));
+    for (cells, invalid) in &rows {
+        let _ = writeln!(out, "{}", table_row(cells, &widths));
+        if *invalid > 0 {
             let _ = writeln!(
                 out,
-                "{:<18} ({} samples not run: a start outside the limits or the view, or a goal out of view)",
-                "", v.invalid
+                "{:w$} ({invalid} samples not run: a start outside the limits or the view, or a goal out of view)",
+                "",
+                w = widths[0]
             );
         }
     }
     out
 }
 
+/// How each column of the table is aligned, and the spaces before it.
+const COLUMNS: [(Align, &str); 9] = [
+    (Align::Left, ""),
+    (Align::Right, " "),
+    (Align::Right, " "),
+    (Align::Right, " "),
+    (Align::Left, "  "),
+    (Align::Right, " "),
+    (Align::Right, " "),
+    (Align::Left, "  "),
+    (Align::Right, "  "),
+];
+
+#[derive(Clone, Copy)]
+enum Align {
+    Left,
+    Right,
+}
+
+/// Each column as wide as its widest cell, the header's included (in characters).
+fn column_widths<'a>(head: &[String], rows: impl Iterator<Item = &'a Vec<String>>) -> Vec<usize> {
+    let mut w: Vec<usize> = head.iter().map(|h| h.chars().count()).collect();
+    for row in rows {
+        for (w, cell) in w.iter_mut().zip(row) {
+            *w = (*w).max(cell.chars().count());
+        }
+    }
+    w
+}
+
+/// One line of the table: each cell padded to its column's width, the last one unpadded
+/// when left-aligned (no trailing spaces).
+fn table_row(cells: &[String], widths: &[usize]) -> String {
+    let mut line = String::new();
+    for (i, ((cell, &w), (align, gap))) in cells.iter().zip(widths).zip(COLUMNS).enumerate() {
+        line.push_str(gap);
+        let pad = " ".repeat(w - cell.chars().count());
+        match align {
+            Align::Right => {
+                line.push_str(&pad);
+                line.push_str(cell);
+            }
+            Align::Left => {
+                line.push_str(cell);
+                if i + 1 < cells.len() {
+                    line.push_str(&pad);
+                }
+            }
+        }
+    }
+    line
+}
+
 #[cfg(test)]
 mod tests {
-    use super::wilson;
+    use super::{column_widths, table_row, wilson};
 
     #[test]
     fn wilson_matches_the_textbook_values() {
@@ -220,5 +276,29 @@ mod tests {
         assert!((lo - 0.4902).abs() < 1e-3 && (hi - 0.9433).abs() < 1e-3, "{lo} {hi}");
         let [lo, hi] = wilson(0, 10);
         assert!(lo == 0.0 && (hi - 0.2775).abs() < 1e-3, "{hi}");
+    }
+
+    /// A long cell widens its column: "occlusion 5" no longer runs into "mean it".
+    #[test]
+    fn every_column_is_as_wide_as_its_widest_cell() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let head = s(&["variant", "runs", "ok", "share", "95% CI", "budget", "violated", "failed (reason)", "mean it"]);
+        let row = s(&[
+            "base",
+            "7",
+            "1",
+            "14.3%",
+            "[2.6, 51.3]",
+            "0",
+            "0",
+            "behind_camera 2, joint_limit 3, occlusion 5",
+            "912",
+        ]);
+        let w = column_widths(&head, [&row].into_iter());
+        let (h, r) = (table_row(&head, &w), table_row(&row, &w));
+        let col = |line: &str, cell: &str| line.find(cell).unwrap();
+        assert_eq!(col(&h, "mean it") + "mean it".len(), col(&r, "912") + 3, "mean it right-aligned:\n{h}\n{r}");
+        assert!(col(&r, "912") > col(&r, "occlusion 5") + "occlusion 5".len(), "{r}");
+        assert_eq!(col(&h, "failed (reason)"), col(&r, "behind_camera"), "{h}\n{r}");
     }
 }
