@@ -672,13 +672,20 @@ fn readme_shows_a_session_saved_elsewhere_and_run_from_anywhere() {
     }
     assert!(t.contains("outcome: converged"), "{t}");
     let golden = format!("{README_HEADER}\n{t}");
-    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+    let first = t.lines().next().unwrap_or_default();
+    if common::readme::bless() {
         std::fs::write(README_GOLDEN, &golden).unwrap();
+        common::readme::rewrite(first, &t);
     }
     let want = std::fs::read_to_string(README_GOLDEN).unwrap_or_default();
     assert_eq!(want, golden, "{README_GOLDEN} is not the session as it runs now (UPDATE_GOLDEN=1 rewrites it)");
-    let readme = std::fs::read_to_string("README.md").unwrap();
-    assert!(readme.contains(&format!("```text\n{t}```\n")), "the README does not quote {README_GOLDEN}:\n{t}");
+    let readme = std::fs::read_to_string(common::readme::PATH).unwrap();
+    let quoted = common::readme::samples(&readme).into_iter().find(|b| b.body.lines().next() == Some(first));
+    assert_eq!(
+        quoted.map(|b| common::readme::visible(&b.body)),
+        Some(common::readme::visible(&t)),
+        "the README does not quote the session as it runs now (UPDATE_GOLDEN=1 rewrites it)"
+    );
 }
 
 /// Runs the binary in `dir` with `input` piped: exit code, stdout, stderr; `None` when it

@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests: the golden-file driver and session shortcuts.
 #![allow(dead_code)]
 
+pub mod readme;
 pub mod rng;
 
 use std::path::PathBuf;
