@@ -102,10 +102,135 @@ fn check_figures(script: &str) {
             other => panic!("unexpected figure {other}"),
         }
     }
+    readable(script, &trace, &figs);
     let html = plot::index_html(&trace, &figs);
     assert!(html.contains(&format!("<title>{script}, the base script: {}", trace.outcome_text())), "{html}");
     assert!(FIGURES.iter().all(|f| html.contains(&format!("<img src=\"{f}.svg\""))));
     assert_eq!(html.matches("<tr><td class=\"n\">").count(), trace.events().count(), "one table row per event");
+}
+
+/// A `<text>` of an SVG: where plotters put it, its size, anchor, rotation, colour, text.
+#[derive(Debug)]
+struct Label {
+    x: f64,
+    y: f64,
+    size: f64,
+    anchor: String,
+    rotated: bool,
+    fill: String,
+    text: String,
+}
+
+fn labels(svg: &str) -> Vec<Label> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| {
+            let num = |a: &str| n.attribute(a).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+            Label {
+                x: num("x"),
+                y: num("y"),
+                size: num("font-size"),
+                anchor: n.attribute("text-anchor").unwrap_or("").to_string(),
+                rotated: n.attribute("transform").is_some_and(|t| t.starts_with("rotate(270")),
+                fill: n.attribute("fill").unwrap_or("").to_string(),
+                text: n.text().unwrap_or("").trim().to_string(),
+            }
+        })
+        .collect()
+}
+
+/// The SVG's width, px.
+fn svg_width(svg: &str) -> f64 {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.root_element().attribute("width").and_then(|w| w.parse().ok()).unwrap()
+}
+
+/// What makes the figures readable, checked on what they draw: event labels never overlap
+/// (one line of text is `font-size` px across when it reads upwards) and stay in the figure;
+/// the joints' axis is [0, 1] with a little room; the look-ahead error has its own axis; the
+/// criteria's removal labels never overlap (a character taken 0.6 em wide, more than a
+/// sans-serif one) and every removal marks its removed candidate; the camera's views have
+/// equal axes; the objects' outlines carry their times.
+fn readable(script: &str, trace: &Trace, figs: &[Figure]) {
+    for f in figs {
+        let what = format!("{script} {}", f.name);
+        let all = labels(&f.svg);
+        let width = svg_width(&f.svg);
+        if ["activation", "errors", "joints", "costs"].contains(&f.name) {
+            // The event labels of each strip (costs has one per panel), by their row.
+            let mut strips: std::collections::BTreeMap<i64, Vec<&Label>> = Default::default();
+            for l in all.iter().filter(|l| l.rotated && l.anchor == "start" && l.text.starts_with('(')) {
+                strips.entry(l.y.round() as i64).or_default().push(l);
+            }
+            assert!(!strips.is_empty(), "{what}: no event labels");
+            for row in strips.values() {
+                let mut xs: Vec<f64> = row.iter().map(|l| l.x).collect();
+                xs.sort_by(f64::total_cmp);
+                for pair in xs.windows(2) {
+                    assert!(pair[1] - pair[0] >= row[0].size, "{what}: event labels at x {pair:?} overlap");
+                }
+                assert!(xs.iter().all(|&x| x >= 0.0 && x + row[0].size <= width), "{what}: a label leaves the figure");
+            }
+        }
+        match f.name {
+            "joints" => {
+                let ticks: Vec<f64> = all
+                    .iter()
+                    .filter(|l| l.anchor == "end" && l.x < 80.0)
+                    .filter_map(|l| l.text.parse().ok())
+                    .collect();
+                let (lo, hi) = ticks.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                assert!((-0.05..=0.0).contains(&lo) && (1.0..=1.05).contains(&hi), "{what}: y ticks {ticks:?}");
+            }
+            "errors" if trace.rows.iter().any(|r| r.lookahead.is_some()) => {
+                // The look-ahead's colour (`plot::style::LOOKAHEAD`) marks its axis.
+                let look = "#54278F";
+                has(&all.iter().map(|l| l.text.clone()).collect::<Vec<_>>(), "look-ahead error ‖e_art(q", &what);
+                let right_ticks = all.iter().filter(|l| l.fill == look && l.text.parse::<f64>().is_ok()).count();
+                assert!(right_ticks >= 3, "{what}: the look-ahead error has no axis of its own");
+            }
+            "criteria" => {
+                let removals = trace.events().filter(|e| e.kind == "remove" && !e.criteria.is_empty()).count();
+                let under: Vec<&Label> =
+                    all.iter().filter(|l| !l.rotated && l.anchor == "middle" && l.text.contains(" it ")).collect();
+                assert_eq!(under.len(), 2 * removals, "{what}: one label per removal and panel");
+                for (i, a) in under.iter().enumerate() {
+                    for b in &under[i + 1..] {
+                        let half = |l: &Label| 0.3 * l.size * l.text.chars().count() as f64;
+                        let apart = (a.x - b.x).abs() >= half(a) + half(b) || (a.y - b.y).abs() >= a.size;
+                        assert!(apart, "{what}: `{}` and `{}` overlap", a.text, b.text);
+                    }
+                }
+                let marked = f.svg.matches("<polygon opacity=\"1\" fill=\"#000000\"").count();
+                assert_eq!(marked, 2 * removals, "{what}: every removal marks its removed candidate in both panels");
+            }
+            "camera" => equal_axes(&all, &what),
+            "image" if script.ends_with("experiment_a.task") => {
+                let times = all.iter().filter(|l| l.text.starts_with("t = ") && l.text.ends_with(" s")).count();
+                assert_eq!(times, 6, "{what}: the blocker's six outlines carry their times");
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The three views of the camera figure draw a metre as many px across as up.
+fn equal_axes(all: &[Label], what: &str) {
+    let ticks: Vec<(&Label, f64)> =
+        all.iter().filter(|l| !l.rotated && l.size < 9.0).filter_map(|l| l.text.parse().ok().map(|v| (l, v))).collect();
+    for panel in 0..3 {
+        let inside = |l: &Label| l.x >= 400.0 * panel as f64 && l.x < 400.0 * (panel + 1) as f64;
+        let scale = |axis: &[(&Label, f64)], pos: fn(&Label) -> f64| {
+            let (a, b) = (axis.first().unwrap(), axis.last().unwrap());
+            ((b.1 - a.1) / (pos(b.0) - pos(a.0))).abs()
+        };
+        let xs: Vec<(&Label, f64)> = ticks.iter().filter(|(l, _)| inside(l) && l.anchor == "middle").copied().collect();
+        let ys: Vec<(&Label, f64)> = ticks.iter().filter(|(l, _)| inside(l) && l.anchor == "end").copied().collect();
+        assert!(xs.len() >= 3 && ys.len() >= 3, "{what}: panel {panel} ticks {xs:?} {ys:?}");
+        let (sx, sy) = (scale(&xs, |l| l.x), scale(&ys, |l| l.y));
+        assert!((sx / sy - 1.0).abs() < 0.03, "{what}: panel {panel}: {sx} m/px across, {sy} m/px up");
+    }
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! band for the look-ahead task while it runs; a vertical line per event.
 
 use super::data::Trace;
-use super::style::{self, Draw, FONT, Mark, color};
+use super::style::{self, Draw, FONT, Mark, Sample, color};
 use plotters::element::EmptyElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -54,16 +54,18 @@ fn runs(trace: &Trace, lane: Lane, name: &str) -> Vec<Run> {
 
 pub fn draw(trace: &Trace, marks: &[Mark]) -> Result<String, String> {
     let lanes = lanes(trace);
-    let height = 100 + 46 * lanes.len() as u32 + style::LABEL_STRIP as u32;
+    let height = 110 + 46 * lanes.len() as u32 + style::LABEL_STRIP;
     style::svg((style::WIDTH, height), |root| plot(root, trace, marks, &lanes))
 }
 
 fn plot(root: &style::Area, trace: &Trace, marks: &[Mark], lanes: &[(Lane, String)]) -> Draw {
     let n = lanes.len() as f64;
-    let y = style::with_label_strip(0.0, n, f64::from(root.dim_in_pixel().1) - 100.0);
-    let mut chart = ChartBuilder::on(root)
-        .caption("Activation graph: subtasks in the stack (priority), events", (FONT, 18))
+    let y = 0.0..n;
+    let area = style::titled(root, "Activation graph: subtasks in the stack (priority), events", 18)?;
+    let mut chart = ChartBuilder::on(&area)
         .margin(12)
+        .margin_top(style::LABEL_STRIP)
+        .margin_right(12 + style::LEGEND_W)
         .x_label_area_size(40)
         .y_label_area_size(110)
         .build_cartesian_2d(0.0..trace.t_end(), y.clone())?;
@@ -107,5 +109,17 @@ fn plot(root: &style::Area, trace: &Trace, marks: &[Mark], lanes: &[(Lane, Strin
             }
         }
     }
-    style::draw_marks(&mut chart, marks, (y.start, y.end), true)
+    style::draw_marks(root, &mut chart, marks, (y.start, y.end), true)?;
+    // What the markers' colours mean, where the other time figures have their legends.
+    let mut legend = style::Legend::default();
+    let kinds = [
+        ("remove", "removed"),
+        ("pushback", "put back"),
+        ("lookahead_start", "look-ahead"),
+        ("move", "scenario, user"),
+    ];
+    for (kind, what) in kinds {
+        legend.add(format!("event: {what}"), Sample::Dashed(style::kind_color(kind)));
+    }
+    legend.draw(root, style::legend_place(&chart, 0))
 }

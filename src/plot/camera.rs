@@ -3,7 +3,7 @@
 //! desired position and the camera's place at each numbered event.
 
 use super::data::Trace;
-use super::style::{self, Draw, FONT, Mark, bounds, color};
+use super::style::{self, Draw, FONT, Mark, Sample, bounds, color};
 use plotters::element::EmptyElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -12,25 +12,39 @@ const AXES: [&str; 3] = ["X", "Y", "Z"];
 
 /// A tick in metres, `-0.00` written `0.00`.
 fn metres(v: &f64) -> String {
-    format!("{:.2}", v + 0.0)
+    let s = format!("{v:.2}");
+    if s == "-0.00" { "0.00".into() } else { s }
 }
 /// The three views: the pairs of coordinates they show.
 const VIEWS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
 
+/// The room right of the three views for the legend, px.
+const LEGEND: u32 = 150;
+
 pub fn draw(trace: &Trace, marks: &[Mark]) -> Result<String, String> {
-    style::svg((1200, 480), |root| plot(root, trace, marks))
+    style::svg((1200 + LEGEND, 500), |root| plot(root, trace, marks))
 }
 
 fn plot(root: &style::Area, trace: &Trace, marks: &[Mark]) -> Draw {
-    let root = root.titled("Camera trajectory in the target frame (origin: the centre of the dots)", (FONT, 18))?;
+    let area = style::titled(root, "Camera trajectory in the target frame (origin: the centre of the dots)", 18)?;
     let path: Vec<(usize, [f64; 3])> =
         trace.rows.iter().filter_map(|r| r.camera.map(|c| (r.it, [c[0], c[1], c[2]]))).collect();
     let desired = trace.header.camera.as_ref().map(|c| [c.desired[0], c.desired[1], c.desired[2]]);
-    let panels = root.split_evenly((1, 3));
-    for (k, (&(a, b), area)) in VIEWS.iter().zip(&panels).enumerate() {
-        view(area, &path, desired, marks, (a, b), k == 0)?;
+    let (views, _) = area.split_horizontally(1200);
+    let panels = views.split_evenly((1, 3));
+    for (&(a, b), panel) in VIEWS.iter().zip(&panels) {
+        view(panel, &path, desired, marks, (a, b))?;
     }
-    Ok(())
+    let mut legend = style::Legend::default();
+    legend.add("camera", Sample::Line(color(0)));
+    legend.add("start", Sample::Dot(color(2)));
+    legend.add("end", Sample::Ring(color(3)));
+    if desired.is_some() {
+        legend.add("desired", Sample::Cross(BLACK));
+    }
+    legend.add("event (n), by kind", Sample::Dot(style::kind_color("remove")));
+    let (x0, y0) = area.get_base_pixel();
+    legend.draw(root, (x0 + 1200 + 4, y0 + 40))
 }
 
 /// A range around `values` with 8 % room, at least 1 cm wide.
@@ -41,22 +55,44 @@ fn around(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
+/// Equal axes: both ranges widened about their middles to one scale (metres per px), the
+/// larger of the two, for a plot of `px` (width, height) pixels.
+pub fn equal_axes(
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    px: (u32, u32),
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let (w, h) = (f64::from(px.0.max(1)), f64::from(px.1.max(1)));
+    let scale = ((x.end - x.start) / w).max((y.end - y.start) / h);
+    let widen = |r: std::ops::Range<f64>, n: f64| {
+        let mid = 0.5 * (r.start + r.end);
+        (mid - 0.5 * scale * n)..(mid + 0.5 * scale * n)
+    };
+    (widen(x, w), widen(y, h))
+}
+
+/// The margin, tick label areas of a view (px).
+const MARGIN: u32 = 10;
+const X_LABELS: u32 = 40;
+const Y_LABELS: u32 = 60;
+
 fn view(
     area: &style::Area,
     path: &[(usize, [f64; 3])],
     desired: Option<[f64; 3]>,
     marks: &[Mark],
     (a, b): (usize, usize),
-    with_legend: bool,
 ) -> Draw {
+    let area = style::titled(area, &format!("plane {}–{} (equal axes)", AXES[a], AXES[b]), 15)?;
     let extra: Vec<[f64; 3]> = desired.into_iter().collect();
     let pts = || path.iter().map(|p| p.1).chain(extra.iter().copied());
-    let (xr, yr) = (around(pts().map(|p| p[a])), around(pts().map(|p| p[b])));
-    let mut chart = ChartBuilder::on(area)
-        .caption(format!("plane {}–{}", AXES[a], AXES[b]), (FONT, 15))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
+    let (w, h) = area.dim_in_pixel();
+    let plot_px = (w.saturating_sub(2 * MARGIN + Y_LABELS), h.saturating_sub(2 * MARGIN + X_LABELS));
+    let (xr, yr) = equal_axes(around(pts().map(|p| p[a])), around(pts().map(|p| p[b])), plot_px);
+    let mut chart = ChartBuilder::on(&area)
+        .margin(MARGIN)
+        .x_label_area_size(X_LABELS)
+        .y_label_area_size(Y_LABELS)
         .build_cartesian_2d(xr, yr)?;
     chart
         .configure_mesh()
@@ -68,30 +104,15 @@ fn view(
         .x_label_formatter(&metres)
         .y_label_formatter(&metres)
         .draw()?;
-    let line = color(0);
-    chart
-        .draw_series(LineSeries::new(path.iter().map(|p| (p.1[a], p.1[b])), line.stroke_width(2)))?
-        .label("camera")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line.stroke_width(2)));
+    chart.draw_series(LineSeries::new(path.iter().map(|p| (p.1[a], p.1[b])), color(0).stroke_width(2)))?;
     if let Some(&(_, s)) = path.first() {
-        let c = color(2);
-        chart
-            .draw_series(std::iter::once(Circle::new((s[a], s[b]), 5, c.filled())))?
-            .label("start")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+        chart.draw_series(std::iter::once(Circle::new((s[a], s[b]), 5, color(2).filled())))?;
     }
     if let Some(&(_, e)) = path.last() {
-        let c = color(3);
-        chart
-            .draw_series(std::iter::once(Circle::new((e[a], e[b]), 5, c.stroke_width(2))))?
-            .label("end")
-            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.stroke_width(2)));
+        chart.draw_series(std::iter::once(Circle::new((e[a], e[b]), 5, color(3).stroke_width(2))))?;
     }
     if let Some(d) = desired {
-        chart
-            .draw_series(std::iter::once(Cross::new((d[a], d[b]), 6, BLACK.stroke_width(2))))?
-            .label("desired")
-            .legend(|(x, y)| Cross::new((x + 10, y), 6, BLACK.stroke_width(2)));
+        chart.draw_series(std::iter::once(Cross::new((d[a], d[b]), 6, BLACK.stroke_width(2))))?;
     }
     for m in marks {
         let Some(&(_, p)) = path.iter().find(|p| p.0 >= m.it) else { continue };
@@ -103,8 +124,19 @@ fn view(
                 + Text::new(format!("{}", m.n), (3, -2), s),
         ))?;
     }
-    if with_legend {
-        style::legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::equal_axes;
+
+    #[test]
+    fn equal_axes_give_both_one_scale_and_keep_the_data() {
+        let (x, y) = equal_axes(-0.2..0.0, -0.5..-0.45, (300, 400));
+        let (sx, sy) = ((x.end - x.start) / 300.0, (y.end - y.start) / 400.0);
+        assert!((sx - sy).abs() < 1e-12, "{sx} {sy}");
+        assert!(x.start <= -0.2 && x.end >= 0.0 && y.start <= -0.5 && y.end >= -0.45, "{x:?} {y:?}");
+        assert!(((x.start + x.end) / 2.0 + 0.1).abs() < 1e-12, "centred");
+    }
 }

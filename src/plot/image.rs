@@ -3,9 +3,9 @@
 //! at a few instants with the path of its centre, clipped to the image. v points down.
 
 use super::data::Trace;
-use super::style::{self, Draw, FONT, Mark, color};
-use plotters::element::EmptyElement;
+use super::style::{self, Draw, FONT, Mark, Sample, color};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// How many outlines of each object are drawn along the run.
 const SNAPSHOTS: usize = 6;
@@ -43,8 +43,11 @@ fn centre(poly: &[[f64; 2]]) -> Option<(f64, f64)> {
     (!poly.is_empty()).then(|| (poly.iter().map(|p| p[0]).sum::<f64>() / n, poly.iter().map(|p| p[1]).sum::<f64>() / n))
 }
 
+/// The room right of the image for the legend, px.
+const LEGEND: u32 = 290;
+
 pub fn draw(trace: &Trace, marks: &[Mark]) -> Result<String, String> {
-    style::svg((860, 700), |root| plot(root, trace, marks))
+    style::svg((860 + LEGEND, 700), |root| plot(root, trace, marks))
 }
 
 fn plot(root: &style::Area, trace: &Trace, _marks: &[Mark]) -> Draw {
@@ -54,8 +57,9 @@ fn plot(root: &style::Area, trace: &Trace, _marks: &[Mark]) -> Draw {
     };
     // Plotted as (u, −v) so that v grows downwards, as in an image.
     let at = |p: &[f64; 2]| (p[0], -p[1]);
-    let mut chart = ChartBuilder::on(root)
-        .caption("Camera image: dot trajectories and the scene objects", (FONT, 18))
+    let area = style::titled(root, "Camera image: dot trajectories and the scene objects", 18)?;
+    let (image, _) = area.split_horizontally(860);
+    let mut chart = ChartBuilder::on(&image)
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -70,45 +74,41 @@ fn plot(root: &style::Area, trace: &Trace, _marks: &[Mark]) -> Draw {
         .axis_desc_style((FONT, 14))
         .label_style((FONT, 12))
         .draw()?;
+    let mut legend = style::Legend::default();
     let rows: Vec<&Vec<[f64; 2]>> = trace.rows.iter().filter_map(|r| r.image.as_ref()).collect();
     let dots = rows.first().map_or(0, |r| r.len());
     for d in 0..dots {
         let c = color(d);
         let path: Vec<(f64, f64)> = rows.iter().filter_map(|r| r.get(d).map(at)).collect();
-        chart
-            .draw_series(LineSeries::new(path.clone(), c.stroke_width(2)))?
-            .label(format!("dot {}", d + 1))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(LineSeries::new(path.clone(), c.stroke_width(2)))?;
+        legend.add(format!("dot {}", d + 1), Sample::Line(c));
         if let (Some(&s), Some(&e)) = (path.first(), path.last()) {
             chart.draw_series([Circle::new(s, 5, c.filled()), Circle::new(e, 5, c.stroke_width(2))])?;
         }
     }
-    let grey = BLACK.mix(0.6);
-    chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?.label("start (filled), end (open)").legend(
-        move |(x, y)| {
-            EmptyElement::at((x, y))
-                + Circle::new((4, 0), 4, grey.filled())
-                + Circle::new((16, 0), 4, grey.stroke_width(2))
-        },
-    );
+    legend.add("start (filled), end (open)", Sample::DotRing(RGBColor(102, 102, 102)));
     if !desired.is_empty() {
-        chart
-            .draw_series(desired.iter().map(|p| Cross::new(at(p), 6, BLACK.stroke_width(2))))?
-            .label("desired dots")
-            .legend(|(x, y)| Cross::new((x + 10, y), 6, BLACK.stroke_width(2)));
+        chart.draw_series(desired.iter().map(|p| Cross::new(at(p), 6, BLACK.stroke_width(2))))?;
+        legend.add("desired dots", Sample::Cross(BLACK));
     }
-    objects(&mut chart, trace, w, h)?;
-    style::legend(&mut chart, SeriesLabelPosition::UpperRight)
+    objects(&mut chart, trace, w, h, &mut legend)?;
+    legend.draw(root, style::legend_place(&chart, 0))
 }
 
-/// A row where an object is in view: its index, the outline's centre (plotted), the outline
+/// A row where an object is in view: its row, the outline's centre (plotted), the outline
 /// clipped to the image.
 type Seen = (usize, (f64, f64), Vec<[f64; 2]>);
 
+/// A time label's box (px of the figure) does not overlap any placed before it.
+fn free(placed: &[(i32, i32)], (x, y): (i32, i32)) -> bool {
+    placed.iter().all(|&(px, py)| (px - x).abs() >= 48 || (py - y).abs() >= 12)
+}
+
 /// Each object's outline at [`SNAPSHOTS`] instants while it is in the image (darker
-/// later), and the path of its outline's centre.
-fn objects(chart: &mut style::Chart, trace: &Trace, w: f64, h: f64) -> Draw {
+/// later), each labelled with its time, and the path of its outline's centre.
+fn objects(chart: &mut style::Chart, trace: &Trace, w: f64, h: f64, legend: &mut style::Legend) -> Draw {
     let at = |p: &[f64; 2]| (p[0], -p[1]);
+    let mut placed: Vec<(i32, i32)> = vec![];
     for (o, name) in trace.header.objects.iter().enumerate() {
         let c = color(7 + o);
         // Per row: the outline's centre and its part inside the image (none when out of it).
@@ -123,10 +123,7 @@ fn objects(chart: &mut style::Chart, trace: &Trace, w: f64, h: f64) -> Draw {
                 (inside.len() >= 3).then_some((k, (u, -v), inside))
             })
             .collect();
-        chart
-            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
-            .label(format!("{name}: outline at {SNAPSHOTS} instants, centre path"))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], c.mix(0.4).filled()));
+        legend.add(format!("{name}: outline at {SNAPSHOTS} instants (t), centre path"), Sample::Box(c, 0.4));
         // The centre's path, one dashed line per stretch of consecutive rows in view.
         let mut runs: Vec<Vec<(f64, f64)>> = vec![];
         for (i, (k, p, _)) in seen.iter().enumerate() {
@@ -146,6 +143,27 @@ fn objects(chart: &mut style::Chart, trace: &Trace, w: f64, h: f64) -> Draw {
             let mut closed = poly.clone();
             closed.push(poly[0]);
             chart.draw_series(LineSeries::new(closed, c.mix(0.8).stroke_width(1)))?;
+            // Its time, at the middle of the part in view, moved down past a label in the way.
+            let Some(mid) = centre(&seen[k].2) else { continue };
+            let (x, mut y) = chart.backend_coord(&at(&[mid.0, mid.1]));
+            // Inside the image: a label is about 48 px wide.
+            let (x0, _) = chart.plotting_area().get_base_pixel();
+            let x = x.clamp(x0 + 26, x0 + chart.plotting_area().dim_in_pixel().0 as i32 - 26);
+            for _ in 0..6 {
+                if free(&placed, (x, y)) {
+                    break;
+                }
+                y += 12;
+            }
+            placed.push((x, y));
+            let t = trace.rows[seen[k].0].t;
+            let style = TextStyle::from((FONT, 12).into_font()).color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center));
+            let (x0, y0) = chart.plotting_area().get_base_pixel();
+            chart.plotting_area().strip_coord_spec().draw(&Text::new(
+                format!("t = {t:.1} s"),
+                (x - x0, y - y0),
+                style,
+            ))?;
         }
     }
     Ok(())

@@ -2,7 +2,7 @@
 //! activation bands of the joint-limit constraint (43) shaded.
 
 use super::data::Trace;
-use super::style::{self, Draw, Mark, bounds, color};
+use super::style::{self, Draw, Mark, Sample, bounds, color};
 use plotters::prelude::*;
 
 /// The range a joint is normalised by, and its legend: its limits, or its travel when it
@@ -34,32 +34,36 @@ pub fn draw(trace: &Trace, marks: &[Mark]) -> Result<String, String> {
 
 fn plot(root: &style::Area, trace: &Trace, marks: &[Mark]) -> Draw {
     let k = trace.header.joints.q_min.len();
-    let (mut chart, y) = style::time_chart(root, trace, "Joint trajectories, normalised by their ranges", (0.0, 1.0))?;
+    let normalised: Vec<Vec<(f64, f64)>> = (0..k)
+        .map(|j| {
+            let ((lo, hi), _) = range(trace, j);
+            trace.rows.iter().filter_map(|r| r.q.get(j).map(|q| (r.t, (q - lo) / (hi - lo)))).collect()
+        })
+        .collect();
+    // [0, 1] with a little room; wider only when a joint left its range (a failed run).
+    let (lo, hi) = bounds(normalised.iter().flatten().map(|p| p.1).chain([0.0, 1.0]));
+    let area = style::titled(root, "Joint trajectories, normalised by their ranges", 18)?;
+    let (mut chart, y) = style::time_chart(&area, trace, (lo, hi), style::Room::FULL)?;
     style::time_mesh(&mut chart, "(q − q_min) / (q_max − q_min)")?;
     let t_end = trace.t_end();
+    let mut legend = style::Legend::default();
     if let Some(rho) = trace.header.rho {
-        let band = RGBColor(214, 39, 40).mix(0.12).filled();
-        chart
-            .draw_series([
-                Rectangle::new([(0.0, 0.0), (t_end, rho)], band),
-                Rectangle::new([(0.0, 1.0 - rho), (t_end, 1.0)], band),
-            ])?
-            .label(format!("activation bands (ρ = {rho})"))
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], band));
+        let red = RGBColor(214, 39, 40);
+        let band = red.mix(0.12).filled();
+        chart.draw_series([
+            Rectangle::new([(0.0, 0.0), (t_end, rho)], band),
+            Rectangle::new([(0.0, 1.0 - rho), (t_end, 1.0)], band),
+        ])?;
+        legend.add(format!("activation bands (ρ = {rho})"), Sample::Box(red, 0.12));
     }
     for bound in [0.0, 1.0] {
         chart.draw_series(LineSeries::new([(0.0, bound), (t_end, bound)], BLACK.mix(0.5).stroke_width(1)))?;
     }
-    for j in 0..k {
-        let ((lo, hi), text) = range(trace, j);
-        let pts: Vec<(f64, f64)> =
-            trace.rows.iter().filter_map(|r| r.q.get(j).map(|q| (r.t, (q - lo) / (hi - lo)))).collect();
-        let c = color(j);
-        chart
-            .draw_series(LineSeries::new(pts, c.stroke_width(2)))?
-            .label(text)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    for (j, pts) in normalised.into_iter().enumerate() {
+        let (_, text) = range(trace, j);
+        chart.draw_series(LineSeries::new(pts, color(j).stroke_width(2)))?;
+        legend.add(text, Sample::Line(color(j)));
     }
-    style::draw_marks(&mut chart, marks, (y.start, y.end), true)?;
-    style::legend(&mut chart, SeriesLabelPosition::UpperRight)
+    style::draw_marks(root, &mut chart, marks, (y.start, y.end), true)?;
+    legend.draw(root, style::legend_place(&chart, 0))
 }
