@@ -114,22 +114,55 @@ fn view(
     if let Some(d) = desired {
         chart.draw_series(std::iter::once(Cross::new((d[a], d[b]), 6, BLACK.stroke_width(2))))?;
     }
+    // The camera's place at each event: a dot; the numbers of events within a few px of
+    // one another share one label (`12–16`), written once, so that they do not overlap.
+    let mut groups: Vec<((i32, i32), (f64, f64), Vec<usize>, RGBColor)> = vec![];
     for m in marks {
         let Some(&(_, p)) = path.iter().find(|p| p.0 >= m.it) else { continue };
         let c = style::kind_color(&m.kind);
+        chart.draw_series(std::iter::once(Circle::new((p[a], p[b]), 2, c.filled())))?;
+        let px = chart.backend_coord(&(p[a], p[b]));
+        match groups.iter_mut().find(|g| (g.0.0 - px.0).abs() < 14 && (g.0.1 - px.1).abs() < 10) {
+            Some(g) => g.2.push(m.n),
+            None => groups.push((px, (p[a], p[b]), vec![m.n], c)),
+        }
+    }
+    for (_, at, ns, c) in groups {
+        let text = numbers(&ns);
         let s = TextStyle::from((FONT, 10).into_font()).color(&c).pos(Pos::new(HPos::Left, VPos::Bottom));
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((p[a], p[b]))
-                + Circle::new((0, 0), 2, c.filled())
-                + Text::new(format!("{}", m.n), (3, -2), s),
-        ))?;
+        chart.draw_series(std::iter::once(EmptyElement::at(at) + Text::new(text, (3, -2), s)))?;
     }
     Ok(())
 }
 
+/// Event numbers in order as a person writes them: runs of three or more as `a–b`.
+pub fn numbers(ns: &[usize]) -> String {
+    let mut parts: Vec<String> = vec![];
+    let mut i = 0;
+    while i < ns.len() {
+        let mut j = i;
+        while j + 1 < ns.len() && ns[j + 1] == ns[j] + 1 {
+            j += 1;
+        }
+        if j >= i + 2 {
+            parts.push(format!("{}–{}", ns[i], ns[j]));
+        } else {
+            parts.extend(ns[i..=j].iter().map(|n| n.to_string()));
+        }
+        i = j + 1;
+    }
+    parts.join(", ")
+}
+
 #[cfg(test)]
 mod tests {
-    use super::equal_axes;
+    use super::{equal_axes, numbers};
+
+    #[test]
+    fn event_numbers_at_one_place_are_written_as_runs() {
+        assert_eq!(numbers(&[2, 3, 4, 5, 9, 12, 13, 28]), "2–5, 9, 12, 13, 28");
+        assert_eq!(numbers(&[7]), "7");
+    }
 
     #[test]
     fn equal_axes_give_both_one_scale_and_keep_the_data() {
