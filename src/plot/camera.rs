@@ -116,7 +116,7 @@ fn view(
     }
     // The camera's place at each event: a dot; the numbers of events within a few px of
     // one another share one label (`12–16`), written once, so that they do not overlap.
-    let mut groups: Vec<((i32, i32), (f64, f64), Vec<usize>, RGBColor)> = vec![];
+    let mut groups: Vec<Place> = vec![];
     for m in marks {
         let Some(&(_, p)) = path.iter().find(|p| p.0 >= m.it) else { continue };
         let c = style::kind_color(&m.kind);
@@ -134,6 +134,9 @@ fn view(
     }
     Ok(())
 }
+
+/// Where events happened on a view: the px, the point, the events' numbers, the first's colour.
+type Place = ((i32, i32), (f64, f64), Vec<usize>, RGBColor);
 
 /// Event numbers in order as a person writes them: runs of three or more as `a–b`.
 pub fn numbers(ns: &[usize]) -> String {
