@@ -62,14 +62,14 @@ macro_rules! vocabulary {
 vocabulary! {
     /// What happened to the stack or the scene (a trace's `kind`, `expect events(kind: …)`).
     EventKind {
-        /// The scenario pushed a task at the top of the stack.
+        /// The scenario or a user pushed a task at the top of the stack.
         Push,
-        /// The scenario (or a user) removed a task.
-        Pop,
         Swap,
         Set,
         Move,
-        /// Layer 2 removed a subtask.
+        /// A subtask left the stack: layer 2 removed it (`by` names the constraint), or the
+        /// scenario's `remove` or a user's `:remove` took it out (no `by`; `why` says who) —
+        /// one kind, named as the action that does it.
         Remove,
         /// Layer 3 put a subtask back.
         Pushback,

@@ -359,7 +359,12 @@ fn expectation(c: &Call, cat: Category, diags: &mut Diagnostics) -> Option<&'sta
             Code::UnknownEvent,
             format!("unknown event kind `{}`", c.name.name),
             "not an event",
-            suggest(&[Category::Event]).unwrap_or_else(|| format!("events: {}", listed(Category::Event))),
+            if c.name.name == "pop" {
+                // The old name of a scenario's or a user's removal.
+                "a task the scenario or a user takes out is the event `remove` (its `why` says who)".to_string()
+            } else {
+                suggest(&[Category::Event]).unwrap_or_else(|| format!("events: {}", listed(Category::Event)))
+            },
         ),
         Category::Measure => (
             Code::UnknownExpectation,

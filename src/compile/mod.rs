@@ -176,7 +176,7 @@ fn timed(p: &Program, t: &TimedDecl) -> Option<TimedAction> {
     let task = |n: &str| index(&p.tasks, n);
     let action = match &t.action {
         ActionDecl::Push(n) => ActionPlan::Push(task(n)?),
-        ActionDecl::Remove(n) => ActionPlan::Pop(task(n)?),
+        ActionDecl::Remove(n) => ActionPlan::Remove(task(n)?),
         ActionDecl::Swap(a, b) => ActionPlan::Swap(task(a)?, task(b)?),
         ActionDecl::Set(target, f, v) => match task(target) {
             Some(task) => ActionPlan::SetTask {
