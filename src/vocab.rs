@@ -6,7 +6,7 @@
 //! from here, and the plan carries the enums: a word is written once. (The grammar lists
 //! its units and settings blocks for the parser; a test holds it to these enums.)
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt;
 pub use strum::IntoEnumIterator;
 use strum::{EnumIter, EnumString, IntoStaticStr, VariantNames};
@@ -43,7 +43,7 @@ pub trait Word: Copy + Into<&'static str> + std::str::FromStr + VariantNames + I
 macro_rules! vocabulary {
     ($($(#[$m:meta])* $name:ident { $($(#[$vm:meta])* $v:ident),+ $(,)? })+) => {$(
         $(#[$m])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
         #[derive(EnumString, IntoStaticStr, VariantNames, EnumIter)]
         #[strum(serialize_all = "snake_case")]
         #[serde(rename_all = "snake_case")]
@@ -69,7 +69,8 @@ vocabulary! {
         Move,
         /// A subtask left the stack: layer 2 removed it (`by` names the constraint), or the
         /// scenario's `remove` or a user's `:remove` took it out (no `by`; `why` says who) —
-        /// one kind, named as the action that does it.
+        /// one kind, named as the action that does it (a trace's older `pop` reads as it).
+        #[serde(alias = "pop")]
         Remove,
         /// Layer 3 put a subtask back.
         Pushback,
@@ -412,6 +413,19 @@ mod tests {
         assert_eq!(Section::QpCheck.word(), "qp_check");
         assert_eq!(CmpOp::Approx.word(), "~=");
         assert_eq!(Resolution::HqpLayers.word(), "hqp_layers");
+    }
+
+    /// A trace reads its event kinds back as the enum (the plots draw from it); a trace of
+    /// an older version, whose scenario removals were `pop`, still reads.
+    #[test]
+    fn traces_read_their_event_kinds_back() {
+        for k in EventKind::iter() {
+            let json = serde_json::to_string(&k).unwrap();
+            assert_eq!(json, format!("\"{}\"", k.word()));
+            assert_eq!(serde_json::from_str::<EventKind>(&json).unwrap(), k);
+        }
+        assert_eq!(serde_json::from_str::<EventKind>("\"pop\"").unwrap(), EventKind::Remove);
+        assert!(serde_json::from_str::<EventKind>("\"explode\"").is_err());
     }
 
     /// The grammar spells the units and the settings blocks for the parser: every word of

@@ -191,7 +191,10 @@ fn readable(script: &str, trace: &Trace, figs: &[Figure]) {
                 assert!(right_ticks >= 3, "{what}: the look-ahead error has no axis of its own");
             }
             "criteria" => {
-                let removals = trace.events().filter(|e| e.kind == "remove" && !e.criteria.is_empty()).count();
+                let removals = trace
+                    .events()
+                    .filter(|e| e.kind == taskseq::vocab::EventKind::Remove && !e.criteria.is_empty())
+                    .count();
                 let under: Vec<&Label> =
                     all.iter().filter(|l| !l.rotated && l.anchor == "middle" && l.text.contains(" it ")).collect();
                 assert_eq!(under.len(), 2 * removals, "{what}: one label per removal and panel");

@@ -4,6 +4,7 @@
 
 use super::data::Trace;
 use super::style::{self, Draw, FONT, Mark, Sample, color};
+use crate::vocab::EventKind;
 use plotters::element::EmptyElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -113,10 +114,10 @@ fn plot(root: &style::Area, trace: &Trace, marks: &[Mark], lanes: &[(Lane, Strin
     // What the markers' colours mean, where the other time figures have their legends.
     let mut legend = style::Legend::default();
     let kinds = [
-        ("remove", "removed"),
-        ("pushback", "put back"),
-        ("lookahead_start", "look-ahead"),
-        ("move", "scenario, user"),
+        (EventKind::Remove, "removed"),
+        (EventKind::Pushback, "put back"),
+        (EventKind::LookaheadStart, "look-ahead"),
+        (EventKind::Move, "scenario, user"),
     ];
     for (kind, what) in kinds {
         legend.add(format!("event: {what}"), Sample::Dashed(style::kind_color(kind)));

@@ -4,6 +4,7 @@
 
 use super::data::Trace;
 use super::style::{self, Draw, FONT, Mark, Sample, bounds, color};
+use crate::vocab::EventKind;
 use plotters::element::EmptyElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -42,7 +43,7 @@ fn plot(root: &style::Area, trace: &Trace, marks: &[Mark]) -> Draw {
     if desired.is_some() {
         legend.add("desired", Sample::Cross(BLACK));
     }
-    legend.add("event (n), by kind", Sample::Dot(style::kind_color("remove")));
+    legend.add("event (n), by kind", Sample::Dot(style::kind_color(EventKind::Remove)));
     let (x0, y0) = area.get_base_pixel();
     legend.draw(root, (x0 + 1200 + 4, y0 + 40))
 }
@@ -119,7 +120,7 @@ fn view(
     let mut groups: Vec<Place> = vec![];
     for m in marks {
         let Some(&(_, p)) = path.iter().find(|p| p.0 >= m.it) else { continue };
-        let c = style::kind_color(&m.kind);
+        let c = style::kind_color(m.kind);
         chart.draw_series(std::iter::once(Circle::new((p[a], p[b]), 2, c.filled())))?;
         let px = chart.backend_coord(&(p[a], p[b]));
         match groups.iter_mut().find(|g| (g.0.0 - px.0).abs() < 14 && (g.0.1 - px.1).abs() < 10) {

@@ -7,6 +7,7 @@
 
 use super::data::{Criteria, Event, Trace};
 use super::style::{self, Draw, FONT, Mark, Sample, color};
+use crate::vocab::EventKind;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -18,7 +19,7 @@ fn removals<'a>(trace: &'a Trace, marks: &[Mark]) -> Vec<(&'a Event, usize)> {
     trace
         .events()
         .enumerate()
-        .filter(|(_, e)| e.kind == "remove" && !e.criteria.is_empty())
+        .filter(|(_, e)| e.kind == EventKind::Remove && !e.criteria.is_empty())
         .map(|(i, e)| (e, marks.iter().find(|m| m.events.contains(&i)).map_or(0, |m| m.n)))
         .collect()
 }

@@ -2,6 +2,7 @@
 //! (the JSON Lines schema of the README), parsed into the plot module's own types.
 
 use super::thin::Thinning;
+use crate::vocab::EventKind;
 use serde::{Deserialize, Serialize};
 
 /// The schema this module reads (the first line's `schema`).
@@ -97,7 +98,7 @@ pub struct Lookahead {
 pub struct Event {
     pub it: usize,
     pub t: f64,
-    pub kind: String,
+    pub kind: EventKind,
     pub task: Option<String>,
     pub by: Option<String>,
     pub why: String,

@@ -4,6 +4,7 @@
 use super::Figure;
 use super::data::Trace;
 use super::style::Mark;
+use crate::vocab::Word;
 use std::fmt::Write as _;
 
 /// `&`, `<`, `>` and `"` escaped for HTML text and attributes.
@@ -67,7 +68,7 @@ pub fn index(trace: &Trace, marks: &[Mark], figures: &[Figure]) -> String {
             "<tr><td class=\"n\">{n}</td><td class=\"n\">{}</td><td class=\"n\">{:.2}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             e.it,
             e.t,
-            escape(&e.kind),
+            escape(e.kind.word()),
             escape(e.task.as_deref().unwrap_or("")),
             escape(e.by.as_deref().unwrap_or("")),
             escape(&e.why)

@@ -2,6 +2,7 @@
 //! (a vertical line per group of events, labelled e.g. `(1) remove eR (occ)`).
 
 use super::data::Trace;
+use crate::vocab::EventKind;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -211,7 +212,7 @@ pub struct Mark {
     pub n: usize,
     pub t: f64,
     pub it: usize,
-    pub kind: String,
+    pub kind: EventKind,
     /// `(1) remove eR, eZ (occ)`.
     pub label: String,
     /// The events it stands for, as indices into [`Trace::events`].
@@ -220,11 +221,11 @@ pub struct Mark {
 
 /// The colour of an event kind: removals red, push-backs green, look-ahead purple,
 /// scenario actions grey.
-pub fn kind_color(kind: &str) -> RGBColor {
+pub fn kind_color(kind: EventKind) -> RGBColor {
     match kind {
-        "remove" => RGBColor(200, 30, 30),
-        "pushback" => RGBColor(20, 140, 60),
-        "lookahead_start" | "lookahead_stop" => LOOKAHEAD,
+        EventKind::Remove => RGBColor(200, 30, 30),
+        EventKind::Pushback => RGBColor(20, 140, 60),
+        EventKind::LookaheadStart | EventKind::LookaheadStop => LOOKAHEAD,
         _ => RGBColor(110, 110, 110),
     }
 }
@@ -235,7 +236,7 @@ pub fn marks(trace: &Trace) -> Vec<Mark> {
     struct Group {
         t: f64,
         it: usize,
-        kind: String,
+        kind: EventKind,
         by: Option<String>,
         subjects: Vec<String>,
         last: f64,
@@ -251,7 +252,7 @@ pub fn marks(trace: &Trace) -> Vec<Mark> {
             g.events.end = i + 1;
             continue;
         }
-        let (kind, by) = (e.kind.clone(), e.by.clone());
+        let (kind, by) = (e.kind, e.by.clone());
         let subjects = e.task.iter().cloned().collect();
         groups.push(Group { t: e.t, it: e.it, kind, by, subjects, last: e.t, events: i..i + 1 });
     }
@@ -316,7 +317,7 @@ where
     let right = left + chart.plotting_area().dim_in_pixel().0 as i32;
     let places = place_labels(&want, LABEL_GAP, left + LABEL_GAP / 2, right - LABEL_GAP / 2);
     for ((m, &px), place) in marks.iter().zip(&want).zip(places) {
-        let c = kind_color(&m.kind);
+        let c = kind_color(m.kind);
         chart.draw_series(DashedLineSeries::new(
             [(m.t, y.0.clone()), (m.t, y.1.clone())],
             4,
