@@ -337,7 +337,9 @@ impl Session {
 
     /// The canonical formatting of the root file, or the syntax error that prevents it.
     pub fn format(&self) -> Result<String, Diagnostic> {
-        let root = self.root.ok_or_else(|| Diagnostic::new(Code::Syntax, Span::default(), "nothing loaded"))?;
+        let root = self.root.ok_or_else(|| {
+            Diagnostic::new(Code::Internal, Span::default(), "internal error: nothing loaded to format")
+        })?;
         let text = self.map.get(root).map(|f| f.text.clone()).unwrap_or_default();
         let file = syntax::parse_file(root, &text)?;
         Ok(syntax::pretty::format_file(&file, &text))

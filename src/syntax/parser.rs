@@ -58,7 +58,7 @@ pub fn parse_sweep_field(source: SourceId, text: &str) -> Result<SweepField, Dia
 }
 
 fn internal(source: SourceId) -> Diagnostic {
-    Diagnostic::new(Code::Syntax, Span::new(source, 0, 0), "the parser produced no tree")
+    Diagnostic::new(Code::Internal, Span::new(source, 0, 0), "internal error: the parser produced no tree")
 }
 
 /// Rejects input that would make the recursive-descent parser run too deep or too long.
@@ -158,7 +158,7 @@ fn join_or(names: &[&str]) -> String {
 fn rule_name(r: Rule) -> Option<&'static str> {
     Some(match r {
         Rule::ident | Rule::ident_raw | Rule::arg_name => "a name",
-        Rule::expr | Rule::term | Rule::factor | Rule::quantity | Rule::number => "a value",
+        Rule::expr | Rule::paren | Rule::quantity | Rule::number => "a value",
         Rule::call => "a call like `name(...)`",
         Rule::modifier | Rule::modifier_kw => "`gain`, `tol`, `weight` or `threshold`",
         Rule::field => "a field `name: value`",
@@ -234,6 +234,13 @@ impl Cx {
     fn span(&self, p: &Pair<Rule>) -> Span {
         let start = p.as_span().start();
         let mut end = p.as_span().end();
+        // A rule that ends in a repetition may end in the whitespace or comment skipped
+        // before it: the span ends at its last token. Text that ends in a token and holds no
+        // comment (no `/`) cannot, and most pairs are such.
+        let text = p.as_str();
+        if text.as_bytes().last().is_some_and(|b| !b.is_ascii_whitespace()) && !text.contains('/') {
+            return Span::new(self.source, start, end);
+        }
         let mut inner = p.clone().into_inner();
         while let Some(child) = inner.next_back() {
             end = child.as_span().end();
@@ -425,6 +432,68 @@ impl Cx {
         }
     }
 
+    /// An expression's flat list — `-`s, operands, operators — with `*` and `/` binding
+    /// tighter than `+` and `-`, each level left to right.
+    fn operation(&self, p: Pair<Rule>, span: Span) -> Expr {
+        let (mut operands, mut ops, mut negs) = (vec![], vec![], vec![]);
+        for x in p.into_inner().filter(not_punct) {
+            match x.as_rule() {
+                Rule::neg => negs.push(x),
+                Rule::add_op | Rule::mul_op => ops.push(x),
+                _ => operands.push((std::mem::take(&mut negs), x)),
+            }
+        }
+        if operands.len() > MAX_OPERANDS {
+            self.refuse(span, format!("expression with more than {MAX_OPERANDS} operands"));
+            return zero(span);
+        }
+        let mut operands = operands.into_iter();
+        let Some(first) = operands.next() else { return zero(span) };
+        // Sums of products: `terms` holds the products so far, `sum_ops` the `+`/`-` between.
+        let mut terms: Vec<(Expr, usize)> = vec![self.unary(first)];
+        let mut sum_ops = vec![];
+        for (op, operand) in ops.into_iter().zip(operands) {
+            let rhs = self.unary(operand);
+            if op.as_rule() == Rule::mul_op {
+                let lhs = terms.pop().expect("a product to extend");
+                let op = if op.as_str() == "*" { BinOp::Mul } else { BinOp::Div };
+                terms.push(binary(op, lhs, rhs));
+            } else {
+                sum_ops.push(if op.as_str() == "+" { BinOp::Add } else { BinOp::Sub });
+                terms.push(rhs);
+            }
+        }
+        let mut terms = terms.into_iter();
+        let mut sum = terms.next().expect("one product at least");
+        for (op, rhs) in sum_ops.into_iter().zip(terms) {
+            sum = binary(op, sum, rhs);
+        }
+        self.depth.set(sum.1);
+        sum.0
+    }
+
+    /// An operand under its `-`s, and the depth of its tree.
+    fn unary(&self, (negs, atom): (Vec<Pair<Rule>>, Pair<Rule>)) -> (Expr, usize) {
+        if negs.len() > MAX_NEGS {
+            let span = self.span(&negs[0]).join(self.span(&atom));
+            self.refuse(span, format!("more than {MAX_NEGS} `-` in a row"));
+            return (zero(span), 1);
+        }
+        // `-( x )` counts as deep as `-x` around `x`: its parentheses are not a level more.
+        let paren = usize::from(atom.as_rule() == Rule::paren && !negs.is_empty());
+        let mut e = self.expr(atom);
+        let depth = self.depth.get() - paren + if negs.is_empty() { 0 } else { negs.len() + 1 };
+        for n in negs.iter().rev() {
+            // `-( x )` is the negation of `x`: its parentheses are the `-`'s, not a node.
+            if let ExprKind::Paren(inner) = e.kind {
+                e = *inner;
+            }
+            let s = self.span(n).join(e.span);
+            e = Expr { kind: ExprKind::Neg(Box::new(e)), span: s };
+        }
+        (e, depth)
+    }
+
     fn call_or_name(&self, p: Pair<Rule>) -> Call {
         if p.as_rule() == Rule::call {
             self.call(p)
@@ -465,60 +534,15 @@ impl Cx {
     }
 
     fn node(&self, p: Pair<Rule>) -> Expr {
-        // A sum of one term, a product of one factor, a factor without `-`: the node is its
-        // only child (same span), so go straight to it.
-        if matches!(p.as_rule(), Rule::expr | Rule::term | Rule::factor) {
-            let mut inner = p.clone().into_inner();
-            if let (Some(only), None) = (inner.next(), inner.next()) {
-                if only.as_rule() != Rule::expr && only.as_rule() != Rule::neg {
-                    return self.expr(only);
-                }
-            }
-        }
         let span = self.span(&p);
         self.depth.set(1);
         match p.as_rule() {
-            Rule::expr | Rule::term => {
-                if p.clone().into_inner().count() > 2 * MAX_OPERANDS {
-                    self.refuse(span, format!("expression with more than {MAX_OPERANDS} operands"));
-                    return Expr { kind: ExprKind::Number { text: "0".into(), value: 0.0, unit: None }, span };
-                }
-                let mut it = p.into_inner().filter(not_punct);
-                let mut lhs = self.expr(it.next().expect("grammar: operand"));
-                let mut depth = self.depth.get();
-                while let Some(op) = it.next() {
-                    let rhs = self.expr(it.next().expect("grammar: operand"));
-                    depth = depth.max(self.depth.get()) + 1;
-                    let op = match op.as_str() {
-                        "+" => BinOp::Add,
-                        "-" => BinOp::Sub,
-                        "*" => BinOp::Mul,
-                        _ => BinOp::Div,
-                    };
-                    let span = lhs.span.join(rhs.span);
-                    lhs = Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span };
-                }
-                self.depth.set(depth);
-                lhs
-            }
-            Rule::factor => {
-                let parts: Vec<Pair<Rule>> = p.into_inner().filter(not_punct).collect();
-                let (negs, atom) = parts.split_at(parts.len() - 1);
-                if negs.len() > MAX_NEGS {
-                    self.refuse(span, format!("more than {MAX_NEGS} `-` in a row"));
-                    return Expr { kind: ExprKind::Number { text: "0".into(), value: 0.0, unit: None }, span };
-                }
-                let mut e = self.expr(atom[0].clone());
-                self.depth.set(self.depth.get() + negs.len() + 1);
-                for n in negs.iter().rev() {
-                    let s = self.span(n).join(e.span);
-                    e = Expr { kind: ExprKind::Neg(Box::new(e)), span: s };
-                }
-                // `( expr )` keeps its parentheses for the formatter.
-                if atom[0].as_rule() == Rule::expr && negs.is_empty() {
-                    return Expr { kind: ExprKind::Paren(Box::new(e)), span };
-                }
-                e
+            Rule::expr => self.operation(p, span),
+            // `( expr )` keeps its parentheses for the formatter.
+            Rule::paren => {
+                let inner = self.expr(p.into_inner().find(not_punct).expect("grammar: parenthesised expression"));
+                self.depth.set(self.depth.get() + 1);
+                Expr { kind: ExprKind::Paren(Box::new(inner)), span }
             }
             Rule::quantity => {
                 let mut it = p.into_inner().filter(not_punct);
@@ -548,6 +572,17 @@ impl Cx {
             r => unreachable!("grammar: unexpected expression rule {r:?}"),
         }
     }
+}
+
+/// What stands in for an expression that was refused.
+fn zero(span: Span) -> Expr {
+    Expr { kind: ExprKind::Number { text: "0".into(), value: 0.0, unit: None }, span }
+}
+
+/// `lhs OP rhs` over two subtrees and their depths.
+fn binary(op: BinOp, (lhs, dl): (Expr, usize), (rhs, dr): (Expr, usize)) -> (Expr, usize) {
+    let span = lhs.span.join(rhs.span);
+    (Expr { kind: ExprKind::Binary(op, Box::new(lhs), Box::new(rhs)), span }, dl.max(dr) + 1)
 }
 
 /// Whether a pair carries a value: punctuation and the words of actions and expectations
