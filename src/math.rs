@@ -118,7 +118,37 @@ pub fn null_space(m: &DMatrix<f64>, tol: Tolerance, scale: Option<f64>) -> DMatr
     let (w, _) = jacobi(m.transpose());
     let sigma: Vec<f64> = (0..r).map(|j| w.column(j).norm()).collect();
     let cut = cut(&sigma);
-    let mut basis: Vec<DVector<f64>> = (0..r).filter(|&j| sigma[j] > cut).map(|j| w.column(j) / sigma[j]).collect();
+    let basis: Vec<DVector<f64>> = (0..r).filter(|&j| sigma[j] > cut).map(|j| w.column(j) / sigma[j]).collect();
+    complement(basis, c)
+}
+
+/// [`pinv`] and [`null_space`] of `m` (r, c) from one decomposition, the relative threshold
+/// against `m`'s own largest singular value.                          ((c, r), (c, c − rank))
+pub fn pinv_and_null(m: &DMatrix<f64>, tol: Tolerance) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (r, c) = m.shape();
+    if r == 0 || c == 0 {
+        return (DMatrix::zeros(c, r), DMatrix::identity(c, c));
+    }
+    let wide = r <= c;
+    let (w, v) = jacobi(if wide { m.transpose() } else { m.clone() });
+    let sigma: Vec<f64> = (0..w.ncols()).map(|j| w.column(j).norm()).collect();
+    let cut = (tol.rel * sigma.iter().copied().fold(0.0, f64::max)).max(tol.abs);
+    let mut pinv = DMatrix::zeros(c, r);
+    for (j, &s) in sigma.iter().enumerate().filter(|(_, s)| **s > cut) {
+        let (a, b) = if wide { (w.column(j), v.column(j)) } else { (v.column(j), w.column(j)) };
+        pinv.ger(1.0 / (s * s), &a, &b, 1.0); //                                  rank-1 update
+    }
+    let null = if wide {
+        complement((0..r).filter(|&j| sigma[j] > cut).map(|j| w.column(j) / sigma[j]).collect(), c)
+    } else {
+        let null: Vec<usize> = (0..c).filter(|&j| sigma[j] <= cut).collect();
+        DMatrix::from_fn(c, null.len(), |i, j| v[(i, null[j])])
+    };
+    (pinv, null)
+}
+
+/// An orthonormal basis of the orthogonal complement of the orthonormal `basis` in ℝᶜ.  (c, c − |basis|)
+fn complement(mut basis: Vec<DVector<f64>>, c: usize) -> DMatrix<f64> {
     let rank = basis.len();
     // Complete with the unit vectors, most orthogonal first (Gram–Schmidt, twice).
     let mut null = vec![];

@@ -77,8 +77,10 @@ vocabulary! {
         LookaheadStop,
         /// The QP check: the stack's command breaks a hard limit the QP can meet (once per episode).
         QpCorrect,
-        /// The QP check: no velocity meets every hard limit (once per episode).
+        /// The QP check or the HQP: no velocity meets every hard limit (once per episode).
         QpInfeasible,
+        /// The HQP: a level its solvers did not solve (once per episode and level).
+        QpUnsolved,
     }
 
     /// Why a run failed (`expect failed(reason: …)`).
@@ -148,7 +150,10 @@ impl EventKind {
 
     /// Whether the event changes the stack (a set or a move changes a value, a QP event nothing).
     pub fn changes_stack(self) -> bool {
-        !matches!(self, EventKind::Set | EventKind::Move | EventKind::QpCorrect | EventKind::QpInfeasible)
+        !matches!(
+            self,
+            EventKind::Set | EventKind::Move | EventKind::QpCorrect | EventKind::QpInfeasible | EventKind::QpUnsolved
+        )
     }
 }
 

@@ -226,7 +226,7 @@ fn on_equality_only_stacks_the_hqp_is_the_layer_1_law() {
     let mut rng = Rng(0xC1A2_ABE1);
     let mut closed = HqpSolver::new(Settings::default());
     let mut every_level_a_qp = HqpSolver::new(Settings::default());
-    every_level_a_qp.closed_form = false;
+    every_level_a_qp.active_set = false;
     for case in 0..300 {
         let k = 1 + rng.below(12);
         let stack = random_levels(&mut rng, k);
@@ -280,4 +280,175 @@ fn hqp_under_limits_that_cannot_all_hold_loosens_and_names_them() {
     let relaxed: Vec<String> = h.relaxed.iter().map(|b| b.to_string()).collect();
     assert_eq!(relaxed, ["q1 ≤ q_max", "qd1 ≥ −v_max"]);
     assert!((h.qd[0] + 0.5).abs() < 1e-6 && (h.qd[1] - 0.3).abs() < 1e-6, "{}", h.qd);
+}
+
+/// Levels `(J_i, ed_i)`, highest priority first.
+type Equalities = Vec<(DMatrix<f64>, DVector<f64>)>;
+
+/// The exact lexicographic optimum by enumeration, for small problems: every row free, at
+/// its lower or at its upper bound. On each choice (a face `C x = d`) the hierarchy of
+/// equalities is solved exactly — the law (6) in the face's coordinates `x = x_F + N_F y`,
+/// with `(I, rest)` as its last level, gives the hierarchy's optimum nearest `rest` —; of
+/// the faces whose point meets every row, the lexicographically smallest residuals win.
+/// (The optimum lies on the face of the rows it is on, and there the limits it is not on
+/// are locally inactive: each level's optimum over the face is the face's own, by convexity.)
+/// Returns `qd` and the residuals `‖J_i qd − ed_i‖`, the last one `‖qd − rest‖`.
+fn lexicographic_reference(p: &Problem, levels: &[(DMatrix<f64>, DVector<f64>)]) -> (DVector<f64>, Vec<f64>) {
+    let k = p.dof();
+    let sides: Vec<(usize, f64)> = (0..p.rows().len())
+        .flat_map(|i| [(i, p.rows()[i].lo), (i, p.rows()[i].hi)])
+        .filter(|(_, b)| b.is_finite())
+        .collect();
+    let residuals = |x: &DVector<f64>| -> Vec<f64> { levels.iter().map(|(j, ed)| (j * x - ed).norm()).collect() };
+    let mut best: Option<(DVector<f64>, Vec<f64>)> = None;
+    // Each face: a set of sides, at most one per row and at most k of them.
+    let mut chosen: Vec<usize> = vec![];
+    fn faces(sides: &[(usize, f64)], from: usize, k: usize, chosen: &mut Vec<usize>, each: &mut dyn FnMut(&[usize])) {
+        each(chosen);
+        if chosen.len() == k {
+            return;
+        }
+        for s in from..sides.len() {
+            if chosen.iter().any(|&c| sides[c].0 == sides[s].0) {
+                continue;
+            }
+            chosen.push(s);
+            faces(sides, s + 1, k, chosen, each);
+            chosen.pop();
+        }
+    }
+    let tight = Tolerance { rel: 1e-12, abs: 0.0, damping: 0.0 };
+    faces(&sides, 0, k, &mut chosen, &mut |face| {
+        let c = DMatrix::from_fn(face.len(), k, |r, col| p.a(sides[face[r]].0)[col]); //  (a, k)
+        let d = DVector::from_fn(face.len(), |r, _| sides[face[r]].1); //              (a)
+        let x_f = taskseq::math::pinv(&c, tight) * &d; //                               (k)
+        if (&c * &x_f - &d).norm() > 1e-9 * (1.0 + d.norm()) {
+            return; // dependent rows at inconsistent bounds: no such face
+        }
+        let n_f = taskseq::math::null_space(&c, tight, None); //                        (k, k − a)
+        let mut x = x_f.clone();
+        if n_f.ncols() > 0 {
+            let reduced: Vec<(DMatrix<f64>, DVector<f64>)> =
+                levels.iter().map(|(j, ed)| (j * &n_f, ed - j * &x_f)).collect();
+            let law_levels: Vec<law::Level> = reduced.iter().map(|(j, ed)| law::Level { j, ed: ed.clone() }).collect();
+            x += &n_f * resolve(&law_levels, n_f.ncols(), TOL).qd;
+        }
+        if !p.holds(&x, 1e-10) {
+            return;
+        }
+        let r = residuals(&x);
+        if best.as_ref().is_none_or(|(_, b)| lexicographically_below(&r, b, 1e-11)) {
+            best = Some((x, r));
+        }
+    });
+    best.expect("the limits hold somewhere")
+}
+
+/// Is `a` below `b`, compared level by level (equal to within `tie`)?
+fn lexicographically_below(a: &[f64], b: &[f64], tie: f64) -> bool {
+    for (x, y) in a.iter().zip(b) {
+        if x < &(y - tie * (1.0 + y)) {
+            return true;
+        }
+        if x > &(y + tie * (1.0 + y)) {
+            return false;
+        }
+    }
+    false
+}
+
+/// A small random hierarchy under limits that bind: per joint a box (a side sometimes
+/// missing), a dense row or two (sometimes with 0 outside it), levels full rank, rank
+/// deficient or conflicting with a level above (rows of it asked for other values), and a
+/// rest velocity. Returns the problem, the levels (the rest level last) and what kinds it has.
+fn random_hierarchy(rng: &mut Rng) -> (Problem, Equalities, [bool; 2]) {
+    let k = 2 + rng.below(3);
+    let mut p = Problem::new(k);
+    let lo: Vec<f64> = (0..k).map(|_| if rng.below(6) == 0 { f64::NEG_INFINITY } else { -0.05 - rng.next() }).collect();
+    let hi: Vec<f64> = (0..k).map(|_| if rng.below(6) == 0 { f64::INFINITY } else { 0.05 + rng.next() }).collect();
+    p.joint_positions(&vec![0.0; k], &lo, &hi, 1.0);
+    // A point inside the boxes, and dense rows around it (0 need not meet them).
+    let x0 =
+        DVector::from_fn(k, |j, _| 0.5 * rng.next() * if rng.below(2) == 0 { lo[j].max(-1.0) } else { hi[j].min(1.0) });
+    for i in 0..rng.below(3).min(4 - k.min(3)) {
+        let a: Vec<f64> = (0..k).map(|_| rng.normal()).collect();
+        let v: f64 = a.iter().zip(x0.iter()).map(|(x, y)| x * y).sum();
+        let lo = if rng.below(3) == 0 { f64::NEG_INFINITY } else { v - 0.02 - 0.3 * rng.next() };
+        p.push(RowName::Other(Arc::from(format!("row{i}"))), &a, lo, v + 0.02 + 0.3 * rng.next());
+    }
+    let (mut deficient, mut conflicting) = (false, false);
+    let mut levels: Equalities = vec![];
+    for _ in 0..1 + rng.below(4) {
+        let m = 1 + rng.below(k.min(3));
+        let j = match rng.below(4) {
+            0 if m > 1 => {
+                deficient = true;
+                DMatrix::from_fn(m, 1, |_, _| rng.normal()) * DMatrix::from_fn(1, k, |_, _| rng.normal())
+            }
+            1 if !levels.is_empty() => {
+                conflicting = true;
+                let (above, _) = &levels[rng.below(levels.len())];
+                let r = rng.below(above.nrows());
+                DMatrix::from_fn(m, k, |i, c| if i == 0 { above[(r, c)] } else { rng.normal() })
+            }
+            _ => DMatrix::from_fn(m, k, |_, _| rng.normal()),
+        };
+        levels.push((j, DVector::from_fn(m, |_, _| 3.0 * rng.normal())));
+    }
+    let rest = if rng.below(2) == 0 { DVector::zeros(k) } else { DVector::from_fn(k, |_, _| rng.normal()) };
+    levels.push((DMatrix::identity(k, k), rest));
+    (p, levels, [deficient, conflicting])
+}
+
+#[test]
+fn the_hqp_is_the_exact_lexicographic_optimum_of_an_enumeration_on_250_random_hierarchies() {
+    let mut rng = Rng(0x1EC0_5EED);
+    let mut solvers = [HqpSolver::new(Settings::default()), HqpSolver::new(Settings::default())];
+    solvers[1].active_set = false; // Clarabel at every level, polished on its active set
+    let (mut binding, mut deficient, mut conflicting, mut worst) = (0, 0, 0, [0.0f64; 2]);
+    let cases = 250;
+    for case in 0..cases {
+        let (p, stack, kinds) = random_hierarchy(&mut rng);
+        let (want, reference) = lexicographic_reference(&p, &stack);
+        let (rest, task_levels) = stack.split_last().expect("a rest level");
+        let levels: Vec<Level> = task_levels.iter().map(|(j, ed)| Level { j, ed: ed.clone() }).collect();
+        for (s, solver) in solvers.iter_mut().enumerate() {
+            let h = solver.resolve_toward(&p, &levels, Tolerance::default(), Some(&rest.1)).expect("finite");
+            assert!(h.levels.iter().all(|l| l.step.solved()) && h.rest.solved(), "case {case}: {:?}", h.levels);
+            assert!(p.holds(&h.qd, 1e-10), "case {case}: {:?}", p.excess(&h.qd).collect::<Vec<_>>());
+            let got: Vec<f64> = stack.iter().map(|(j, ed)| (j * &h.qd - ed).norm()).collect();
+            // No level is better than the reference's at the price of a higher one.
+            for i in 0..got.len() {
+                let better = got[i] < reference[i] - 1e-9;
+                let dearer = (0..i).find(|&j| got[j] > reference[j] + 1e-9);
+                assert!(
+                    !(better && dearer.is_some()),
+                    "case {case}: level {i} better at the price of {dearer:?}: {got:?} vs {reference:?}"
+                );
+            }
+            for i in 0..got.len() {
+                let d = (got[i] - reference[i]).abs();
+                worst[s] = worst[s].max(d);
+                assert!(
+                    d < 1e-9,
+                    "case {case}, solver {s}: level {} residual {} vs {} (|Δ| = {d:e})",
+                    i + 1,
+                    got[i],
+                    reference[i]
+                );
+            }
+            assert!((&h.qd - &want).norm() < 1e-8, "case {case}, solver {s}: {} vs {}", h.qd, want);
+            if s == 0 && !h.active.is_empty() {
+                binding += 1;
+            }
+        }
+        deficient += usize::from(kinds[0]);
+        conflicting += usize::from(kinds[1]);
+    }
+    eprintln!(
+        "{cases} hierarchies: {binding} with a limit binding, {deficient} with a rank-deficient level, {conflicting} with conflicting levels; worst per-level |Δ residual|: active set {:e}, Clarabel polished {:e}",
+        worst[0], worst[1]
+    );
+    assert!(binding > cases / 2, "the limits bind often enough ({binding})");
+    assert!(deficient > 20 && conflicting > 20, "{deficient} rank-deficient, {conflicting} conflicting");
 }

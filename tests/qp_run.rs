@@ -142,3 +142,91 @@ fn the_flags_of_run_and_the_summary() {
     assert!(out.contains("resolution: hqp"), "{out}");
     assert_eq!(taskseq(&["run", "scripts/generic_limits.task", "--qp-check", "sometimes"]).0, 2);
 }
+
+/// The issue's case: three tasks on three joints, `v_max` binding the second level. At
+/// `q = 0` the lexicographic optimum is [0.4, 0.1, 0.6]: the sum 1.1, `qd3` as near 1 as
+/// 0.6 allows, then `qd1 − qd2 = 0.3`.
+const BINDING: &str = "robot generic { dof: 3, q_min: [-9, -9, -9], q_max: [9, 9, 9], v_max: 0.6, start: [0, 0, 0] }
+    task sum = linear(A: [[1, 1, 1]], b: [1.1]) gain 1 tol 1e-6
+    task third = linear(A: [[0, 0, 1]], b: [1.0]) gain 1 tol 1e-6
+    task diff = linear(A: [[1, -1, 0]], b: [0.3]) gain 1 tol 1e-6
+    stack [sum, third, diff]
+    run { dt: 10 ms, max_steps: 5 }
+    resolution { method: hqp }
+    QP";
+
+#[test]
+fn the_hqp_with_a_binding_limit_gives_the_exact_optimum_even_at_tight_tolerances() {
+    for block in ["", "qp_check { tol_feas: 1e-12, tol_gap: 1e-12 }"] {
+        let r = run(&BINDING.replace("QP", block));
+        let first = &r.result.trace[0];
+        for (got, want) in first.qd.iter().zip([0.4, 0.1, 0.6]) {
+            assert!((got - want).abs() < 1e-12, "{block}: qd = {:?}", first.qd);
+        }
+        let h = first.hqp.as_ref().expect("an hqp field under the hqp resolution");
+        assert_eq!(h.steps, ["closed", "active_set", "closed", "no_freedom"], "{block}");
+        assert!(h.feasible && h.unsolved.is_empty() && h.active == ["qd3 ≤ v_max"], "{block}: {h:?}");
+        assert!(!r.result.events.iter().any(|e| e.kind == EventKind::QpUnsolved), "{block}");
+        assert_eq!(r.result.hqp.as_ref().map(|s| (s.resolved, s.unsolved)), Some((5, 0)));
+    }
+}
+
+#[test]
+fn a_level_the_hqp_does_not_solve_is_an_event_a_trace_field_and_in_the_outcome() {
+    let script = BINDING
+        .replace("QP", "qp_check { max_iter: 1 }\n expect event qp_unsolved\n expect events(kind: qp_unsolved) == 1");
+    let r = run(&script);
+    let unsolved: Vec<_> = r.result.events.iter().filter(|e| e.kind == EventKind::QpUnsolved).collect();
+    assert_eq!(unsolved.len(), 1, "one event for the episode: {unsolved:?}");
+    assert_eq!(unsolved[0].task.as_deref(), Some("third"));
+    assert!(
+        unsolved[0].why.contains("level 2 of 4") && unsolved[0].why.contains("max_iterations"),
+        "{}",
+        unsolved[0].why
+    );
+    for row in &r.result.trace {
+        let h = row.hqp.as_ref().expect("an hqp field");
+        assert_eq!(h.unsolved.len(), 1, "it {}: {h:?}", row.it);
+        assert_eq!(
+            (h.unsolved[0].level, h.unsolved[0].task.as_deref(), h.unsolved[0].status),
+            (2, Some("third"), "max_iterations")
+        );
+        assert!(row.qd.iter().any(|x| *x != 0.0), "not a silent zero: {:?}", row.qd);
+    }
+    let stats = r.result.hqp.as_ref().expect("the hierarchy's counts");
+    assert_eq!((stats.resolved, stats.unsolved, stats.unsolved_levels), (5, 5, 5));
+    assert!(r.expects.iter().all(|e| e.pass), "{:?}", r.expects);
+    let text = taskseq::report::text(&taskseq::source::SourceMap::new(), &r.plan, &r.result, &r.expects);
+    assert!(text.contains("the HQP left a level unsolved in 5 of 5 iterations"), "{text}");
+}
+
+/// obstacle.task with a clearance margin of 50 cm, the ball about 20 cm away: keeping the
+/// margin after one period of 40 ms needs more than any speed the joints have.
+fn conflicting_rows(opts: RunOptions) -> Run {
+    let text = std::fs::read_to_string("scripts/obstacle.task")
+        .expect("obstacle.task")
+        .replace("run { max_steps: 800 }", "run { max_steps: 3 }\nqp_check { mode: monitor, margin: 50 cm }");
+    let mut s = Session::new();
+    s.load_text("scripts/conflict.task", &text);
+    s.run(None, &[], &RunOptions { trace: true, ..opts }).unwrap_or_else(|d| panic!("{:?}", d.0))
+}
+
+#[test]
+fn rows_in_conflict_are_qp_infeasible_in_the_check_and_in_the_hqp() {
+    let r = conflicting_rows(RunOptions::default());
+    let infeasible: Vec<_> = r.result.events.iter().filter(|e| e.kind == EventKind::QpInfeasible).collect();
+    assert_eq!(infeasible.len(), 1, "one event for the episode: {:?}", r.result.events);
+    assert!(infeasible[0].why.contains("clearance to `ball1` ≥ margin"), "{}", infeasible[0].why);
+    let row = r.result.trace[0].qp.as_ref().expect("a qp field");
+    assert_eq!(row.verdict, "infeasible");
+    assert!(!row.feasible && row.conflict.iter().any(|c| c == "clearance to `ball1` ≥ margin"), "{row:?}");
+    assert!(r.result.qp.as_ref().unwrap().infeasible > 0);
+
+    let h = conflicting_rows(RunOptions { resolution: Some(Resolution::Hqp), ..Default::default() });
+    let infeasible: Vec<_> = h.result.events.iter().filter(|e| e.kind == EventKind::QpInfeasible).collect();
+    assert!(!infeasible.is_empty(), "{:?}", h.result.events);
+    assert!(infeasible.iter().any(|e| e.why.contains("the hierarchy loosens them")), "{infeasible:?}");
+    let row = h.result.trace[0].hqp.as_ref().expect("an hqp field");
+    assert!(!row.feasible && row.relaxed.iter().any(|c| c == "clearance to `ball1` ≥ margin"), "{row:?}");
+    assert_eq!(h.result.hqp.as_ref().map(|s| s.loosened), Some(h.result.trace.len()));
+}

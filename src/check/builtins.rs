@@ -472,7 +472,18 @@ pub static BUILTINS: &[Builtin] = &[
     event(EventKind::Set, "set", &[], "the scenario set a gain, a tolerance, a weight or a threshold"),
     event(EventKind::Move, "move", &[], "the scenario moved an object"),
     event(EventKind::QpCorrect, "qp_correct", &[], "the QP check found a command breaking a hard limit"),
-    event(EventKind::QpInfeasible, "qp_infeasible", &[], "the QP check found no command meeting every hard limit"),
+    event(
+        EventKind::QpInfeasible,
+        "qp_infeasible",
+        &[],
+        "the QP check or the HQP found no command meeting every hard limit",
+    ),
+    event(
+        EventKind::QpUnsolved,
+        "qp_unsolved",
+        TASK_FILTER,
+        "the HQP did not solve a level (its task and the solver's status)",
+    ),
     outcome("converged", &[], |_| ExpectPred::Converged, "every subtask in the stack and under its tolerance"),
     outcome("budget_exhausted", &[], |_| ExpectPred::BudgetExhausted, "the iteration budget ran out"),
     outcome(

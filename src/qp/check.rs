@@ -47,6 +47,8 @@ pub struct Check {
     pub conflict: Vec<Bound>,
     /// Interior-point iterations (0 on the fast path).
     pub iterations: u32,
+    /// Clarabel's status, when it ran.
+    pub status: Option<Status>,
 }
 
 impl Check {
@@ -102,6 +104,7 @@ impl Checker {
                 active: vec![],
                 conflict: vec![],
                 iterations: 0,
+                status: None,
             });
         }
         if self.active_set {
@@ -116,6 +119,7 @@ impl Checker {
                     active: problem.at_bounds(&qd, self.settings.active_tol),
                     conflict: vec![],
                     iterations: 0,
+                    status: None,
                     qd,
                 });
             }
@@ -137,6 +141,7 @@ impl Checker {
             active: vec![],
             conflict: vec![],
             iterations: 0,
+            status: None,
         };
         if rows.is_empty() {
             return Ok(out);
@@ -147,6 +152,7 @@ impl Checker {
         let qp = Qp { p: &p, p_fill: PFill::Diagonal, q: &q, a: &rows.a, keep: &keep, b: &rows.b };
         let sol = self.solver.solve(&qp);
         out.iterations = sol.iterations;
+        out.status = Some(sol.status);
         match sol.status {
             Status::Solved | Status::AlmostSolved => out.qd = sol.x,
             Status::Infeasible => {

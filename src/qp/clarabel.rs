@@ -42,6 +42,19 @@ pub enum Status {
     Failed,
 }
 
+impl Status {
+    /// The status as the trace and the events write it.
+    pub fn word(self) -> &'static str {
+        match self {
+            Status::Solved => "solved",
+            Status::AlmostSolved => "almost_solved",
+            Status::Infeasible => "infeasible",
+            Status::MaxIterations => "max_iterations",
+            Status::Failed => "failed",
+        }
+    }
+}
+
 pub struct Solved {
     pub status: Status,
     pub x: DVector<f64>, //                                                  (n)

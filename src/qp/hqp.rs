@@ -1,16 +1,27 @@
-//! The stack resolved as a hierarchy of QPs, the hard limits above every task.
+//! The stack resolved as a hierarchy of QPs, the hard limits above every task: the
+//! lexicographic optimum, exact.
 //!
 //! Level 0 is the set `A qd ≤ b` of the limits (loosened by the least total slack when it
-//! is empty). Level `i` minimises `½‖J_i qd − ed_i‖²` over the optima of the levels above:
-//! with `qd = qd_{i−1} + N_{i−1} z`, `N_{i−1}` an orthonormal basis of the null space of
-//! `J_1 … J_{i−1}`, that is a QP in `z` under the limits only — the higher tasks keep their
-//! optimum `J_j qd = J_j qd_j` as equalities by construction, and an infeasible task keeps
-//! its least-squares slack. A last level takes the smallest `qd` among the optima, the
-//! choice of the law's pseudo-inverses, so that without active limits the HQP is the law (6).
+//! is empty); the search starts from its point nearest 0. Level `i` minimises
+//! `½‖J_i qd − ed_i‖²` over the optima of the levels above: the residual `J_i qd − ed_i`
+//! at an optimum is unique (strictly convex in `J_i qd`), so those optima are the limits
+//! and the equalities `J_j qd = J_j qd_j` of the levels above. With `qd = qd_{i−1} + N_{i−1} z`,
+//! `N_{i−1}` an orthonormal basis of the null space of `J_1 … J_{i−1}`, that is a QP in `z`
+//! under the limits only, solved by the active-set method of [`level`](super::level): its
+//! optimum is an equality-constrained least squares on the rows it found active, exact to
+//! rounding, and it is the value the levels below keep. A last level takes the `qd` nearest
+//! `rest` (0 by default) among the optima, the choice of the law's pseudo-inverses, so that
+//! without active limits the HQP is the law (6).
+//!
+//! When the active-set method stops at its cap, Clarabel solves the level and its solution
+//! is polished on the rows it found active (the same method, started there); a level
+//! neither solves is [`Step::Unsolved`] with the solver's status, and keeps the feasible
+//! point the method reached.
 
 use super::clarabel::{PFill, Qp, Solver, Status};
+use super::level::{self, Ended, LevelQp};
 use super::{Bound, Checker, OneSided, Problem, QpError, Settings, Verdict, check_finite};
-use crate::math::{Tolerance, null_space, pinv_scaled};
+use crate::math::{Tolerance, null_space};
 use nalgebra::{DMatrix, DVector};
 
 /// One level of the stack: its Jacobian and desired error velocity `ed* = −λ e` (9), as
@@ -23,14 +34,34 @@ pub struct Level<'a> {
 /// How one level was solved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Step {
-    /// The least-squares step `(J_i N)⁺ (ed_i − J_i qd)` met every limit: no QP.
+    /// The least-squares step `(J_i N)⁺ (ed_i − J_i qd)` met every limit.
     Closed,
-    /// A QP under the limits.
+    /// The active-set method, on the limits it found active.
+    ActiveSet,
+    /// Clarabel, polished on the limits it found active.
     Qp,
     /// The higher levels left no freedom.
     NoFreedom,
-    /// The solver stopped short; the level kept the higher levels' `qd`.
-    Unsolved,
+    /// Neither solver reached the optimum (Clarabel's status): the level keeps the feasible
+    /// point the active-set method reached, no worse than the higher levels' `qd`.
+    Unsolved(Status),
+}
+
+impl Step {
+    pub fn solved(self) -> bool {
+        !matches!(self, Step::Unsolved(_))
+    }
+}
+
+/// How level 0, the limits, went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Limits {
+    /// A velocity meets every limit.
+    Feasible,
+    /// None does: the limits in [`Hqp::relaxed`] were loosened by the least slack.
+    Loosened,
+    /// The solver of the start point stopped short (its status): the levels start from 0.
+    Unsolved(Status),
 }
 
 #[derive(Clone, Debug)]
@@ -45,6 +76,9 @@ pub struct Hqp {
     pub qd: DVector<f64>, //                                                 (k)
     /// One per task level, in stack order.
     pub levels: Vec<LevelResult>,
+    /// The last level (`qd` nearest the rest velocity).
+    pub rest: Step,
+    pub limits: Limits,
     /// The limits loosened because they could not all hold (empty when they can).
     pub relaxed: Vec<Bound>,
     /// The limits `qd` is on.
@@ -56,13 +90,14 @@ pub struct HqpSolver {
     settings: Settings,
     top: Checker,
     solvers: Vec<Solver>,
-    /// Try the least-squares step before a QP at each level (off: a QP at every level).
-    pub closed_form: bool,
+    /// Solve each level by the active-set method first (off: Clarabel at every level, then
+    /// the polish).
+    pub active_set: bool,
 }
 
 impl HqpSolver {
     pub fn new(settings: Settings) -> HqpSolver {
-        HqpSolver { settings, top: Checker::new(settings), solvers: vec![], closed_form: true }
+        HqpSolver { settings, top: Checker::new(settings), solvers: vec![], active_set: true }
     }
 
     /// Resolves `levels` (highest priority first) under the limits `rows`.
@@ -87,11 +122,11 @@ impl HqpSolver {
         }
         check_finite(rows)?;
         check_levels(levels, k)?;
-        let (widen, relaxed) = self.loosen(rows)?;
-        let top = OneSided::new(rows, None, None, &widen);
-        let mut qd = DVector::zeros(k); //                                    (k)
+        let start = self.limits(rows)?;
+        let top = OneSided::new(rows, None, None, &start.widen); //           A (p, k), b (p)
+        let mut qd = start.qd; //                                             (k)
         let mut basis = DMatrix::identity(k, k); //                           (k, r)
-        let mut steps = Vec::with_capacity(levels.len());
+        let mut steps = Vec::with_capacity(levels.len() + 1);
         let identity = DMatrix::identity(k, k);
         let smallest = Level { j: &identity, ed: rest.cloned().unwrap_or_else(|| DVector::zeros(k)) };
         for (i, level) in levels.iter().chain(std::iter::once(&smallest)).enumerate() {
@@ -103,18 +138,16 @@ impl HqpSolver {
             let scale = Some(level.j.norm());
             let mut residual = level.ed.clone(); //                           (m_i)
             residual.gemv(-1.0, level.j, &qd, 1.0);
-            let z = pinv_scaled(&jn, tol, scale) * &residual; //              (r)
-            let candidate = &qd + &basis * &z;
-            let step = if top.is_empty() || (self.closed_form && holds(&top, &candidate)) {
-                qd = candidate;
-                Step::Closed
-            } else {
-                self.level_qp(i, rows, &widen, &mut qd, &basis, &jn, &residual)
-            };
+            let g = &top.a * &basis; //                                       (p, r)
+            let mut h = top.b.clone(); //                                     (p)
+            h.gemv(-1.0, &top.a, &qd, 1.0);
+            let qp = LevelQp { m: &jn, r: &residual, g: &g, h: &h, tol, scale };
+            let (z, step) = self.level(i, &qp);
+            qd.gemv(1.0, &basis, &z, 1.0);
             steps.push(step);
             basis = &basis * null_space(&jn, tol, scale); //                  (k, r')
         }
-        steps.pop(); // the smallest-qd level is not one of the stack's
+        let rest = steps.pop().unwrap_or(Step::NoFreedom);
         rows.clamp_boxes(&mut qd);
         let results = levels
             .iter()
@@ -122,65 +155,83 @@ impl HqpSolver {
             .map(|(l, step)| LevelResult { step, residual: (l.j * &qd - &l.ed).norm() })
             .collect();
         let active = rows.at_bounds(&qd, self.settings.active_tol);
-        Ok(Hqp { qd, levels: results, relaxed, active })
+        Ok(Hqp { qd, levels: results, rest, limits: start.limits, relaxed: start.relaxed, active })
     }
 
-    /// Level 0: when the limits cannot all hold, the slack of the least-violating velocity
-    /// loosens each one-sided row (and names it).
-    fn loosen(&mut self, rows: &Problem) -> Result<(Vec<f64>, Vec<Bound>), QpError> {
+    /// Level 0: the point of the limits nearest 0, where the levels start; when the limits
+    /// cannot all hold, the slack of the least-violating velocity loosens each one-sided
+    /// row (and names it).
+    fn limits(&mut self, rows: &Problem) -> Result<Start, QpError> {
         let zero = DVector::zeros(rows.dof());
+        let feasible = |qd| Start { qd, limits: Limits::Feasible, widen: vec![], relaxed: vec![] };
         if rows.holds(&zero, 0.0) {
-            return Ok((vec![], vec![]));
+            return Ok(feasible(zero));
         }
-        let check = self.top.solve(rows, &zero)?;
-        if check.verdict != Verdict::Infeasible {
-            return Ok((vec![], vec![]));
+        let check = self.top.check(rows, &zero)?;
+        match check.verdict {
+            Verdict::Satisfied | Verdict::Corrected => Ok(feasible(check.qd)),
+            Verdict::Unsolved => {
+                Ok(Start { limits: Limits::Unsolved(check.status.unwrap_or(Status::Failed)), ..feasible(zero) })
+            }
+            Verdict::Infeasible => {
+                let one = OneSided::new(rows, None, None, &[]);
+                let over = &one.a * &check.qd - &one.b; //                    (m)
+                // A little past the least slack keeps an interior for the levels below.
+                let widen = over
+                    .iter()
+                    .zip(one.b.iter())
+                    .map(|(e, b)| if *e > 0.0 { e + 1e-8 * (1.0 + b.abs()) } else { 0.0 })
+                    .collect();
+                Ok(Start { qd: check.qd, limits: Limits::Loosened, widen, relaxed: check.conflict })
+            }
         }
-        let one = OneSided::new(rows, None, None, &[]);
-        let over = &one.a * &check.qd - &one.b; //                            (m)
-        // A little past the least slack keeps an interior for the levels below.
-        let widen = over
-            .iter()
-            .zip(one.b.iter())
-            .map(|(e, b)| if *e > 0.0 { e + 1e-8 * (1.0 + b.abs()) } else { 0.0 })
-            .collect();
-        Ok((widen, check.conflict))
     }
 
-    /// `min ½‖J N z − r‖²  s.t.  the limits at qd + N z`, then `qd += N z`.
-    #[allow(clippy::too_many_arguments)]
-    fn level_qp(
-        &mut self,
-        i: usize,
-        rows: &Problem,
-        widen: &[f64],
-        qd: &mut DVector<f64>,
-        basis: &DMatrix<f64>,
-        jn: &DMatrix<f64>,
-        residual: &DVector<f64>,
-    ) -> Step {
-        let one = OneSided::new(rows, Some(qd), Some(basis), widen);
-        let p = jn.transpose() * jn; //                                      (r, r)
-        let q = -(jn.transpose() * residual); //                             (r)
+    /// Level `i` in the coordinates `z` of the freedom left: the active-set method from
+    /// `z = 0`; at its cap, Clarabel, polished on the rows it found active.
+    fn level(&mut self, i: usize, qp: &LevelQp) -> (DVector<f64>, Step) {
+        let zero = DVector::zeros(qp.m.ncols());
+        let cap = self.settings.max_iter;
+        let mut reached = zero.clone();
+        if self.active_set {
+            let s = level::solve(qp, zero.clone(), 0.0, cap);
+            if s.ended == Ended::Optimal {
+                let closed = s.iterations == 1 && s.work.is_empty();
+                return (s.z, if closed { Step::Closed } else { Step::ActiveSet });
+            }
+            reached = s.z;
+        }
+        let sol = self.clarabel(i, qp);
+        match sol.status {
+            Status::Solved | Status::AlmostSolved => {
+                let polished = level::solve(qp, sol.x.clone(), self.settings.active_tol, cap);
+                let z = if polished.ended == Ended::Optimal { polished.z } else { sol.x };
+                (z, Step::Qp)
+            }
+            status => (reached, Step::Unsolved(status)),
+        }
+    }
+
+    /// `min ½‖M z − r‖²  s.t.  G z ≤ h` by Clarabel (one solver per level, updated in place).
+    fn clarabel(&mut self, i: usize, qp: &LevelQp) -> super::clarabel::Solved {
+        let p = qp.m.tr_mul(qp.m); //                                         (r, r)
+        let q = -qp.m.tr_mul(qp.r); //                                        (r)
         let keep = |_: usize, _: usize| true;
-        let qp = Qp { p: &p, p_fill: PFill::Dense, q: &q, a: &one.a, keep: &keep, b: &one.b };
+        let qp = Qp { p: &p, p_fill: PFill::Dense, q: &q, a: qp.g, keep: &keep, b: qp.h };
         while self.solvers.len() <= i {
             self.solvers.push(Solver::new(self.settings));
         }
-        let sol = self.solvers[i].solve(&qp);
-        match sol.status {
-            Status::Solved | Status::AlmostSolved => {
-                qd.gemv(1.0, basis, &sol.x, 1.0);
-                Step::Qp
-            }
-            _ => Step::Unsolved,
-        }
+        self.solvers[i].solve(&qp)
     }
 }
 
-/// Does `qd` meet every (loosened) one-sided row?
-fn holds(top: &OneSided, qd: &DVector<f64>) -> bool {
-    (&top.a * qd - &top.b).iter().all(|e| *e <= 0.0)
+/// Where the levels start: level 0's point and its loosening.
+struct Start {
+    qd: DVector<f64>, //                                                     (k)
+    limits: Limits,
+    /// Per one-sided row, how much it is loosened.
+    widen: Vec<f64>,
+    relaxed: Vec<Bound>,
 }
 
 fn check_levels(levels: &[Level], k: usize) -> Result<(), QpError> {

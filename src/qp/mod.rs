@@ -9,6 +9,7 @@ pub mod active;
 pub mod check;
 pub mod clarabel;
 pub mod hqp;
+pub mod level;
 pub mod problem;
 
 pub use check::{Check, Checker, Verdict};

@@ -33,17 +33,29 @@ pub fn event_line(e: &Event) -> String {
 /// The outcome in one line, with the script place of a failure.
 pub fn outcome_line(map: &SourceMap, r: &RunResult) -> String {
     match &r.outcome {
-        Outcome::Converged => format!("outcome: converged at it {} (t {:.2} s)", r.iterations, r.t),
+        Outcome::Converged => format!("outcome: converged at it {} (t {:.2} s){}", r.iterations, r.t, unsolved(r)),
         Outcome::BudgetExhausted => {
-            format!("outcome: budget exhausted after {} iterations (t {:.2} s)", r.iterations, r.t)
+            format!("outcome: budget exhausted after {} iterations (t {:.2} s){}", r.iterations, r.t, unsolved(r))
         }
         Outcome::Interrupted => {
-            format!("outcome: interrupted after {} iterations (t {:.2} s)", r.iterations, r.t)
+            format!("outcome: interrupted after {} iterations (t {:.2} s){}", r.iterations, r.t, unsolved(r))
         }
         Outcome::Failed { reason, message, span } => {
             let at = span.map(|s| format!("\n  --> {}", crate::diag::place(map, s))).unwrap_or_default();
-            format!("outcome: failed[{}] ({}): {message}{at}", reason.code(), reason.name())
+            format!("outcome: failed[{}] ({}): {message}{}{at}", reason.code(), reason.name(), unsolved(r))
         }
+    }
+}
+
+/// What the outcome line adds when the hierarchy of QPs left levels unsolved: the run's
+/// velocities were not its optima then.
+fn unsolved(r: &RunResult) -> String {
+    match &r.hqp {
+        Some(h) if h.unsolved > 0 => format!(
+            "; the HQP left a level unsolved in {} of {} iterations ({} level solves, see `qp_unsolved`)",
+            h.unsolved, h.resolved, h.unsolved_levels
+        ),
+        _ => String::new(),
     }
 }
 
@@ -76,6 +88,13 @@ pub fn text(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
             q.infeasible,
             q.unsolved,
             q.max_distance
+        );
+    }
+    if let Some(h) = &r.hqp {
+        let _ = writeln!(
+            out,
+            "hqp: {} iterations, {} with a level unsolved ({} level solves), {} with limits that could not all hold",
+            h.resolved, h.unsolved, h.unsolved_levels, h.loosened
         );
     }
     let fin: Vec<&str> = r.final_stack.iter().map(|&i| plan.tasks[i].name.as_str()).collect();
@@ -129,6 +148,9 @@ struct JsonSummary<'a> {
     /// The QP check's counts, when it was on.
     #[serde(skip_serializing_if = "Option::is_none", serialize_with = "qp_stats")]
     qp: Option<&'a crate::runtime::outcome::QpStats>,
+    /// The hierarchy of QPs' counts, under the `hqp` resolutions.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    hqp: Option<&'a crate::runtime::outcome::HqpStats>,
 }
 
 /// The QP counts, their distance finite (else an error, never a `null`).
@@ -164,6 +186,7 @@ pub fn json(map: &SourceMap, plan: &Plan, r: &RunResult, expects: &[ExpectResult
         events: &r.events,
         expects,
         qp: r.qp.as_ref(),
+        hqp: r.hqp.as_ref(),
     };
     serde_json::to_string_pretty(&s)
 }

@@ -11,7 +11,8 @@
 //! state → stack, law              snapshot → model, state, fault
 //! layer1 → snapshot, law, fault
 //! remove, pushback → snapshot, stack, law          lookahead → pushback
-//! actions → state, stack          qp → snapshot          outcome → events, fault, trace
+//! actions → state, stack          qp → snapshot          hqp → qp, layer1, outcome
+//! outcome → events, fault, trace
 //! runner → all of the above       expect → outcome
 //! ```
 
@@ -21,6 +22,7 @@ pub mod events;
 pub mod expect;
 pub mod fault;
 pub mod finite;
+pub mod hqp;
 pub mod law;
 pub mod layer1;
 pub mod lookahead;

@@ -36,6 +36,18 @@ pub struct QpStats {
     pub max_distance: f64,
 }
 
+/// Counts of the hierarchy of QPs over a run (the summary's `hqp` field).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct HqpStats {
+    /// Iterations resolved by the hierarchy.
+    pub resolved: usize,
+    /// Iterations where a level was not solved, and how many level solves that was.
+    pub unsolved: usize,
+    pub unsolved_levels: usize,
+    /// Iterations where the limits could not all hold.
+    pub loosened: usize,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(tag = "outcome", rename_all = "snake_case")]
 pub enum Outcome {
@@ -97,6 +109,8 @@ pub struct RunResult {
     pub trace_error: Option<String>,
     /// What the QP check counted, when it was on.
     pub qp: Option<QpStats>,
+    /// What the hierarchy of QPs counted, under the `hqp` resolutions.
+    pub hqp: Option<HqpStats>,
 }
 
 #[derive(Clone, Debug, PartialEq)]

@@ -5,7 +5,8 @@
 use super::actions;
 use super::events::Event;
 use super::fault::{Failure, Fault};
-use super::law::{saturate, tolerance};
+use super::hqp;
+use super::law::saturate;
 use super::layer1;
 use super::lookahead;
 use super::model::{Model, scene, violates};
@@ -16,9 +17,8 @@ use super::remove;
 use super::snapshot::{Snapshot, View};
 use super::stack::{Decision, Origin, Stack, StackError};
 use super::state::State;
-use super::trace::{ConstraintRow, LookaheadRow, QpTrace, TaskRow, TraceRow, TraceSink};
+use super::trace::{ConstraintRow, HqpTrace, LookaheadRow, QpTrace, TaskRow, TraceRow, TraceSink};
 use crate::compile::{ActionPlan, ConstraintKind, Plan, QpMode, Resolution};
-use crate::qp::{HqpSolver, Problem};
 use crate::sim::scene::Scene;
 use crate::sim::world::Sensed;
 use nalgebra::DVector;
@@ -54,6 +54,7 @@ pub fn run_with(plan: Arc<Plan>, opts: &RunOptions, sink: Option<Box<dyn TraceSi
                 trace: vec![],
                 trace_error: None,
                 qp: None,
+                hqp: None,
             }
         }
     }
@@ -94,16 +95,9 @@ pub struct Runner {
     /// The QP check (`qp_check`), when on.
     qp: Option<qp::Slot>,
     /// The hierarchy of QPs in place of the law (`resolution { method: hqp }`).
-    hqp: Option<Hqp>,
+    hqp: Option<hqp::Slot>,
     /// Checked at the start of every step: set, the run ends as interrupted.
     stop: Option<Arc<std::sync::atomic::AtomicBool>>,
-}
-
-/// The HQP resolution's solvers and rows, kept from one period to the next.
-struct Hqp {
-    solver: HqpSolver,
-    rows: Problem,
-    margin: f64,
 }
 
 impl Runner {
@@ -149,11 +143,7 @@ impl Runner {
             done: None,
             cache: None,
             qp: (plan.qp_check.mode != QpMode::Off).then(|| qp::Slot::new(plan.qp_check, k)),
-            hqp: (plan.resolution != Resolution::Paper).then(|| Hqp {
-                solver: HqpSolver::new(qp::settings(&plan.qp_check)),
-                rows: Problem::new(k),
-                margin: plan.qp_check.margin,
-            }),
+            hqp: (plan.resolution != Resolution::Paper).then(|| hqp::Slot::new(plan.qp_check, k)),
             stop: opts.stop.clone(),
             plan,
         })
@@ -244,11 +234,7 @@ impl Runner {
             pending: self.pending.clone(),
             pending_change: self.pending_change,
             qp: self.qp.as_ref().map(qp::Slot::fork),
-            hqp: self.hqp.as_ref().map(|h| Hqp {
-                solver: HqpSolver::new(qp::settings(&self.plan.qp_check)),
-                rows: Problem::new(h.rows.dof()),
-                margin: h.margin,
-            }),
+            hqp: self.hqp.as_ref().map(hqp::Slot::fork),
             stats: self.stats.clone(),
             sink: None,
             stop: self.stop.clone(),
@@ -293,6 +279,7 @@ impl Runner {
             trace: self.kept.unwrap_or_default(),
             trace_error: self.trace_error,
             qp: self.qp.map(|s| s.stats),
+            hqp: self.hqp.map(|s| s.stats),
         }
     }
 
@@ -361,7 +348,7 @@ impl Runner {
             && (!stack.order().is_empty() || self.plan.tasks.is_empty());
         self.converged_for = if converged { self.converged_for + 1 } else { 0 };
         if self.converged_for >= self.plan.run.settle.max(1) {
-            self.record(&snap, &DVector::zeros(self.state.q.len()), &ev, None);
+            self.record(&snap, &DVector::zeros(self.state.q.len()), &ev, None, None);
             return self.end(Outcome::Converged, ev);
         }
         if last {
@@ -382,7 +369,10 @@ impl Runner {
         }
         changed |= self.state.stack.take_changed();
         // 3. layer 1 → qd
-        let mut qd = self.law(&snap, t, changed);
+        let mut qd = match self.law(&snap, t, changed) {
+            Ok(qd) => qd,
+            Err(f) => return self.fail(f, ev),
+        };
         // 4. layer 2: predict, remove one subtask if a constraint would be violated.
         // **Choice**: the prediction uses the stack's own law, without the transition's
         // transient: a removal changes where the law heads at once, while the transient
@@ -398,8 +388,18 @@ impl Runner {
                 return self.fail(f, ev);
             }
             if self.state.stack.take_changed() {
-                qd = self.law(&snap, t, true);
+                qd = match self.law(&snap, t, true) {
+                    Ok(qd) => qd,
+                    Err(f) => return self.fail(f, ev),
+                };
             }
+        }
+        let mut hqp_row = None;
+        if let Some(mut slot) = self.hqp.take() {
+            let (row, events) = slot.report(&self.view(&snap));
+            self.hqp = Some(slot);
+            hqp_row = row;
+            ev.extend(events);
         }
         // 5. the QP check of the command (saturated first, so that a correction is about a
         // position, clearance or image limit, not the speed the saturation takes care of)
@@ -425,7 +425,7 @@ impl Runner {
         self.state.last_qd = qd.clone();
         // 6. apply qd for dt, log, check the hard limits at the new configuration
         let q_next = &self.state.q + &qd * self.plan.run.dt;
-        self.record(&snap, &qd, &ev, qp_row);
+        self.record(&snap, &qd, &ev, qp_row, hqp_row);
         self.events.extend(ev.iter().cloned());
         self.state.it += 1;
         match self.advance(q_next, &qd) {
@@ -504,40 +504,20 @@ impl Runner {
     }
 
     /// Layer 1: (6)/(7) over the stack (and the look-ahead task), avoidance (23), transition (17).
-    fn law(&mut self, snap: &Snapshot, t: f64, changed: bool) -> DVector<f64> {
-        let qd_n = if self.hqp.is_some() {
-            self.hqp_law(snap)
-        } else {
-            layer1::target(&self.view(snap), self.state.stack.order())
+    fn law(&mut self, snap: &Snapshot, t: f64, changed: bool) -> Result<DVector<f64>, Fault> {
+        let qd_n = match self.hqp.take() {
+            Some(mut slot) => {
+                let qd = slot.law(&self.view(snap), self.state.stack.order());
+                self.hqp = Some(slot);
+                qd?
+            }
+            None => layer1::target(&self.view(snap), self.state.stack.order()),
         };
         if changed {
             let last = self.state.last_qd.clone();
             self.state.transition.change(t, &last, &qd_n);
         }
-        qd_n + self.state.transition.term(t)
-    }
-
-    /// Layer 1 as a hierarchy of QPs under the hard limits of the period, the avoidance
-    /// force (23) as its last level (toward `κ f` in the freedom the stack leaves; no
-    /// open-loop look-ahead term, which needs the law's projector). A solver error gives a NaN command, which
-    /// the runner reports as a numeric failure.
-    fn hqp_law(&mut self, snap: &Snapshot) -> DVector<f64> {
-        let Some(mut h) = self.hqp.take() else {
-            return DVector::zeros(self.state.q.len());
-        };
-        qp::rows(&self.view(snap), h.margin, &mut h.rows);
-        let view = self.view(snap);
-        let levels: Vec<crate::qp::Level> = layer1::levels(&view, self.state.stack.order())
-            .into_iter()
-            .map(|l| crate::qp::Level { j: l.j, ed: l.ed })
-            .collect();
-        let rest = self.plan.kappa.map(|kappa| layer1::force(&view) * kappa); //            (23)
-        let qd = match h.solver.resolve_toward(&h.rows, &levels, tolerance(self.plan.solver), rest.as_ref()) {
-            Ok(r) => r.qd,
-            Err(_) => DVector::from_element(self.state.q.len(), f64::NAN),
-        };
-        self.hqp = Some(h);
-        qd
+        Ok(qd_n + self.state.transition.term(t))
     }
 
     /// Applies the scenario actions due at `t`. Returns whether the law must start a
@@ -563,7 +543,7 @@ impl Runner {
         changed
     }
 
-    fn record(&mut self, snap: &Snapshot, qd: &DVector<f64>, ev: &[Event], qp: Option<QpTrace>) {
+    fn record(&mut self, snap: &Snapshot, qd: &DVector<f64>, ev: &[Event], qp: Option<QpTrace>, hqp: Option<HqpTrace>) {
         if self.sink.is_none() && self.kept.is_none() {
             return;
         }
@@ -604,6 +584,7 @@ impl Runner {
                 .lookahead()
                 .map(|l| LookaheadRow { name: l.name.clone(), norm: (&l.select * &s.q - &l.target).norm() }),
             qp,
+            hqp,
         };
         if let Some(sink) = &mut self.sink {
             if let Err(e) = sink.row(&row) {

@@ -38,6 +38,9 @@ pub struct TraceRow {
     /// The QP check of this iteration's command, when the check is on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub qp: Option<QpTrace>,
+    /// What the hierarchy of QPs did, under the `hqp` resolutions.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hqp: Option<HqpTrace>,
     /// Camera pose in the target frame `[x, y, z, rx, ry, rz]` (gantry only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub camera: Option<[f64; 6]>,
@@ -88,6 +91,36 @@ pub struct QpTrace {
     /// When infeasible: the limits that cannot hold together.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub conflict: Vec<String>,
+}
+
+/// What the hierarchy of QPs did this iteration (the trace row's optional `hqp` field).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HqpTrace {
+    /// Per level, the stack's then the last one: `closed` (the least-squares step met every
+    /// limit), `active_set`, `qp` (Clarabel, polished), `no_freedom` or `unsolved`.
+    pub steps: Vec<&'static str>,
+    /// Whether every limit could hold (else the hierarchy loosened those in `relaxed`).
+    pub feasible: bool,
+    /// The levels not solved, with the solver's status.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unsolved: Vec<UnsolvedLevel>,
+    /// The limits `qd` is on, by name.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub active: Vec<String>,
+    /// The limits loosened because they could not all hold.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub relaxed: Vec<String>,
+}
+
+/// A level the hierarchy did not solve: 0 the limits, 1… the stack's in order, then the last.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct UnsolvedLevel {
+    pub level: usize,
+    /// The level's task (none for the limits and the last level).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub task: Option<String>,
+    /// `max_iterations`, `failed`, `infeasible`.
+    pub status: &'static str,
 }
 
 /// Where the rows of a run go: a file writer (`report::trace`), memory, anything.

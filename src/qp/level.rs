@@ -1,0 +1,183 @@
+//! One level of the HQP, `min ½‖M z − r‖²  s.t.  G z ≤ h`, by a primal active-set method
+//! (Nocedal & Wright, Algorithm 16.3; the cascade of Kanoun et al. that Escande, Mansard
+//! & Wieber make fast): from a feasible `z`, a working set `W` of rows held as equalities.
+//! Each iteration heads for the least-squares point on `G_W y = h_W` (the smallest step,
+//! the law's thresholded pseudo-inverse) as far as the other rows allow; a row that stops
+//! it joins `W`; at the least-squares point, the row with the most negative multiplier
+//! leaves `W`, and with none the point is optimal (KKT: `Mᵀ(M z − r) + G_Wᵀ λ = 0`,
+//! `λ ≥ 0`). The optimum is the least-squares solution of an equality-constrained problem,
+//! so it is exact to rounding, not to an interior-point tolerance; every iterate is
+//! feasible, and none is worse than the one before.
+
+use crate::math::{Tolerance, pinv_and_null, pinv_scaled};
+use nalgebra::{DMatrix, DVector};
+
+/// A row holds when `g·z ≤ h + FEAS_TOL (1 + |h|)`; at the start, such a row with its slack
+/// below that is active.
+const FEAS_TOL: f64 = 1e-10;
+/// A step shorter than this (relative to `1 + ‖z‖`) is no step.
+const STEP_TOL: f64 = 1e-13;
+/// A row stops a step `p` when `g·p > BLOCK_TOL ‖g‖ ‖p‖`.
+const BLOCK_TOL: f64 = 1e-12;
+/// A multiplier counts as negative below `−DUAL_TOL ‖Mᵀ(M z − r)‖` (rows of unit norm).
+const DUAL_TOL: f64 = 1e-10;
+/// Singular values of the unit-norm working rows below this (relative) mean dependent rows.
+const RANK_TOL: f64 = 1e-12;
+/// A start row joins `W` when it is this independent of those already in (the norm of its
+/// unit row after projection off them).
+const INDEPENDENT: f64 = 1e-8;
+
+/// The level's data in the coordinates `z` of the freedom the levels above leave.
+pub struct LevelQp<'a> {
+    pub m: &'a DMatrix<f64>, //                                              (m_i, n)
+    pub r: &'a DVector<f64>, //                                              (m_i)
+    pub g: &'a DMatrix<f64>, //                                              (p, n)
+    pub h: &'a DVector<f64>, //                                              (p)
+    /// The law's threshold on `M`'s singular values, and its reference (`‖J_i‖`).
+    pub tol: Tolerance,
+    pub scale: Option<f64>,
+}
+
+/// How the method stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ended {
+    /// At a KKT point: the level's exact optimum.
+    Optimal,
+    /// At the iteration cap, on a feasible point short of the optimum.
+    Capped,
+}
+
+#[derive(Clone, Debug)]
+pub struct Solution {
+    pub z: DVector<f64>, //                                                  (n)
+    /// The rows held as equalities at the end.
+    pub work: Vec<usize>,
+    pub iterations: u32,
+    pub ended: Ended,
+}
+
+/// Solves the level from the feasible `z` (its rows with a slack below `active` start in
+/// the working set), in at most `max_iter` least-squares solves.
+pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solution {
+    let norms: Vec<f64> = (0..qp.g.nrows()).map(|s| qp.g.row(s).norm()).collect();
+    let mut z = z;
+    let mut work = start(qp, &z, &norms, active);
+    let mut iterations = 0;
+    while iterations < max_iter {
+        iterations += 1;
+        let eq = Eqp::on(qp, &work, &norms);
+        let y = eq.point(qp, &z);
+        let p = &y - &z; //                                                  (n)
+        if let Some((s, alpha)) = blocking(qp, &z, &p, &work, &norms) {
+            z.axpy(alpha, &p, 1.0);
+            work.push(s);
+            continue;
+        }
+        z = y;
+        if work.is_empty() {
+            return Solution { z, work, iterations, ended: Ended::Optimal };
+        }
+        // ∇f + Ĝ_Wᵀ λ̂ = 0 on unit rows: λ̂ = −(Ĝ_W⁺)ᵀ ∇f.
+        let grad = qp.m.tr_mul(&(qp.m * &z - qp.r)); //                      (n)
+        let lambda = -eq.pinv.tr_mul(&grad); //                              (w)
+        let worst = (0..work.len()).min_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
+        match worst {
+            Some(i) if lambda[i] < -DUAL_TOL * grad.norm() => {
+                work.remove(i);
+            }
+            _ => return Solution { z, work, iterations, ended: Ended::Optimal },
+        }
+    }
+    Solution { z, work, iterations, ended: Ended::Capped }
+}
+
+/// The rows active at `z` (slack below `active (1 + |h|)`, or past the bound), tightest
+/// first, each independent of those before: the working set the method starts from.
+fn start(qp: &LevelQp, z: &DVector<f64>, norms: &[f64], active: f64) -> Vec<usize> {
+    let gz = qp.g * z; //                                                    (p)
+    let slack = |s: usize| qp.h[s] - gz[s];
+    let mut candidates: Vec<usize> = (0..qp.g.nrows())
+        .filter(|&s| norms[s] > 0.0 && slack(s) <= active.max(FEAS_TOL) * (1.0 + qp.h[s].abs()))
+        .collect();
+    candidates.sort_by(|&a, &b| (slack(a) / norms[a]).total_cmp(&(slack(b) / norms[b])));
+    let mut basis: Vec<DVector<f64>> = vec![];
+    let mut work = vec![];
+    for s in candidates {
+        if basis.len() == qp.g.ncols() {
+            break;
+        }
+        let mut u = qp.g.row(s).transpose() / norms[s]; //                   (n)
+        for _ in 0..2 {
+            for b in &basis {
+                let d = b.dot(&u);
+                u.axpy(-d, b, 1.0);
+            }
+        }
+        let n = u.norm();
+        if n > INDEPENDENT {
+            basis.push(u / n);
+            work.push(s);
+        }
+    }
+    work
+}
+
+/// The equality-constrained least squares of a working set: `Ĝ_W⁺` and an orthonormal
+/// basis `Z` of the null space of `G_W` (unit rows, `ĥ_W` the bounds scaled alike).
+struct Eqp {
+    gw: DMatrix<f64>,   //                                                   (w, n)
+    hw: DVector<f64>,   //                                                   (w)
+    pinv: DMatrix<f64>, //                                                   (n, w)
+    null: DMatrix<f64>, //                                                   (n, t)
+}
+
+impl Eqp {
+    fn on(qp: &LevelQp, work: &[usize], norms: &[f64]) -> Eqp {
+        let n = qp.g.ncols();
+        let gw = DMatrix::from_fn(work.len(), n, |i, c| qp.g[(work[i], c)] / norms[work[i]]);
+        let hw = DVector::from_fn(work.len(), |i, _| qp.h[work[i]] / norms[work[i]]);
+        let tol = Tolerance { rel: RANK_TOL, abs: 0.0, damping: 0.0 };
+        let (pinv, null) = pinv_and_null(&gw, tol);
+        Eqp { gw, hw, pinv, null }
+    }
+
+    /// The least-squares point on `G_W y = h_W` closest to `z`: first onto the rows
+    /// (`z_W = z + Ĝ_W⁺ (ĥ_W − Ĝ_W z)`), then `y = z_W + Z (M Z)⁺ (r − M z_W)`.      (n)
+    fn point(&self, qp: &LevelQp, z: &DVector<f64>) -> DVector<f64> {
+        let mut zw = z.clone();
+        if !self.hw.is_empty() {
+            let over = &self.hw - &self.gw * z; //                           (w)
+            zw.gemv(1.0, &self.pinv, &over, 1.0);
+        }
+        let mut res = qp.r.clone(); //                                       (m_i)
+        res.gemv(-1.0, qp.m, &zw, 1.0);
+        if self.null.ncols() == 0 {
+            return zw;
+        }
+        let mz = qp.m * &self.null; //                                       (m_i, t)
+        let u = pinv_scaled(&mz, qp.tol, qp.scale) * res; //                 (t)
+        zw.gemv(1.0, &self.null, &u, 1.0);
+        zw
+    }
+}
+
+/// The first row outside `W` that the step `z → z + p` would cross, and how far along the
+/// step it is (`α < 1`); None when the whole step is feasible.
+fn blocking(qp: &LevelQp, z: &DVector<f64>, p: &DVector<f64>, work: &[usize], norms: &[f64]) -> Option<(usize, f64)> {
+    let pn = p.norm();
+    if pn <= STEP_TOL * (1.0 + z.norm()) {
+        return None;
+    }
+    let (gz, gp) = (qp.g * z, qp.g * p); //                                 (p), (p)
+    let mut best: Option<(usize, f64)> = None;
+    for s in (0..qp.g.nrows()).filter(|s| !work.contains(s)) {
+        if gp[s] <= BLOCK_TOL * norms[s] * pn {
+            continue;
+        }
+        let alpha = (qp.h[s] - gz[s]).max(0.0) / gp[s];
+        if alpha < 1.0 && best.is_none_or(|(_, a)| alpha < a) {
+            best = Some((s, alpha));
+        }
+    }
+    best
+}
