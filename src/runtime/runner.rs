@@ -339,14 +339,7 @@ impl Runner {
             self.state.alpha = v.alpha(s);
         }
         self.observe(&snap);
-        let stack = &self.state.stack;
-        let converged = self.next_action >= self.plan.scenario.len()
-            && stack.out().is_empty()
-            && stack.lookahead().is_none()
-            && stack.order().iter().all(|&i| snap.tasks[i].e.norm() < self.state.tols[i])
-            // An empty stack regulates nothing: its tasks are not converged, only left alone.
-            && (!stack.order().is_empty() || self.plan.tasks.is_empty());
-        self.converged_for = if converged { self.converged_for + 1 } else { 0 };
+        self.converged_for = if self.converged(&snap) { self.converged_for + 1 } else { 0 };
         if self.converged_for >= self.plan.run.settle.max(1) {
             self.record(&snap, &DVector::zeros(self.state.q.len()), &ev, None, None);
             return self.end(Outcome::Converged, ev);
@@ -378,21 +371,10 @@ impl Runner {
         // transient: a removal changes where the law heads at once, while the transient
         // (continuity) would make every removal look useless for 1/μ seconds.
         if self.plan.remove.is_some() {
-            let mut target = &qd - self.state.transition.term(t);
-            saturate(&mut target, &self.plan.robot.v_max);
-            let removal = remove::decide(&self.view(&snap), &target);
-            if matches!(removal, Some(Decision::StopLookahead { .. })) {
-                self.lookahead.stopped(self.state.it);
-            }
-            if let Err(f) = self.apply(removal.into_iter().collect(), &mut ev) {
-                return self.fail(f, ev);
-            }
-            if self.state.stack.take_changed() {
-                qd = match self.law(&snap, t, true) {
-                    Ok(qd) => qd,
-                    Err(f) => return self.fail(f, ev),
-                };
-            }
+            qd = match self.layer2(&snap, t, qd, &mut ev) {
+                Ok(qd) => qd,
+                Err(f) => return self.fail(f, ev),
+            };
         }
         let mut hqp_row = None;
         if let Some(mut slot) = self.hqp.take() {
@@ -436,6 +418,37 @@ impl Runner {
                 Step { status: StepStatus::Done(o), events: ev }
             }
         }
+    }
+
+    /// Every subtask in the stack under its tolerance, nothing out, no look-ahead, no
+    /// scenario action to come.
+    fn converged(&self, snap: &Snapshot) -> bool {
+        let stack = &self.state.stack;
+        self.next_action >= self.plan.scenario.len()
+            && stack.out().is_empty()
+            && stack.lookahead().is_none()
+            && stack.order().iter().all(|&i| snap.tasks[i].e.norm() < self.state.tols[i])
+            // An empty stack regulates nothing: its tasks are not converged, only left alone.
+            && (!stack.order().is_empty() || self.plan.tasks.is_empty())
+    }
+
+    /// Layer 2 on the law's command `qd`: predict, remove one subtask if a constraint would
+    /// be violated, and give the command of the stack that is left.
+    fn layer2(
+        &mut self,
+        snap: &Snapshot,
+        t: f64,
+        qd: DVector<f64>,
+        ev: &mut Vec<Event>,
+    ) -> Result<DVector<f64>, Fault> {
+        let mut target = &qd - self.state.transition.term(t);
+        saturate(&mut target, &self.plan.robot.v_max);
+        let removal = remove::decide(&self.view(snap), &target);
+        if matches!(removal, Some(Decision::StopLookahead { .. })) {
+            self.lookahead.stopped(self.state.it);
+        }
+        self.apply(removal.into_iter().collect(), ev)?;
+        if self.state.stack.take_changed() { self.law(snap, t, true) } else { Ok(qd) }
     }
 
     /// Moves to `q_next` and checks the ground truth there: limits, hidden dots, contact.
