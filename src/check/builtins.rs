@@ -688,3 +688,29 @@ pub fn modifiers(kind: crate::syntax::ast::DeclKind) -> &'static [Param] {
         DeclKind::Object => &[],
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A word default is a word of its vocabulary (or a built-in of its category), and the
+    /// table's event rows are the vocabulary's event kinds: the table and the enums cannot
+    /// drift apart.
+    #[test]
+    fn the_table_speaks_the_vocabulary() {
+        let params = BUILTINS.iter().flat_map(|b| b.params.iter()).chain(SETTINGS.iter().map(|s| &s.param));
+        for p in params {
+            let Dflt::Word(w) = p.default else { continue };
+            match p.ty {
+                Ty::Word(words) | Ty::Words(words) => assert!(words.contains(&w), "{}: {w}", p.name),
+                Ty::Call(cat) => assert!(find(cat, w).is_some(), "{}: {w}", p.name),
+                t => panic!("{}: a word default for {t:?}", p.name),
+            }
+        }
+        for b in BUILTINS.iter().filter(|b| b.category() == Category::Event) {
+            let Lower::Event(kind) = b.lower else { unreachable!("an event row lowers to its kind") };
+            assert_eq!(kind.word(), b.name, "an event row is named as its kind");
+        }
+        assert_eq!(names(Category::Event).count(), EventKind::WORDS.len(), "every event kind has its row");
+    }
+}
