@@ -1,7 +1,8 @@
 //! Benchmarks of the QP check on a gantry-sized period (k = 6: joint position and velocity
 //! rows, 8 image rows, one clearance row) — when a solve is needed, side by side with a bare
 //! Clarabel solve of the same problem built from scratch, and the fast path — and one HQP
-//! iteration of the 4-level moment stack (eG, eAlpha, eR, eZ).
+//! iteration of the 4-level moment stack (eG, eAlpha, eR, eZ), by the active-set method
+//! beside Clarabel at every level.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
@@ -100,18 +101,26 @@ fn hqp(c: &mut Criterion) {
         .collect();
     let tol = law::tolerance(plan.solver);
     let mut g = c.benchmark_group("hqp iteration (4 moment levels, k = 6)");
+    // Side by side: each level by the active-set method (exact), and by Clarabel at every
+    // level as before issue 24 (now polished on its active set, so just as exact).
     for (name, gain) in [("limits inactive", 1.0), ("a speed limit active", 60.0)] {
         let levels: Vec<Level> = tasks.iter().map(|(t, l)| Level { j: &t.j, ed: &t.e * (-l * gain) }).collect();
-        let mut solver = HqpSolver::new(Settings::default());
-        let h = solver.resolve(&problem, &levels, tol).expect("finite");
-        eprintln!(
-            "hqp, {name}: steps {:?}, active {:?}",
-            h.levels.iter().map(|l| l.step).collect::<Vec<_>>(),
-            h.active.iter().map(|b| b.to_string()).collect::<Vec<_>>()
-        );
-        g.bench_function(name, |b| {
-            b.iter(|| solver.resolve(black_box(&problem), black_box(&levels), tol).expect("finite"))
-        });
+        for (method, active_set) in [("active set", true), ("Clarabel at every level, polished", false)] {
+            let mut solver = HqpSolver::new(Settings::default());
+            solver.active_set = active_set;
+            let h = solver.resolve(&problem, &levels, tol).expect("finite");
+            eprintln!(
+                "hqp, {name}, {method}: steps {:?} (iterations {:?}) then {:?}, active {:?}, residuals {:?}",
+                h.levels.iter().map(|l| l.step).collect::<Vec<_>>(),
+                h.levels.iter().map(|l| l.iterations).collect::<Vec<_>>(),
+                h.rest,
+                h.active.iter().map(|b| b.to_string()).collect::<Vec<_>>(),
+                h.levels.iter().map(|l| l.residual).collect::<Vec<_>>()
+            );
+            g.bench_function(format!("{name}, {method}"), |b| {
+                b.iter(|| solver.resolve(black_box(&problem), black_box(&levels), tol).expect("finite"))
+            });
+        }
     }
     g.finish();
 }

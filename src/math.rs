@@ -147,30 +147,27 @@ pub fn pinv_and_null(m: &DMatrix<f64>, tol: Tolerance) -> (DMatrix<f64>, DMatrix
     (pinv, null)
 }
 
-/// An orthonormal basis of the orthogonal complement of the orthonormal `basis` in ℝᶜ.  (c, c − |basis|)
-fn complement(mut basis: Vec<DVector<f64>>, c: usize) -> DMatrix<f64> {
-    let rank = basis.len();
-    // Complete with the unit vectors, most orthogonal first (Gram–Schmidt, twice).
-    let mut null = vec![];
-    while basis.len() < c {
-        let candidates = (0..c).map(|i| {
-            let mut e = DVector::zeros(c);
-            e[i] = 1.0;
-            for _ in 0..2 {
-                for b in &basis {
-                    let d = b.dot(&e);
-                    e.axpy(-d, b, 1.0);
-                }
-            }
-            e
-        });
-        let Some(best) = candidates.max_by(|a, b| a.norm().total_cmp(&b.norm())) else { break };
-        let unit = best.normalize();
-        basis.push(unit.clone());
-        null.push(unit);
+/// An orthonormal basis of the orthogonal complement of the orthonormal `basis` in ℝᶜ: the
+/// last columns of the full `Q` of the Householder QR of `[b_1 … b_rank]`.  (c, c − |basis|)
+fn complement(basis: Vec<DVector<f64>>, c: usize) -> DMatrix<f64> {
+    if basis.is_empty() {
+        return DMatrix::identity(c, c);
     }
-    debug_assert_eq!(null.len(), c - rank);
-    if null.is_empty() { DMatrix::zeros(c, 0) } else { DMatrix::from_columns(&null) }
+    let rank = basis.len();
+    if rank >= c {
+        return DMatrix::zeros(c, 0);
+    }
+    orthogonal_complement(DMatrix::from_columns(&basis))
+}
+
+/// The last `c − rank` columns of the full `Q` of `b = Q R` (b: (c, rank), full column
+/// rank): an orthonormal basis of the complement of `b`'s columns.      (c, c − rank)
+pub fn orthogonal_complement(b: DMatrix<f64>) -> DMatrix<f64> {
+    let (c, rank) = b.shape();
+    let qr = b.qr();
+    let mut qt = DMatrix::identity(c, c); //                                     (c, c)
+    qr.q_tr_mul(&mut qt); //                                                     Qᵀ
+    qt.rows(rank, c - rank).transpose()
 }
 
 /// Singular values of `m` (unordered).

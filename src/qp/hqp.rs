@@ -69,6 +69,8 @@ pub struct LevelResult {
     pub step: Step,
     /// `‖J_i qd − ed_i‖` at the final `qd`.
     pub residual: f64,
+    /// Least-squares solves of the active-set method (the polish's included).
+    pub iterations: u32,
 }
 
 #[derive(Clone, Debug)]
@@ -131,7 +133,7 @@ impl HqpSolver {
         let smallest = Level { j: &identity, ed: rest.cloned().unwrap_or_else(|| DVector::zeros(k)) };
         for (i, level) in levels.iter().chain(std::iter::once(&smallest)).enumerate() {
             if basis.ncols() == 0 {
-                steps.push(Step::NoFreedom);
+                steps.push((Step::NoFreedom, 0));
                 continue;
             }
             let jn = level.j * &basis; //                                     (m_i, r)
@@ -142,17 +144,20 @@ impl HqpSolver {
             let mut h = top.b.clone(); //                                     (p)
             h.gemv(-1.0, &top.a, &qd, 1.0);
             let qp = LevelQp { m: &jn, r: &residual, g: &g, h: &h, tol, scale };
-            let (z, step) = self.level(i, &qp);
+            let (z, step, iterations) = self.level(i, &qp);
             qd.gemv(1.0, &basis, &z, 1.0);
-            steps.push(step);
+            steps.push((step, iterations));
             basis = &basis * null_space(&jn, tol, scale); //                  (k, r')
         }
-        let rest = steps.pop().unwrap_or(Step::NoFreedom);
+        let rest = steps.pop().map_or(Step::NoFreedom, |s| s.0);
         rows.clamp_boxes(&mut qd);
+        if qd.iter().any(|x| !x.is_finite()) {
+            return Err(QpError { message: "the hierarchy's velocity is not finite".into() });
+        }
         let results = levels
             .iter()
             .zip(steps)
-            .map(|(l, step)| LevelResult { step, residual: (l.j * &qd - &l.ed).norm() })
+            .map(|(l, (step, iterations))| LevelResult { step, residual: (l.j * &qd - &l.ed).norm(), iterations })
             .collect();
         let active = rows.at_bounds(&qd, self.settings.active_tol);
         Ok(Hqp { qd, levels: results, rest, limits: start.limits, relaxed: start.relaxed, active })
@@ -188,27 +193,36 @@ impl HqpSolver {
     }
 
     /// Level `i` in the coordinates `z` of the freedom left: the active-set method from
-    /// `z = 0`; at its cap, Clarabel, polished on the rows it found active.
-    fn level(&mut self, i: usize, qp: &LevelQp) -> (DVector<f64>, Step) {
+    /// `z = 0`; at its cap, Clarabel, polished on the rows it found active. (With the
+    /// active set off, Clarabel first, and the active set only when Clarabel fails.)
+    fn level(&mut self, i: usize, qp: &LevelQp) -> (DVector<f64>, Step, u32) {
         let zero = DVector::zeros(qp.m.ncols());
         let cap = self.settings.max_iter;
-        let mut reached = zero.clone();
+        let (mut reached, mut iterations) = (zero.clone(), 0);
         if self.active_set {
             let s = level::solve(qp, zero.clone(), 0.0, cap);
             if s.ended == Ended::Optimal {
                 let closed = s.iterations == 1 && s.work.is_empty();
-                return (s.z, if closed { Step::Closed } else { Step::ActiveSet });
+                return (s.z, if closed { Step::Closed } else { Step::ActiveSet }, s.iterations);
             }
-            reached = s.z;
+            (reached, iterations) = (s.z, s.iterations);
         }
         let sol = self.clarabel(i, qp);
         match sol.status {
             Status::Solved | Status::AlmostSolved => {
                 let polished = level::solve(qp, sol.x.clone(), self.settings.active_tol, cap);
                 let z = if polished.ended == Ended::Optimal { polished.z } else { sol.x };
-                (z, Step::Qp)
+                (z, Step::Qp, iterations + polished.iterations)
             }
-            status => (reached, Step::Unsolved(status)),
+            // Clarabel first (the active set off) and it failed: the active set is the last resort.
+            _ if !self.active_set => {
+                let s = level::solve(qp, zero, 0.0, cap);
+                match s.ended {
+                    Ended::Optimal => (s.z, Step::ActiveSet, s.iterations),
+                    Ended::Capped => (s.z, Step::Unsolved(sol.status), s.iterations),
+                }
+            }
+            status => (reached, Step::Unsolved(status), iterations),
         }
     }
 

@@ -21,8 +21,9 @@ const STEP_TOL: f64 = 1e-13;
 const BLOCK_TOL: f64 = 1e-12;
 /// A multiplier counts as negative below `−DUAL_TOL ‖Mᵀ(M z − r)‖` (rows of unit norm).
 const DUAL_TOL: f64 = 1e-10;
-/// Singular values of the unit-norm working rows below this (relative) mean dependent rows.
-const RANK_TOL: f64 = 1e-12;
+/// Singular values (or pivots) of the unit-norm working rows below this (relative) mean
+/// dependent rows.
+const RANK_TOL: f64 = 1e-9;
 /// A start row joins `W` when it is this independent of those already in (the norm of its
 /// unit row after projection off them).
 const INDEPENDENT: f64 = 1e-8;
@@ -128,7 +129,8 @@ struct Eqp {
     gw: DMatrix<f64>,   //                                                   (w, n)
     hw: DVector<f64>,   //                                                   (w)
     pinv: DMatrix<f64>, //                                                   (n, w)
-    null: DMatrix<f64>, //                                                   (n, t)
+    /// None: the whole space (an empty working set).
+    null: Option<DMatrix<f64>>, //                                           (n, t)
 }
 
 impl Eqp {
@@ -136,9 +138,12 @@ impl Eqp {
         let n = qp.g.ncols();
         let gw = DMatrix::from_fn(work.len(), n, |i, c| qp.g[(work[i], c)] / norms[work[i]]);
         let hw = DVector::from_fn(work.len(), |i, _| qp.h[work[i]] / norms[work[i]]);
-        let tol = Tolerance { rel: RANK_TOL, abs: 0.0, damping: 0.0 };
-        let (pinv, null) = pinv_and_null(&gw, tol);
-        Eqp { gw, hw, pinv, null }
+        if work.is_empty() {
+            return Eqp { gw, hw, pinv: DMatrix::zeros(n, 0), null: None };
+        }
+        let (pinv, null) =
+            by_qr(&gw).unwrap_or_else(|| pinv_and_null(&gw, Tolerance { rel: RANK_TOL, abs: 0.0, damping: 0.0 }));
+        Eqp { gw, hw, pinv, null: Some(null) }
     }
 
     /// The least-squares point on `G_W y = h_W` closest to `z`: first onto the rows
@@ -151,14 +156,37 @@ impl Eqp {
         }
         let mut res = qp.r.clone(); //                                       (m_i)
         res.gemv(-1.0, qp.m, &zw, 1.0);
-        if self.null.ncols() == 0 {
-            return zw;
+        match &self.null {
+            None => zw += pinv_scaled(qp.m, qp.tol, qp.scale) * res, //       Z = I
+            Some(null) if null.ncols() > 0 => {
+                let mz = qp.m * null; //                                     (m_i, t)
+                let u = pinv_scaled(&mz, qp.tol, qp.scale) * res; //         (t)
+                zw.gemv(1.0, null, &u, 1.0);
+            }
+            Some(_) => {}
         }
-        let mz = qp.m * &self.null; //                                       (m_i, t)
-        let u = pinv_scaled(&mz, qp.tol, qp.scale) * res; //                 (t)
-        zw.gemv(1.0, &self.null, &u, 1.0);
         zw
     }
+}
+
+/// `Ĝ_Wᵀ = Q R` (Householder): `Ĝ_W⁺ = Q₁ R⁻ᵀ` and the null space `Q₂`; None when the rows
+/// are (nearly) dependent, for the SVD to sort out.                      ((n, w), (n, n − w))
+fn by_qr(gw: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let (w, n) = gw.shape();
+    if w > n {
+        return None;
+    }
+    let qr = gw.transpose().qr();
+    let r = qr.r(); //                                                       (w, w)
+    let d = r.diagonal().abs();
+    if d.min() <= RANK_TOL * d.max() {
+        return None;
+    }
+    let mut qt = DMatrix::identity(n, n); //                                 (n, n)
+    qr.q_tr_mul(&mut qt); //                                                 Qᵀ
+    // Ĝ_W⁺ᵀ = R⁻¹ Q₁ᵀ.
+    let pinv_t = r.solve_upper_triangular(&qt.rows(0, w).into_owned())?; //  (w, n)
+    Some((pinv_t.transpose(), qt.rows(w, n - w).transpose()))
 }
 
 /// The first row outside `W` that the step `z → z + p` would cross, and how far along the
