@@ -62,19 +62,23 @@ pub struct Solution {
 pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solution {
     let norms: Vec<f64> = (0..qp.g.nrows()).map(|s| qp.g.row(s).norm()).collect();
     let mut z = z;
-    let mut work = start(qp, &z, &norms, active);
+    let mut gz = qp.g * &z; //                                               (p)
+    let mut work = start(qp, &gz, &norms, active);
     let mut iterations = 0;
     while iterations < max_iter {
         iterations += 1;
         let eq = Eqp::on(qp, &work, &norms);
         let y = eq.point(qp, &z);
         let p = &y - &z; //                                                  (n)
-        if let Some((s, alpha)) = blocking(qp, &z, &p, &work, &norms) {
+        let gp = qp.g * &p; //                                               (p)
+        if let Some((s, alpha)) = blocking(qp, &z, &p, (&gz, &gp), &work, &norms) {
             z.axpy(alpha, &p, 1.0);
+            gz.axpy(alpha, &gp, 1.0);
             work.push(s);
             continue;
         }
         z = y;
+        gz += gp;
         if work.is_empty() {
             return Solution { z, work, iterations, ended: Ended::Optimal };
         }
@@ -92,10 +96,9 @@ pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solut
     Solution { z, work, iterations, ended: Ended::Capped }
 }
 
-/// The rows active at `z` (slack below `active (1 + |h|)`, or past the bound), tightest
-/// first, each independent of those before: the working set the method starts from.
-fn start(qp: &LevelQp, z: &DVector<f64>, norms: &[f64], active: f64) -> Vec<usize> {
-    let gz = qp.g * z; //                                                    (p)
+/// The rows active at `z` (slack below `active (1 + |h|)`, or past the bound; `gz = G z`),
+/// tightest first, each independent of those before: the working set the method starts from.
+fn start(qp: &LevelQp, gz: &DVector<f64>, norms: &[f64], active: f64) -> Vec<usize> {
     let slack = |s: usize| qp.h[s] - gz[s];
     let mut candidates: Vec<usize> = (0..qp.g.nrows())
         .filter(|&s| norms[s] > 0.0 && slack(s) <= active.max(FEAS_TOL) * (1.0 + qp.h[s].abs()))
@@ -190,13 +193,19 @@ fn by_qr(gw: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
 }
 
 /// The first row outside `W` that the step `z → z + p` would cross, and how far along the
-/// step it is (`α < 1`); None when the whole step is feasible.
-fn blocking(qp: &LevelQp, z: &DVector<f64>, p: &DVector<f64>, work: &[usize], norms: &[f64]) -> Option<(usize, f64)> {
+/// step it is (`α < 1`); None when the whole step is feasible (`gz = G z`, `gp = G p`).
+fn blocking(
+    qp: &LevelQp,
+    z: &DVector<f64>,
+    p: &DVector<f64>,
+    (gz, gp): (&DVector<f64>, &DVector<f64>),
+    work: &[usize],
+    norms: &[f64],
+) -> Option<(usize, f64)> {
     let pn = p.norm();
     if pn <= STEP_TOL * (1.0 + z.norm()) {
         return None;
     }
-    let (gz, gp) = (qp.g * z, qp.g * p); //                                 (p), (p)
     let mut best: Option<(usize, f64)> = None;
     for s in (0..qp.g.nrows()).filter(|s| !work.contains(s)) {
         if gp[s] <= BLOCK_TOL * norms[s] * pn {

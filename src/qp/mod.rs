@@ -87,7 +87,9 @@ impl OneSided {
                     support.push(Support::All);
                 }
                 None => {
-                    a.row_mut(s).copy_from(&(row.transpose() * sign));
+                    for (c, x) in row.iter().enumerate() {
+                        a[(s, c)] = sign * x;
+                    }
                     support.push(problem.rows()[i].support);
                 }
             }
