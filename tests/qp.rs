@@ -364,8 +364,9 @@ fn lexicographically_below(a: &[f64], b: &[f64], tie: f64) -> bool {
 
 /// A small random hierarchy under limits that bind: per joint a box (a side sometimes
 /// missing), a dense row or two (sometimes with 0 outside it), levels full rank, rank
-/// deficient or conflicting with a level above (rows of it asked for other values), and a
-/// rest velocity. Returns the problem, the levels (the rest level last) and what kinds it has.
+/// deficient, joint tasks (a unit row: the joint's box no longer moves below it) or
+/// conflicting with a level above (rows of it asked for other values), and a rest velocity.
+/// Returns the problem, the levels (the rest level last) and what kinds it has.
 fn random_hierarchy(rng: &mut Rng) -> (Problem, Equalities, [bool; 2]) {
     let k = 2 + rng.below(3);
     let mut p = Problem::new(k);
@@ -385,10 +386,15 @@ fn random_hierarchy(rng: &mut Rng) -> (Problem, Equalities, [bool; 2]) {
     let mut levels: Equalities = vec![];
     for _ in 0..1 + rng.below(4) {
         let m = 1 + rng.below(k.min(3));
-        let j = match rng.below(4) {
+        let j = match rng.below(5) {
             0 if m > 1 => {
                 deficient = true;
                 DMatrix::from_fn(m, 1, |_, _| rng.normal()) * DMatrix::from_fn(1, k, |_, _| rng.normal())
+            }
+            2 => {
+                // Joint tasks, as `joint(j:)`: a box row dead in the levels below.
+                let joints: Vec<usize> = (0..m).map(|_| rng.below(k)).collect();
+                DMatrix::from_fn(m, k, |i, c| if c == joints[i] { 1.0 } else { 0.0 })
             }
             1 if !levels.is_empty() => {
                 conflicting = true;

@@ -126,6 +126,7 @@ impl HqpSolver {
         check_levels(levels, k)?;
         let start = self.limits(rows)?;
         let top = OneSided::new(rows, None, None, &start.widen); //           A (p, k), b (p)
+        let row_norms: Vec<f64> = (0..top.len()).map(|s| top.a.row(s).norm()).collect();
         let mut qd = start.qd; //                                             (k)
         let mut basis = DMatrix::identity(k, k); //                           (k, r)
         let mut steps = Vec::with_capacity(levels.len() + 1);
@@ -143,7 +144,7 @@ impl HqpSolver {
             let g = &top.a * &basis; //                                       (p, r)
             let mut h = top.b.clone(); //                                     (p)
             h.gemv(-1.0, &top.a, &qd, 1.0);
-            let qp = LevelQp { m: &jn, r: &residual, g: &g, h: &h, tol, scale };
+            let qp = LevelQp { m: &jn, r: &residual, g: &g, h: &h, tol, scale, row_norms: &row_norms };
             let (z, step, iterations) = self.level(i, &qp);
             qd.gemv(1.0, &basis, &z, 1.0);
             steps.push((step, iterations));

@@ -19,11 +19,15 @@ const FEAS_TOL: f64 = 1e-10;
 const STEP_TOL: f64 = 1e-13;
 /// A row stops a step `p` when `g·p > BLOCK_TOL ‖g‖ ‖p‖`.
 const BLOCK_TOL: f64 = 1e-12;
-/// A multiplier counts as negative below `−DUAL_TOL ‖Mᵀ(M z − r)‖` (rows of unit norm).
+/// A multiplier counts as negative below `−DUAL_TOL (‖Mᵀ(M z − r)‖ + 10⁻⁴ ‖Mᵀ r‖)` (rows
+/// of unit norm; the second term the rounding of a gradient that vanishes).
 const DUAL_TOL: f64 = 1e-10;
 /// Singular values (or pivots) of the unit-norm working rows below this (relative) mean
 /// dependent rows.
 const RANK_TOL: f64 = 1e-9;
+/// A row of `G` this small beside its norm in `qd` space is rounding: the levels above
+/// hold what it limits, and it is left out (else its noise would point it anywhere).
+pub const DEAD_TOL: f64 = 1e-10;
 /// A start row joins `W` when it is this independent of those already in (the norm of its
 /// unit row after projection off them).
 const INDEPENDENT: f64 = 1e-8;
@@ -37,6 +41,9 @@ pub struct LevelQp<'a> {
     /// The law's threshold on `M`'s singular values, and its reference (`‖J_i‖`).
     pub tol: Tolerance,
     pub scale: Option<f64>,
+    /// Each row's norm before the reduction to `z` (`‖a_s‖` of `G = A N`, `N` orthonormal):
+    /// a row whose `‖g_s‖` is below [`DEAD_TOL`] of it no longer moves with `z`.  (p)
+    pub row_norms: &'a [f64],
 }
 
 /// How the method stopped.
@@ -60,7 +67,12 @@ pub struct Solution {
 /// Solves the level from the feasible `z` (its rows with a slack below `active` start in
 /// the working set), in at most `max_iter` least-squares solves.
 pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solution {
-    let norms: Vec<f64> = (0..qp.g.nrows()).map(|s| qp.g.row(s).norm()).collect();
+    let norms: Vec<f64> = (0..qp.g.nrows())
+        .map(|s| qp.g.row(s).norm())
+        .zip(qp.row_norms)
+        .map(|(n, a)| if n > DEAD_TOL * a { n } else { 0.0 })
+        .collect();
+    let g0 = qp.m.tr_mul(qp.r).norm(); //                              ‖∇f‖ at z = 0
     let mut z = z;
     let mut gz = qp.g * &z; //                                               (p)
     let mut work = start(qp, &gz, &norms, active);
@@ -87,7 +99,7 @@ pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solut
         let lambda = -eq.pinv.tr_mul(&grad); //                              (w)
         let worst = (0..work.len()).min_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
         match worst {
-            Some(i) if lambda[i] < -DUAL_TOL * grad.norm() => {
+            Some(i) if lambda[i] < -DUAL_TOL * (grad.norm() + 1e-4 * g0) => {
                 work.remove(i);
             }
             _ => return Solution { z, work, iterations, ended: Ended::Optimal },
@@ -208,7 +220,7 @@ fn blocking(
     }
     let mut best: Option<(usize, f64)> = None;
     for s in (0..qp.g.nrows()).filter(|s| !work.contains(s)) {
-        if gp[s] <= BLOCK_TOL * norms[s] * pn {
+        if norms[s] == 0.0 || gp[s] <= BLOCK_TOL * norms[s] * pn {
             continue;
         }
         let alpha = (qp.h[s] - gz[s]).max(0.0) / gp[s];
