@@ -227,6 +227,7 @@ fn on_equality_only_stacks_the_hqp_is_the_layer_1_law() {
     let mut closed = HqpSolver::new(Settings::default());
     let mut every_level_a_qp = HqpSolver::new(Settings::default());
     every_level_a_qp.active_set = false;
+    let (mut qp_levels, mut levels_seen) = (0, 0);
     for case in 0..300 {
         let k = 1 + rng.below(12);
         let stack = random_levels(&mut rng, k);
@@ -241,10 +242,14 @@ fn on_equality_only_stacks_the_hqp_is_the_layer_1_law() {
         let mut loose = Problem::new(k);
         loose.joint_velocities(&vec![10.0 * (1.0 + want.amax()); k]);
         let h = every_level_a_qp.resolve(&loose, &levels, tol).expect("finite");
-        assert!(h.levels.iter().all(|l| matches!(l.step, Step::Qp | Step::NoFreedom)), "case {case}");
+        assert!(h.levels.iter().all(|l| l.step.solved()), "case {case}: {:?}", h.levels);
+        qp_levels += h.levels.iter().filter(|l| l.step == Step::Qp).count();
+        levels_seen += h.levels.iter().filter(|l| l.step != Step::NoFreedom).count();
         let d = (&h.qd - &want).norm();
         assert!(d < 1e-6 * (1.0 + want.norm()), "case {case}: |qd_hqp − qd_law| = {d:e} (k = {k})");
     }
+    // Clarabel solved (nearly) every level; the active set took the few it failed on.
+    assert!(qp_levels * 100 > levels_seen * 98, "{qp_levels} of {levels_seen} levels by Clarabel");
 }
 
 #[test]
@@ -359,8 +364,9 @@ fn lexicographically_below(a: &[f64], b: &[f64], tie: f64) -> bool {
 
 /// A small random hierarchy under limits that bind: per joint a box (a side sometimes
 /// missing), a dense row or two (sometimes with 0 outside it), levels full rank, rank
-/// deficient or conflicting with a level above (rows of it asked for other values), and a
-/// rest velocity. Returns the problem, the levels (the rest level last) and what kinds it has.
+/// deficient, joint tasks (a unit row: the joint's box no longer moves below it) or
+/// conflicting with a level above (rows of it asked for other values), and a rest velocity.
+/// Returns the problem, the levels (the rest level last) and what kinds it has.
 fn random_hierarchy(rng: &mut Rng) -> (Problem, Equalities, [bool; 2]) {
     let k = 2 + rng.below(3);
     let mut p = Problem::new(k);
@@ -380,10 +386,15 @@ fn random_hierarchy(rng: &mut Rng) -> (Problem, Equalities, [bool; 2]) {
     let mut levels: Equalities = vec![];
     for _ in 0..1 + rng.below(4) {
         let m = 1 + rng.below(k.min(3));
-        let j = match rng.below(4) {
+        let j = match rng.below(5) {
             0 if m > 1 => {
                 deficient = true;
                 DMatrix::from_fn(m, 1, |_, _| rng.normal()) * DMatrix::from_fn(1, k, |_, _| rng.normal())
+            }
+            2 => {
+                // Joint tasks, as `joint(j:)`: a box row dead in the levels below.
+                let joints: Vec<usize> = (0..m).map(|_| rng.below(k)).collect();
+                DMatrix::from_fn(m, k, |i, c| if c == joints[i] { 1.0 } else { 0.0 })
             }
             1 if !levels.is_empty() => {
                 conflicting = true;

@@ -19,10 +19,15 @@ const FEAS_TOL: f64 = 1e-10;
 const STEP_TOL: f64 = 1e-13;
 /// A row stops a step `p` when `g·p > BLOCK_TOL ‖g‖ ‖p‖`.
 const BLOCK_TOL: f64 = 1e-12;
-/// A multiplier counts as negative below `−DUAL_TOL ‖Mᵀ(M z − r)‖` (rows of unit norm).
+/// A multiplier counts as negative below `−DUAL_TOL (‖Mᵀ(M z − r)‖ + 10⁻⁴ ‖Mᵀ r‖)` (rows
+/// of unit norm; the second term the rounding of a gradient that vanishes).
 const DUAL_TOL: f64 = 1e-10;
-/// Singular values of the unit-norm working rows below this (relative) mean dependent rows.
-const RANK_TOL: f64 = 1e-12;
+/// Singular values (or pivots) of the unit-norm working rows below this (relative) mean
+/// dependent rows.
+const RANK_TOL: f64 = 1e-9;
+/// A row of `G` this small beside its norm in `qd` space is rounding: the levels above
+/// hold what it limits, and it is left out (else its noise would point it anywhere).
+pub const DEAD_TOL: f64 = 1e-10;
 /// A start row joins `W` when it is this independent of those already in (the norm of its
 /// unit row after projection off them).
 const INDEPENDENT: f64 = 1e-8;
@@ -36,6 +41,9 @@ pub struct LevelQp<'a> {
     /// The law's threshold on `M`'s singular values, and its reference (`‖J_i‖`).
     pub tol: Tolerance,
     pub scale: Option<f64>,
+    /// Each row's norm before the reduction to `z` (`‖a_s‖` of `G = A N`, `N` orthonormal):
+    /// a row whose `‖g_s‖` is below [`DEAD_TOL`] of it no longer moves with `z`.  (p)
+    pub row_norms: &'a [f64],
 }
 
 /// How the method stopped.
@@ -59,21 +67,30 @@ pub struct Solution {
 /// Solves the level from the feasible `z` (its rows with a slack below `active` start in
 /// the working set), in at most `max_iter` least-squares solves.
 pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solution {
-    let norms: Vec<f64> = (0..qp.g.nrows()).map(|s| qp.g.row(s).norm()).collect();
+    let norms: Vec<f64> = (0..qp.g.nrows())
+        .map(|s| qp.g.row(s).norm())
+        .zip(qp.row_norms)
+        .map(|(n, a)| if n > DEAD_TOL * a { n } else { 0.0 })
+        .collect();
+    let g0 = qp.m.tr_mul(qp.r).norm(); //                              ‖∇f‖ at z = 0
     let mut z = z;
-    let mut work = start(qp, &z, &norms, active);
+    let mut gz = qp.g * &z; //                                               (p)
+    let mut work = start(qp, &gz, &norms, active);
     let mut iterations = 0;
     while iterations < max_iter {
         iterations += 1;
         let eq = Eqp::on(qp, &work, &norms);
         let y = eq.point(qp, &z);
         let p = &y - &z; //                                                  (n)
-        if let Some((s, alpha)) = blocking(qp, &z, &p, &work, &norms) {
+        let gp = qp.g * &p; //                                               (p)
+        if let Some((s, alpha)) = blocking(qp, &z, &p, (&gz, &gp), &work, &norms) {
             z.axpy(alpha, &p, 1.0);
+            gz.axpy(alpha, &gp, 1.0);
             work.push(s);
             continue;
         }
         z = y;
+        gz += gp;
         if work.is_empty() {
             return Solution { z, work, iterations, ended: Ended::Optimal };
         }
@@ -82,7 +99,7 @@ pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solut
         let lambda = -eq.pinv.tr_mul(&grad); //                              (w)
         let worst = (0..work.len()).min_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
         match worst {
-            Some(i) if lambda[i] < -DUAL_TOL * grad.norm() => {
+            Some(i) if lambda[i] < -DUAL_TOL * (grad.norm() + 1e-4 * g0) => {
                 work.remove(i);
             }
             _ => return Solution { z, work, iterations, ended: Ended::Optimal },
@@ -91,10 +108,9 @@ pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solut
     Solution { z, work, iterations, ended: Ended::Capped }
 }
 
-/// The rows active at `z` (slack below `active (1 + |h|)`, or past the bound), tightest
-/// first, each independent of those before: the working set the method starts from.
-fn start(qp: &LevelQp, z: &DVector<f64>, norms: &[f64], active: f64) -> Vec<usize> {
-    let gz = qp.g * z; //                                                    (p)
+/// The rows active at `z` (slack below `active (1 + |h|)`, or past the bound; `gz = G z`),
+/// tightest first, each independent of those before: the working set the method starts from.
+fn start(qp: &LevelQp, gz: &DVector<f64>, norms: &[f64], active: f64) -> Vec<usize> {
     let slack = |s: usize| qp.h[s] - gz[s];
     let mut candidates: Vec<usize> = (0..qp.g.nrows())
         .filter(|&s| norms[s] > 0.0 && slack(s) <= active.max(FEAS_TOL) * (1.0 + qp.h[s].abs()))
@@ -128,7 +144,8 @@ struct Eqp {
     gw: DMatrix<f64>,   //                                                   (w, n)
     hw: DVector<f64>,   //                                                   (w)
     pinv: DMatrix<f64>, //                                                   (n, w)
-    null: DMatrix<f64>, //                                                   (n, t)
+    /// None: the whole space (an empty working set).
+    null: Option<DMatrix<f64>>, //                                           (n, t)
 }
 
 impl Eqp {
@@ -136,9 +153,12 @@ impl Eqp {
         let n = qp.g.ncols();
         let gw = DMatrix::from_fn(work.len(), n, |i, c| qp.g[(work[i], c)] / norms[work[i]]);
         let hw = DVector::from_fn(work.len(), |i, _| qp.h[work[i]] / norms[work[i]]);
-        let tol = Tolerance { rel: RANK_TOL, abs: 0.0, damping: 0.0 };
-        let (pinv, null) = pinv_and_null(&gw, tol);
-        Eqp { gw, hw, pinv, null }
+        if work.is_empty() {
+            return Eqp { gw, hw, pinv: DMatrix::zeros(n, 0), null: None };
+        }
+        let (pinv, null) =
+            by_qr(&gw).unwrap_or_else(|| pinv_and_null(&gw, Tolerance { rel: RANK_TOL, abs: 0.0, damping: 0.0 }));
+        Eqp { gw, hw, pinv, null: Some(null) }
     }
 
     /// The least-squares point on `G_W y = h_W` closest to `z`: first onto the rows
@@ -151,27 +171,56 @@ impl Eqp {
         }
         let mut res = qp.r.clone(); //                                       (m_i)
         res.gemv(-1.0, qp.m, &zw, 1.0);
-        if self.null.ncols() == 0 {
-            return zw;
+        match &self.null {
+            None => zw += pinv_scaled(qp.m, qp.tol, qp.scale) * res, //       Z = I
+            Some(null) if null.ncols() > 0 => {
+                let mz = qp.m * null; //                                     (m_i, t)
+                let u = pinv_scaled(&mz, qp.tol, qp.scale) * res; //         (t)
+                zw.gemv(1.0, null, &u, 1.0);
+            }
+            Some(_) => {}
         }
-        let mz = qp.m * &self.null; //                                       (m_i, t)
-        let u = pinv_scaled(&mz, qp.tol, qp.scale) * res; //                 (t)
-        zw.gemv(1.0, &self.null, &u, 1.0);
         zw
     }
 }
 
+/// `Ĝ_Wᵀ = Q R` (Householder): `Ĝ_W⁺ = Q₁ R⁻ᵀ` and the null space `Q₂`; None when the rows
+/// are (nearly) dependent, for the SVD to sort out.                      ((n, w), (n, n − w))
+fn by_qr(gw: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let (w, n) = gw.shape();
+    if w > n {
+        return None;
+    }
+    let qr = gw.transpose().qr();
+    let r = qr.r(); //                                                       (w, w)
+    let d = r.diagonal().abs();
+    if d.min() <= RANK_TOL * d.max() {
+        return None;
+    }
+    let mut qt = DMatrix::identity(n, n); //                                 (n, n)
+    qr.q_tr_mul(&mut qt); //                                                 Qᵀ
+    // Ĝ_W⁺ᵀ = R⁻¹ Q₁ᵀ.
+    let pinv_t = r.solve_upper_triangular(&qt.rows(0, w).into_owned())?; //  (w, n)
+    Some((pinv_t.transpose(), qt.rows(w, n - w).transpose()))
+}
+
 /// The first row outside `W` that the step `z → z + p` would cross, and how far along the
-/// step it is (`α < 1`); None when the whole step is feasible.
-fn blocking(qp: &LevelQp, z: &DVector<f64>, p: &DVector<f64>, work: &[usize], norms: &[f64]) -> Option<(usize, f64)> {
+/// step it is (`α < 1`); None when the whole step is feasible (`gz = G z`, `gp = G p`).
+fn blocking(
+    qp: &LevelQp,
+    z: &DVector<f64>,
+    p: &DVector<f64>,
+    (gz, gp): (&DVector<f64>, &DVector<f64>),
+    work: &[usize],
+    norms: &[f64],
+) -> Option<(usize, f64)> {
     let pn = p.norm();
     if pn <= STEP_TOL * (1.0 + z.norm()) {
         return None;
     }
-    let (gz, gp) = (qp.g * z, qp.g * p); //                                 (p), (p)
     let mut best: Option<(usize, f64)> = None;
     for s in (0..qp.g.nrows()).filter(|s| !work.contains(s)) {
-        if gp[s] <= BLOCK_TOL * norms[s] * pn {
+        if norms[s] == 0.0 || gp[s] <= BLOCK_TOL * norms[s] * pn {
             continue;
         }
         let alpha = (qp.h[s] - gz[s]).max(0.0) / gp[s];
