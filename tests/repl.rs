@@ -246,15 +246,18 @@ fn random_line(rng: &mut Rng, dir: &str) -> String {
     }
 }
 
+/// Seeded random lines (3,000 in CI, where they cost 20 s of a debug build; set
+/// `TASKSEQ_REPL_LINES=100000` for a long run): none crashes, every error is explained.
 #[test]
-fn ten_thousand_random_lines_never_crash_and_every_error_is_explained() {
+fn random_lines_never_crash_and_every_error_is_explained() {
+    let lines: usize = std::env::var("TASKSEQ_REPL_LINES").ok().and_then(|n| n.parse().ok()).unwrap_or(3_000);
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_string_lossy().to_string();
     let mut rng = Rng(0x5eed_1234_abcd_0001);
     let mut r = Repl::new(RenderOptions::default());
     assert!(r.exec(":load scripts/generic_stack_change.task").ok);
     let (mut failed, mut succeeded) = (0, 0);
-    for i in 0..10_000 {
+    for i in 0..lines {
         let line = random_line(&mut rng, &d);
         if i % 200 == 0 {
             // keep the journal short, so that replays stay cheap
@@ -277,7 +280,7 @@ fn ten_thousand_random_lines_never_crash_and_every_error_is_explained() {
             r.exec(":load scripts/generic_stack_change.task");
         }
     }
-    assert!(failed > 1000 && succeeded > 1000, "{succeeded} succeeded, {failed} failed: the mix is off");
+    assert!(failed > lines / 10 && succeeded > lines / 10, "{succeeded} succeeded, {failed} failed: the mix is off");
 }
 
 // ---- the files the REPL writes (hostile targets, each in a temporary folder)
