@@ -101,13 +101,20 @@ fn hqp(c: &mut Criterion) {
         .collect();
     let tol = law::tolerance(plan.solver);
     let mut g = c.benchmark_group("hqp iteration (4 moment levels, k = 6)");
-    // Side by side: each level by the active-set method (exact), and by Clarabel at every
-    // level as before issue 24 (now polished on its active set, so just as exact).
+    // Side by side: each level by the active-set method (exact) — from the working set the
+    // level ended on in the call before (as in a run, where periods in a row share their
+    // active limits; here the same period again) or cold —, and by Clarabel at every level as
+    // before issue 24 (now polished on its active set, so just as exact).
     for (name, gain) in [("limits inactive", 1.0), ("a speed limit active", 60.0)] {
         let levels: Vec<Level> = tasks.iter().map(|(t, l)| Level { j: &t.j, ed: &t.e * (-l * gain) }).collect();
-        for (method, active_set) in [("active set", true), ("Clarabel at every level, polished", false)] {
+        let methods = [
+            ("active set, each level from its last working set", true, true),
+            ("active set, cold", true, false),
+            ("Clarabel at every level, polished", false, false),
+        ];
+        for (method, active_set, warm_start) in methods {
             let mut solver = HqpSolver::new(Settings::default());
-            solver.active_set = active_set;
+            (solver.active_set, solver.warm_start) = (active_set, warm_start);
             let h = solver.resolve(&problem, &levels, tol).expect("finite");
             eprintln!(
                 "hqp, {name}, {method}: steps {:?} (iterations {:?}) then {:?}, active {:?}, residuals {:?}",

@@ -417,6 +417,7 @@ fn the_hqp_is_the_exact_lexicographic_optimum_of_an_enumeration_on_250_random_hi
     let mut solvers = [HqpSolver::new(Settings::default()), HqpSolver::new(Settings::default())];
     solvers[1].active_set = false; // Clarabel at every level, polished on its active set
     let (mut binding, mut deficient, mut conflicting, mut worst) = (0, 0, 0, [0.0f64; 2]);
+    let (mut warm_iterations, mut cold_iterations) = (0, 0);
     let cases = 250;
     for case in 0..cases {
         let (p, stack, kinds) = random_hierarchy(&mut rng);
@@ -452,6 +453,14 @@ fn the_hqp_is_the_exact_lexicographic_optimum_of_an_enumeration_on_250_random_hi
             if s == 0 && !h.active.is_empty() {
                 binding += 1;
             }
+            // Solved again, each level starts from the working set it ended on (the guesses
+            // the other cases left were wrong ones, and refused).
+            let again = solver.resolve_toward(&p, &levels, Tolerance::default(), Some(&rest.1)).expect("finite");
+            assert!((&again.qd - &h.qd).norm() < 1e-12, "case {case}, solver {s}: {} vs {}", again.qd, h.qd);
+            if s == 0 {
+                warm_iterations += again.levels.iter().map(|l| l.iterations).sum::<u32>();
+                cold_iterations += h.levels.iter().map(|l| l.iterations).sum::<u32>();
+            }
         }
         deficient += usize::from(kinds[0]);
         conflicting += usize::from(kinds[1]);
@@ -461,5 +470,7 @@ fn the_hqp_is_the_exact_lexicographic_optimum_of_an_enumeration_on_250_random_hi
         worst[0], worst[1]
     );
     assert!(binding > cases / 2, "the limits bind often enough ({binding})");
+    eprintln!("least-squares solves of the task levels: {cold_iterations} first, {warm_iterations} solved again");
+    assert!(warm_iterations < cold_iterations, "the working set kept saves solves");
     assert!(deficient > 20 && conflicting > 20, "{deficient} rank-deficient, {conflicting} conflicting");
 }

@@ -34,7 +34,8 @@ pub struct Level<'a> {
 /// How one level was solved.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Step {
-    /// The least-squares step `(J_i N)⁺ (ed_i − J_i qd)` met every limit.
+    /// No limit is active at the level's optimum: it is the least-squares step
+    /// `(J_i N)⁺ (ed_i − J_i qd)`.
     Closed,
     /// The active-set method, on the limits it found active.
     ActiveSet,
@@ -95,11 +96,25 @@ pub struct HqpSolver {
     /// Solve each level by the active-set method first (off: Clarabel at every level, then
     /// the polish).
     pub active_set: bool,
+    /// Try each level's last working set first (its least-squares point, kept when it meets
+    /// the KKT conditions): periods in a row mostly share their active limits.
+    pub warm_start: bool,
+    /// Per level, the working set it ended on, and the number of one-sided rows then.
+    warm: Vec<Vec<usize>>,
+    warm_rows: usize,
 }
 
 impl HqpSolver {
     pub fn new(settings: Settings) -> HqpSolver {
-        HqpSolver { settings, top: Checker::new(settings), solvers: vec![], active_set: true }
+        HqpSolver {
+            settings,
+            top: Checker::new(settings),
+            solvers: vec![],
+            active_set: true,
+            warm_start: true,
+            warm: vec![],
+            warm_rows: 0,
+        }
     }
 
     /// Resolves `levels` (highest priority first) under the limits `rows`.
@@ -127,6 +142,10 @@ impl HqpSolver {
         let start = self.limits(rows)?;
         let top = OneSided::new(rows, None, None, &start.widen); //           A (p, k), b (p)
         let row_norms: Vec<f64> = (0..top.len()).map(|s| top.a.row(s).norm()).collect();
+        if self.warm_rows != top.len() {
+            self.warm.clear();
+            self.warm_rows = top.len();
+        }
         let mut qd = start.qd; //                                             (k)
         let mut basis = DMatrix::identity(k, k); //                           (k, r)
         let mut steps = Vec::with_capacity(levels.len() + 1);
@@ -201,12 +220,20 @@ impl HqpSolver {
         let cap = self.settings.max_iter;
         let (mut reached, mut iterations) = (zero.clone(), 0);
         if self.active_set {
-            let s = level::solve(qp, zero.clone(), 0.0, cap);
+            let warm = self.warm.get(i).filter(|_| self.warm_start && cap > 0);
+            let guessed = warm.and_then(|w| level::guess(qp, w));
+            iterations = u32::from(warm.is_some() && guessed.is_none());
+            let s = guessed.unwrap_or_else(|| level::solve(qp, zero.clone(), 0.0, cap));
             if s.ended == Ended::Optimal {
-                let closed = s.iterations == 1 && s.work.is_empty();
-                return (s.z, if closed { Step::Closed } else { Step::ActiveSet }, s.iterations);
+                let closed = s.work.is_empty();
+                while self.warm.len() <= i {
+                    self.warm.push(vec![]);
+                }
+                self.warm[i].clone_from(&s.work);
+                let step = if closed { Step::Closed } else { Step::ActiveSet };
+                return (s.z, step, iterations + s.iterations);
             }
-            (reached, iterations) = (s.z, s.iterations);
+            (reached, iterations) = (s.z, iterations + s.iterations);
         }
         let sol = self.clarabel(i, qp);
         match sol.status {

@@ -67,11 +67,7 @@ pub struct Solution {
 /// Solves the level from the feasible `z` (its rows with a slack below `active` start in
 /// the working set), in at most `max_iter` least-squares solves.
 pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solution {
-    let norms: Vec<f64> = (0..qp.g.nrows())
-        .map(|s| qp.g.row(s).norm())
-        .zip(qp.row_norms)
-        .map(|(n, a)| if n > DEAD_TOL * a { n } else { 0.0 })
-        .collect();
+    let norms = live_norms(qp);
     let g0 = qp.m.tr_mul(qp.r).norm(); //                              ‖∇f‖ at z = 0
     let mut z = z;
     let mut gz = qp.g * &z; //                                               (p)
@@ -94,18 +90,55 @@ pub fn solve(qp: &LevelQp, z: DVector<f64>, active: f64, max_iter: u32) -> Solut
         if work.is_empty() {
             return Solution { z, work, iterations, ended: Ended::Optimal };
         }
-        // ∇f + Ĝ_Wᵀ λ̂ = 0 on unit rows: λ̂ = −(Ĝ_W⁺)ᵀ ∇f.
-        let grad = qp.m.tr_mul(&(qp.m * &z - qp.r)); //                      (n)
-        let lambda = -eq.pinv.tr_mul(&grad); //                              (w)
-        let worst = (0..work.len()).min_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
-        match worst {
-            Some(i) if lambda[i] < -DUAL_TOL * (grad.norm() + 1e-4 * g0) => {
+        match most_negative(qp, &eq, &z, g0) {
+            Some(i) => {
                 work.remove(i);
             }
-            _ => return Solution { z, work, iterations, ended: Ended::Optimal },
+            None => return Solution { z, work, iterations, ended: Ended::Optimal },
         }
     }
     Solution { z, work, iterations, ended: Ended::Capped }
+}
+
+/// The least-squares point on the rows `guess` (a working set that solved this level in the
+/// period before), when it is the optimum: it meets every row and no multiplier is
+/// negative — KKT, so no less exact than [`solve`]. None (one least-squares solve spent)
+/// when it is not.
+pub fn guess(qp: &LevelQp, guess: &[usize]) -> Option<Solution> {
+    let norms = live_norms(qp);
+    if guess.iter().any(|&s| s >= norms.len() || norms[s] == 0.0) {
+        return None;
+    }
+    let z = DVector::zeros(qp.g.ncols());
+    let eq = Eqp::on(qp, guess, &norms);
+    let y = eq.point(qp, &z);
+    let gy = qp.g * &y; //                                                   (p)
+    let holds = (0..norms.len()).all(|s| gy[s] <= qp.h[s] + FEAS_TOL * (1.0 + qp.h[s].abs()));
+    let g0 = qp.m.tr_mul(qp.r).norm();
+    (holds && (guess.is_empty() || most_negative(qp, &eq, &y, g0).is_none())).then(|| Solution {
+        z: y,
+        work: guess.to_vec(),
+        iterations: 1,
+        ended: Ended::Optimal,
+    })
+}
+
+/// `‖g_s‖` per row, 0 for a row the levels above already hold (below [`DEAD_TOL`]).
+fn live_norms(qp: &LevelQp) -> Vec<f64> {
+    (0..qp.g.nrows())
+        .map(|s| qp.g.row(s).norm())
+        .zip(qp.row_norms)
+        .map(|(n, a)| if n > DEAD_TOL * a { n } else { 0.0 })
+        .collect()
+}
+
+/// At the least-squares point `z` of the working set: `∇f + Ĝ_Wᵀ λ̂ = 0` on unit rows,
+/// `λ̂ = −(Ĝ_W⁺)ᵀ ∇f`; the place in `W` of the most negative multiplier, if one is.
+fn most_negative(qp: &LevelQp, eq: &Eqp, z: &DVector<f64>, g0: f64) -> Option<usize> {
+    let grad = qp.m.tr_mul(&(qp.m * z - qp.r)); //                          (n)
+    let lambda = -eq.pinv.tr_mul(&grad); //                                  (w)
+    let worst = (0..lambda.len()).min_by(|&a, &b| lambda[a].total_cmp(&lambda[b]))?;
+    (lambda[worst] < -DUAL_TOL * (grad.norm() + 1e-4 * g0)).then_some(worst)
 }
 
 /// The rows active at `z` (slack below `active (1 + |h|)`, or past the bound; `gz = G z`),
