@@ -230,3 +230,14 @@ fn rows_in_conflict_are_qp_infeasible_in_the_check_and_in_the_hqp() {
     assert!(!row.feasible && row.relaxed.iter().any(|c| c == "clearance to `ball1` ≥ margin"), "{row:?}");
     assert_eq!(h.result.hqp.as_ref().map(|s| s.loosened), Some(h.result.trace.len()));
 }
+
+#[test]
+fn a_joint_held_on_its_limit_by_the_exact_hqp_does_not_round_past_it() {
+    // The exact optimum holds joint 6 on its row; what the transition's tail adds after it
+    // put q6 an ulp past 1.5901 rad at it 601 before the rows kept a nanoradian inside.
+    let mut s = Session::new();
+    s.load_path("scripts/experiment_b.task").expect("experiment_b.task");
+    let opts = RunOptions { resolution: Some(Resolution::HqpLayers), ..Default::default() };
+    let r = s.run(None, &[], &opts).unwrap_or_else(|d| panic!("{:?}", d.0));
+    assert_eq!(r.result.outcome, Outcome::Converged, "{:?}", r.result.outcome);
+}

@@ -126,7 +126,15 @@ fn trace(c: &Check) -> QpTrace {
 /// above that error at the gantry's speeds.
 const IMAGE_MARGIN_PX: f64 = 2.0;
 
-/// The hard limits of the next period from the snapshot: joint positions and speeds,
+/// **Choice**: the joint-position rows stop this far (m or rad) inside each limit. An exact
+/// solution (the HQP's active set, the check's active-set guess) holds a joint *on* its
+/// row, `qd = (q_max − q)/Δt`, and `q + Δt·qd` then rounds to an ulp past `q_max`
+/// (experiment B, `hqp_layers`: joint 6 "crossed" 1.5901 rad at it 601); a nanometre or a
+/// nanoradian is far above that rounding and far below anything the gantry resolves.
+const JOINT_MARGIN: f64 = 1e-9;
+
+/// The hard limits of the next period from the snapshot: joint positions and speeds (the
+/// positions [`JOINT_MARGIN`] inside their limits),
 /// clearance to every object of an `obstacle` constraint (`phi[0] + Δt·dphi.row(0)·qd ≥
 /// margin`), every target dot inside the image, [`IMAGE_MARGIN_PX`] from its border (its
 /// velocity `L_i · J_c · qd`).
@@ -135,7 +143,8 @@ pub fn rows(view: &View, margin: f64, problem: &mut Problem) {
     let dt = plan.run.dt;
     let q: Vec<f64> = view.q().iter().copied().collect();
     problem.clear();
-    problem.joint_positions(&q, &view.model.q_min, &view.model.q_max, dt);
+    let inside = |limits: &[f64], sign: f64| -> Vec<f64> { limits.iter().map(|l| l + sign * JOINT_MARGIN).collect() };
+    problem.joint_positions(&q, &inside(&view.model.q_min, 1.0), &inside(&view.model.q_max, -1.0), dt);
     problem.joint_velocities(&plan.robot.v_max);
     for (c, eval) in plan.constraints.iter().zip(&view.snap.constraints) {
         if let ConstraintKind::Obstacle { object, .. } = c.kind {
