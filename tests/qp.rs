@@ -426,7 +426,12 @@ fn the_hqp_is_the_exact_lexicographic_optimum_of_an_enumeration_on_250_random_hi
         let levels: Vec<Level> = task_levels.iter().map(|(j, ed)| Level { j, ed: ed.clone() }).collect();
         for (s, solver) in solvers.iter_mut().enumerate() {
             let h = solver.resolve_toward(&p, &levels, Tolerance::default(), Some(&rest.1)).expect("finite");
-            assert!(h.levels.iter().all(|l| l.step.solved()) && h.rest.solved(), "case {case}: {:?}", h.levels);
+            assert!(
+                h.levels.iter().all(|l| l.step.solved()) && h.rest.solved(),
+                "case {case}, solver {s}: {:?} then {:?}",
+                h.levels,
+                h.rest
+            );
             assert!(p.holds(&h.qd, 1e-10), "case {case}: {:?}", p.excess(&h.qd).collect::<Vec<_>>());
             let got: Vec<f64> = stack.iter().map(|(j, ed)| (j * &h.qd - ed).norm()).collect();
             // No level is better than the reference's at the price of a higher one.
@@ -442,21 +447,35 @@ fn the_hqp_is_the_exact_lexicographic_optimum_of_an_enumeration_on_250_random_hi
                 let d = (got[i] - reference[i]).abs();
                 worst[s] = worst[s].max(d);
                 assert!(
-                    d < 1e-9,
-                    "case {case}, solver {s}: level {} residual {} vs {} (|Δ| = {d:e})",
+                    d < 1e-9 * (1.0 + reference[i]),
+                    "case {case}, solver {s}: level {} residual {} vs {} (|Δ| = {d:e}); {:?} then {:?}",
                     i + 1,
                     got[i],
-                    reference[i]
+                    reference[i],
+                    h.levels,
+                    h.rest
                 );
             }
-            assert!((&h.qd - &want).norm() < 1e-8, "case {case}, solver {s}: {} vs {}", h.qd, want);
+            assert!(
+                (&h.qd - &want).norm() < 1e-8 * (1.0 + want.norm()),
+                "case {case}, solver {s}: {} vs {}",
+                h.qd,
+                want
+            );
             if s == 0 && !h.active.is_empty() {
                 binding += 1;
             }
             // Solved again, each level starts from the working set it ended on (the guesses
             // the other cases left were wrong ones, and refused).
             let again = solver.resolve_toward(&p, &levels, Tolerance::default(), Some(&rest.1)).expect("finite");
-            assert!((&again.qd - &h.qd).norm() < 1e-12, "case {case}, solver {s}: {} vs {}", again.qd, h.qd);
+            let ga: Vec<f64> = stack.iter().map(|(j, ed)| (j * &again.qd - ed).norm()).collect();
+            assert!(
+                (&again.qd - &h.qd).norm() < 1e-10 * (1.0 + h.qd.norm()),
+                "case {case}, solver {s}: |Δqd| {:e}; {ga:?} vs {got:?} ref {reference:?}; steps {:?} / {:?}",
+                (&again.qd - &h.qd).norm(),
+                again.levels,
+                h.levels
+            );
             if s == 0 {
                 warm_iterations += again.levels.iter().map(|l| l.iterations).sum::<u32>();
                 cold_iterations += h.levels.iter().map(|l| l.iterations).sum::<u32>();

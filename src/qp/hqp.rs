@@ -239,8 +239,18 @@ impl HqpSolver {
         match sol.status {
             Status::Solved | Status::AlmostSolved => {
                 let polished = level::solve(qp, sol.x.clone(), self.settings.active_tol, cap);
-                let z = if polished.ended == Ended::Optimal { polished.z } else { sol.x };
-                (z, Step::Qp, iterations + polished.iterations)
+                iterations += polished.iterations;
+                // A polish that did not settle gives way to the active set from z = 0 when
+                // that has not been tried, else leaves Clarabel's point as it is (to its
+                // tolerance).
+                let settled = polished.ended == Ended::Optimal;
+                if !settled && !self.active_set {
+                    let s = level::solve(qp, zero, 0.0, cap);
+                    if s.ended == Ended::Optimal {
+                        return (s.z, Step::ActiveSet, iterations + s.iterations);
+                    }
+                }
+                (if settled { polished.z } else { sol.x }, Step::Qp, iterations)
             }
             // Clarabel first (the active set off) and it failed: the active set is the last resort.
             _ if !self.active_set => {

@@ -15,8 +15,10 @@ use nalgebra::{DMatrix, DVector};
 /// A row holds when `g·z ≤ h + FEAS_TOL (1 + |h|)`; at the start, such a row with its slack
 /// below that is active.
 const FEAS_TOL: f64 = 1e-10;
-/// A step shorter than this (relative to `1 + ‖z‖`) is no step.
-const STEP_TOL: f64 = 1e-13;
+/// A step shorter than this (relative to `1 + ‖z‖`) is no step: it is taken whole, with no
+/// row to stop it (else a correction of rounding onto two rows active together, one an ulp
+/// past its bound, adds and drops that row forever).
+const STEP_TOL: f64 = 1e-11;
 /// A row stops a step `p` when `g·p > BLOCK_TOL ‖g‖ ‖p‖`.
 const BLOCK_TOL: f64 = 1e-12;
 /// A multiplier counts as negative below `−DUAL_TOL (‖Mᵀ(M z − r)‖ + 10⁻⁴ ‖Mᵀ r‖)` (rows
