@@ -23,6 +23,7 @@ pub mod plot;
 pub mod qp;
 pub mod repl;
 pub mod report;
+pub mod robot;
 pub mod runtime;
 pub mod session;
 pub mod sim;

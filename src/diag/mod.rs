@@ -91,6 +91,13 @@ codes! {
     ImportTooLarge = "E0407", "taskseq::check::import_too_large", "an import over 1 MiB, or imports over 8 MiB in all";
     ImportLimit = "E0408", "taskseq::check::import_limit", "more than 256 imported files, or an import chain more than 64 deep";
     LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
+    UrdfXml = "E1001", "taskseq::urdf::xml", "a URDF file that is not well-formed XML (an unclosed tag, a stray character)";
+    UrdfMissing = "E1002", "taskseq::urdf::missing", "a URDF element or attribute that must be there (a joint's parent, a link's name) is not";
+    UrdfUnknownLink = "E1003", "taskseq::urdf::unknown_link", "a URDF joint, base or tip naming a link the file does not declare";
+    UrdfTree = "E1004", "taskseq::urdf::tree", "URDF links that do not form a tree (a link with two parents, a cycle, two roots)";
+    UrdfChain = "E1005", "taskseq::urdf::chain", "no chain from the base to the tip (the tip not below the base, several leaves)";
+    UrdfNumber = "E1006", "taskseq::urdf::number", "a URDF number that does not parse or is not finite (an origin, an axis, a limit)";
+    UrdfUnsupported = "E1007", "taskseq::urdf::unsupported", "a URDF joint taskseq cannot drive (mimic, floating, planar) in the chain";
     Internal = "E9001", "taskseq::internal", "a fault of taskseq itself, not of the script (please report it): a value the checker should have filled in, a stage given what it cannot take";
 }
 

@@ -1,0 +1,130 @@
+//! URDF robots: the chain's Jacobian against finite differences of its pose, and the gantry's
+//! URDF against the hand-written gantry.
+
+use nalgebra::{DMatrix, Isometry3};
+use taskseq::robot::chain::Named;
+use taskseq::robot::{Chain, urdf};
+use taskseq::sim::gantry::Gantry;
+use taskseq::source::SourceId;
+
+fn chain(text: &str, tip: Option<&str>) -> Chain {
+    let u = urdf::parse(SourceId(0), text).unwrap_or_else(|d| panic!("{}", d.message));
+    Chain::new(&u, None, tip, Named::default()).unwrap_or_else(|d| panic!("{}", d.message))
+}
+
+fn panda() -> Chain {
+    chain(include_str!("../scripts/robots/panda.urdf"), None)
+}
+
+fn gantry_urdf() -> Chain {
+    chain(taskseq::stdlib::urdf("std/gantry.urdf").unwrap(), None)
+}
+
+/// A small LCG: the same configurations every run.
+fn configurations(c: &Chain, n: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            c.joints
+                .iter()
+                .map(|j| {
+                    let (lo, hi) = if j.lower.is_finite() { (j.lower, j.upper) } else { (-3.0, 3.0) };
+                    lo + (hi - lo) * next()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Central differences of the pose: linear velocity of the origin, angular velocity ω with
+/// Ṙ = [ω]× R, both in the base frame.                                               (6, n)
+fn fd_jacobian(c: &Chain, q: &[f64]) -> DMatrix<f64> {
+    let h = 1e-6;
+    let mut j = DMatrix::zeros(6, q.len());
+    for i in 0..q.len() {
+        let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+        qp[i] += h;
+        qm[i] -= h;
+        let (p, m): (Isometry3<f64>, Isometry3<f64>) = (c.pose(&qp), c.pose(&qm));
+        let v = (p.translation.vector - m.translation.vector) / (2.0 * h);
+        let w = (p.rotation * m.rotation.inverse()).scaled_axis() / (2.0 * h);
+        j.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
+        j.fixed_view_mut::<3, 1>(3, i).copy_from(&w);
+    }
+    j
+}
+
+#[test]
+fn the_chain_jacobian_is_the_derivative_of_its_pose() {
+    for (name, c) in [("panda", panda()), ("gantry", gantry_urdf())] {
+        for q in configurations(&c, 50, 7) {
+            let (j, fd) = (c.jacobian(&q), fd_jacobian(&c, &q));
+            let err = (&j - &fd).abs().max();
+            assert!(err < 1e-7, "{name} at q = {q:?}: |J − J_fd| = {err:e}\nJ = {j}\nfd = {fd}");
+        }
+    }
+}
+
+#[test]
+fn every_link_jacobian_is_the_derivative_of_its_frame() {
+    let c = panda();
+    for q in configurations(&c, 10, 3) {
+        for l in 0..c.links.len() {
+            let j = c.link_jacobian(&q, l);
+            let h = 1e-6;
+            for i in 0..q.len() {
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[i] += h;
+                qm[i] -= h;
+                let (p, m) = (c.frame(&qp, l), c.frame(&qm, l));
+                let v = (p.translation.vector - m.translation.vector) / (2.0 * h);
+                let w = (p.rotation * m.rotation.inverse()).scaled_axis() / (2.0 * h);
+                let col = j.column(i);
+                let err = (col.fixed_rows::<3>(0) - v).abs().max().max((col.fixed_rows::<3>(3) - w).abs().max());
+                assert!(err < 1e-7, "link {} joint {i}: {err:e}", c.links[l].name);
+            }
+        }
+    }
+}
+
+/// The URDF's q6 is the flange angle q6 − c56 q5 of the hand-written gantry: with that map,
+/// the same pose and the same Jacobian (columns mapped by the chain rule) to 1e-12.
+#[test]
+fn the_gantry_urdf_is_the_hand_written_gantry() {
+    let c = gantry_urdf();
+    let emc = std::f64::consts::PI / 180.0;
+    let g = Gantry::new(0.009091, -0.06924, [0.0117, 0.0033, 0.2272], [164.35 * emc, 89.64 * emc, -73.05 * emc]);
+    assert_eq!(c.dof(), 6);
+    for q in configurations(&c, 200, 11) {
+        let mut qu = q.clone();
+        qu[5] = q[5] - g.coupling * q[4];
+        let (a, b) = (c.pose(&qu), g.f_m_e(&q));
+        let dt = (a.translation.vector - b.translation.vector).abs().max();
+        let dr = (a.rotation.to_rotation_matrix().into_inner() - b.rotation.to_rotation_matrix().into_inner()).abs().max();
+        assert!(dt < 1e-12 && dr < 1e-12, "pose at {q:?}: Δt {dt:e}, ΔR {dr:e}");
+        // J_gantry = J_urdf · ∂qu/∂q, where ∂qu6/∂q5 = −c56.
+        let mut map = DMatrix::<f64>::identity(6, 6);
+        map[(5, 4)] = -g.coupling;
+        let ju = c.jacobian(&qu) * map;
+        let jg = g.f_j_e(&q);
+        let err = (0..6).flat_map(|r| (0..6).map(move |k| (r, k))).map(|(r, k)| (ju[(r, k)] - jg[(r, k)]).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-12, "Jacobian at {q:?}: {err:e}");
+    }
+}
+
+#[test]
+fn the_panda_chain_reads_its_limits_and_folds_the_flange() {
+    let c = panda();
+    assert_eq!(c.dof(), 7);
+    assert_eq!((c.base.as_str(), c.tip.as_str()), ("panda_link0", "panda_link8"));
+    assert_eq!(c.joints[3].lower, -3.0718);
+    assert_eq!(c.joints[6].velocity, 2.61);
+    // At q = 0 the arm stands upright: the flange 0.333 + 0.316 + 0.384 − 0.107 m up,
+    // 0.088 m forward (the published zero pose).
+    let p = c.pose(&[0.0; 7]).translation.vector;
+    assert!((p - nalgebra::Vector3::new(0.088, 0.0, 0.926)).norm() < 1e-12, "{p}");
+}
