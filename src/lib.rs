@@ -48,14 +48,14 @@ pub fn load(
     loader: &dyn check::Loader,
     sandbox: &check::Sandbox,
     root: source::SourceId,
-) -> Result<Checked<Vec<syntax::ast::File>>, Diagnostics> {
-    let (files, diags) = check::load(map, loader, sandbox, root);
-    if diags.has_errors() { Err(diags) } else { Ok(Checked::new(files, diags)) }
+) -> Result<Checked<check::Loaded>, Diagnostics> {
+    let (loaded, diags) = check::load(map, loader, sandbox, root);
+    if diags.has_errors() { Err(diags) } else { Ok(Checked::new(loaded, diags)) }
 }
 
 /// Stage 3: the loaded files → the checked program of the base script or of a variant.
-pub fn check(files: &[syntax::ast::File], variant: Option<&str>) -> Result<Checked<check::Program>, Diagnostics> {
-    check::build(files, variant, &[])
+pub fn check(loaded: &check::Loaded, variant: Option<&str>) -> Result<Checked<check::Program>, Diagnostics> {
+    check::build(loaded, variant, &[])
 }
 
 /// Stage 4: the checked program → the runtime's plan (names as indices, built-ins lowered).

@@ -92,7 +92,7 @@ pub struct Session {
     allowed: Vec<std::path::PathBuf>,
     limits: Limits,
     root: Option<SourceId>,
-    files: Vec<File>,
+    loaded: check::Loaded,
     load_diags: Diagnostics,
 }
 
@@ -114,7 +114,7 @@ impl Session {
             allowed: vec![],
             limits: Limits::default(),
             root: None,
-            files: vec![],
+            loaded: check::Loaded::default(),
             load_diags: Diagnostics::default(),
         }
     }
@@ -150,10 +150,10 @@ impl Session {
         for d in &self.allowed {
             sandbox.allow(d);
         }
-        let (files, diags) = check::load(&mut self.map, self.loader.as_ref(), &sandbox, id);
+        let (loaded, diags) = check::load(&mut self.map, self.loader.as_ref(), &sandbox, id);
 
         self.root = Some(id);
-        self.files = files;
+        self.loaded = loaded;
         self.load_diags = diags;
     }
 
@@ -200,7 +200,7 @@ impl Session {
 
     /// The parsed root file, when it parsed.
     pub fn root_file(&self) -> Option<&File> {
-        self.files.last().filter(|f| Some(f.source) == self.root)
+        self.loaded.files.last().filter(|f| Some(f.source) == self.root)
     }
 
     /// Checks the base script, or one variant, with `--set NAME=VALUE` overrides.
@@ -257,7 +257,7 @@ impl Session {
             d.normalize();
             d
         };
-        match check::build_with(&self.files, variant, &parsed, &fields) {
+        match check::build_with(&self.loaded, variant, &parsed, &fields) {
             Ok(c) => Ok(Checked::new(c.value, with_load(c.warnings))),
             Err(d) => Err(with_load(d)),
         }
@@ -271,7 +271,7 @@ impl Session {
         };
         if !self.load_diags.has_errors() {
             for v in variants {
-                diags.extend(check::build(&self.files, Some(&v), &[]).map_or_else(|d| d, |c| c.warnings));
+                diags.extend(check::build(&self.loaded, Some(&v), &[]).map_or_else(|d| d, |c| c.warnings));
             }
         }
         diags.normalize();
@@ -279,7 +279,8 @@ impl Session {
     }
 
     fn declared_variants(&self) -> Vec<String> {
-        self.files
+        self.loaded
+            .files
             .iter()
             .flat_map(|f| f.items.iter())
             .filter_map(|i| match i {

@@ -137,8 +137,8 @@ vocabulary! {
         Uniform,
     }
 
-    /// The robot a script drives (`robot gantry { … }`).
-    RobotKind { Gantry, Generic }
+    /// The robot a script drives (`robot gantry { … }`, `robot urdf("arm.urdf")`).
+    RobotKind { Gantry, Generic, Urdf }
 
     /// A settings block.
     Section { Robot, Camera, Scene, Run, Solver, Transition, Avoidance, Remove, Pushback, Lookahead, QpCheck, Resolution }
@@ -200,6 +200,13 @@ impl QpMode {
 impl Resolution {
     pub fn name(self) -> &'static str {
         self.word()
+    }
+}
+
+impl RobotKind {
+    /// Whether the robot can carry the camera and look at a scene.
+    pub fn vision(self) -> bool {
+        matches!(self, RobotKind::Gantry | RobotKind::Urdf)
     }
 }
 

@@ -4,6 +4,10 @@
 use super::builtins::{self, Category};
 use super::conform::{Args, Conform, Names, Scope};
 use super::eval::Env;
+use super::loader::{Loaded, Models};
+use crate::robot::chain::Named;
+use crate::robot::{Chain, JointMotion};
+use std::sync::Arc;
 use super::program::*;
 use super::value::{Dim, Val, ValKind};
 use crate::diag::{Checked, Code, Diagnostic, Diagnostics, did_you_mean, escape};
@@ -14,20 +18,21 @@ use std::collections::BTreeMap;
 
 /// Builds the program for `variant` (`None`: the base script). `overrides` replace `let`s.
 pub fn build(
-    files: &[File],
+    loaded: &Loaded,
     variant: Option<&str>,
     overrides: &[(String, Expr)],
 ) -> Result<Checked<Program>, Diagnostics> {
-    build_with(files, variant, overrides, &[])
+    build_with(loaded, variant, overrides, &[])
 }
 
 /// [`build`], with sweep fields from the command line (`--vary`) over the script's sweep.
 pub fn build_with(
-    files: &[File],
+    loaded: &Loaded,
     variant: Option<&str>,
     overrides: &[(String, Expr)],
     vary: &[SweepField],
 ) -> Result<Checked<Program>, Diagnostics> {
+    let files = loaded.files.as_slice();
     let mut diags = Diagnostics::default();
     let root = files.last().map(|f| f.source).unwrap_or_default();
     let root_span = Span::new(root, 0, 0);
@@ -47,7 +52,7 @@ pub fn build_with(
     env.check_names(|n| declared.contains(n) || builtins::is_word(n));
     env.eval_all();
     let merged = merge_sections(&layers, &mut env, root_span, &mut diags);
-    let robot = robot_model(&merged[&Section::Robot], root_span, &mut diags);
+    let robot = robot_model(&merged[&Section::Robot], &loaded.models, root_span, &mut diags);
 
     let of = |k: DeclKind| Names::new(decls.iter().filter(|d| d.kind == k).map(|d| d.name.name.clone()).collect());
     let (task_names, constraint_names, object_names) =
@@ -60,12 +65,13 @@ pub fn build_with(
             lets: lets.keys().map(String::as_str).collect(),
             joint_dims: robot.joint_dims.clone(),
             dof: robot.dof,
-            vision: robot.model.map(|m| m == RobotKind::Gantry),
+            vision: robot.model.map(RobotKind::vision),
         },
         diags: vec![],
     };
     let (tasks, constraints, objects) = bind_declarations(&decls, &mut cf, &mut env);
-    let (robot_decl, sections) = bind_sections(&merged, robot.model, &mut cf);
+    let (mut robot_decl, sections) = bind_sections(&merged, robot.model, &mut cf);
+    robot_decl.chain = robot.chain.clone();
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
 
@@ -261,6 +267,10 @@ fn merge_sections(
             if !merge_model(key, s, m, diags) {
                 continue;
             }
+            if let Some(args) = &s.model_args {
+                let fields = model_fields(s, args, diags);
+                merge_fields(&fields, m, env, diags);
+            }
             match &s.body {
                 SectionBody::Off(_) if key.switchable() => m.off = true,
                 SectionBody::Off(sp) => {
@@ -315,6 +325,41 @@ fn merge_model(key: Section, s: &crate::syntax::ast::Section, m: &mut Merged, di
     }
 }
 
+/// `robot urdf("arm.urdf", tip: "tool0")`: the model's arguments as its block's fields,
+/// positional ones in the order of the model's settings.
+fn model_fields(s: &crate::syntax::ast::Section, args: &[Arg], diags: &mut Diagnostics) -> Vec<Field> {
+    let model = s.model.as_ref().and_then(|m| RobotKind::from_word(&m.name));
+    let params: Vec<&str> = builtins::settings(Section::Robot, model).map(|p| p.param.name).collect();
+    let mut fields = vec![];
+    let mut next = 0;
+    for a in args {
+        let key = match &a.name {
+            Some(n) => n.clone(),
+            None => {
+                // Only the first setting (the URDF's `file`) is taken by position.
+                let Some(name) = params.first().filter(|_| next == 0) else {
+                    let model = s.model.as_ref().map_or("robot", |m| m.name.as_str());
+                    let named: Vec<String> = params.iter().skip(1).map(|p| format!("`{p}: …`")).collect();
+                    diags.push(
+                        Diagnostic::new(
+                            Code::TooManyArguments,
+                            a.value.span,
+                            format!("`{model}` takes one positional argument"),
+                        )
+                        .label("one too many")
+                        .help(format!("name the others: {}", named.join(", "))),
+                    );
+                    continue;
+                };
+                next += 1;
+                Ident { name: name.to_string(), span: a.value.span }
+            }
+        };
+        fields.push(Field { key, value: a.value.clone() });
+    }
+    fields
+}
+
 fn merge_fields(fields: &[Field], m: &mut Merged, env: &mut Env, diags: &mut Diagnostics) {
     let mut here: BTreeMap<&str, Span> = BTreeMap::new();
     for f in fields {
@@ -340,10 +385,40 @@ struct Robot {
     dof: Option<usize>,
     /// The dimension of each joint, when the model fixes it.
     joint_dims: Option<Vec<Dim>>,
+    /// A URDF robot's chain.
+    chain: Option<Arc<Chain>>,
+}
+
+/// A URDF robot's chain from its model, base and tip (the loader read and parsed the file).
+fn urdf_chain(m: &Merged, models: &Models, diags: &mut Diagnostics) -> Option<Arc<Chain>> {
+    let text = |key: &str| match m.fields.get(key).map(|(_, v)| v) {
+        Some(Val { kind: ValKind::Str(s), span }) => Some((s.as_str(), *span)),
+        _ => None,
+    };
+    let (_, file_at) = text("file")?;
+    let Some(urdf) = models.get(file_at) else {
+        if !models.tried(file_at) {
+            diags.push(
+                Diagnostic::new(Code::WrongType, file_at, "the URDF file must be named by a string written here")
+                    .label("not a path in quotes")
+                    .help("write the path itself, relative to the script: `robot urdf(\"arm.urdf\")`"),
+            );
+        }
+        return None;
+    };
+    let (base, tip) = (text("base"), text("tip"));
+    let named = Named { base: base.map(|b| b.1), tip: tip.map(|t| t.1) };
+    match Chain::new(urdf, base.map(|b| b.0), tip.map(|t| t.0), named) {
+        Ok(c) => Some(Arc::new(c)),
+        Err(d) => {
+            diags.push(d);
+            None
+        }
+    }
 }
 
 /// Pass 6: the robot model, its DOF and its joints' dimensions.
-fn robot_model(m: &Merged, root_span: Span, diags: &mut Diagnostics) -> Robot {
+fn robot_model(m: &Merged, models: &Models, root_span: Span, diags: &mut Diagnostics) -> Robot {
     let model = match &m.model {
         Some(id) => match RobotKind::from_word(&id.name) {
             Some(k) => Some(k),
@@ -368,8 +443,10 @@ fn robot_model(m: &Merged, root_span: Span, diags: &mut Diagnostics) -> Robot {
             None
         }
     };
+    let chain = (model == Some(RobotKind::Urdf)).then(|| urdf_chain(m, models, diags)).flatten();
     let dof = match model {
         Some(RobotKind::Gantry) => Some(6),
+        Some(RobotKind::Urdf) => chain.as_ref().map(|c| c.dof()),
         Some(RobotKind::Generic) => m
             .fields
             .get("dof")
@@ -379,9 +456,19 @@ fn robot_model(m: &Merged, root_span: Span, diags: &mut Diagnostics) -> Robot {
             .map(|d| d as usize),
         None => None,
     };
-    let joint_dims = (model == Some(RobotKind::Gantry))
-        .then(|| vec![Dim::LENGTH, Dim::LENGTH, Dim::LENGTH, Dim::ANGLE, Dim::ANGLE, Dim::ANGLE]);
-    Robot { model, dof, joint_dims }
+    let joint_dims = match (model, &chain) {
+        (Some(RobotKind::Gantry), _) => {
+            Some(vec![Dim::LENGTH, Dim::LENGTH, Dim::LENGTH, Dim::ANGLE, Dim::ANGLE, Dim::ANGLE])
+        }
+        (_, Some(c)) => Some(
+            c.joints
+                .iter()
+                .map(|j| if j.motion == JointMotion::Prismatic { Dim::LENGTH } else { Dim::ANGLE })
+                .collect(),
+        ),
+        _ => None,
+    };
+    Robot { model, dof, joint_dims, chain }
 }
 
 /// Pass 7: each declaration bound to its built-in, modifiers with their defaults.
@@ -430,13 +517,13 @@ fn bind_sections(
     let robot_m = &merged[&Section::Robot];
     // No program is compiled from a check with errors: an unknown model reads as generic.
     let kind = model.unwrap_or(RobotKind::Generic);
-    let mut robot = RobotDecl { model: kind, fields: Args::new(), span: robot_m.span };
+    let mut robot = RobotDecl { model: kind, fields: Args::new(), span: robot_m.span, chain: None };
     let mut sections = BTreeMap::new();
     for (&key, m) in merged {
         if key == Section::Robot && model.is_none() {
             continue;
         }
-        if key.needs_vision() && model != Some(RobotKind::Gantry) {
+        if key.needs_vision() && !model.is_some_and(RobotKind::vision) {
             if m.written && model.is_some() {
                 cf.diags.push(
                     Diagnostic::new(Code::Unavailable, m.span, format!("`{key}` is not available on this robot"))

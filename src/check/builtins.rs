@@ -34,6 +34,8 @@ pub enum Ty {
     JointPath,
     /// One joint value; the unit depends on the joint named by the `j` argument.
     JointValue,
+    /// A string in quotes: a file name, a link's name.
+    Text,
     /// A task, a constraint, an object declared in the script.
     Task,
     Constraint,
@@ -623,6 +625,16 @@ pub static SETTINGS: &[Setting] = &[
     sm(RobotKind::Gantry, pr("w_max", Ty::Quantity(Dim::ANGULAR_SPEED), D::Required, 0.0, POSINF, true)),
     sm(RobotKind::Gantry, p("emc_t", Ty::Point3, D::Required)),
     sm(RobotKind::Gantry, p("emc_r", Ty::Numbers, D::Required)),
+    // `robot urdf("arm.urdf", base: "…", tip: "…")`: the chain and its limits from the file.
+    sm(RobotKind::Urdf, p("file", Ty::Text, D::Required)),
+    sm(RobotKind::Urdf, p("base", Ty::Text, D::Optional)),
+    sm(RobotKind::Urdf, p("tip", Ty::Text, D::Optional)),
+    Setting { section: Section::Camera, model: Some(RobotKind::Urdf), param: p("on", Ty::Text, D::Optional) },
+    Setting {
+        section: Section::Camera,
+        model: Some(RobotKind::Urdf),
+        param: p("pose", Ty::Call(Category::Camera), D::Optional),
+    },
     sm(RobotKind::Generic, pr("dof", Ty::Count, D::Required, 1.0, MAX_DOF as f64, false)),
     sm(RobotKind::Generic, p("q_min", Ty::Joints, D::Optional)),
     sm(RobotKind::Generic, p("q_max", Ty::Joints, D::Optional)),

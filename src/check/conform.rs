@@ -237,6 +237,7 @@ impl Conform<'_> {
                 };
             }
             Ty::JointValue => self.joint_value(v, sibling),
+            Ty::Text => matches!(v.kind, ValKind::Str(_)) || self.wrong_type(v, "a string in quotes, like \"tool0\""),
             Ty::Task => self.reference(v, "task", self.scope.tasks, Code::UnknownTask),
             Ty::Constraint => self.reference(v, "constraint", self.scope.constraints, Code::UnknownConstraint),
             Ty::Object => self.reference(v, "object", self.scope.objects, Code::UnknownObject),

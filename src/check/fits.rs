@@ -64,6 +64,18 @@ pub fn point(t: &Declared, p: &Program, diags: &mut Diagnostics) {
 
 /// `joint_limits`: a robot with finite limits.
 pub fn joint_limits(c: &Declared, p: &Program, diags: &mut Diagnostics) {
+    if let Some(chain) = &p.robot.chain {
+        let open: Vec<&str> =
+            chain.joints.iter().filter(|j| !(j.lower.is_finite() && j.upper.is_finite())).map(|j| j.name.as_str()).collect();
+        if !open.is_empty() {
+            diags.push(
+                Diagnostic::new(Code::MissingArgument, c.span, "`joint_limits` needs finite joint limits")
+                    .label(format!("continuous in the URDF: {}", open.join(", ")))
+                    .help("give those joints `type=\"revolute\"` and a `<limit lower=… upper=…>` in the URDF"),
+            );
+        }
+        return;
+    }
     let list = |k: &str| matches!(p.robot.fields.get(k).map(|v| &v.kind), Some(super::value::ValKind::List(_)));
     if !list("q_min") || !list("q_max") {
         diags.push(

@@ -1,13 +1,38 @@
 //! Import resolution: `std.NAME` from the embedded stdlib, quoted paths relative to the
-//! file, read only inside the [`Sandbox`] and within its [`Limits`].
+//! file, read only inside the [`Sandbox`] and within its [`Limits`]. The URDF file a
+//! `robot urdf("arm.urdf")` names is read the same way, and parsed here.
 
 pub use super::sandbox::{Limits, Refusal, Sandbox};
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean, escape};
 use crate::source::{SourceId, SourceMap, Span};
 use crate::stdlib;
-use crate::syntax::ast::{File, Import, ImportPath, Item};
+use crate::robot::Urdf;
+use crate::syntax::ast::{ExprKind, File, Import, ImportPath, Item};
 use crate::syntax::parse_file;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The URDF models the scripts name, each by the span of its path's string in the script.
+#[derive(Clone, Debug, Default)]
+pub struct Models(pub Vec<(Span, Arc<Urdf>)>, pub Vec<Span>);
+
+impl Models {
+    /// Whether the loader tried the path at `at` (and reported why it has no model).
+    pub fn tried(&self, at: Span) -> bool {
+        self.1.contains(&at)
+    }
+
+    pub fn get(&self, at: Span) -> Option<&Arc<Urdf>> {
+        self.0.iter().find(|(s, _)| *s == at).map(|(_, u)| u)
+    }
+}
+
+/// What a load gives: the files, imports first and the root last, and the robot models.
+#[derive(Clone, Debug, Default)]
+pub struct Loaded {
+    pub files: Vec<File>,
+    pub models: Models,
+}
 
 /// Where files come from (the filesystem, or memory in tests and the REPL).
 pub trait Loader {
@@ -44,7 +69,7 @@ impl Loader for FsLoader {
 
 /// Parses `root` and everything it imports. Files come back imports-first, root last,
 /// each once; syntax errors, refused or missing files and cycles are reported, never followed.
-pub fn load(map: &mut SourceMap, loader: &dyn Loader, sandbox: &Sandbox, root: SourceId) -> (Vec<File>, Diagnostics) {
+pub fn load(map: &mut SourceMap, loader: &dyn Loader, sandbox: &Sandbox, root: SourceId) -> (Loaded, Diagnostics) {
     let read = map.get(root).map_or(0, |f| f.text.len() as u64);
     let mut st = State {
         loader,
@@ -56,9 +81,10 @@ pub fn load(map: &mut SourceMap, loader: &dyn Loader, sandbox: &Sandbox, root: S
         read,
         imported: 0,
         over_count: false,
+        models: Models::default(),
     };
     st.visit(map, root);
-    (st.files, st.diags)
+    (Loaded { files: st.files, models: st.models }, st.diags)
 }
 
 struct State<'a> {
@@ -74,6 +100,7 @@ struct State<'a> {
     read: u64,
     imported: usize,
     over_count: bool,
+    models: Models,
 }
 
 impl State<'_> {
@@ -117,9 +144,43 @@ impl State<'_> {
                 self.visit(map, target);
             }
         }
+        for (path, at) in urdf_paths(&file.items) {
+            self.urdf(map, id, &path, at);
+        }
         self.stack.pop();
         self.done.push(id);
         self.files.push(file);
+    }
+
+    /// Reads and parses the URDF a robot block names (`std/NAME.urdf`: built in), beneath
+    /// the sandbox like an import; a file read once is parsed once.
+    fn urdf(&mut self, map: &mut SourceMap, importer: SourceId, p: &str, at: Span) {
+        self.models.1.push(at);
+        let (shown, text) = match stdlib::urdf(p) {
+            Some(t) => (p.to_string(), t.to_string()),
+            None => {
+                let base = map.get(importer).map(|f| f.name.clone()).unwrap_or_default();
+                let Some(path) = self.allowed_path(&base, p, at) else { return };
+                let shown = path.to_string_lossy().to_string();
+                match self.models.0.iter().find(|(_, u)| map.get(u.span.file).is_some_and(|f| f.name == shown)) {
+                    Some((_, u)) => {
+                        let u = u.clone();
+                        self.models.0.push((at, u));
+                        return;
+                    }
+                    None => match self.read(&path, &shown, at) {
+                        Some(t) => (shown, t),
+                        None => return,
+                    },
+                }
+            }
+        };
+        let id = map.add(shown, text);
+        let text = map.get(id).map(|f| f.text.clone()).unwrap_or_default();
+        match crate::robot::urdf::parse(id, &text) {
+            Ok(u) => self.models.0.push((at, Arc::new(u))),
+            Err(d) => self.diags.push(d.note(at, "the robot model named here")),
+        }
     }
 
     /// The loaded file an import names, reading it when it is new; `None` (and a
@@ -208,6 +269,25 @@ impl State<'_> {
             }
         }
     }
+}
+
+/// The path strings of `robot urdf("…")` blocks (in variants too), with their spans.
+fn urdf_paths(items: &[Item]) -> Vec<(String, Span)> {
+    let mut out = vec![];
+    for i in items {
+        match i {
+            Item::Section(s) if s.keyword.name == "robot" && s.model.as_ref().is_some_and(|m| m.name == "urdf") => {
+                let args = s.model_args.as_deref().unwrap_or_default();
+                let file = args.iter().find(|a| a.name.as_ref().is_some_and(|n| n.name == "file")).or_else(|| args.first().filter(|a| a.name.is_none()));
+                if let Some(ExprKind::Str(p)) = file.map(|a| &a.value.kind) {
+                    out.push((p.clone(), file.map(|a| a.value.span).unwrap_or_default()));
+                }
+            }
+            Item::Variant(v) => out.extend(urdf_paths(&v.items)),
+            _ => {}
+        }
+    }
+    out
 }
 
 fn refused(shown: &str, r: &Refusal, at: Span) -> Diagnostic {

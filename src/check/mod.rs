@@ -21,6 +21,6 @@ pub mod value;
 
 pub use build::{build, build_with};
 pub use conform::Args;
-pub use loader::{FsLoader, Limits, Loader, Refusal, Sandbox, load};
+pub use loader::{FsLoader, Limits, Loaded, Loader, Models, Refusal, Sandbox, load};
 pub use program::*;
 pub use sizes::{MAX_DOF, MAX_SAMPLES, MAX_STEPS};

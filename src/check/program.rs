@@ -33,6 +33,8 @@ pub struct RobotDecl {
     pub model: RobotKind,
     pub fields: Args,
     pub span: Span,
+    /// A URDF robot's chain, read by the checker.
+    pub chain: Option<std::sync::Arc<crate::robot::Chain>>,
 }
 
 #[derive(Clone, Debug)]
@@ -118,6 +120,7 @@ impl Program {
     pub fn dof(&self) -> usize {
         match self.robot.model {
             RobotKind::Gantry => 6,
+            RobotKind::Urdf => self.robot.chain.as_ref().map_or(0, |c| c.dof()),
             RobotKind::Generic => {
                 let dof = self.robot.fields.get("dof").and_then(Val::num).unwrap_or(0.0);
                 // The checker refused any other; a program is only built from a clean check.

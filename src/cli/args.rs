@@ -136,6 +136,28 @@ pub enum Command {
         #[arg(long)]
         echo: bool,
     },
+    /// Look at a URDF model: its chain and joints with their limits, the tip pose and the
+    /// Jacobian at a configuration.
+    #[command(
+        after_help = "Examples:\n  taskseq robot scripts/robots/panda.urdf\n  taskseq robot arm.urdf --tip tool0 --q 0,0.5,0,-1,0,1,0 --format json"
+    )]
+    Robot {
+        /// The URDF file (`std/gantry.urdf`: the gantry's, built in).
+        file: String,
+        /// The chain's first link [default: the root link].
+        #[arg(long, value_name = "LINK")]
+        base: Option<String>,
+        /// The chain's last link [default: the only leaf below the base].
+        #[arg(long, value_name = "LINK")]
+        tip: Option<String>,
+        /// The configuration, one value per joint in chain order (radians, metres) [default: zeros].
+        #[arg(long, value_name = "V,V,...", allow_hyphen_values = true)]
+        q: Option<String>,
+        /// `text`: a table and the matrices; `json`: one object (joints, q, position,
+        /// rotation row-major, jacobian 6 rows).
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
     /// Print the canonical formatting of a script.
     #[command(after_help = "Examples:\n  taskseq fmt scripts/servo.task\n  taskseq fmt --write my_robot.task")]
     Fmt {

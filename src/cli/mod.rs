@@ -1,4 +1,4 @@
-//! The command line: `taskseq check | fmt | run | plot | sweep | repl`, exit codes and output formats.
+//! The command line: `taskseq check | fmt | run | plot | sweep | repl | robot`, exit codes and output formats.
 //! One file per command; `args.rs` holds what clap parses, `fail.rs` how a command fails.
 
 mod args;
@@ -7,6 +7,7 @@ mod fail;
 mod out;
 mod plot;
 mod repl;
+mod robot;
 mod run;
 mod signals;
 mod sweep;
@@ -75,6 +76,16 @@ pub fn main_with(cli: Cli) -> ExitCode {
             let args =
                 run::RunArgs { path: &file, variant: variant.as_deref(), format, trace: trace.as_deref(), steps, qp };
             run::run(&ctx, &args, &sets, &mut out)
+        }
+        Command::Robot { file, base, tip, q, format } => {
+            let args = robot::RobotArgs {
+                file: &file,
+                base: base.as_deref(),
+                tip: tip.as_deref(),
+                q: q.as_deref(),
+                format,
+            };
+            robot::robot(&ctx, &args, &mut out)
         }
         Command::Repl { file, echo } => repl::repl(file.as_deref(), echo, cli.color, &cli.allow_import, &mut out),
         Command::Plot { input, variant, sets, steps, out: dir } => {

@@ -56,6 +56,8 @@ impl RobotPlan {
 #[derive(Clone, Debug)]
 pub enum RobotModel {
     Generic,
+    /// A serial chain read from a URDF; the camera, when there is one, on one of its links.
+    Urdf { chain: std::sync::Arc<crate::robot::Chain>, camera: Option<Mount> },
     Gantry {
         coupling: f64,
         wrist_offset: f64,
@@ -63,6 +65,14 @@ pub enum RobotModel {
         emc_t: [f64; 3],
         emc_r: [f64; 3],
     },
+}
+
+/// Where the camera sits on a URDF robot: a link of the chain (an index into its links) and
+/// the camera frame in the link's frame (translation, then x-y-z rotation angles).
+#[derive(Clone, Debug)]
+pub struct Mount {
+    pub link: usize,
+    pub pose: [f64; 6],
 }
 
 /// The camera, target and desired view of the gantry world.

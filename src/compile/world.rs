@@ -3,6 +3,8 @@
 use super::plan::*;
 use crate::check::lower::{Lower, Missing};
 use crate::check::program::{Declared, Program};
+use crate::check::value::{Fields, Val, ValKind};
+use crate::robot::{Chain, JointMotion};
 use crate::vocab::{RobotKind, Section};
 
 pub fn robot(p: &Program, m: &Missing) -> RobotPlan {
@@ -24,6 +26,28 @@ pub fn robot(p: &Program, m: &Missing) -> RobotPlan {
                 span: p.robot.span,
             }
         }
+        RobotKind::Urdf => {
+            let Some(chain) = p.robot.chain.clone() else {
+                f.missing("the URDF chain");
+                return RobotPlan {
+                    model: RobotModel::Generic,
+                    q_min: vec![],
+                    q_max: vec![],
+                    v_max: vec![],
+                    prismatic: vec![],
+                    span: p.robot.span,
+                };
+            };
+            let camera = mount(p, &chain, m);
+            RobotPlan {
+                q_min: chain.joints.iter().map(|j| j.lower).collect(),
+                q_max: chain.joints.iter().map(|j| j.upper).collect(),
+                v_max: chain.joints.iter().map(|j| j.velocity).collect(),
+                prismatic: chain.joints.iter().map(|j| j.motion == JointMotion::Prismatic).collect(),
+                model: RobotModel::Urdf { chain, camera },
+                span: p.robot.span,
+            }
+        }
         RobotKind::Generic => {
             let dof = f.count("dof");
             // A generic robot without limits has unlimited joints.
@@ -39,9 +63,36 @@ pub fn robot(p: &Program, m: &Missing) -> RobotPlan {
     }
 }
 
-/// The start configuration: the scene's on the gantry, the robot's on a generic robot.
+/// The camera of a URDF robot that looks at a scene: on the link `camera.on` (default: the
+/// tip), at `camera.pose` in that link's frame (default: the link's frame).
+fn mount(p: &Program, chain: &Chain, m: &Missing) -> Option<Mount> {
+    if !p.section(Section::Scene).fields.contains_key("target") {
+        return None;
+    }
+    let camera = p.section(Section::Camera);
+    let c = m.of("camera", &camera.fields, camera.span, p);
+    let link = match camera.fields.get("on") {
+        Some(Val { kind: ValKind::Str(name), .. }) => chain.link(name).unwrap_or_else(|| {
+            c.missing("a link of the chain (the checker names them)");
+            0
+        }),
+        _ => chain.links.len() - 1,
+    };
+    let pose = match c.opt_bound("pose").map(|b| (b.builtin.lower, c.nested(b))) {
+        Some((Lower::Camera(pose), r)) => pose(&r),
+        _ => [0.0; 6],
+    };
+    Some(Mount { link, pose })
+}
+
+/// The start configuration: the scene's on the gantry (and on a URDF robot, zeros when the
+/// scene gives none), the robot's on a generic robot.
 pub fn start(p: &Program, m: &Missing) -> Vec<f64> {
     match p.robot.model {
+        RobotKind::Urdf => {
+            let scene = p.section(Section::Scene);
+            scene.fields.nums("start").unwrap_or_else(|| vec![0.0; p.dof()])
+        }
         RobotKind::Gantry => {
             let scene = p.section(Section::Scene);
             m.of("scene", &scene.fields, scene.span, p).nums("start")
@@ -51,7 +102,8 @@ pub fn start(p: &Program, m: &Missing) -> Vec<f64> {
 }
 
 pub fn world(p: &Program, m: &Missing) -> Option<WorldPlan> {
-    if p.robot.model != RobotKind::Gantry {
+    let urdf_scene = p.robot.model == RobotKind::Urdf && p.section(Section::Scene).fields.contains_key("target");
+    if p.robot.model != RobotKind::Gantry && !urdf_scene {
         return None;
     }
     let camera = p.section(Section::Camera);

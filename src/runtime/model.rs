@@ -4,6 +4,7 @@
 use super::constraints::{ConstraintEval, joint_limit_cost, joint_limits};
 use super::fault::{Failure, Fault};
 use crate::compile::{ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan};
+use crate::sim::arm::Arm;
 use crate::sim::camera::Intrinsics;
 use crate::sim::fov::fov_cost;
 use crate::sim::gantry::Gantry;
@@ -74,8 +75,17 @@ impl Model {
                 let [px, py, u0, v0] = w.intrinsics;
                 let camera = Intrinsics { px, py, u0, v0, width: w.image[0], height: w.image[1] };
                 let target = w.target.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
-                let gantry = Gantry::new(*coupling, *wrist_offset, *emc_t, *emc_r);
-                Some(Vision::new(gantry, camera, target, w.desired).map_err(|e| Fault::from(e).at(w.span))?)
+                let arm = Arm::Gantry(Gantry::new(*coupling, *wrist_offset, *emc_t, *emc_r));
+                Some(Vision::new(arm, camera, target, w.desired).map_err(|e| Fault::from(e).at(w.span))?)
+            }
+            (RobotModel::Urdf { chain, camera: Some(mount) }, Some(w)) => {
+                let [px, py, u0, v0] = w.intrinsics;
+                let camera = Intrinsics { px, py, u0, v0, width: w.image[0], height: w.image[1] };
+                let target = w.target.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
+                let p = mount.pose;
+                let l_m_c = crate::sim::gantry::isometry_xyz([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
+                let arm = Arm::Chain { chain: chain.clone(), link: mount.link, l_m_c };
+                Some(Vision::new(arm, camera, target, w.desired).map_err(|e| Fault::from(e).at(w.span))?)
             }
             _ => None,
         };

@@ -1,6 +1,7 @@
-//! The simulated world: the gantry, its camera, image moments, scene objects, geometry.
+//! The simulated world: the gantry or a URDF arm, its camera, image moments, scene objects, geometry.
 //! Knows nothing of the language; the runtime drives it.
 
+pub mod arm;
 pub mod camera;
 pub mod fov;
 pub mod gantry;

@@ -2,7 +2,8 @@
 //! the occlusion and obstacle costs, and the ground truth of what is hidden or touched.
 
 use super::camera::{Intrinsics, point_interaction, project};
-use super::gantry::{Gantry, isometry_xyz, twist_transform};
+use super::arm::Arm;
+use super::gantry::isometry_xyz;
 use super::geometry::{closest_point, outline_points, segment_blocked};
 use super::image2d::{Closest, closest_between, convex_hull};
 use super::moments::{self, Degenerate, Moments};
@@ -78,7 +79,7 @@ pub struct Desired {
 
 #[derive(Clone)]
 pub struct Vision {
-    pub gantry: Gantry,
+    pub arm: Arm,
     pub camera: Intrinsics,
     pub target: Vec<Point3<f64>>,
     pub desired: Desired,
@@ -88,7 +89,7 @@ impl Vision {
     /// `desired` is the camera pose in the target frame (the target frame has the base's
     /// axes and its origin at the centre of the dots): translation, then x-y-z angles.
     pub fn new(
-        gantry: Gantry,
+        arm: Arm,
         camera: Intrinsics,
         target: Vec<Point3<f64>>,
         desired: [f64; 6],
@@ -124,7 +125,7 @@ impl Vision {
                 z,
                 points,
             },
-            gantry,
+            arm,
             camera,
             target,
         })
@@ -133,8 +134,7 @@ impl Vision {
     /// Projects the dots and builds the Jacobians at `q`.
     pub fn sense(&self, q: &DVector<f64>) -> Result<Sensed, SimError> {
         let qs = q.as_slice();
-        let f_m_e = self.gantry.f_m_e(qs);
-        let f_m_c = f_m_e * self.gantry.e_m_c;
+        let f_m_c = self.arm.f_m_c(qs);
         let c_m_f = f_m_c.inverse();
         let cam_points: Vec<Point3<f64>> = self.target.iter().map(|p| c_m_f * p).collect();
         if let Some(k) = cam_points.iter().position(|p| p.z <= 1e-6) {
@@ -145,9 +145,7 @@ impl Vision {
         for (k, (p, c)) in points.iter().zip(&cam_points).enumerate() {
             l_points.fixed_view_mut::<2, 6>(2 * k, 0).copy_from(&point_interaction(p, c.z));
         }
-        let c_v_e: Matrix6<f64> = twist_transform(&self.gantry.e_m_c.inverse()); //   (6, 6)
-        let jc6 = c_v_e * self.gantry.e_j_e(qs); //                                  (6, 6)
-        let jc = DMatrix::from_fn(6, q.len(), |r, c| if c < 6 { jc6[(r, c)] } else { 0.0 });
+        let jc = self.arm.camera_jacobian(qs, &f_m_c); //                            (6, k)
         let moments = Moments::new(&points);
         Ok(Sensed { f_m_c, cam_points, points, l_points, jc, moments, alpha_near: None })
     }

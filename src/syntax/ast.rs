@@ -119,6 +119,8 @@ pub struct Section {
     pub keyword: Ident,
     /// `robot gantry { … }`: the model name.
     pub model: Option<Ident>,
+    /// `robot urdf("arm.urdf", tip: "tool0")`: the model's arguments (`None`: no parentheses).
+    pub model_args: Option<Vec<Arg>>,
     pub body: SectionBody,
     pub span: Span,
 }

@@ -312,10 +312,16 @@ impl Cx {
                 let mut it = p.into_inner().filter(not_punct);
                 let keyword = self.ident(it.next().expect("grammar: section kw"));
                 let mut model = None;
+                let mut model_args = None;
                 let mut body = SectionBody::Fields(vec![]);
                 for x in it {
                     match x.as_rule() {
                         Rule::ident => model = Some(self.ident(x)),
+                        Rule::call => {
+                            let c = self.call(x);
+                            model = Some(c.name);
+                            model_args = Some(c.args);
+                        }
                         Rule::off => body = SectionBody::Off(self.span(&x)),
                         _ => {
                             body = SectionBody::Fields(
@@ -332,7 +338,7 @@ impl Cx {
                         }
                     }
                 }
-                Item::Section(Section { keyword, model, body, span })
+                Item::Section(Section { keyword, model, model_args, body, span })
             }
             Rule::scenario => Item::Scenario(Scenario {
                 entries: p.into_inner().filter(not_punct).skip(1).map(|t| self.timed(t)).collect(),

@@ -263,11 +263,19 @@ impl Printer<'_> {
     }
 
     fn section(&mut self, s: &Section, level: usize) {
-        let head = match &s.model {
-            Some(m) => format!("{} {}", s.keyword.name, m.name),
-            None => s.keyword.name.clone(),
+        let head = match (&s.model, &s.model_args) {
+            (Some(m), Some(args)) => {
+                let model = Call { name: m.clone(), args: args.clone(), parens: true, span: s.span };
+                format!("{} {}", s.keyword.name, call(&model))
+            }
+            (Some(m), None) => format!("{} {}", s.keyword.name, m.name),
+            _ => s.keyword.name.clone(),
         };
+        let block_written = self.text[s.span.start as usize..s.span.end as usize].trim_end().ends_with('}');
         match &s.body {
+            SectionBody::Fields(fields) if fields.is_empty() && s.model_args.is_some() && !block_written => {
+                self.out.push_str(&head)
+            }
             SectionBody::Off(_) => self.out.push_str(&format!("{head} off")),
             SectionBody::Fields(fields) if fields.is_empty() => self.out.push_str(&format!("{head} {{}}")),
             SectionBody::Fields(fields) => {
