@@ -72,6 +72,7 @@ pub fn build_with(
     let (tasks, constraints, objects) = bind_declarations(&decls, &mut cf, &mut env);
     let (mut robot_decl, sections) = bind_sections(&merged, robot.model, &mut cf);
     robot_decl.chain = robot.chain.clone();
+    camera_link(&sections, robot.chain.as_deref(), &mut diags);
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
 
@@ -407,13 +408,31 @@ fn urdf_chain(m: &Merged, models: &Models, diags: &mut Diagnostics) -> Option<Ar
         return None;
     };
     let (base, tip) = (text("base"), text("tip"));
-    let named = Named { base: base.map(|b| b.1), tip: tip.map(|t| t.1) };
+    // A default base or tip the model does not settle is reported at the robot's file.
+    let named = Named { base: Some(base.map_or(file_at, |b| b.1)), tip: Some(tip.map_or(file_at, |t| t.1)) };
     match Chain::new(urdf, base.map(|b| b.0), tip.map(|t| t.0), named) {
         Ok(c) => Some(Arc::new(c)),
         Err(d) => {
             diags.push(d);
             None
         }
+    }
+}
+
+/// `camera { on: "link" }`: a link of the chain.
+fn camera_link(sections: &BTreeMap<Section, SectionDecl>, chain: Option<&Chain>, diags: &mut Diagnostics) {
+    let (Some(chain), Some(camera)) = (chain, sections.get(&Section::Camera)) else { return };
+    let Some(Val { kind: ValKind::Str(name), span }) = camera.fields.get("on") else { return };
+    if chain.link(name).is_none() {
+        let links = chain.links.iter().map(|l| l.name.as_str());
+        let hint = did_you_mean(name, links.clone()).map(|c| format!("did you mean `{c}`?")).unwrap_or_else(|| {
+            format!("the chain's links: {}", links.map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "))
+        });
+        diags.push(
+            Diagnostic::new(Code::UrdfUnknownLink, *span, format!("the camera is on `{name}`, not a link of the chain"))
+                .label("not on the chain")
+                .help(hint),
+        );
     }
 }
 
@@ -523,7 +542,9 @@ fn bind_sections(
         if key == Section::Robot && model.is_none() {
             continue;
         }
-        if key.needs_vision() && !model.is_some_and(RobotKind::vision) {
+        // An arm from a URDF may carry no camera: its camera and scene are optional.
+        let unwritten_on_arm = model == Some(RobotKind::Urdf) && !m.written;
+        if key.needs_vision() && (!model.is_some_and(RobotKind::vision) || unwritten_on_arm) {
             if m.written && model.is_some() {
                 cf.diags.push(
                     Diagnostic::new(Code::Unavailable, m.span, format!("`{key}` is not available on this robot"))

@@ -11,7 +11,8 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
     super::limits::limits(p, diags);
     // Errors: what each declaration needs of the robot and the scene (its row's `fits`).
     super::fits::all(p, diags);
-    if p.robot.model == RobotKind::Gantry && clean {
+    let camera_on_arm = p.robot.model == RobotKind::Urdf && p.section(Section::Camera).fields.contains_key("px");
+    if (p.robot.model == RobotKind::Gantry || camera_on_arm) && clean {
         scene_complete(p, diags);
     }
     // Warnings.
@@ -29,7 +30,7 @@ fn scene_complete(p: &Program, diags: &mut Diagnostics) {
     for key in ["target", "start", "desired"] {
         if !scene.fields.contains_key(key) {
             diags.push(
-                Diagnostic::new(Code::MissingArgument, scene.span, format!("the gantry scene needs `{key}`"))
+                Diagnostic::new(Code::MissingArgument, scene.span, format!("the camera's scene needs `{key}`"))
                     .help("declare it in `scene { ... }`, e.g. `import std.gantry` gives defaults"),
             );
         }

@@ -118,7 +118,11 @@ pub fn header(plan: &Plan, script: &str) -> Header {
         schema: SCHEMA,
         script: script.to_string(),
         variant: plan.variant.clone(),
-        robot: if matches!(plan.robot.model, RobotModel::Gantry { .. }) { "gantry" } else { "generic" },
+        robot: match plan.robot.model {
+            RobotModel::Gantry { .. } => "gantry",
+            RobotModel::Urdf { .. } => "urdf",
+            RobotModel::Generic => "generic",
+        },
         dt: plan.run.dt,
         joints: Joints {
             q_min: plan.robot.q_min.iter().map(|&x| finite(x)).collect(),
