@@ -89,7 +89,7 @@ mod tests {
         // A bad script stops at the stage that finds it, with a coded diagnostic.
         let bad = "robot generic { dof: 2 }\ntask a = joint(j: 3, target: 0)\nstack [a]\n";
         let id = map.add("bad.task", bad);
-        let files = vec![super::parse(id, bad).expect("parses")];
+        let files = crate::check::Loaded { files: vec![super::parse(id, bad).expect("parses")], ..Default::default() };
         let d = super::check(&files, None).expect_err("joint 3 of 2");
         assert_eq!(d.0[0].code, crate::diag::Code::OutOfRange);
     }

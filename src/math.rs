@@ -211,3 +211,8 @@ impl CostEval {
         self.dphi.transpose() * &self.grad
     }
 }
+
+/// The skew matrix `[t]×`: `[t]× v = t × v`.                                        (3, 3)
+pub fn skew(t: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
+    nalgebra::Matrix3::new(0.0, -t.z, t.y, t.z, 0.0, -t.x, -t.y, t.x, 0.0)
+}

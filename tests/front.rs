@@ -33,6 +33,13 @@ fn every_script_and_the_stdlib_check_clean() {
     for f in files {
         let mut s = Session::new();
         s.load_path(&f).unwrap();
+        // A library of tasks for any robot (`std.features`) is checked as the gantry imports it.
+        let text = std::fs::read_to_string(&f).unwrap();
+        if f.starts_with("stdlib/") && !text.lines().any(|l| l.starts_with("robot ") || l.starts_with("import ")) {
+            let name = std::path::Path::new(&f).file_stem().unwrap().to_string_lossy().to_string();
+            s = Session::new();
+            s.load_text(&format!("{f}.as_imported.task"), &format!("import std.gantry\nimport std.{name}\n"));
+        }
         let d = s.check_all();
         let shown = taskseq::diag::render_all(&s.map, &d, Default::default());
         assert!(d.0.is_empty(), "{f} does not check clean:\n{shown}");

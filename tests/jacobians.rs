@@ -28,7 +28,7 @@ fn vision() -> Vision {
     let c = [-0.0667, 0.2242, 0.5117];
     let pts = [[-0.06, -0.04], [0.05, -0.035], [0.06, 0.04], [-0.045, 0.03]];
     let target = pts.iter().map(|p| Point3::new(c[0] + p[0], c[1] + p[1], c[2])).collect();
-    Vision::new(gantry(), cam, target, [0.0, 0.0, -0.5, 0.0, 0.0, 0.0]).unwrap()
+    Vision::new(taskseq::sim::arm::Arm::Gantry(gantry()), cam, target, [0.0, 0.0, -0.5, 0.0, 0.0, 0.0]).unwrap()
 }
 
 /// A configuration near the desired view: ±5 cm, ±8°.

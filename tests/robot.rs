@@ -128,3 +128,37 @@ fn the_panda_chain_reads_its_limits_and_folds_the_flange() {
     let p = c.pose(&[0.0; 7]).translation.vector;
     assert!((p - nalgebra::Vector3::new(0.088, 0.0, 0.926)).norm() < 1e-12, "{p}");
 }
+
+/// The frame tasks' Jacobians against central differences of their errors.
+#[test]
+fn frame_task_jacobians_are_the_derivatives_of_their_errors() {
+    use nalgebra::Rotation3;
+    use taskseq::robot::tasks;
+    let c = panda();
+    let goal = Rotation3::from_euler_angles(2.9, 0.3, -1.0);
+    let tasks: Vec<(&str, Box<dyn Fn(&[f64]) -> (nalgebra::DVector<f64>, DMatrix<f64>)>)> = vec![
+        ("position", Box::new(|q: &[f64]| tasks::position(&c, 8, q, [0.4, 0.1, 0.3]))),
+        ("orientation", Box::new(|q: &[f64]| tasks::orientation(&c, 8, q, &goal))),
+        ("pose", Box::new(|q: &[f64]| tasks::pose(&c, 5, q, [0.3, -0.2, 0.5], &goal))),
+        ("look_at", Box::new(|q: &[f64]| tasks::look_at(&c, 8, q, [0.5, 0.0, 0.0]).unwrap())),
+    ];
+    for (name, f) in &tasks {
+        for q in configurations(&c, 20, 5) {
+            let (e, j) = f(&q);
+            assert!(e.iter().all(|x| x.is_finite()));
+            let h = 1e-6;
+            for i in 0..q.len() {
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[i] += h;
+                qm[i] -= h;
+                let fd = (f(&qp).0 - f(&qm).0) / (2.0 * h);
+                let err = (j.column(i) - fd).abs().max();
+                // The orientation error's log map has a kink at θ = π: away from it only.
+                if matches!(*name, "orientation" | "pose") && (f(&q).0.rows(e.len() - 3, 3).norm() - std::f64::consts::PI).abs() < 1e-3 {
+                    continue;
+                }
+                assert!(err < 1e-6, "{name}, joint {i} at q = {q:?}: {err:e}");
+            }
+        }
+    }
+}

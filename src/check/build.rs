@@ -66,6 +66,7 @@ pub fn build_with(
             joint_dims: robot.joint_dims.clone(),
             dof: robot.dof,
             vision: robot.model.map(RobotKind::vision),
+            chain: robot.model.map(|m| m == RobotKind::Urdf),
         },
         diags: vec![],
     };

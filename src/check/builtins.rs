@@ -4,7 +4,7 @@
 //! entry its behaviour. Names, parameters, units and row counts live here and nowhere else.
 
 use super::lower::{Lower, Read};
-use super::typed::{ConstraintKind, ExpectPred, Measure, Shape, ShapePlan, Strategy, TaskKind};
+use super::typed::{ConstraintKind, ExpectPred, FrameGoal, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use super::value::Dim;
 
 /// What a parameter accepts.
@@ -111,6 +111,8 @@ pub enum Robots {
     Any,
     /// Needs the camera and scene of the gantry world.
     Vision,
+    /// Needs a chain read from a URDF (its links).
+    Chain,
 }
 
 /// How many rows a task of this feature has.
@@ -200,6 +202,17 @@ const fn feature(
     b(name, params, Rows::Fixed(rows), Robots::Vision, Lower::Task(f), doc)
 }
 
+/// A frame task: needs a URDF chain, and names one of its links (checked by `fits`).
+const fn frame(
+    name: &'static str,
+    params: &'static [Param],
+    rows: usize,
+    f: fn(&Read) -> TaskKind,
+    doc: &'static str,
+) -> Builtin {
+    Builtin { fits: Some(super::fits::frame), ..b(name, params, Rows::Fixed(rows), Robots::Chain, Lower::Task(f), doc) }
+}
+
 /// An event `expect event …` counts, with its filters.
 const fn event(kind: EventKind, name: &'static str, params: &'static [Param], doc: &'static str) -> Builtin {
     b(name, params, Rows::None, Robots::Any, Lower::Event(kind), doc)
@@ -282,6 +295,35 @@ pub static BUILTINS: &[Builtin] = &[
             "e = A q − b, J = A",
         )
     },
+    // ---- frame tasks on a URDF chain's link (base frame) ----------------------------------
+    frame(
+        "link_position",
+        &[p("link", Ty::Text, D::Required), p("target", Ty::Point3, D::Required)],
+        3,
+        |r| TaskKind::Frame { link: r.link("link"), goal: FrameGoal::Position(r.xyz("target")) },
+        "a link's origin to a point: e = p − p*",
+    ),
+    frame(
+        "link_orientation",
+        &[p("link", Ty::Text, D::Required), p("target", Ty::Numbers, D::Required)],
+        3,
+        |r| TaskKind::Frame { link: r.link("link"), goal: FrameGoal::Orientation(r.xyz("target")) },
+        "a link's orientation to x-y-z angles: e = θu of R R*ᵀ",
+    ),
+    frame(
+        "link_pose",
+        &[p("link", Ty::Text, D::Required), p("position", Ty::Point3, D::Required), p("angles", Ty::Numbers, D::Required)],
+        6,
+        |r| TaskKind::Frame { link: r.link("link"), goal: FrameGoal::Pose(r.xyz("position"), r.xyz("angles")) },
+        "a link's origin to a point and its orientation to x-y-z angles (6 rows)",
+    ),
+    frame(
+        "look_at",
+        &[p("link", Ty::Text, D::Required), p("point", Ty::Point3, D::Required)],
+        3,
+        |r| TaskKind::Frame { link: r.link("link"), goal: FrameGoal::LookAt(r.xyz("point")) },
+        "a link's z axis towards a point: e = z − u (3 rows, rank 2)",
+    ),
     // ---- constraints ---------------------------------------------------------------------
     Builtin {
         fits: Some(super::fits::joint_limits),

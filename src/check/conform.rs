@@ -44,6 +44,8 @@ pub struct Scope<'a> {
     pub dof: Option<usize>,
     /// Whether the robot has the camera and scene of the gantry world (`None`: unknown).
     pub vision: Option<bool>,
+    /// Whether the robot is a chain read from a URDF (`None`: unknown).
+    pub chain: Option<bool>,
 }
 
 pub struct Conform<'a> {
@@ -340,6 +342,18 @@ impl Conform<'_> {
                 )
                 .label("needs a camera")
                 .help("vision features, camera poses, occlusion and obstacles need the gantry: `import std.gantry`"),
+            );
+            return None;
+        }
+        if b.robots == Robots::Chain && self.scope.chain == Some(false) {
+            self.err(
+                Diagnostic::new(
+                    Code::Unavailable,
+                    call.name_span,
+                    format!("`{}` is not available on this robot", b.name),
+                )
+                .label("needs a robot's links")
+                .help("frame tasks need a robot read from its URDF: `robot urdf(\"arm.urdf\")`"),
             );
             return None;
         }

@@ -62,6 +62,35 @@ pub fn point(t: &Declared, p: &Program, diags: &mut Diagnostics) {
     }
 }
 
+/// A frame task: its link on the chain, its angles three.
+pub fn frame(t: &Declared, p: &Program, diags: &mut Diagnostics) {
+    let Some(chain) = &p.robot.chain else { return };
+    if let Some(super::value::Val { kind: super::value::ValKind::Str(name), span }) = t.args.get("link") {
+        if chain.link(name).is_none() {
+            let links = chain.links.iter().map(|l| l.name.as_str());
+            let hint = crate::diag::did_you_mean(name, links.clone())
+                .map(|c| format!("did you mean `{c}`?"))
+                .unwrap_or_else(|| format!("the chain's links: {}", links.collect::<Vec<_>>().join(", ")));
+            diags.push(
+                Diagnostic::new(Code::UrdfUnknownLink, *span, format!("`{name}` is not a link of the chain"))
+                    .label("no such link")
+                    .help(hint),
+            );
+        }
+    }
+    for k in ["target", "angles"] {
+        let Some(v) = t.args.get(k) else { continue };
+        let n = v.elements().map_or(0, |e| e.len());
+        if t.kind.name != "link_position" && k == "target" && n != 3 || k == "angles" && n != 3 {
+            diags.push(
+                Diagnostic::new(Code::WrongLength, v.span, format!("`{k}` has {n} angles, not 3"))
+                    .label("three x-y-z angles")
+                    .help("write [rx, ry, rz], e.g. [180 deg, 0 deg, 90 deg]"),
+            );
+        }
+    }
+}
+
 /// `joint_limits`: a robot with finite limits.
 pub fn joint_limits(c: &Declared, p: &Program, diags: &mut Diagnostics) {
     if let Some(chain) = &p.robot.chain {

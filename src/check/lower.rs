@@ -180,6 +180,15 @@ impl<'a> Read<'a> {
         self.named(k, &self.program.objects)
     }
 
+    /// A link of the URDF chain, as its index (the checker's `fits` named it).
+    pub fn link(&self, k: &str) -> usize {
+        let chain = self.program.robot.chain.as_ref();
+        match (self.args.get(k).map(|v| &v.kind), chain) {
+            (Some(super::value::ValKind::Str(name)), Some(c)) => c.link(name).unwrap_or_else(|| self.miss(k, 0)),
+            _ => self.miss(k, 0),
+        }
+    }
+
     /// An optional filter on a task or a constraint.
     pub fn opt_task(&self, k: &str) -> Option<usize> {
         self.args.word(k).map(|_| self.task(k))

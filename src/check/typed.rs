@@ -32,11 +32,32 @@ pub enum TaskKind {
         object: usize,
         target: f64,
     },
+    /// A frame task on link `link` of a URDF chain (an index into its links).
+    Frame {
+        link: usize,
+        goal: FrameGoal,
+    },
+}
+
+/// What a frame task regulates, in the base frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FrameGoal {
+    /// The link's origin to a point (m).
+    Position([f64; 3]),
+    /// The link's orientation to x-y-z angles (rad).
+    Orientation([f64; 3]),
+    /// Both: a point, then x-y-z angles.
+    Pose([f64; 3], [f64; 3]),
+    /// The link's z axis towards a point.
+    LookAt([f64; 3]),
 }
 
 impl TaskKind {
     pub fn is_visual(&self) -> bool {
-        !matches!(self, TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. })
+        !matches!(
+            self,
+            TaskKind::Linear { .. } | TaskKind::Joint { .. } | TaskKind::Posture { .. } | TaskKind::Frame { .. }
+        )
     }
 }
 

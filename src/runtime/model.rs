@@ -3,6 +3,7 @@
 
 use super::constraints::{ConstraintEval, joint_limit_cost, joint_limits};
 use super::fault::{Failure, Fault};
+use crate::check::typed::FrameGoal;
 use crate::compile::{ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan};
 use crate::sim::arm::Arm;
 use crate::sim::camera::Intrinsics;
@@ -25,6 +26,8 @@ pub struct Model {
     pub q_min: Vec<f64>,
     pub q_max: Vec<f64>,
     pub vision: Option<Vision>,
+    /// A URDF robot's chain (its frame tasks).
+    pub chain: Option<std::sync::Arc<crate::robot::Chain>>,
 }
 
 impl From<SimError> for Fault {
@@ -89,7 +92,11 @@ impl Model {
             }
             _ => None,
         };
-        Ok(Model { q_min: plan.robot.q_min.clone(), q_max: plan.robot.q_max.clone(), vision })
+        let chain = match &plan.robot.model {
+            RobotModel::Urdf { chain, .. } => Some(chain.clone()),
+            _ => None,
+        };
+        Ok(Model { q_min: plan.robot.q_min.clone(), q_max: plan.robot.q_max.clone(), vision, chain })
     }
 
     pub fn dof(&self) -> usize {
@@ -128,6 +135,7 @@ impl Model {
             TaskKind::Posture { q: star } => {
                 return Ok(TaskEval { e: q - DVector::from_column_slice(star), j: DMatrix::identity(k, k) });
             }
+            TaskKind::Frame { link, goal } => return self.frame(t, *link, goal, q),
             TaskKind::Centroid => Feature::Centroid,
             TaskKind::Area => Feature::Area,
             TaskKind::Orientation => Feature::Orientation,
@@ -154,6 +162,25 @@ impl Model {
             }
             _ => Err(Fault::new(Failure::Numeric, format!("task `{}` needs a camera", t.name))),
         }
+    }
+
+    /// A frame task on a link of the chain.
+    fn frame(&self, t: &TaskPlan, link: usize, goal: &FrameGoal, q: &DVector<f64>) -> Result<TaskEval, Fault> {
+        use crate::robot::tasks;
+        let Some(c) = &self.chain else {
+            return Err(Fault::new(Failure::Numeric, format!("task `{}` needs a robot read from its URDF", t.name)));
+        };
+        let qs = q.as_slice();
+        let angles = |a: &[f64; 3]| crate::sim::gantry::isometry_xyz([0.0; 3], *a).rotation.to_rotation_matrix();
+        let (e, j) = match goal {
+            FrameGoal::Position(p) => tasks::position(c, link, qs, *p),
+            FrameGoal::Orientation(a) => tasks::orientation(c, link, qs, &angles(a)),
+            FrameGoal::Pose(p, a) => tasks::pose(c, link, qs, *p, &angles(a)),
+            FrameGoal::LookAt(p) => tasks::look_at(c, link, qs, *p).ok_or_else(|| {
+                Fault::new(Failure::Degenerate, format!("task `{}`: the point is at the link's origin", t.name))
+            })?,
+        };
+        Ok(TaskEval { e, j })
     }
 
     /// A constraint at `q`.

@@ -1,7 +1,7 @@
 //! The six-DOF gantry: 3 prismatic + 3 revolute joints, 5–6 coupling, wrist offset.
 //! Forward kinematics `fMe(q)` and the end-effector Jacobian `eJe(q)`.
 
-use nalgebra::{Isometry3, Matrix3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix6, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 /// The numbers of the model (defaults in `stdlib/gantry.task`).
 #[derive(Clone, Debug)]
@@ -84,10 +84,7 @@ impl Gantry {
     }
 }
 
-/// The skew matrix `[t]×`.
-pub fn skew(t: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -t.z, t.y, t.z, 0.0, -t.x, -t.y, t.x, 0.0)
-}
+pub use crate::math::skew;
 
 /// Twist transform `aVb = [aRb, [atb]× aRb; 0, aRb]` of `aMb`.                    (6, 6)
 pub fn twist_transform(a_m_b: &Isometry3<f64>) -> Matrix6<f64> {
