@@ -72,19 +72,29 @@ fn law(c: &mut Criterion) {
     g.finish();
 }
 
-fn gantry_iteration(c: &mut Criterion) {
+/// A runner of `script` that never converges and never runs out: every step is a full
+/// iteration.
+fn endless(script: &str) -> Runner {
     let mut s = Session::new();
-    s.load_path("scripts/servo.task").expect("servo.task");
+    s.load_path(script).expect("the script reads");
     let program = s.program(None, &[]).map(|c| c.value).ok();
-    let mut plan = taskseq::compile::compile(&program.expect("servo.task checks")).expect("compiles");
-    // Never converge, never run out: every step is a full iteration.
+    let mut plan = taskseq::compile::compile(&program.expect("the script checks")).expect("compiles");
     for t in &mut plan.tasks {
         t.tol = 0.0;
     }
-    let mut runner =
-        Runner::new(plan, &RunOptions { max_steps: Some(usize::MAX), ..Default::default() }).expect("world");
+    Runner::new(plan, &RunOptions { max_steps: Some(usize::MAX), ..Default::default() }).expect("world")
+}
+
+fn gantry_iteration(c: &mut Criterion) {
+    let mut runner = endless("scripts/servo.task");
     c.bench_function("gantry iteration (servo.task)", |b| b.iter(|| black_box(runner.step())));
 }
 
-criterion_group!(benches, law, gantry_iteration);
+/// The same four moment subtasks on the 7-DOF Panda read from its URDF, beside the gantry.
+fn arm_iteration(c: &mut Criterion) {
+    let mut runner = endless("scripts/panda_servo.task");
+    c.bench_function("arm iteration (panda_servo.task, 7 DOF from URDF)", |b| b.iter(|| black_box(runner.step())));
+}
+
+criterion_group!(benches, law, gantry_iteration, arm_iteration);
 criterion_main!(benches);

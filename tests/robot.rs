@@ -162,3 +162,75 @@ fn frame_task_jacobians_are_the_derivatives_of_their_errors() {
         }
     }
 }
+
+fn robot_json(args: &[&str]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq")).arg("robot").args(args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+/// `taskseq robot --format json`: the schema, and its Jacobian's columns are the
+/// derivatives of its printed position and rotation (central differences over calls).
+#[test]
+fn the_robot_command_prints_a_jacobian_that_differentiates_its_pose() {
+    let file = "scripts/robots/panda.urdf";
+    let q = [0.3, -0.5, 0.2, -2.0, 0.4, 1.5, 0.8];
+    let at = |q: &[f64]| {
+        let s: Vec<String> = q.iter().map(|x| format!("{x:e}")).collect();
+        robot_json(&[file, "--q", &s.join(","), "--format", "json"])
+    };
+    let j = at(&q);
+    assert_eq!(j["robot"], "panda");
+    assert_eq!((j["base"].as_str(), j["tip"].as_str()), (Some("panda_link0"), Some("panda_link8")));
+    let joints = j["joints"].as_array().unwrap();
+    assert_eq!(joints.len(), 7);
+    assert_eq!(joints[3]["name"], "panda_joint4");
+    assert_eq!(joints[3]["kind"], "revolute");
+    assert_eq!((joints[3]["lower"].as_f64(), joints[3]["upper"].as_f64()), (Some(-3.0718), Some(-0.0698)));
+    assert_eq!(floats(&j["q"]), q.to_vec());
+    let jac: Vec<Vec<f64>> = j["jacobian"].as_array().unwrap().iter().map(floats).collect();
+    assert_eq!((jac.len(), jac[0].len()), (6, 7));
+    let rot = |v: &serde_json::Value| {
+        let r: Vec<Vec<f64>> = v.as_array().unwrap().iter().map(floats).collect();
+        nalgebra::Matrix3::from_fn(|i, k| r[i][k])
+    };
+    let h = 1e-6;
+    for i in 0..7 {
+        let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+        qp[i] += h;
+        qm[i] -= h;
+        let (p, m) = (at(&qp), at(&qm));
+        let (pp, pm) = (floats(&p["position"]), floats(&m["position"]));
+        // The small rotation between the two: its skew part (acos of the trace loses digits).
+        let d = rot(&p["rotation"]) * rot(&m["rotation"]).transpose();
+        let w = nalgebra::Vector3::new(d[(2, 1)] - d[(1, 2)], d[(0, 2)] - d[(2, 0)], d[(1, 0)] - d[(0, 1)]) / (4.0 * h);
+        for r in 0..3 {
+            let v = (pp[r] - pm[r]) / (2.0 * h);
+            assert!((jac[r][i] - v).abs() < 1e-7, "row {r}, joint {i}: {} vs {v}", jac[r][i]);
+            assert!((jac[r + 3][i] - w[r]).abs() < 1e-7, "row {}, joint {i}: {} vs {}", r + 3, jac[r + 3][i], w[r]);
+        }
+    }
+}
+
+#[test]
+fn the_robot_command_refuses_bad_input_with_a_reason() {
+    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_taskseq")).arg("robot").args(args).output().unwrap();
+    let out = run(&["scripts/robots/panda.urdf", "--q", "1,2"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--q has 2 values for 7 joints"));
+    let out = run(&["scripts/robots/panda.urdf", "--q", "0,0,0,nan,0,0,0"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = run(&["tests/golden/check/urdf/unclosed.urdf", "--color", "never"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("error[E1001]"));
+    let out = run(&["tests/golden/check/urdf/two_branches.urdf", "--color", "never"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("error[E1005]") && err.contains("`left`, `right`"), "{err}");
+    // The gantry's URDF is built in.
+    let j = robot_json(&["std/gantry.urdf", "--format", "json"]);
+    assert_eq!(j["joints"].as_array().unwrap().len(), 6);
+}
