@@ -104,14 +104,18 @@ fn the_gantry_urdf_is_the_hand_written_gantry() {
         qu[5] = q[5] - g.coupling * q[4];
         let (a, b) = (c.pose(&qu), g.f_m_e(&q));
         let dt = (a.translation.vector - b.translation.vector).abs().max();
-        let dr = (a.rotation.to_rotation_matrix().into_inner() - b.rotation.to_rotation_matrix().into_inner()).abs().max();
+        let dr =
+            (a.rotation.to_rotation_matrix().into_inner() - b.rotation.to_rotation_matrix().into_inner()).abs().max();
         assert!(dt < 1e-12 && dr < 1e-12, "pose at {q:?}: Δt {dt:e}, ΔR {dr:e}");
         // J_gantry = J_urdf · ∂qu/∂q, where ∂qu6/∂q5 = −c56.
         let mut map = DMatrix::<f64>::identity(6, 6);
         map[(5, 4)] = -g.coupling;
         let ju = c.jacobian(&qu) * map;
         let jg = g.f_j_e(&q);
-        let err = (0..6).flat_map(|r| (0..6).map(move |k| (r, k))).map(|(r, k)| (ju[(r, k)] - jg[(r, k)]).abs()).fold(0.0, f64::max);
+        let err = (0..6)
+            .flat_map(|r| (0..6).map(move |k| (r, k)))
+            .map(|(r, k)| (ju[(r, k)] - jg[(r, k)]).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-12, "Jacobian at {q:?}: {err:e}");
     }
 }
@@ -136,7 +140,8 @@ fn frame_task_jacobians_are_the_derivatives_of_their_errors() {
     use taskseq::robot::tasks;
     let c = panda();
     let goal = Rotation3::from_euler_angles(2.9, 0.3, -1.0);
-    let tasks: Vec<(&str, Box<dyn Fn(&[f64]) -> (nalgebra::DVector<f64>, DMatrix<f64>)>)> = vec![
+    type Task<'a> = Box<dyn Fn(&[f64]) -> (nalgebra::DVector<f64>, DMatrix<f64>) + 'a>;
+    let tasks: Vec<(&str, Task)> = vec![
         ("position", Box::new(|q: &[f64]| tasks::position(&c, 8, q, [0.4, 0.1, 0.3]))),
         ("orientation", Box::new(|q: &[f64]| tasks::orientation(&c, 8, q, &goal))),
         ("pose", Box::new(|q: &[f64]| tasks::pose(&c, 5, q, [0.3, -0.2, 0.5], &goal))),
@@ -154,7 +159,9 @@ fn frame_task_jacobians_are_the_derivatives_of_their_errors() {
                 let fd = (f(&qp).0 - f(&qm).0) / (2.0 * h);
                 let err = (j.column(i) - fd).abs().max();
                 // The orientation error's log map has a kink at θ = π: away from it only.
-                if matches!(*name, "orientation" | "pose") && (f(&q).0.rows(e.len() - 3, 3).norm() - std::f64::consts::PI).abs() < 1e-3 {
+                if matches!(*name, "orientation" | "pose")
+                    && (f(&q).0.rows(e.len() - 3, 3).norm() - std::f64::consts::PI).abs() < 1e-3
+                {
                     continue;
                 }
                 assert!(err < 1e-6, "{name}, joint {i} at q = {q:?}: {err:e}");
@@ -218,7 +225,9 @@ fn the_robot_command_prints_a_jacobian_that_differentiates_its_pose() {
 
 #[test]
 fn the_robot_command_refuses_bad_input_with_a_reason() {
-    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_taskseq")).arg("robot").args(args).output().unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_taskseq")).arg("robot").args(args).output().unwrap()
+    };
     let out = run(&["scripts/robots/panda.urdf", "--q", "1,2"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--q has 2 values for 7 joints"));
@@ -233,4 +242,38 @@ fn the_robot_command_refuses_bad_input_with_a_reason() {
     // The gantry's URDF is built in.
     let j = robot_json(&["std/gantry.urdf", "--format", "json"]);
     assert_eq!(j["joints"].as_array().unwrap().len(), 6);
+}
+
+/// The links' collision shapes are the ground truth of contact: an arm driven through a
+/// ball fails with the link named, and the same arm clear of it converges.
+#[test]
+fn a_link_that_touches_an_object_ends_the_run() {
+    use taskseq::runtime::{Outcome, RunOptions};
+    use taskseq::session::Session;
+    let script = |ball: &str| {
+        format!(
+            "robot urdf(\"robots/panda.urdf\", tip: \"panda_link8\")\n\
+             scene {{ start: joints(0 rad, -0.785 rad, 0 rad, -2.356 rad, 0 rad, 1.571 rad, 0.785 rad) }}\n\
+             object ball = ball(radius: 3 cm, center: {ball})\n\
+             task reach = link_position(link: \"panda_link8\", target: [0.45 m, 0.2 m, 0.4 m]) gain 0.8\n\
+             stack [reach]\n"
+        )
+    };
+    let run = |ball: &str| {
+        let mut s = Session::new();
+        // Named as if in scripts/: the URDF path is relative to it.
+        s.load_text("scripts/link_contact.task", &script(ball));
+        let planned = s.plan(None, &[]).unwrap_or_else(|d| panic!("{:?}", d.0));
+        Session::run_plan(planned, &RunOptions::default(), None)
+    };
+    // On the flange's way from (0.31, 0, 0.59) to (0.45, 0.2, 0.4).
+    let hit = run("[0.38 m, 0.1 m, 0.5 m]");
+    match &hit.result.outcome {
+        Outcome::Failed { reason, message, .. } => {
+            assert_eq!(*reason, taskseq::vocab::Failure::Collision);
+            assert!(message.contains("touches `ball`") && message.contains("link `panda_link"), "{message}");
+        }
+        o => panic!("expected a collision, got {o:?}"),
+    }
+    assert_eq!(run("[0.0 m, -0.5 m, 0.2 m]").result.outcome, Outcome::Converged);
 }

@@ -5,16 +5,16 @@ use super::builtins::{self, Category};
 use super::conform::{Args, Conform, Names, Scope};
 use super::eval::Env;
 use super::loader::{Loaded, Models};
-use crate::robot::chain::Named;
-use crate::robot::{Chain, JointMotion};
-use std::sync::Arc;
 use super::program::*;
 use super::value::{Dim, Val, ValKind};
 use crate::diag::{Checked, Code, Diagnostic, Diagnostics, did_you_mean, escape};
+use crate::robot::chain::Named;
+use crate::robot::{Chain, JointMotion};
 use crate::source::Span;
 use crate::syntax::ast::*;
 use crate::vocab::{IntoEnumIterator, RobotKind, Section, Word};
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// Builds the program for `variant` (`None`: the base script). `overrides` replace `let`s.
 pub fn build(
@@ -412,7 +412,10 @@ fn urdf_chain(m: &Merged, models: &Models, diags: &mut Diagnostics) -> Option<Ar
     // A default base or tip the model does not settle is reported at the robot's file.
     let named = Named { base: Some(base.map_or(file_at, |b| b.1)), tip: Some(tip.map_or(file_at, |t| t.1)) };
     match Chain::new(urdf, base.map(|b| b.0), tip.map(|t| t.0), named) {
-        Ok(c) => Some(Arc::new(c)),
+        Ok(c) => {
+            meshes(&c, file_at, diags);
+            Some(Arc::new(c))
+        }
         Err(d) => {
             diags.push(d);
             None
@@ -430,9 +433,37 @@ fn camera_link(sections: &BTreeMap<Section, SectionDecl>, chain: Option<&Chain>,
             format!("the chain's links: {}", links.map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "))
         });
         diags.push(
-            Diagnostic::new(Code::UrdfUnknownLink, *span, format!("the camera is on `{name}`, not a link of the chain"))
-                .label("not on the chain")
-                .help(hint),
+            Diagnostic::new(
+                Code::UrdfUnknownLink,
+                *span,
+                format!("the camera is on `{name}`, not a link of the chain"),
+            )
+            .label("not on the chain")
+            .help(hint),
+        );
+    }
+}
+
+/// W0008: the chain's links whose collision shape is a mesh (not loaded).
+fn meshes(c: &Chain, at: Span, diags: &mut Diagnostics) {
+    let links: Vec<String> = c
+        .links
+        .iter()
+        .filter(|l| l.collisions.iter().any(|k| matches!(k.geometry, crate::robot::Geometry::Mesh { .. })))
+        .map(|l| format!("`{}`", escape(&l.name)))
+        .collect();
+    if !links.is_empty() {
+        diags.push(
+            Diagnostic::new(
+                Code::MeshNotChecked,
+                at,
+                format!(
+                    "the collision meshes of {} are not loaded: contact with them is not checked",
+                    links.join(", ")
+                ),
+            )
+            .label("meshes in this model")
+            .help("give those links a box, cylinder, sphere or capsule `<collision>` (beside or instead of the mesh)"),
         );
     }
 }

@@ -312,7 +312,11 @@ pub static BUILTINS: &[Builtin] = &[
     ),
     frame(
         "link_pose",
-        &[p("link", Ty::Text, D::Required), p("position", Ty::Point3, D::Required), p("angles", Ty::Numbers, D::Required)],
+        &[
+            p("link", Ty::Text, D::Required),
+            p("position", Ty::Point3, D::Required),
+            p("angles", Ty::Numbers, D::Required),
+        ],
         6,
         |r| TaskKind::Frame { link: r.link("link"), goal: FrameGoal::Pose(r.xyz("position"), r.xyz("angles")) },
         "a link's origin to a point and its orientation to x-y-z angles (6 rows)",

@@ -94,8 +94,12 @@ pub fn frame(t: &Declared, p: &Program, diags: &mut Diagnostics) {
 /// `joint_limits`: a robot with finite limits.
 pub fn joint_limits(c: &Declared, p: &Program, diags: &mut Diagnostics) {
     if let Some(chain) = &p.robot.chain {
-        let open: Vec<&str> =
-            chain.joints.iter().filter(|j| !(j.lower.is_finite() && j.upper.is_finite())).map(|j| j.name.as_str()).collect();
+        let open: Vec<&str> = chain
+            .joints
+            .iter()
+            .filter(|j| !(j.lower.is_finite() && j.upper.is_finite()))
+            .map(|j| j.name.as_str())
+            .collect();
         if !open.is_empty() {
             diags.push(
                 Diagnostic::new(Code::MissingArgument, c.span, "`joint_limits` needs finite joint limits")

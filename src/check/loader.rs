@@ -4,9 +4,9 @@
 
 pub use super::sandbox::{Limits, Refusal, Sandbox};
 use crate::diag::{Code, Diagnostic, Diagnostics, did_you_mean, escape};
+use crate::robot::Urdf;
 use crate::source::{SourceId, SourceMap, Span};
 use crate::stdlib;
-use crate::robot::Urdf;
 use crate::syntax::ast::{ExprKind, File, Import, ImportPath, Item};
 use crate::syntax::parse_file;
 use std::path::{Path, PathBuf};
@@ -278,7 +278,10 @@ fn urdf_paths(items: &[Item]) -> Vec<(String, Span)> {
         match i {
             Item::Section(s) if s.keyword.name == "robot" && s.model.as_ref().is_some_and(|m| m.name == "urdf") => {
                 let args = s.model_args.as_deref().unwrap_or_default();
-                let file = args.iter().find(|a| a.name.as_ref().is_some_and(|n| n.name == "file")).or_else(|| args.first().filter(|a| a.name.is_none()));
+                let file = args
+                    .iter()
+                    .find(|a| a.name.as_ref().is_some_and(|n| n.name == "file"))
+                    .or_else(|| args.first().filter(|a| a.name.is_none()));
                 if let Some(ExprKind::Str(p)) = file.map(|a| &a.value.kind) {
                     out.push((p.clone(), file.map(|a| a.value.span).unwrap_or_default()));
                 }

@@ -78,13 +78,8 @@ pub fn main_with(cli: Cli) -> ExitCode {
             run::run(&ctx, &args, &sets, &mut out)
         }
         Command::Robot { file, base, tip, q, format } => {
-            let args = robot::RobotArgs {
-                file: &file,
-                base: base.as_deref(),
-                tip: tip.as_deref(),
-                q: q.as_deref(),
-                format,
-            };
+            let args =
+                robot::RobotArgs { file: &file, base: base.as_deref(), tip: tip.as_deref(), q: q.as_deref(), format };
             robot::robot(&ctx, &args, &mut out)
         }
         Command::Repl { file, echo } => repl::repl(file.as_deref(), echo, cli.color, &cli.allow_import, &mut out),

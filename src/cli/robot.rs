@@ -111,7 +111,9 @@ fn configuration(q: Option<&str>, c: &Chain) -> Result<Vec<f64>, String> {
             let v = v.trim();
             match v.parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(x),
-                _ => Err(format!("--q: `{v}` is not a finite number\n  help: write radians and metres, e.g. --q 0,0.5,-1")),
+                _ => Err(format!(
+                    "--q: `{v}` is not a finite number\n  help: write radians and metres, e.g. --q 0,0.5,-1"
+                )),
             }
         })
         .collect();
@@ -150,7 +152,9 @@ fn text_report(c: &Chain, q: &[f64], t: [f64; 3], r: [[f64; 3]; 3], jac: &[Vec<f
             val(j.upper)
         );
     }
-    let list = |v: &[f64]| v.iter().map(|x| format!("{:>9.5}", if x.abs() < 5e-6 { 0.0 } else { *x })).collect::<Vec<_>>().join(" ");
+    let list = |v: &[f64]| {
+        v.iter().map(|x| format!("{:>9.5}", if x.abs() < 5e-6 { 0.0 } else { *x })).collect::<Vec<_>>().join(" ")
+    };
     s += &format!("\nat q = [{}]\n", q.iter().map(|x| number(*x)).collect::<Vec<_>>().join(", "));
     s += &format!("tip position (m, base frame)  {}\n", list(&t));
     s += "tip rotation (base frame)\n";

@@ -57,7 +57,10 @@ impl RobotPlan {
 pub enum RobotModel {
     Generic,
     /// A serial chain read from a URDF; the camera, when there is one, on one of its links.
-    Urdf { chain: std::sync::Arc<crate::robot::Chain>, camera: Option<Mount> },
+    Urdf {
+        chain: std::sync::Arc<crate::robot::Chain>,
+        camera: Option<Mount>,
+    },
     Gantry {
         coupling: f64,
         wrist_offset: f64,

@@ -91,6 +91,7 @@ codes! {
     ImportTooLarge = "E0407", "taskseq::check::import_too_large", "an import over 1 MiB, or imports over 8 MiB in all";
     ImportLimit = "E0408", "taskseq::check::import_limit", "more than 256 imported files, or an import chain more than 64 deep";
     LongBareDuration = "W0007", "taskseq::check::long_bare_duration", "a duration without a unit read as more than a minute";
+    MeshNotChecked = "W0008", "taskseq::check::mesh_not_checked", "a URDF link whose collision shape is a mesh: not loaded, so not checked for contact";
     UrdfXml = "E1001", "taskseq::urdf::xml", "a URDF file that is not well-formed XML (an unclosed tag, a stray character)";
     UrdfMissing = "E1002", "taskseq::urdf::missing", "a URDF element or attribute that must be there (a joint's parent, a link's name) is not";
     UrdfUnknownLink = "E1003", "taskseq::urdf::unknown_link", "a URDF joint, base or tip naming a link the file does not declare";

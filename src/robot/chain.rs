@@ -29,12 +29,14 @@ pub struct ChainJoint {
     pub velocity: f64,
 }
 
-/// A link on the chain: the frame `offset` after the first `after` moving joints.
+/// A link on the chain: the frame `offset` after the first `after` moving joints, and its
+/// collision shapes from the URDF.
 #[derive(Clone, Debug)]
 pub struct ChainLink {
     pub name: String,
     pub after: usize,
     pub offset: Isometry3<f64>,
+    pub collisions: Vec<super::urdf::Collision>,
 }
 
 #[derive(Clone, Debug)]
@@ -64,9 +66,13 @@ impl Chain {
                 let hint = crate::diag::did_you_mean(name, u.links.iter().map(|l| l.name.as_str()))
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| format!("links: {}", names(u, 0..u.links.len())));
-                Diagnostic::new(Code::UrdfUnknownLink, span(s), format!("no link `{name}` in `{}` for the {role}", u.name))
-                    .label("not a link of the model")
-                    .help(hint)
+                Diagnostic::new(
+                    Code::UrdfUnknownLink,
+                    span(s),
+                    format!("no link `{name}` in `{}` for the {role}", u.name),
+                )
+                .label("not a link of the model")
+                .help(hint)
             })
         };
         let base = match base {
@@ -88,7 +94,11 @@ impl Chain {
                     format!("link `{}` is not below `{}`", u.links[tip].name, u.links[base].name),
                 )
                 .label("not below the base")
-                .help(format!("links below `{}`: {}", u.links[base].name, names(u, below(u, base).into_iter()))));
+                .help(format!(
+                    "links below `{}`: {}",
+                    u.links[base].name,
+                    names(u, below(u, base).into_iter())
+                )));
             };
             path.push(j);
             link = u.joints[j].parent;
@@ -99,7 +109,12 @@ impl Chain {
             base: u.links[base].name.clone(),
             tip: u.links[tip].name.clone(),
             joints: vec![],
-            links: vec![ChainLink { name: u.links[base].name.clone(), after: 0, offset: Isometry3::identity() }],
+            links: vec![ChainLink {
+                name: u.links[base].name.clone(),
+                after: 0,
+                offset: Isometry3::identity(),
+                collisions: u.links[base].collisions.clone(),
+            }],
         };
         // The frame since the last moving joint.
         let mut offset = Isometry3::identity();
@@ -138,7 +153,12 @@ impl Chain {
                 }
             }
             let child = &u.links[joint.child];
-            chain.links.push(ChainLink { name: child.name.clone(), after: chain.joints.len(), offset });
+            chain.links.push(ChainLink {
+                name: child.name.clone(),
+                after: chain.joints.len(),
+                offset,
+                collisions: child.collisions.clone(),
+            });
         }
         Ok(chain)
     }
@@ -151,14 +171,12 @@ impl Chain {
     fn motion(&self, i: usize, qi: f64) -> Isometry3<f64> {
         let j = &self.joints[i];
         match j.motion {
-            JointMotion::Revolute => Isometry3::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_axis_angle(&j.axis, qi),
-            ),
-            JointMotion::Prismatic => Isometry3::from_parts(
-                Translation3::from(j.axis.into_inner() * qi),
-                UnitQuaternion::identity(),
-            ),
+            JointMotion::Revolute => {
+                Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, qi))
+            }
+            JointMotion::Prismatic => {
+                Isometry3::from_parts(Translation3::from(j.axis.into_inner() * qi), UnitQuaternion::identity())
+            }
         }
     }
 
@@ -254,9 +272,13 @@ fn root(u: &Urdf) -> Result<usize, Diagnostic> {
         [] => Err(Diagnostic::new(Code::UrdfTree, u.span, format!("`{}` has no links", u.name))
             .label("empty robot")
             .help("declare the links with `<link name=\"…\"/>`")),
-        _ => Err(Diagnostic::new(Code::UrdfTree, u.span, format!("`{}` has {} root links: {}", u.name, roots.len(), names(u, roots.iter().copied())))
-            .label("not one tree")
-            .help("join them with a joint, or name the base: `base: \"…\"`")),
+        _ => Err(Diagnostic::new(
+            Code::UrdfTree,
+            u.span,
+            format!("`{}` has {} root links: {}", u.name, roots.len(), names(u, roots.iter().copied())),
+        )
+        .label("not one tree")
+        .help("join them with a joint, or name the base: `base: \"…\"`")),
     }
 }
 
@@ -270,7 +292,13 @@ fn only_leaf(u: &Urdf, base: usize, at: Span) -> Result<usize, Diagnostic> {
         _ => Err(Diagnostic::new(
             Code::UrdfChain,
             at,
-            format!("`{}` has {} leaves below `{}`: {}", u.name, leaves.len(), u.links[base].name, names(u, leaves.iter().copied())),
+            format!(
+                "`{}` has {} leaves below `{}`: {}",
+                u.name,
+                leaves.len(),
+                u.links[base].name,
+                names(u, leaves.iter().copied())
+            ),
         )
         .label("which tip?")
         .help("name the tip: `tip: \"…\"`")),

@@ -38,13 +38,25 @@ pub struct Collision {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Geometry {
     /// Full side lengths, as URDF writes them.
-    Box { size: [f64; 3] },
+    Box {
+        size: [f64; 3],
+    },
     /// Along the z axis of its origin.
-    Cylinder { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
     /// Along z, `length` between the two centres.
-    Capsule { radius: f64, length: f64 },
-    Mesh { filename: String },
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
+    Mesh {
+        filename: String,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -257,7 +269,11 @@ impl Reader<'_> {
         };
         let parts: Vec<&str> = s.split_whitespace().collect();
         if parts.len() != N {
-            return Err(bad(&format!("{} number{} where {N} are needed", parts.len(), if parts.len() == 1 { "" } else { "s" })));
+            return Err(bad(&format!(
+                "{} number{} where {N} are needed",
+                parts.len(),
+                if parts.len() == 1 { "" } else { "s" }
+            )));
         }
         let mut out = [0.0; N];
         for (o, p) in out.iter_mut().zip(&parts) {
@@ -301,18 +317,44 @@ impl Reader<'_> {
             })
         };
         let geometry = match shape.tag_name().name() {
-            "box" => Geometry::Box { size: self.numbers(shape, "size", [f64::NAN; 3]).and_then(|s| {
-                if s.iter().any(|v| v.is_nan()) { Err(self.missing_attr(shape, "size")) } else { Ok(s) }
-            })? },
+            "box" => Geometry::Box {
+                size: self.numbers(shape, "size", [f64::NAN; 3]).and_then(|s| {
+                    if s.iter().any(|v| v.is_nan()) { Err(self.missing_attr(shape, "size")) } else { Ok(s) }
+                })?,
+            },
             "cylinder" => Geometry::Cylinder { radius: num("radius")?, length: num("length")? },
             "capsule" => Geometry::Capsule { radius: num("radius")?, length: num("length")? },
             "sphere" => Geometry::Sphere { radius: num("radius")? },
             "mesh" => Geometry::Mesh { filename: self.required(shape, "filename")?.to_string() },
             other => {
-                return Err(Diagnostic::new(Code::UrdfUnsupported, self.at(shape), format!("unknown shape `<{other}>`"))
-                    .label("not a URDF shape")
-                    .help("URDF shapes: box, cylinder, sphere, capsule, mesh"));
+                return Err(Diagnostic::new(
+                    Code::UrdfUnsupported,
+                    self.at(shape),
+                    format!("unknown shape `<{other}>`"),
+                )
+                .label("not a URDF shape")
+                .help("URDF shapes: box, cylinder, sphere, capsule, mesh"));
             }
+        };
+        let sizes: Vec<f64> = match &geometry {
+            Geometry::Box { size } => size.to_vec(),
+            Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => vec![*radius, *length],
+            Geometry::Sphere { radius } => vec![*radius],
+            Geometry::Mesh { .. } => vec![],
+        };
+        if sizes.iter().any(|s| *s < 0.0) {
+            let tag = shape.tag_name().name();
+            return Err(Diagnostic::new(Code::UrdfNumber, self.at(shape), format!("`<{tag}>` has a negative size"))
+                .label("below zero")
+                .help("sizes, radii and lengths are ≥ 0 (metres)"));
+        }
+        // −0 reads as 0 (the geometry library wants non-negative signs).
+        let geometry = match geometry {
+            Geometry::Box { size } => Geometry::Box { size: size.map(|s| s + 0.0) },
+            Geometry::Cylinder { radius, length } => Geometry::Cylinder { radius: radius + 0.0, length: length + 0.0 },
+            Geometry::Capsule { radius, length } => Geometry::Capsule { radius: radius + 0.0, length: length + 0.0 },
+            Geometry::Sphere { radius } => Geometry::Sphere { radius: radius + 0.0 },
+            g => g,
         };
         Ok(Collision { origin, geometry })
     }
@@ -375,7 +417,8 @@ impl Reader<'_> {
         }
         let axis = Unit::new_normalize(if moves { axis_v } else { Vector3::x() });
         let limit = self.limit(n, &name, kind)?;
-        let mimic = n.children().find(|c| c.has_tag_name("mimic")).map(|m| m.attribute("joint").unwrap_or("").to_string());
+        let mimic =
+            n.children().find(|c| c.has_tag_name("mimic")).map(|m| m.attribute("joint").unwrap_or("").to_string());
         Ok(Joint { name, kind, parent, child, origin, axis, limit, mimic, span: self.at(n) })
     }
 
@@ -390,7 +433,9 @@ impl Reader<'_> {
                     format!("{} joint `{name}` has no `<limit>`", kind.word()),
                 )
                 .label("needs `<limit lower=… upper=… velocity=…/>`")
-                .help("URDF requires the limits of revolute and prismatic joints; a joint without them is `continuous`"));
+                .help(
+                    "URDF requires the limits of revolute and prismatic joints; a joint without them is `continuous`",
+                ));
             }
             return Ok(None);
         };

@@ -9,10 +9,10 @@ use crate::sim::arm::Arm;
 use crate::sim::camera::Intrinsics;
 use crate::sim::fov::fov_cost;
 use crate::sim::gantry::Gantry;
-use crate::sim::geometry::Shape;
+use crate::sim::geometry::{Shape, Solid, solid_touches};
 use crate::sim::scene::Scene;
 use crate::sim::world::{Feature, Sensed, SimError, SimFault, Vision, obstacle_cost, occlusion_cost};
-use nalgebra::{DMatrix, DVector, Point3};
+use nalgebra::{DMatrix, DVector, Isometry3, Point3};
 
 /// A task evaluated at one configuration.
 #[derive(Clone, Debug)]
@@ -28,6 +28,8 @@ pub struct Model {
     pub vision: Option<Vision>,
     /// A URDF robot's chain (its frame tasks).
     pub chain: Option<std::sync::Arc<crate::robot::Chain>>,
+    /// The chain's collision shapes: (chain link, shape in the link's frame).
+    pub solids: Vec<(usize, Solid, Isometry3<f64>)>,
 }
 
 impl From<SimError> for Fault {
@@ -71,7 +73,48 @@ pub fn scene(objects: &[ObjectPlan]) -> Scene {
     )
 }
 
+/// The collision shapes of a chain's links that the simulation checks (meshes are not
+/// loaded: the checker warns of them).
+fn solids(c: &crate::robot::Chain) -> Vec<(usize, Solid, Isometry3<f64>)> {
+    use crate::robot::Geometry;
+    let mut out = vec![];
+    for (l, link) in c.links.iter().enumerate() {
+        for col in &link.collisions {
+            let solid = match &col.geometry {
+                Geometry::Box { size } => Solid::Cuboid { half: [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0] },
+                Geometry::Cylinder { radius, length } => Solid::Cylinder { radius: *radius, half_length: length / 2.0 },
+                Geometry::Capsule { radius, length } => Solid::Capsule { radius: *radius, half_length: length / 2.0 },
+                Geometry::Sphere { radius } => Solid::Ball { radius: *radius },
+                Geometry::Mesh { .. } => continue,
+            };
+            out.push((l, solid, col.origin));
+        }
+    }
+    out
+}
+
 impl Model {
+    /// Ground truth after a step: no link of the chain touches a scene object.
+    pub fn links_clear(&self, q: &DVector<f64>, scene: &Scene) -> Result<(), (usize, Fault)> {
+        let Some(c) = &self.chain else { return Ok(()) };
+        if self.solids.is_empty() || scene.objects.is_empty() {
+            return Ok(());
+        }
+        let qs = q.as_slice();
+        let mut frames: Vec<Option<Isometry3<f64>>> = vec![None; c.links.len()];
+        for (l, solid, origin) in &self.solids {
+            let frame = *frames[*l].get_or_insert_with(|| c.frame(qs, *l));
+            let at = frame * origin;
+            for (i, o) in scene.objects.iter().enumerate() {
+                if solid_touches(solid, &at, &o.shape, &o.center) {
+                    let msg = format!("link `{}` touches `{}`", c.links[*l].name, o.name);
+                    return Err((i, Fault::new(Failure::Collision, msg)));
+                }
+            }
+        }
+        Ok(())
+    }
+
     pub fn new(plan: &Plan) -> Result<Model, Fault> {
         let vision = match (&plan.robot.model, &plan.world) {
             (RobotModel::Gantry { coupling, wrist_offset, emc_t, emc_r }, Some(w)) => {
@@ -96,7 +139,8 @@ impl Model {
             RobotModel::Urdf { chain, .. } => Some(chain.clone()),
             _ => None,
         };
-        Ok(Model { q_min: plan.robot.q_min.clone(), q_max: plan.robot.q_max.clone(), vision, chain })
+        let solids = chain.as_deref().map(solids).unwrap_or_default();
+        Ok(Model { q_min: plan.robot.q_min.clone(), q_max: plan.robot.q_max.clone(), vision, chain, solids })
     }
 
     pub fn dof(&self) -> usize {

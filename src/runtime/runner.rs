@@ -473,6 +473,15 @@ impl Runner {
             return Err(Fault::new(Failure::JointLimit, message).at(self.plan.robot.span));
         }
         self.state.q = q_next;
+        if let Err((i, mut f)) = self.model.links_clear(&self.state.q, &self.scene) {
+            f.span = Some(self.plan.objects[i].span);
+            for (k, c) in self.plan.constraints.iter().enumerate() {
+                if violates(&c.kind, &f) {
+                    self.stats.violated[k] = true;
+                }
+            }
+            return Err(f);
+        }
         let Some(v) = &self.model.vision else {
             return Ok(());
         };

@@ -11,7 +11,11 @@ use std::sync::Arc;
 pub enum Arm {
     Gantry(Gantry),
     /// The camera at `l_m_c` in the frame of chain link `link`.
-    Chain { chain: Arc<Chain>, link: usize, l_m_c: Isometry3<f64> },
+    Chain {
+        chain: Arc<Chain>,
+        link: usize,
+        l_m_c: Isometry3<f64>,
+    },
 }
 
 impl Arm {

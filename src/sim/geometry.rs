@@ -1,10 +1,10 @@
 //! 3-D shapes of scene objects and the queries on them. The only file that talks to parry
 //! (its glam types are converted here).
 
-use nalgebra::{Point3, Vector3};
-use parry3d_f64::math::{Pose, Vector};
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::math::{Pose, Rotation, Vector};
 use parry3d_f64::query::{PointQuery, Ray, RayCast};
-use parry3d_f64::shape::{Ball, Capsule, Cuboid};
+use parry3d_f64::shape::{Ball, Capsule, Cuboid, Cylinder};
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
@@ -36,6 +36,47 @@ fn pose(center: &Point3<f64>) -> Pose {
 
 fn arr(a: [f64; 3]) -> Vector {
     Vector::new(a[0], a[1], a[2])
+}
+
+/// A robot link's collision shape, in its own frame: cylinders and capsules along z (as
+/// URDF writes them), sizes as halves.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Solid {
+    Ball { radius: f64 },
+    Cuboid { half: [f64; 3] },
+    Cylinder { radius: f64, half_length: f64 },
+    Capsule { radius: f64, half_length: f64 },
+}
+
+fn iso(m: &Isometry3<f64>) -> Pose {
+    let t = m.translation.vector;
+    let q = m.rotation.quaternion();
+    Pose::from_parts(Vector::new(t.x, t.y, t.z), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
+}
+
+/// Does the solid at `at` touch or overlap the scene object's shape?
+pub fn solid_touches(solid: &Solid, at: &Isometry3<f64>, shape: &Shape, center: &Point3<f64>) -> bool {
+    use parry3d_f64::query::intersection_test;
+    let obj_pose = pose(center);
+    let obj: Box<dyn parry3d_f64::shape::Shape> = match shape {
+        Shape::Ball { radius } => Box::new(Ball::new(*radius)),
+        Shape::Cuboid { half } => Box::new(Cuboid::new(arr(*half))),
+        Shape::Capsule { a, b, radius } => Box::new(Capsule::new(arr(*a), arr(*b), *radius)),
+    };
+    // parry's cylinder stands along y: turned by Rx(90°), its y is the link's z.
+    let upright = Isometry3::from_parts(
+        nalgebra::Translation3::identity(),
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+    );
+    let (mine, at): (Box<dyn parry3d_f64::shape::Shape>, Pose) = match solid {
+        Solid::Ball { radius } => (Box::new(Ball::new(*radius)), iso(at)),
+        Solid::Cuboid { half } => (Box::new(Cuboid::new(arr(*half))), iso(at)),
+        Solid::Cylinder { radius, half_length } => {
+            (Box::new(Cylinder::new(*half_length, *radius)), iso(&(at * upright)))
+        }
+        Solid::Capsule { radius, half_length } => (Box::new(Capsule::new_z(*half_length, *radius)), iso(at)),
+    };
+    intersection_test(&at, mine.as_ref(), &obj_pose, obj.as_ref()).is_ok_and(|r| r.intersecting)
 }
 
 /// Does the segment `from → to` pass through the shape (ignoring its last 1e-6)?

@@ -1,8 +1,8 @@
 //! The gantry world seen by its camera: image, features, task Jacobians `J = L cVe eJe`,
 //! the occlusion and obstacle costs, and the ground truth of what is hidden or touched.
 
-use super::camera::{Intrinsics, point_interaction, project};
 use super::arm::Arm;
+use super::camera::{Intrinsics, point_interaction, project};
 use super::gantry::isometry_xyz;
 use super::geometry::{closest_point, outline_points, segment_blocked};
 use super::image2d::{Closest, closest_between, convex_hull};
@@ -88,12 +88,7 @@ pub struct Vision {
 impl Vision {
     /// `desired` is the camera pose in the target frame (the target frame has the base's
     /// axes and its origin at the centre of the dots): translation, then x-y-z angles.
-    pub fn new(
-        arm: Arm,
-        camera: Intrinsics,
-        target: Vec<Point3<f64>>,
-        desired: [f64; 6],
-    ) -> Result<Vision, SimError> {
+    pub fn new(arm: Arm, camera: Intrinsics, target: Vec<Point3<f64>>, desired: [f64; 6]) -> Result<Vision, SimError> {
         if target.len() < 3 {
             return Err(err(
                 SimFault::Degenerate,
