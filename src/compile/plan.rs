@@ -1,6 +1,6 @@
 //! The runtime plan: plain numbers and indices, no AST, every element with its span.
 
-pub use crate::check::typed::{ConstraintKind, ExpectPred, Measure, Shape, ShapePlan, Strategy, TaskKind};
+pub use crate::check::typed::{ConstraintKind, ExpectPred, FrameGoal, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use crate::source::Span;
 pub use crate::vocab::{C1Form, CmpOp, Criterion, Detector, Predictor, QpMode, Resolution, StopRule};
 

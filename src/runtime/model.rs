@@ -3,8 +3,9 @@
 
 use super::constraints::{ConstraintEval, joint_limit_cost, joint_limits};
 use super::fault::{Failure, Fault};
-use crate::check::typed::FrameGoal;
-use crate::compile::{ConstraintKind, ConstraintPlan, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan};
+use crate::compile::{
+    ConstraintKind, ConstraintPlan, FrameGoal, ObjectPlan, Plan, RobotModel, ShapePlan, TaskKind, TaskPlan,
+};
 use crate::sim::arm::Arm;
 use crate::sim::camera::Intrinsics;
 use crate::sim::fov::fov_cost;
