@@ -277,3 +277,37 @@ fn a_link_that_touches_an_object_ends_the_run() {
     }
     assert_eq!(run("[0.0 m, -0.5 m, 0.2 m]").result.outcome, Outcome::Converged);
 }
+
+/// `std/gantry.urdf` runs by the same path as any arm: the servo scene of `servo.task`, the
+/// camera on the flange at the gantry's eMc, converges to the same view as the hand-written
+/// gantry (the two differ only by the 5–6 coupling, a URDF joint having none).
+#[test]
+fn the_gantry_urdf_runs_the_servo_scene_like_the_gantry() {
+    use taskseq::runtime::{Outcome, RunOptions};
+    use taskseq::session::Session;
+    let scene = "scene {\n  target: dots(points: [[-6 cm, -4 cm], [5 cm, -3.5 cm], [6 cm, 4 cm], [-4.5 cm, 3 cm]], \
+                 center: [-0.0667 m, 0.2242 m, 0.5117 m])\n  \
+                 start: joints(0.181 m, 0.097 m, -0.167 m, 28.6 deg, 1.6 deg, -6.7 deg)\n  \
+                 desired: camera_pose(0 m, 0 m, -0.5 m, 0 rad, 0 rad, 0 rad)\n}\n";
+    let camera = "px: 1109.57 px, py: 1112.15 px, u0: 320 px, v0: 240 px, width: 640 px, height: 480 px";
+    let urdf = format!(
+        "import std.features\nrobot urdf(\"std/gantry.urdf\")\n\
+         camera {{ on: \"flange\", pose: camera_pose(0.0117 m, 0.0033 m, 0.2272 m, 164.35 deg, 89.64 deg, -73.05 deg), {camera} }}\n\
+         {scene}stack [eG, eAlpha, eR, eZ]\nrun {{ max_steps: 1500 }}\n"
+    );
+    let gantry = format!("import std.moments\n{scene}stack [eG, eAlpha, eR, eZ]\nrun {{ max_steps: 1500 }}\n");
+    let run = |name: &str, text: &str| {
+        let mut s = Session::new();
+        s.load_text(name, text);
+        let planned = s.plan(None, &[]).unwrap_or_else(|d| panic!("{name}: {:?}", d.0));
+        let opts = RunOptions { trace: true, ..Default::default() };
+        Session::run_plan(planned, &opts, None)
+    };
+    let (a, b) = (run("scripts/gantry_urdf.task", &urdf), run("scripts/gantry_hand.task", &gantry));
+    assert_eq!(a.result.outcome, Outcome::Converged);
+    assert_eq!(b.result.outcome, Outcome::Converged);
+    let last = |r: &taskseq::session::Run| r.result.trace.last().and_then(|s| s.camera).unwrap();
+    let (ca, cb) = (last(&a), last(&b));
+    let d = ca.iter().zip(&cb).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(d < 2e-3, "final camera poses {ca:?} vs {cb:?}");
+}
