@@ -311,3 +311,39 @@ fn the_gantry_urdf_runs_the_servo_scene_like_the_gantry() {
     let d = ca.iter().zip(&cb).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
     assert!(d < 2e-3, "final camera poses {ca:?} vs {cb:?}");
 }
+
+/// `obstacle(object:, link:)`: the distance from a link's collision shapes to the object
+/// and its Jacobian (row 0 of ∂Φ/∂q) against central differences.
+#[test]
+fn a_link_obstacle_measures_the_link_and_its_derivative() {
+    use taskseq::runtime::model::{Model, scene};
+    use taskseq::session::Session;
+    let text = "robot urdf(\"robots/panda.urdf\", tip: \"panda_link8\")\n\
+                object ball = ball(radius: 3 cm, center: [0.35 m, 0.25 m, 0.45 m])\n\
+                constraint wall = obstacle(object: ball, link: \"panda_link5\", n_bar: 30 cm) threshold 1\n\
+                task rest = posture(q: [0, 0, 0, -1.5, 0, 1.5, 0])\nstack [rest]\n";
+    let mut s = Session::new();
+    s.load_text("scripts/link_obstacle.task", text);
+    let planned = s.plan(None, &[]).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let plan = planned.value;
+    let model = Model::new(&plan).unwrap();
+    let world = scene(&plan.objects);
+    let c = panda();
+    let at = |q: &[f64]| model.constraint(&plan.constraints[0], &nalgebra::DVector::from_column_slice(q), None, &world);
+    let mut checked = 0;
+    for q in configurations(&c, 20, 9) {
+        let Ok(e) = at(&q) else { continue };
+        assert!(e.phi[0] > 0.0 && e.phi[0].is_finite());
+        checked += 1;
+        let h = 1e-6;
+        for i in 0..q.len() {
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[i] += h;
+            qm[i] -= h;
+            let (Ok(p), Ok(m)) = (at(&qp), at(&qm)) else { continue };
+            let fd = (p.phi[0] - m.phi[0]) / (2.0 * h);
+            assert!((e.dphi[(0, i)] - fd).abs() < 1e-5, "joint {i} at {q:?}: {} vs {fd}", e.dphi[(0, i)]);
+        }
+    }
+    assert!(checked >= 15, "only {checked} of 20 configurations clear of the ball");
+}

@@ -348,24 +348,29 @@ pub static BUILTINS: &[Builtin] = &[
         Lower::Constraint(|r| ConstraintKind::Occlusion { object: r.object("object"), beta: r.num("beta") }),
         "occlusion cost (44)–(46): exp(−β d²) in the image",
     ),
-    b(
-        "obstacle",
-        &[
-            p("object", Ty::Object, D::Required),
-            pr("n_bar", Ty::Quantity(Dim::LENGTH), D::Num(0.1), 0.0, POSINF, true),
-            pr("k1", Ty::Quantity(Dim::NONE), D::Num(1.0), 0.0, POSINF, true),
-            pr("k2", Ty::Quantity(Dim::NONE), D::Num(0.01), 0.0, POSINF, false),
-        ],
-        Rows::None,
-        Robots::Vision,
-        Lower::Constraint(|r| ConstraintKind::Obstacle {
-            object: r.object("object"),
-            n_bar: r.num("n_bar"),
-            k1: r.num("k1"),
-            k2: r.num("k2"),
-        }),
-        "obstacle cost (47)–(48) with a rotational part",
-    ),
+    Builtin {
+        fits: Some(super::fits::obstacle),
+        ..b(
+            "obstacle",
+            &[
+                p("object", Ty::Object, D::Required),
+                pr("n_bar", Ty::Quantity(Dim::LENGTH), D::Num(0.1), 0.0, POSINF, true),
+                pr("k1", Ty::Quantity(Dim::NONE), D::Num(1.0), 0.0, POSINF, true),
+                pr("k2", Ty::Quantity(Dim::NONE), D::Num(0.01), 0.0, POSINF, false),
+                p("link", Ty::Text, D::Optional),
+            ],
+            Rows::None,
+            Robots::Vision,
+            Lower::Constraint(|r| ConstraintKind::Obstacle {
+                object: r.object("object"),
+                n_bar: r.num("n_bar"),
+                k1: r.num("k1"),
+                k2: r.num("k2"),
+                link: r.opt_link("link"),
+            }),
+            "obstacle cost (47)–(48) with a rotational part; of the camera, or of a URDF link (`link:`)",
+        )
+    },
     b(
         "field_of_view",
         &[pr("margin", Ty::Quantity(Dim::PIXEL), D::Num(40.0), 0.0, POSINF, false)],

@@ -91,6 +91,37 @@ pub fn frame(t: &Declared, p: &Program, diags: &mut Diagnostics) {
     }
 }
 
+/// `obstacle(link: …)`: a link of a URDF chain that has a collision shape.
+pub fn obstacle(c: &Declared, p: &Program, diags: &mut Diagnostics) {
+    let Some(v) = c.args.get("link") else { return };
+    let Some(chain) = &p.robot.chain else {
+        diags.push(
+            Diagnostic::new(Code::Unavailable, v.span, "`link:` is not available on this robot")
+                .label("needs a robot's links")
+                .help("keep a link away on a robot read from its URDF: `robot urdf(\"arm.urdf\")`"),
+        );
+        return;
+    };
+    frame(c, p, diags);
+    let shaped = |l: &crate::robot::chain::ChainLink| {
+        l.collisions.iter().any(|k| !matches!(k.geometry, crate::robot::Geometry::Mesh { .. }))
+    };
+    if let super::value::ValKind::Str(name) = &v.kind {
+        if chain.links.iter().find(|l| &l.name == name).is_some_and(|l| !shaped(l)) {
+            let with: Vec<&str> = chain.links.iter().filter(|l| shaped(l)).map(|l| l.name.as_str()).collect();
+            diags.push(
+                Diagnostic::new(
+                    Code::MissingArgument,
+                    v.span,
+                    format!("link `{name}` has no collision shape to keep away"),
+                )
+                .label("no box, cylinder, sphere or capsule")
+                .help(format!("links with one: {}", if with.is_empty() { "none".into() } else { with.join(", ") })),
+            );
+        }
+    }
+}
+
 /// `joint_limits`: a robot with finite limits.
 pub fn joint_limits(c: &Declared, p: &Program, diags: &mut Diagnostics) {
     if let Some(chain) = &p.robot.chain {

@@ -189,6 +189,11 @@ impl<'a> Read<'a> {
         }
     }
 
+    /// An optional link (`None` when not written).
+    pub fn opt_link(&self, k: &str) -> Option<usize> {
+        self.args.get(k).map(|_| self.link(k))
+    }
+
     /// An optional filter on a task or a constraint.
     pub fn opt_task(&self, k: &str) -> Option<usize> {
         self.args.word(k).map(|_| self.task(k))

@@ -75,6 +75,8 @@ pub enum ConstraintKind {
         n_bar: f64,
         k1: f64,
         k2: f64,
+        /// The link of a URDF chain kept away (its collision shapes); `None`: the camera.
+        link: Option<usize>,
     },
     /// Every dot's pixel coordinates kept `margin` px inside the image (beyond the paper).
     FieldOfView {

@@ -10,8 +10,9 @@ use crate::sim::arm::Arm;
 use crate::sim::camera::Intrinsics;
 use crate::sim::fov::fov_cost;
 use crate::sim::gantry::Gantry;
-use crate::sim::geometry::{Shape, Solid, solid_touches};
+use crate::sim::geometry::{Shape, Solid, solid_closest, solid_touches};
 use crate::sim::scene::Scene;
+use crate::sim::scene::SceneObject;
 use crate::sim::world::{Feature, Sensed, SimError, SimFault, Vision, obstacle_cost, occlusion_cost};
 use nalgebra::{DMatrix, DVector, Isometry3, Point3};
 
@@ -95,6 +96,61 @@ fn solids(c: &crate::robot::Chain) -> Vec<(usize, Solid, Isometry3<f64>)> {
 }
 
 impl Model {
+    /// Obstacle (47), (48) between a link's collision shapes and an object: Φ = (n, 0, 0) in
+    /// the frame F0 = (n0, t0, z0) at the object's closest point, `∂Φ/∂q = F0ᵀ Jp` with the
+    /// velocity of the link's closest point `Jp = Jv − [p − o]× Jω`.                   (3, k)
+    fn link_obstacle(
+        &self,
+        l: usize,
+        obj: &SceneObject,
+        [n_bar, k1, k2]: [f64; 3],
+        q: &DVector<f64>,
+    ) -> Result<ConstraintEval, Fault> {
+        let Some(c) = &self.chain else {
+            return Err(Fault::new(Failure::Numeric, "a link obstacle needs a robot read from its URDF"));
+        };
+        let qs = q.as_slice();
+        let frame = c.frame(qs, l);
+        let mut best: Option<(Point3<f64>, Point3<f64>)> = None;
+        for (_, solid, origin) in self.solids.iter().filter(|(k, ..)| *k == l) {
+            let at = frame * origin;
+            if solid_touches(solid, &at, &obj.shape, &obj.center) {
+                return Err(Fault::new(
+                    Failure::Collision,
+                    format!("link `{}` touches `{}`", c.links[l].name, obj.name),
+                ));
+            }
+            if let Some((a, b)) = solid_closest(solid, &at, &obj.shape, &obj.center, 1e3) {
+                if best.is_none_or(|(x, y)| (a - b).norm() < (x - y).norm()) {
+                    best = Some((a, b));
+                }
+            }
+        }
+        let Some((p, p0)) = best else {
+            return Err(Fault::new(Failure::Numeric, format!("link `{}` has no collision shape", c.links[l].name)));
+        };
+        let gap = p - p0;
+        let n = gap.norm();
+        let n0 = gap / n;
+        let (t0, z0) = crate::sim::world::obstacle_frame(&n0, &nalgebra::Vector3::zeros());
+        let j = c.link_jacobian(qs, l); //                                                  (6, k)
+        let r = p.coords - frame.translation.vector;
+        let jp = j.rows(0, 3) - crate::math::skew(&r) * j.rows(3, 3); //                     (3, k)
+        let f0 = nalgebra::Matrix3::from_rows(&[n0.transpose(), t0.transpose(), z0.transpose()]);
+        let dphi = DMatrix::from_fn(3, 3, |i, k| f0[(i, k)]) * jp; //                        (3, k)
+        let phi = DVector::from_column_slice(&[n, 0.0, 0.0]);
+        let (v, grad) = if n < n_bar {
+            let inv = 1.0 / n - 1.0 / n_bar;
+            (
+                0.5 * k1 * inv * inv,
+                DVector::from_column_slice(&[-k1 * inv / (n * n), 0.5 * k2 * (n - n_bar).powi(2), 0.0]),
+            )
+        } else {
+            (0.0, DVector::zeros(3))
+        };
+        Ok(ConstraintEval { v, phi, dphi, grad })
+    }
+
     /// Ground truth after a step: no link of the chain touches a scene object.
     pub fn links_clear(&self, q: &DVector<f64>, scene: &Scene) -> Result<(), (usize, Fault)> {
         let Some(c) = &self.chain else { return Ok(()) };
@@ -241,7 +297,10 @@ impl Model {
             (ConstraintKind::Occlusion { object, beta }, Some(s), Some(v)) => {
                 Ok(v.occlusion(&scene.objects[*object], *beta, s))
             }
-            (ConstraintKind::Obstacle { object, n_bar, k1, k2 }, Some(s), Some(v)) => {
+            (ConstraintKind::Obstacle { object, n_bar, k1, k2, link: Some(l) }, ..) => {
+                self.link_obstacle(*l, &scene.objects[*object], [*n_bar, *k1, *k2], q)
+            }
+            (ConstraintKind::Obstacle { object, n_bar, k1, k2, link: None }, Some(s), Some(v)) => {
                 Ok(v.obstacle(&scene.objects[*object], *n_bar, *k1, *k2, s, &scene.camera_velocity)?)
             }
             (ConstraintKind::FieldOfView { margin }, Some(s), Some(v)) => Ok(v.field_of_view(*margin, s)),

@@ -54,29 +54,56 @@ fn iso(m: &Isometry3<f64>) -> Pose {
     Pose::from_parts(Vector::new(t.x, t.y, t.z), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
 }
 
-/// Does the solid at `at` touch or overlap the scene object's shape?
-pub fn solid_touches(solid: &Solid, at: &Isometry3<f64>, shape: &Shape, center: &Point3<f64>) -> bool {
-    use parry3d_f64::query::intersection_test;
-    let obj_pose = pose(center);
-    let obj: Box<dyn parry3d_f64::shape::Shape> = match shape {
+type Parry = Box<dyn parry3d_f64::shape::Shape>;
+
+/// A scene object as parry's shape and pose.
+fn object(shape: &Shape, center: &Point3<f64>) -> (Parry, Pose) {
+    let s: Parry = match shape {
         Shape::Ball { radius } => Box::new(Ball::new(*radius)),
         Shape::Cuboid { half } => Box::new(Cuboid::new(arr(*half))),
         Shape::Capsule { a, b, radius } => Box::new(Capsule::new(arr(*a), arr(*b), *radius)),
     };
+    (s, pose(center))
+}
+
+/// A link's solid at `at` as parry's shape and pose.
+fn solid(solid: &Solid, at: &Isometry3<f64>) -> (Parry, Pose) {
     // parry's cylinder stands along y: turned by Rx(90°), its y is the link's z.
     let upright = Isometry3::from_parts(
         nalgebra::Translation3::identity(),
         nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
     );
-    let (mine, at): (Box<dyn parry3d_f64::shape::Shape>, Pose) = match solid {
+    match solid {
         Solid::Ball { radius } => (Box::new(Ball::new(*radius)), iso(at)),
         Solid::Cuboid { half } => (Box::new(Cuboid::new(arr(*half))), iso(at)),
         Solid::Cylinder { radius, half_length } => {
             (Box::new(Cylinder::new(*half_length, *radius)), iso(&(at * upright)))
         }
         Solid::Capsule { radius, half_length } => (Box::new(Capsule::new_z(*half_length, *radius)), iso(at)),
-    };
-    intersection_test(&at, mine.as_ref(), &obj_pose, obj.as_ref()).is_ok_and(|r| r.intersecting)
+    }
+}
+
+/// Does the solid at `at` touch or overlap the scene object's shape?
+pub fn solid_touches(s: &Solid, at: &Isometry3<f64>, shape: &Shape, center: &Point3<f64>) -> bool {
+    let ((a, pa), (b, pb)) = (solid(s, at), object(shape, center));
+    parry3d_f64::query::intersection_test(&pa, a.as_ref(), &pb, b.as_ref()).is_ok_and(|r| r.intersecting)
+}
+
+/// The closest points of the solid at `at` and the object (on the solid, on the object),
+/// when they are apart by less than `max`; `None` when they touch or are farther.
+pub fn solid_closest(
+    s: &Solid,
+    at: &Isometry3<f64>,
+    shape: &Shape,
+    center: &Point3<f64>,
+    max: f64,
+) -> Option<(Point3<f64>, Point3<f64>)> {
+    use parry3d_f64::query::{ClosestPoints, closest_points};
+    let ((a, pa), (b, pb)) = (solid(s, at), object(shape, center));
+    match closest_points(&pa, a.as_ref(), &pb, b.as_ref(), max) {
+        Ok(ClosestPoints::WithinMargin(x, y)) => Some((p(x), p(y))),
+        _ => None,
+    }
 }
 
 /// Does the segment `from → to` pass through the shape (ignoring its last 1e-6)?
