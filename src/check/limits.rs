@@ -13,7 +13,29 @@ fn items(v: Option<&Val>) -> Option<&[Val]> {
     }
 }
 
+/// A URDF robot's start inside the limits of its chain.
+fn urdf_start(p: &Program, chain: &crate::robot::Chain, diags: &mut Diagnostics) {
+    let Some(start) = items(p.section(Section::Scene).fields.get("start")) else { return };
+    for (q, j) in start.iter().zip(&chain.joints) {
+        let Some(x) = q.num() else { continue };
+        let (side, bound) = if x < j.lower { ("below", j.lower) } else if x > j.upper { ("above", j.upper) } else { continue };
+        diags.push(
+            Diagnostic::new(
+                Code::OutOfRange,
+                q.span,
+                format!("joint `{}` starts at {x}, {side} its URDF limit {bound}", j.name),
+            )
+            .label("outside the joint limits")
+            .help("start the robot inside its limits: the first iteration would fail"),
+        );
+    }
+}
+
 pub fn limits(p: &Program, diags: &mut Diagnostics) {
+    if let Some(chain) = &p.robot.chain {
+        urdf_start(p, chain, diags);
+        return;
+    }
     let f = &p.robot.fields;
     let (lo, hi) = (items(f.get("q_min")), items(f.get("q_max")));
     if let (Some(lo), Some(hi)) = (lo, hi) {

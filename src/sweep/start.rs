@@ -67,8 +67,11 @@ pub fn goal_in_view(plan: &Plan) -> Result<(), String> {
 /// and the camera touches nothing.
 pub fn in_view(plan: &Plan) -> Result<(), String> {
     let model = Model::new(plan).map_err(|f| f.message)?;
-    let Some(v) = &model.vision else { return Ok(()) };
     let scene = crate::runtime::model::scene(&plan.objects);
+    // An arm's links clear of every object too.
+    let q = DVector::from_column_slice(&plan.start);
+    model.links_clear(&q, &scene).map_err(|(_, f)| format!("at the start: {}", f.message))?;
+    let Some(v) = &model.vision else { return Ok(()) };
     let s = v.sense(&DVector::from_column_slice(&plan.start)).map_err(|e| format!("at the start: {}", e.message))?;
     v.hard_check(&s, &scene).map_err(|e| format!("at the start: {}", e.message))
 }
