@@ -333,27 +333,27 @@ impl Conform<'_> {
             );
             return None;
         };
-        if b.robots == Robots::Vision && self.scope.vision == Some(false) {
+        let missing = match b.robots {
+            Robots::Vision if self.scope.vision == Some(false) => Some((
+                "needs a camera",
+                "vision features, camera poses, occlusion and obstacles need a camera: `import std.gantry`, \
+                 or an arm from its URDF with a `camera { on: … }`",
+            )),
+            Robots::Chain if self.scope.chain == Some(false) => Some((
+                "needs a robot's links",
+                "frame tasks need a robot read from its URDF: `robot urdf(\"arm.urdf\")`",
+            )),
+            _ => None,
+        };
+        if let Some((label, help)) = missing {
             self.err(
                 Diagnostic::new(
                     Code::Unavailable,
                     call.name_span,
                     format!("`{}` is not available on this robot", b.name),
                 )
-                .label("needs a camera")
-                .help("vision features, camera poses, occlusion and obstacles need the gantry: `import std.gantry`"),
-            );
-            return None;
-        }
-        if b.robots == Robots::Chain && self.scope.chain == Some(false) {
-            self.err(
-                Diagnostic::new(
-                    Code::Unavailable,
-                    call.name_span,
-                    format!("`{}` is not available on this robot", b.name),
-                )
-                .label("needs a robot's links")
-                .help("frame tasks need a robot read from its URDF: `robot urdf(\"arm.urdf\")`"),
+                .label(label)
+                .help(help),
             );
             return None;
         }

@@ -18,7 +18,13 @@ fn urdf_start(p: &Program, chain: &crate::robot::Chain, diags: &mut Diagnostics)
     let Some(start) = items(p.section(Section::Scene).fields.get("start")) else { return };
     for (q, j) in start.iter().zip(&chain.joints) {
         let Some(x) = q.num() else { continue };
-        let (side, bound) = if x < j.lower { ("below", j.lower) } else if x > j.upper { ("above", j.upper) } else { continue };
+        let (side, bound) = if x < j.lower {
+            ("below", j.lower)
+        } else if x > j.upper {
+            ("above", j.upper)
+        } else {
+            continue;
+        };
         diags.push(
             Diagnostic::new(
                 Code::OutOfRange,

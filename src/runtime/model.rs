@@ -138,17 +138,7 @@ impl Model {
         let jp = j.rows(0, 3) - crate::math::skew(&r) * j.rows(3, 3); //                     (3, k)
         let f0 = nalgebra::Matrix3::from_rows(&[n0.transpose(), t0.transpose(), z0.transpose()]);
         let dphi = DMatrix::from_fn(3, 3, |i, k| f0[(i, k)]) * jp; //                        (3, k)
-        let phi = DVector::from_column_slice(&[n, 0.0, 0.0]);
-        let (v, grad) = if n < n_bar {
-            let inv = 1.0 / n - 1.0 / n_bar;
-            (
-                0.5 * k1 * inv * inv,
-                DVector::from_column_slice(&[-k1 * inv / (n * n), 0.5 * k2 * (n - n_bar).powi(2), 0.0]),
-            )
-        } else {
-            (0.0, DVector::zeros(3))
-        };
-        Ok(ConstraintEval { v, phi, dphi, grad })
+        Ok(crate::sim::world::obstacle_eval(n, dphi, n_bar, k1, k2))
     }
 
     /// Ground truth after a step: no link of the chain touches a scene object.

@@ -296,17 +296,7 @@ impl Vision {
         let lin = s.jc.rows(0, 3).into_owned(); //                                    (3, k)
         let r = r0t * f_r_c; //                                                       (3, 3)
         let dphi = DMatrix::from_fn(3, 3, |i, j| r[(i, j)]) * lin; //                (3, k)
-        let phi = DVector::from_column_slice(&[n, 0.0, 0.0]);
-        let (v, grad) = if n < n_bar {
-            let inv = 1.0 / n - 1.0 / n_bar;
-            (
-                0.5 * k1 * inv * inv,
-                DVector::from_column_slice(&[-k1 * inv / (n * n), 0.5 * k2 * (n - n_bar).powi(2), 0.0]),
-            )
-        } else {
-            (0.0, DVector::zeros(3))
-        };
-        Ok(CostEval { v, phi, dphi, grad })
+        Ok(obstacle_eval(n, dphi, n_bar, k1, k2))
     }
 
     /// Ground truth after a step: every dot visible and unhidden, no contact.
@@ -366,6 +356,19 @@ pub fn obstacle_frame(n0: &Vector3<f64>, v: &Vector3<f64>) -> (Vector3<f64>, Vec
         n0.cross(&helper).normalize()
     };
     (t0, n0.cross(&t0))
+}
+
+/// (47), (48) at the distance `n` with `∂Φ/∂q` in the frame F0: Φ = (n, 0, 0),
+/// `V = ½ k1 (1/n − 1/n̄)²` inside n̄, and its gradient with the rotational part k2.
+pub fn obstacle_eval(n: f64, dphi: DMatrix<f64>, n_bar: f64, k1: f64, k2: f64) -> CostEval {
+    let phi = DVector::from_column_slice(&[n, 0.0, 0.0]);
+    let (v, grad) = if n < n_bar {
+        let inv = 1.0 / n - 1.0 / n_bar;
+        (0.5 * k1 * inv * inv, DVector::from_column_slice(&[-k1 * inv / (n * n), 0.5 * k2 * (n - n_bar).powi(2), 0.0]))
+    } else {
+        (0.0, DVector::zeros(3))
+    };
+    CostEval { v, phi, dphi, grad }
 }
 
 /// `V` from Φ: `exp(−β |Φ|²)` for occlusion.
