@@ -43,8 +43,6 @@ pub const KEYWORDS: &[&str] = &[
     "violated",
     "event",
     "final_stack",
-    "std.gantry",
-    "std.moments",
 ];
 
 /// `:until done`: the end of the run, not an event.
@@ -124,6 +122,8 @@ pub fn complete(line: &str, pos: usize, words: &Words) -> (usize, Vec<String>) {
             .chain(builtins())
             .chain(sections())
             .map(String::from)
+            // The standard library's modules, from the embedded files.
+            .chain(crate::stdlib::FILES.iter().map(|(name, _)| format!("std.{name}")))
             .chain(words.tasks.iter().chain(&words.constraints).chain(&words.objects).cloned())
             .collect()
     };
