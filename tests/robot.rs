@@ -347,3 +347,51 @@ fn a_link_obstacle_measures_the_link_and_its_derivative() {
     }
     assert!(checked >= 15, "only {checked} of 20 configurations clear of the ball");
 }
+
+/// What a hostile file found (and what must stay fixed): a long chain reads (in linear
+/// time), a huge axis is a direction, names reach the terminal escaped, a FIFO is refused.
+#[test]
+fn hostile_urdfs_are_read_or_refused_with_a_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 5000;
+    let mut s = String::from("<robot name=\"chain\">\n");
+    for i in 0..=n {
+        s += &format!("<link name=\"l{i}\"/>\n");
+    }
+    for i in 0..n {
+        s += &format!(
+            "<joint name=\"j{i}\" type=\"revolute\"><parent link=\"l{i}\"/><child link=\"l{}\"/>\
+             <axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" velocity=\"1\"/></joint>\n",
+            i + 1
+        );
+    }
+    s += "</robot>\n";
+    assert_eq!(chain(&s, None).dof(), n);
+    // An axis of 1e200 is the x axis: the rotation stays a rotation.
+    let c = chain(
+        "<robot name=\"a\"><link name=\"b\"/><link name=\"t\"/><joint name=\"j\" type=\"revolute\">\
+         <parent link=\"b\"/><child link=\"t\"/><axis xyz=\"1e200 0 0\"/><limit lower=\"-1\" upper=\"1\" velocity=\"1\"/></joint></robot>",
+        None,
+    );
+    let r = c.pose(&[0.5]).rotation.to_rotation_matrix().into_inner();
+    assert!((r * r.transpose() - nalgebra::Matrix3::identity()).abs().max() < 1e-12);
+    assert!((c.jacobian(&[0.5])[(3, 0)] - 1.0).abs() < 1e-12);
+    // A name with a terminal control (the 8-bit CSI) and a newline is printed escaped.
+    let esc = dir.path().join("esc.urdf");
+    std::fs::write(
+        &esc,
+        "<robot name=\"r&#x9b;31m&#10;tip position\"><link name=\"b\"/><link name=\"t\"/><joint name=\"j&#x9b;x\" \
+         type=\"revolute\"><parent link=\"b\"/><child link=\"t\"/><limit lower=\"-1\" upper=\"1\" velocity=\"1\"/></joint></robot>",
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq")).arg("robot").arg(&esc).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && !text.contains('\u{1b}') && !text.contains('\u{9b}'), "{text:?}");
+    assert!(text.starts_with("robot `r\\u{9b}31m\\ntip position`: 1 joint from"), "{text}");
+    // A FIFO is refused at once, not waited on.
+    let fifo = dir.path().join("pipe.urdf");
+    assert!(std::process::Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq")).arg("robot").arg(&fifo).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a regular file"));
+}

@@ -412,6 +412,18 @@ fn urdf_chain(m: &Merged, models: &Models, diags: &mut Diagnostics) -> Option<Ar
     // A default base or tip the model does not settle is reported at the robot's file.
     let named = Named { base: Some(base.map_or(file_at, |b| b.1)), tip: Some(tip.map_or(file_at, |t| t.1)) };
     match Chain::new(urdf, base.map(|b| b.0), tip.map(|t| t.0), named) {
+        Ok(c) if c.dof() > super::sizes::MAX_DOF => {
+            diags.push(
+                Diagnostic::new(
+                    Code::OutOfRange,
+                    file_at,
+                    format!("the chain has {} joints, more than {}", c.dof(), super::sizes::MAX_DOF),
+                )
+                .label("too many joints")
+                .help("choose a base and a tip closer together"),
+            );
+            None
+        }
         Ok(c) => {
             meshes(&c, file_at, diags);
             Some(Arc::new(c))

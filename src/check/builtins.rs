@@ -24,6 +24,8 @@ pub enum Ty {
     Words(&'static [&'static str]),
     /// A vector of three lengths.
     Point3,
+    /// Three angles (x-y-z).
+    Angles3,
     /// A vector of numbers, any length (dimensionless or any unit).
     Numbers,
     /// A list of rows of numbers (a matrix).
@@ -305,7 +307,7 @@ pub static BUILTINS: &[Builtin] = &[
     ),
     frame(
         "link_orientation",
-        &[p("link", Ty::Text, D::Required), p("target", Ty::Numbers, D::Required)],
+        &[p("link", Ty::Text, D::Required), p("target", Ty::Angles3, D::Required)],
         3,
         |r| TaskKind::Frame { link: r.link("link"), goal: FrameGoal::Orientation(r.xyz("target")) },
         "a link's orientation to x-y-z angles: e = θu of R R*ᵀ",
@@ -315,7 +317,7 @@ pub static BUILTINS: &[Builtin] = &[
         &[
             p("link", Ty::Text, D::Required),
             p("position", Ty::Point3, D::Required),
-            p("angles", Ty::Numbers, D::Required),
+            p("angles", Ty::Angles3, D::Required),
         ],
         6,
         |r| TaskKind::Frame { link: r.link("link"), goal: FrameGoal::Pose(r.xyz("position"), r.xyz("angles")) },

@@ -216,6 +216,7 @@ impl Conform<'_> {
                 };
             }
             Ty::Point3 => self.vector(v, Some(3), |_| Some(Dim::LENGTH)),
+            Ty::Angles3 => self.vector(v, Some(3), |_| Some(Dim::ANGLE)),
             Ty::Numbers => self.vector(v, None, |_| None),
             Ty::Matrix => match &v.kind {
                 ValKind::List(rows) if !rows.is_empty() => {

@@ -62,7 +62,7 @@ pub fn point(t: &Declared, p: &Program, diags: &mut Diagnostics) {
     }
 }
 
-/// A frame task: its link on the chain, its angles three.
+/// A frame task (and `obstacle(link:)`): its link on the chain.
 pub fn frame(t: &Declared, p: &Program, diags: &mut Diagnostics) {
     let Some(chain) = &p.robot.chain else { return };
     if let Some(super::value::Val { kind: super::value::ValKind::Str(name), span }) = t.args.get("link") {
@@ -75,17 +75,6 @@ pub fn frame(t: &Declared, p: &Program, diags: &mut Diagnostics) {
                 Diagnostic::new(Code::UrdfUnknownLink, *span, format!("`{name}` is not a link of the chain"))
                     .label("no such link")
                     .help(hint),
-            );
-        }
-    }
-    for k in ["target", "angles"] {
-        let Some(v) = t.args.get(k) else { continue };
-        let n = v.elements().map_or(0, |e| e.len());
-        if t.kind.name != "link_position" && k == "target" && n != 3 || k == "angles" && n != 3 {
-            diags.push(
-                Diagnostic::new(Code::WrongLength, v.span, format!("`{k}` has {n} angles, not 3"))
-                    .label("three x-y-z angles")
-                    .help("write [rx, ry, rz], e.g. [180 deg, 0 deg, 90 deg]"),
             );
         }
     }

@@ -43,10 +43,16 @@ struct RobotJson<'a> {
 pub(super) fn robot(ctx: &Ctx, a: &RobotArgs, out: &mut Out) -> ExitCode {
     let text = match crate::stdlib::urdf(a.file) {
         Some(t) => t.to_string(),
-        None => match FsLoader.read_root(std::path::Path::new(a.file), &Limits::default()) {
-            Ok(t) => t,
-            Err(e) => return read_error(out, a.file, &e),
-        },
+        None => {
+            // Refused before opening: a FIFO would block, a device never end.
+            if std::fs::metadata(a.file).is_ok_and(|m| !m.is_file()) {
+                return fail(out, format!("cannot read `{}`: it is not a regular file", diag::escape(a.file)));
+            }
+            match FsLoader.read_root(std::path::Path::new(a.file), &Limits::default()) {
+                Ok(t) => t,
+                Err(e) => return read_error(out, a.file, &e),
+            }
+        }
     };
     let mut map = SourceMap::new();
     let id = map.add(a.file, text.clone());
@@ -68,6 +74,15 @@ pub(super) fn robot(ctx: &Ctx, a: &RobotArgs, out: &mut Out) -> ExitCode {
     let rotation = [0, 1, 2].map(|i| [0, 1, 2].map(|k| r[(i, k)]));
     let t = pose.translation.vector;
     let jacobian: Vec<Vec<f64>> = (0..6).map(|i| jac.row(i).iter().copied().collect()).collect();
+    let finite = t.iter().chain(r.iter()).chain(jac.iter()).all(|x| x.is_finite());
+    if !finite {
+        return fail(
+            out,
+            "the pose or the Jacobian at this --q is not finite (a value of the model or of --q too large)\n  \
+             help: lengths in metres and angles in radians of a physical robot are far below 1e100"
+                .into(),
+        );
+    }
     match a.format {
         Format::Json => {
             let finite = |v: f64| v.is_finite().then_some(v);
@@ -132,9 +147,19 @@ fn configuration(q: Option<&str>, c: &Chain) -> Result<Vec<f64>, String> {
 }
 
 fn text_report(c: &Chain, q: &[f64], t: [f64; 3], r: [[f64; 3]; 3], jac: &[Vec<f64>]) -> String {
+    use crate::diag::escape;
     use crate::robot::JointMotion;
-    let mut s = format!("robot `{}`: {} joints from `{}` to `{}`\n\n", c.robot, c.dof(), c.base, c.tip);
-    let w = c.joints.iter().map(|j| j.name.len()).max().unwrap_or(5).max(5);
+    let plural = if c.dof() == 1 { "" } else { "s" };
+    let mut s = format!(
+        "robot `{}`: {} joint{plural} from `{}` to `{}`\n\n",
+        escape(&c.robot),
+        c.dof(),
+        escape(&c.base),
+        escape(&c.tip)
+    );
+    // Names as they will be printed (a control character escaped).
+    let names: Vec<String> = c.joints.iter().map(|j| escape(&j.name).into_owned()).collect();
+    let w = names.iter().map(|n| n.chars().count()).max().unwrap_or(5).max(5);
     s += &format!("  #  {:<w$}  kind        lower        upper        velocity\n", "joint");
     for (i, j) in c.joints.iter().enumerate() {
         let (unit, speed) = match j.motion {
@@ -146,15 +171,18 @@ fn text_report(c: &Chain, q: &[f64], t: [f64; 3], r: [[f64; 3]; 3], jac: &[Vec<f
         s += &format!(
             "  {:<2} {:<w$}  {:<10}  {:<11}  {:<11}  {vel}\n",
             i + 1,
-            j.name,
+            names[i],
             j.kind.word(),
             val(j.lower),
             val(j.upper)
         );
     }
-    let list = |v: &[f64]| {
-        v.iter().map(|x| format!("{:>9.5}", if x.abs() < 5e-6 { 0.0 } else { *x })).collect::<Vec<_>>().join(" ")
+    let cell = |x: f64| match x.abs() {
+        a if a < 5e-6 => format!("{:>9.5}", 0.0),
+        a if a >= 1e4 => format!("{x:>9.2e}"),
+        _ => format!("{x:>9.5}"),
     };
+    let list = |v: &[f64]| v.iter().map(|x| cell(*x)).collect::<Vec<_>>().join(" ");
     s += &format!("\nat q = [{}]\n", q.iter().map(|x| number(*x)).collect::<Vec<_>>().join(", "));
     s += &format!("tip position (m, base frame)  {}\n", list(&t));
     s += "tip rotation (base frame)\n";

@@ -87,7 +87,7 @@ impl Chain {
         let mut path = vec![];
         let mut link = tip;
         while link != base {
-            let Some(j) = u.joints.iter().position(|j| j.child == link) else {
+            let Some(j) = u.parent[link] else {
                 return Err(Diagnostic::new(
                     Code::UrdfChain,
                     span(at.tip),
@@ -147,7 +147,9 @@ impl Chain {
                         axis: joint.axis,
                         lower: limit.lower,
                         upper: limit.upper,
-                        velocity: limit.velocity,
+                        // 0 is what many files write for "not given": no limit, as the
+                        // runtime's saturation reads it.
+                        velocity: if limit.velocity > 0.0 { limit.velocity } else { f64::INFINITY },
                     });
                     offset = Isometry3::identity();
                 }
@@ -251,18 +253,16 @@ fn names(u: &Urdf, links: impl Iterator<Item = usize>) -> String {
 
 /// The links below `l` (not `l` itself), in file order.
 fn below(u: &Urdf, l: usize) -> Vec<usize> {
-    (0..u.links.len())
-        .filter(|&k| {
-            let mut at = k;
-            while let Some(j) = u.parent_joint(at) {
-                if j.parent == l {
-                    return true;
-                }
-                at = j.parent;
-            }
-            false
-        })
-        .collect()
+    let mut out = vec![];
+    let mut todo = vec![l];
+    while let Some(k) = todo.pop() {
+        for &j in &u.children[k] {
+            out.push(u.joints[j].child);
+            todo.push(u.joints[j].child);
+        }
+    }
+    out.sort_unstable();
+    out
 }
 
 fn root(u: &Urdf) -> Result<usize, Diagnostic> {
@@ -283,7 +283,7 @@ fn root(u: &Urdf) -> Result<usize, Diagnostic> {
 }
 
 fn only_leaf(u: &Urdf, base: usize, at: Span) -> Result<usize, Diagnostic> {
-    let leaves: Vec<usize> = below(u, base).into_iter().filter(|&l| !u.joints.iter().any(|j| j.parent == l)).collect();
+    let leaves: Vec<usize> = below(u, base).into_iter().filter(|&l| u.children[l].is_empty()).collect();
     match leaves.as_slice() {
         [l] => Ok(*l),
         [] => Err(Diagnostic::new(Code::UrdfChain, at, format!("no link below `{}`", u.links[base].name))

@@ -6,10 +6,11 @@
 //! and `<mimic>`. Everything else (inertia, visuals, materials, transmissions, gazebo tags)
 //! is skipped. A DTD is refused (roxmltree's default): no entity expansion.
 
-use crate::diag::{Code, Diagnostic};
+use crate::diag::{Code, Diagnostic, escape};
 use crate::source::{SourceId, Span};
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use roxmltree::Node;
+use std::collections::HashMap;
 
 /// A parsed URDF file.
 #[derive(Clone, Debug)]
@@ -19,6 +20,10 @@ pub struct Urdf {
     pub joints: Vec<Joint>,
     /// The `<robot>` element.
     pub span: Span,
+    /// Per link, the joint whose child it is (none for a root).
+    pub parent: Vec<Option<usize>>,
+    /// Per link, the joints whose parent it is.
+    pub children: Vec<Vec<usize>>,
 }
 
 #[derive(Clone, Debug)]
@@ -113,7 +118,7 @@ impl Urdf {
 
     /// The joint whose child is `link` (none for a root).
     pub fn parent_joint(&self, link: usize) -> Option<&Joint> {
-        self.joints.iter().find(|j| j.child == link)
+        self.parent.get(link).copied().flatten().map(|j| &self.joints[j])
     }
 }
 
@@ -134,28 +139,33 @@ pub fn parse(file: SourceId, text: &str) -> Result<Urdf, Diagnostic> {
     let p = Reader { file, text };
     let name = root.attribute("name").unwrap_or("").to_string();
     let mut links: Vec<Link> = vec![];
+    // Names to indices: a long chain is read in linear time.
+    let mut by_name: HashMap<String, usize> = HashMap::new();
     for n in root.children().filter(|n| n.has_tag_name("link")) {
         let name = p.required(n, "name")?;
-        if let Some(prev) = links.iter().find(|l| l.name == name) {
-            return Err(Diagnostic::new(Code::UrdfTree, at(n), format!("link `{name}` declared twice"))
+        if let Some(&prev) = by_name.get(name) {
+            return Err(Diagnostic::new(Code::UrdfTree, at(n), format!("link `{}` declared twice", escape(name)))
                 .label("again here")
-                .note(prev.span, "first declared here")
+                .note(links[prev].span, "first declared here")
                 .help("give each link its own name"));
         }
         let collisions: Result<Vec<_>, _> =
             n.children().filter(|c| c.has_tag_name("collision")).map(|c| p.collision(c)).collect();
+        by_name.insert(name.to_string(), links.len());
         links.push(Link { name: name.to_string(), collisions: collisions?, span: at(n) });
     }
     let mut joints: Vec<Joint> = vec![];
+    let mut joint_names: HashMap<String, usize> = HashMap::new();
+    let mut parent: Vec<Option<usize>> = vec![None; links.len()];
     for n in root.children().filter(|n| n.has_tag_name("joint")) {
-        let j = p.joint(n, &links)?;
-        if let Some(prev) = joints.iter().find(|o| o.name == j.name) {
-            return Err(Diagnostic::new(Code::UrdfTree, j.span, format!("joint `{}` declared twice", j.name))
+        let j = p.joint(n, &links, &by_name)?;
+        if let Some(&prev) = joint_names.get(&j.name) {
+            return Err(Diagnostic::new(Code::UrdfTree, j.span, format!("joint `{}` declared twice", escape(&j.name)))
                 .label("again here")
-                .note(prev.span, "first declared here")
+                .note(joints[prev].span, "first declared here")
                 .help("give each joint its own name"));
         }
-        if let Some(prev) = joints.iter().find(|o| o.child == j.child) {
+        if let Some(prev) = parent[j.child].map(|k| &joints[k]) {
             let child = &links[j.child].name;
             return Err(Diagnostic::new(
                 Code::UrdfTree,
@@ -166,31 +176,47 @@ pub fn parse(file: SourceId, text: &str) -> Result<Urdf, Diagnostic> {
             .note(prev.span, "first parent")
             .help("a URDF is a tree: each link is the child of at most one joint"));
         }
+        joint_names.insert(j.name.clone(), joints.len());
+        parent[j.child] = Some(joints.len());
         joints.push(j);
     }
-    let urdf = Urdf { name, links, joints, span: at(root) };
+    let mut children = vec![vec![]; links.len()];
+    for (k, j) in joints.iter().enumerate() {
+        children[j.parent].push(k);
+    }
+    let urdf = Urdf { name, links, joints, span: at(root), parent, children };
     cycle(&urdf)?;
     Ok(urdf)
 }
 
-/// A joint chain that comes back to a link it left is no tree.
+/// A joint chain that comes back to a link it left is no tree. Each link has at most one
+/// parent, so following parents from each link once (marking what is settled) is linear.
 fn cycle(u: &Urdf) -> Result<(), Diagnostic> {
+    // 0: not seen, 1: on the walk being followed, 2: settled (reaches a root).
+    let mut state = vec![0u8; u.links.len()];
     for start in 0..u.links.len() {
+        let mut walk = vec![];
         let mut link = start;
-        for _ in 0..=u.joints.len() {
+        while state[link] == 0 {
+            state[link] = 1;
+            walk.push(link);
             match u.parent_joint(link) {
-                Some(j) if j.parent == start => {
-                    return Err(Diagnostic::new(
-                        Code::UrdfTree,
-                        j.span,
-                        format!("the joints form a cycle through link `{}`", u.links[start].name),
-                    )
-                    .label("closes the cycle")
-                    .help("a URDF is a tree: a link cannot be below itself"));
-                }
                 Some(j) => link = j.parent,
                 None => break,
             }
+        }
+        if state[link] == 1 && u.parent_joint(link).is_some() && walk.contains(&link) {
+            let j = u.parent_joint(link).map(|j| j.span).unwrap_or(u.span);
+            return Err(Diagnostic::new(
+                Code::UrdfTree,
+                j,
+                format!("the joints form a cycle through link `{}`", escape(&u.links[link].name)),
+            )
+            .label("closes the cycle")
+            .help("a URDF is a tree: a link cannot be below itself"));
+        }
+        for l in walk {
+            state[l] = 2;
         }
     }
     Ok(())
@@ -366,7 +392,7 @@ impl Reader<'_> {
             .help(format!("write `<{tag} {a}=\"…\" …/>`"))
     }
 
-    fn joint(&self, n: Node, links: &[Link]) -> Result<Joint, Diagnostic> {
+    fn joint(&self, n: Node, links: &[Link], by_name: &HashMap<String, usize>) -> Result<Joint, Diagnostic> {
         let name = self.required(n, "name")?.to_string();
         let ty = self.required(n, "type")?;
         let kind = match ty {
@@ -389,7 +415,7 @@ impl Reader<'_> {
         let link_of = |tag: &str| -> Result<usize, Diagnostic> {
             let e = self.child(n, tag)?;
             let l = self.required(e, "link")?;
-            links.iter().position(|k| k.name == l).ok_or_else(|| {
+            by_name.get(l).copied().ok_or_else(|| {
                 let hint = crate::diag::did_you_mean(l, links.iter().map(|k| k.name.as_str()))
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| "declare it with `<link name=\"…\"/>`".to_string());
@@ -409,7 +435,10 @@ impl Reader<'_> {
             None => Vector3::x(),
         };
         let moves = matches!(kind, JointKind::Revolute | JointKind::Continuous | JointKind::Prismatic);
-        if moves && axis_v.norm() < 1e-9 {
+        // Scaled by its largest component first: 1e200 or 1e-200 is a direction too.
+        let big = axis_v.amax();
+        let axis_v = if big > 0.0 { axis_v / big } else { axis_v };
+        if moves && big == 0.0 {
             let a = n.children().find(|c| c.has_tag_name("axis")).unwrap_or(n);
             return Err(Diagnostic::new(Code::UrdfNumber, self.at(a), format!("joint `{name}` has a zero axis"))
                 .label("no direction")
