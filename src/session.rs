@@ -24,6 +24,16 @@ impl Run {
     }
 }
 
+/// The file on disk a source was read from, resolved (`None`: the standard library, a
+/// `--set` text, a name that is no file).
+fn resolve(map: &SourceMap, id: SourceId) -> Option<std::path::PathBuf> {
+    let f = map.get(id)?;
+    if f.name.starts_with("std/") || f.name.starts_with("--") {
+        return None;
+    }
+    std::fs::canonicalize(&f.name).ok()
+}
+
 /// A compiled plan, ready to run, and the warnings of its check.
 pub type Planned = Checked<Arc<Plan>>;
 
@@ -94,6 +104,11 @@ pub struct Session {
     root: Option<SourceId>,
     files: Vec<File>,
     load_diags: Diagnostics,
+    /// Every source parsed so far: a load parses only the sources new since the last one.
+    parsed: check::loader::Parsed,
+    /// The resolved path of each source of the map up to its length, for
+    /// [`Session::input_paths`] (`None`: not a file on disk).
+    resolved: Vec<Option<std::path::PathBuf>>,
 }
 
 impl Default for Session {
@@ -116,6 +131,8 @@ impl Session {
             root: None,
             files: vec![],
             load_diags: Diagnostics::default(),
+            parsed: check::loader::Parsed::default(),
+            resolved: vec![],
         }
     }
 
@@ -145,16 +162,51 @@ impl Session {
     /// folder of `name` and below, and the allowed library folders.
     pub fn load_text(&mut self, name: &str, text: &str) {
         let id = self.map.add(name, text);
+        self.load_id(name, id);
+    }
+
+    /// Loads a root that only imports `paths` (relative, in order; none may hold a quote, a
+    /// backslash or a line break), as [`Session::load_text`] loads its text
+    /// `import "PATH"` line by line, but without parsing it: the REPL's root, rebuilt at every
+    /// input, grows with every declaration typed.
+    pub fn load_imports(&mut self, name: &str, paths: &[String]) {
+        let mut text = String::new();
+        let mut items = vec![];
+        for p in paths {
+            let start = text.len();
+            text.push_str(&format!("import \"{p}\"\n"));
+            let end = text.len() - 1;
+            items.push(syntax::ast::Item::Import(syntax::ast::Import {
+                path: syntax::ast::ImportPath::Relative(p.clone()),
+                path_span: Span::new(SourceId(self.map.len() as u32), start + 7, end),
+                span: Span::new(SourceId(self.map.len() as u32), start, end),
+            }));
+        }
+        // A path with a `/` ends its span where the parser's rule for a comment-free token
+        // does not: such a root is parsed (the REPL's never is, its paths are file names).
+        if paths.iter().any(|p| p.contains('/')) {
+            return self.load_text(name, &text);
+        }
+        let id = self.map.add(name, text);
+        self.parsed.insert(id, File { source: id, items });
+        self.load_id(name, id);
+    }
+
+    fn load_id(&mut self, name: &str, id: SourceId) {
         let mut sandbox = Sandbox::new(self.limits);
         sandbox.allow(std::path::Path::new(name).parent().unwrap_or(std::path::Path::new("")));
         for d in &self.allowed {
             sandbox.allow(d);
         }
-        let (files, diags) = check::load(&mut self.map, self.loader.as_ref(), &sandbox, id);
+        let (files, diags) =
+            check::loader::load_cached(&mut self.map, self.loader.as_ref(), &sandbox, id, &mut self.parsed);
 
         self.root = Some(id);
         self.files = files;
         self.load_diags = diags;
+        // Resolved once, when read: the REPL asks for the inputs at every input.
+        let known = self.resolved.len();
+        self.resolved.extend((known..self.map.len()).map(|i| resolve(&self.map, SourceId(i as u32))));
     }
 
     /// The name the root script was loaded under (its path, for a file).
@@ -182,11 +234,8 @@ impl Session {
     /// The files on disk this load read (the root and its imports), resolved: what a run's
     /// outputs must never overwrite.
     pub fn input_paths(&self) -> Vec<std::path::PathBuf> {
-        (0..self.map.len() as u32)
-            .filter_map(|i| self.map.get(SourceId(i)))
-            .filter(|f| !f.name.starts_with("std/") && !f.name.starts_with("--"))
-            .filter_map(|f| std::fs::canonicalize(&f.name).ok())
-            .collect()
+        let later = (self.resolved.len()..self.map.len()).map(|i| resolve(&self.map, SourceId(i as u32)));
+        self.resolved.iter().cloned().chain(later).flatten().collect()
     }
 
     pub fn root(&self) -> Option<SourceId> {
@@ -343,5 +392,27 @@ impl Session {
         let text = self.map.get(root).map(|f| f.text.clone()).unwrap_or_default();
         let file = syntax::parse_file(root, &text)?;
         Ok(syntax::pretty::format_file(&file, &text))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The root `load_imports` builds is the file the parser makes of its text.
+    #[test]
+    fn a_root_of_imports_is_built_as_the_parser_reads_it() {
+        let mut s = Session::with_loader(Box::new(FsLoader));
+        s.load_text("a.task", "let a = 1\n");
+        for paths in [vec!["a.task", "<input 1>", "b c.task", "<edits 2>"], vec!["a.task", "sub/b c.task"]] {
+            let paths: Vec<String> = paths.into_iter().map(String::from).collect();
+            s.load_imports("<repl>", &paths);
+            let root = s.root().unwrap();
+            let text = s.map.get(root).unwrap().text.clone();
+            let lines: String = paths.iter().map(|p| format!("import \"{p}\"\n")).collect();
+            assert_eq!(text, lines);
+            let parsed = syntax::parse_file(root, &text).unwrap();
+            assert_eq!(s.parsed.of(root, &text).as_ref().map(|(f, _)| f.clone()).ok(), Some(parsed));
+        }
     }
 }

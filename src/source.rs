@@ -103,6 +103,9 @@ impl SourceFile {
 #[derive(Clone, Debug, Default)]
 pub struct SourceMap {
     files: Vec<SourceFile>,
+    /// The first file of each name, so that [`SourceMap::find`] does not scan a map that
+    /// grows with every REPL input.
+    by_name: std::collections::HashMap<String, SourceId>,
 }
 
 impl SourceMap {
@@ -111,8 +114,11 @@ impl SourceMap {
     }
 
     pub fn add(&mut self, name: impl Into<String>, text: impl Into<String>) -> SourceId {
-        self.files.push(SourceFile::new(name, text));
-        SourceId(self.files.len() as u32 - 1)
+        let file = SourceFile::new(name, text);
+        let id = SourceId(self.files.len() as u32);
+        self.by_name.entry(file.name.clone()).or_insert(id);
+        self.files.push(file);
+        id
     }
 
     pub fn get(&self, id: SourceId) -> Option<&SourceFile> {
@@ -120,7 +126,7 @@ impl SourceMap {
     }
 
     pub fn find(&self, name: &str) -> Option<SourceId> {
-        self.files.iter().position(|f| f.name == name).map(|i| SourceId(i as u32))
+        self.by_name.get(name).copied()
     }
 
     pub fn len(&self) -> usize {

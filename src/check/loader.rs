@@ -45,14 +45,51 @@ impl Loader for FsLoader {
 /// Parses `root` and everything it imports. Files come back imports-first, root last,
 /// each once; syntax errors, refused or missing files and cycles are reported, never followed.
 pub fn load(map: &mut SourceMap, loader: &dyn Loader, sandbox: &Sandbox, root: SourceId) -> (Vec<File>, Diagnostics) {
+    load_cached(map, loader, sandbox, root, &mut Parsed::default())
+}
+
+/// The parse of each source already parsed (with the lints of its durations), by id: a
+/// source never changes once in the map, so a file imported again (the REPL re-checks the
+/// whole script at each input) is not parsed again.
+#[derive(Clone, Default)]
+pub struct Parsed {
+    files: std::collections::HashMap<SourceId, Result<(File, Vec<Diagnostic>), Diagnostic>>,
+}
+
+impl Parsed {
+    /// Records the parse of `id`, built without the parser (a file of imports only).
+    pub fn insert(&mut self, id: SourceId, file: File) {
+        self.files.insert(id, Ok((file, vec![])));
+    }
+
+    /// The parse of `id` (its text is `text`), from the cache or parsed now.
+    pub fn of(&mut self, id: SourceId, text: &str) -> &Result<(File, Vec<Diagnostic>), Diagnostic> {
+        self.files.entry(id).or_insert_with(|| {
+            parse_file(id, text).map(|f| {
+                let lints = super::durations::lint(&f).into_iter().collect();
+                (f, lints)
+            })
+        })
+    }
+}
+
+/// [`load`], parsing only the sources `cache` has not parsed yet.
+pub fn load_cached(
+    map: &mut SourceMap,
+    loader: &dyn Loader,
+    sandbox: &Sandbox,
+    root: SourceId,
+    cache: &mut Parsed,
+) -> (Vec<File>, Diagnostics) {
     let read = map.get(root).map_or(0, |f| f.text.len() as u64);
     let mut st = State {
         loader,
         sandbox,
+        cache,
         files: vec![],
         diags: Diagnostics::default(),
         stack: vec![],
-        done: vec![],
+        done: std::collections::HashSet::new(),
         read,
         imported: 0,
         over_count: false,
@@ -64,12 +101,13 @@ pub fn load(map: &mut SourceMap, loader: &dyn Loader, sandbox: &Sandbox, root: S
 struct State<'a> {
     loader: &'a dyn Loader,
     sandbox: &'a Sandbox,
+    cache: &'a mut Parsed,
     files: Vec<File>,
     diags: Diagnostics,
     /// The chain from the root to the file being visited (its length is bounded by
     /// `limits.depth`, so the recursion is too).
     stack: Vec<SourceId>,
-    done: Vec<SourceId>,
+    done: std::collections::HashSet<SourceId>,
     /// Bytes read so far, the root included.
     read: u64,
     imported: usize,
@@ -79,17 +117,19 @@ struct State<'a> {
 impl State<'_> {
     fn visit(&mut self, map: &mut SourceMap, id: SourceId) {
         self.stack.push(id);
-        let text = map.get(id).map(|f| f.text.clone()).unwrap_or_default();
-        let file = match parse_file(id, &text) {
-            Ok(f) => f,
+        let text = map.get(id).map_or("", |f| f.text.as_str());
+        let file = match self.cache.of(id, text) {
+            Ok((f, lints)) => {
+                lints.iter().for_each(|d| self.diags.push(d.clone()));
+                f.clone()
+            }
             Err(d) => {
-                self.diags.push(d);
+                self.diags.push(d.clone());
                 self.stack.pop();
-                self.done.push(id);
+                self.done.insert(id);
                 return;
             }
         };
-        super::durations::lint(&file).into_iter().for_each(|d| self.diags.push(d));
         let imports: Vec<Import> = file
             .items
             .iter()
@@ -118,7 +158,7 @@ impl State<'_> {
             }
         }
         self.stack.pop();
-        self.done.push(id);
+        self.done.insert(id);
         self.files.push(file);
     }
 

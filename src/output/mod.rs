@@ -184,7 +184,12 @@ impl Output {
 
     /// Adds files to the inputs nothing may be written over (a `:load`ed script).
     pub fn protect(&mut self, inputs: &[PathBuf]) {
-        self.inputs.extend(inputs.iter().filter_map(|p| std::fs::metadata(p).ok()).map(|m| FileId::of(&m)));
+        for id in inputs.iter().filter_map(|p| std::fs::metadata(p).ok()).map(|m| FileId::of(&m)) {
+            // Asked at every REPL input: the list stays one entry per file.
+            if !self.inputs.contains(&id) {
+                self.inputs.push(id);
+            }
+        }
     }
 
     pub(crate) fn is_input(&self, id: FileId) -> bool {

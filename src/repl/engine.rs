@@ -360,11 +360,27 @@ impl Repl {
             self.state.journal.clear();
             return Ok(out);
         };
+        // A declaration or a setting applies to the live run; only what cannot be carried
+        // over (see `Runner::rebase`) replays the run so far on the new plan.
+        let mut fallback = None;
+        if adopt == Adopt::Input && !self.state.journal.is_empty() {
+            match self.apply_live(&candidate, &planned) {
+                Ok(live) => {
+                    out += &live;
+                    let runner = self.state.runner.take();
+                    self.adopt(candidate, Some(planned), runner, error_keys, warning_keys);
+                    return Ok(out);
+                }
+                Err(why) => fallback = Some(why),
+            }
+        }
         let mut runner = Session::runner(&planned, &RunOptions::default()).map_err(cannot_start)?;
         let n = self.next_edits;
         self.next_edits += 1;
         let compiled = candidate.compile_actions(&mut self.session, &journal::actions(&self.state.journal), n)?;
         journal::replay(&mut runner, &self.state.journal, &compiled, &self.stop)?;
+        // The replay ran the whole journal on the new plan: no part of it ran under another.
+        self.state.journal.retain(|d| !matches!(d, Done::Applied { .. }));
         // A trace is of one script: a `:load` ends it. On a new plan it goes on while its
         // rows stay in order under its header; otherwise it ends here.
         if adopt == Adopt::Input {
@@ -374,9 +390,37 @@ impl Repl {
             out += &closed;
         }
         if !self.state.journal.is_empty() {
-            out += &format!("replayed the run so far on the new plan: {}\n", view::status(&self.session.map, &runner));
+            let why = fallback.map(|w| format!(" ({w}: the live run cannot follow it)")).unwrap_or_default();
+            out += &format!(
+                "replayed the run so far on the new plan{why}: {}\n",
+                view::status(&self.session.map, &runner)
+            );
         }
         self.adopt(candidate, Some(planned), Some(runner), error_keys, warning_keys);
+        Ok(out)
+    }
+
+    /// Carries the live run onto `planned` ([`Runner::rebase`]): what it said, or why it
+    /// cannot (the run is then replayed).
+    fn apply_live(&mut self, candidate: &Script, planned: &Planned) -> Result<String, String> {
+        let runner = self.state.runner.as_mut().ok_or("nothing runs")?;
+        let rebased = runner.rebase(planned.value.clone())?;
+        let it = runner.state().it;
+        let mut out: String = rebased.notes.iter().map(|n| format!("note: {n}\n")).collect();
+        let script = candidate.base.as_ref().map_or(script::ROOT, |b| b.path.as_str()).to_string();
+        out += &self.trace_follows(&script, "the REPL re-planned the run");
+        let status = self.state.runner.as_ref().map(|r| view::status(&self.session.map, r)).unwrap_or_default();
+        if rebased.changed && it > 0 {
+            let what = candidate.entries.last().map(|e| crate::session::items::declared(&e.items).join(", "));
+            let what = what.unwrap_or_default();
+            self.state.journal.push(Done::Applied { it, what });
+            out += &format!(
+                "applied to the live run at it {it}: the run so far stands as it ran, the new plan holds from the next step: {status}\n"
+            );
+        } else {
+            out +=
+                &format!("applied to the live run at it {it} (nothing the run did so far depends on it): {status}\n");
+        }
         Ok(out)
     }
 

@@ -144,6 +144,18 @@ impl Repl {
         out
     }
 
+    /// The trace goes on with the runner in force, carried onto a new plan, while its rows
+    /// stay under its header; otherwise it ends here, incomplete because of `why`.
+    pub(super) fn trace_follows(&mut self, script: &str, why: &str) -> String {
+        let (Some(trace), Some(runner)) = (&self.trace, &self.state.runner) else { return String::new() };
+        if header_of(runner, script) == trace.header {
+            return String::new();
+        }
+        let mut out = self.close_trace(&format!("{why} (its header changed)")).unwrap_or_default();
+        out += "  (`:trace PATH` starts a new trace of the run from here)\n";
+        out
+    }
+
     /// Protects every input of the session (a typed import or a `:load` adds some) and,
     /// when the trace being written is now one of them, stops it without writing it: its
     /// temporary file is removed and its target left as it is (said in the notes).

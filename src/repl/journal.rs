@@ -77,6 +77,9 @@ pub enum Done {
     Steps(usize),
     /// An edit at iteration `it`.
     Edit { it: usize, edit: Edit },
+    /// A declaration or a setting (`what`: what it declares) applied to the live run at `it`
+    /// that changes what the run does: the run before `it` ran under the plan before it.
+    Applied { it: usize, what: String },
 }
 
 /// A task of the runner's plan by name; an unknown one is an error with did-you-mean.
@@ -204,18 +207,20 @@ pub fn actions(journal: &[Done]) -> Vec<String> {
         .iter()
         .filter_map(|d| match d {
             Done::Edit { edit, .. } => edit.compiled_action(),
-            Done::Steps(_) => None,
+            Done::Steps(_) | Done::Applied { .. } => None,
         })
         .collect()
 }
 
-/// Replays a journal on a fresh runner (`compiled`: the [`actions`] of the journal). A step
+/// Replays a journal on a fresh runner (`compiled`: the [`actions`] of the journal), the plan
+/// in force from the start (a [`Done::Applied`] says nothing to a replay). A step
 /// that fails stops nothing (the run ends as it ends); an edit that no longer fits is an
 /// error naming it and its iteration; `stop` set (Ctrl-C) abandons the replay.
 pub fn replay(runner: &mut Runner, journal: &[Done], compiled: &Compiled, stop: &AtomicBool) -> Result<(), ReplError> {
     let mut k = 0;
     for d in journal {
         match d {
+            Done::Applied { .. } => {}
             Done::Steps(n) => {
                 for _ in 0..*n {
                     if stop.swap(false, Ordering::SeqCst) {

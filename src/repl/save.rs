@@ -118,11 +118,20 @@ pub fn script(
             }
         }
     }
+    // A declaration applied to the live run mid-run holds from the start of a script.
+    for d in journal {
+        if let Done::Applied { it, what } = d {
+            notes.push(format!(
+                "the {} applied to the live run at it {it} hold from the start here: `taskseq run` may differ from the session before it {it}",
+                crate::diag::escape(what)
+            ));
+        }
+    }
     let actions: Vec<String> = journal
         .iter()
         .filter_map(|d| match d {
             Done::Edit { it, edit } => edit.action().map(|a| format!("  at {} s: {a}", seconds(*it, plan.run.dt))),
-            Done::Steps(_) => None,
+            Done::Steps(_) | Done::Applied { .. } => None,
         })
         .collect();
     if !actions.is_empty() {

@@ -106,15 +106,15 @@ impl Script {
         self.name_of(ROOT)
     }
 
-    /// The text of the synthetic root: one import per part, relative to the script's folder.
-    pub fn root_text(&self) -> Result<String, ReplError> {
+    /// What the synthetic root imports: the script, then every input, relative to the
+    /// script's folder.
+    pub fn root_imports(&self) -> Result<Vec<String>, ReplError> {
         let mut parts = vec![];
         if let Some(b) = &self.base {
             parts.push(Path::new(&b.path).file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default());
         }
         parts.extend(self.entries.iter().map(|e| leaf(&e.name)));
-        let mut out = String::new();
-        for p in parts {
+        for p in &parts {
             if p.contains(['"', '\n', '\r', '\\']) {
                 return Err(ReplError::new(
                     Kind::Io,
@@ -122,15 +122,14 @@ impl Script {
                 )
                 .help("rename the file, or copy it to a plain name"));
             }
-            out.push_str(&format!("import \"{p}\"\n"));
         }
-        Ok(out)
+        Ok(parts)
     }
 
     /// Checks and compiles the whole script in `session`.
     pub fn check(&self, session: &mut Session) -> Result<Checked, ReplError> {
-        let root = self.root_text()?;
-        session.load_text(&self.root_name(), &root);
+        let root = self.root_imports()?;
+        session.load_imports(&self.root_name(), &root);
         Ok(match session.plan(None, &[]) {
             Ok(p) => Checked { diags: p.warnings.clone(), planned: Some(p) },
             Err(diags) => Checked { planned: None, diags },
@@ -151,8 +150,9 @@ impl Script {
         }
         text.push_str("}\n");
         let id = session.map.add(self.name_of(&file), text);
-        let root = self.root_text()? + &format!("import \"{file}\"\n");
-        session.load_text(&self.name_of("<repl edits>"), &root);
+        let mut root = self.root_imports()?;
+        root.push(file.clone());
+        session.load_imports(&self.name_of("<repl edits>"), &root);
         let refused = |d: &Diagnostic| {
             ReplError::new(Kind::Value, format!("the edit is refused: {}", d.message))
                 .help("`:help set` says what `:set` takes; `:stack` shows the tasks")

@@ -62,6 +62,17 @@ impl Slot {
         }
     }
 
+    /// The resolution under new settings (a REPL's new plan): the counts and the episode
+    /// kept, as [`Slot::fork`].
+    pub fn with_plan(&self, plan: QpCheckPlan) -> Slot {
+        Slot {
+            unsolved: self.unsolved.clone(),
+            loosened: self.loosened,
+            stats: self.stats.clone(),
+            ..Slot::new(plan, self.rows.dof())
+        }
+    }
+
     /// `qd_n` of the stack `order`: the hierarchy's optimum under the period's limits.  (k)
     pub fn law(&mut self, view: &View, order: &[usize]) -> Result<DVector<f64>, Fault> {
         qp::rows(view, self.plan.margin, &mut self.rows);

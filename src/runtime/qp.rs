@@ -61,6 +61,11 @@ impl Slot {
         Slot { last: self.last, stats: self.stats.clone(), ..Slot::new(self.plan, self.problem.dof()) }
     }
 
+    /// The check under new settings (a REPL's new plan): the counts and the episode kept.
+    pub fn with_plan(&self, plan: QpCheckPlan) -> Slot {
+        Slot { last: self.last, stats: self.stats.clone(), ..Slot::new(plan, self.problem.dof()) }
+    }
+
     fn count(&mut self, c: &Check) {
         let s = &mut self.stats;
         s.checked += 1;

@@ -24,6 +24,9 @@ use crate::sim::world::Sensed;
 use nalgebra::DVector;
 use std::sync::Arc;
 
+mod rebase;
+pub use rebase::Rebased;
+
 /// Runs a plan to the end. A world that cannot be built is a failed run at iteration 0.
 pub fn run(plan: &Plan, opts: &RunOptions) -> RunResult {
     run_with(Arc::new(plan.clone()), opts, None)
@@ -98,6 +101,9 @@ pub struct Runner {
     hqp: Option<hqp::Slot>,
     /// Checked at the start of every step: set, the run ends as interrupted.
     stop: Option<Arc<std::sync::atomic::AtomicBool>>,
+    /// What the options overrode (`--qp-check`, `--resolution`, `--steps`), for a new plan
+    /// ([`Runner::rebase`]).
+    overrides: RunOptions,
 }
 
 impl Runner {
@@ -145,6 +151,12 @@ impl Runner {
             qp: (plan.qp_check.mode != QpMode::Off).then(|| qp::Slot::new(plan.qp_check, k)),
             hqp: (plan.resolution != Resolution::Paper).then(|| hqp::Slot::new(plan.qp_check, k)),
             stop: opts.stop.clone(),
+            overrides: RunOptions {
+                max_steps: opts.max_steps,
+                qp_check: opts.qp_check,
+                resolution: opts.resolution,
+                ..RunOptions::default()
+            },
             plan,
         })
     }
@@ -242,6 +254,7 @@ impl Runner {
             trace_error: self.trace_error.clone(),
             done: self.done.clone(),
             cache: self.cache.clone(),
+            overrides: self.overrides.clone(),
         }
     }
 

@@ -378,6 +378,84 @@ impl Stack {
         }
     }
 
+    /// This stack over another plan's declarations (a REPL's new plan), by name: `task[i]`
+    /// is the new index of subtask `i` (`None`: no longer declared), `constraint[c]` that of
+    /// constraint `c`; `protected` is the new plan's protection, the live one carried over.
+    /// Order, statuses, the out-list, the removal records and the look-ahead task are kept;
+    /// a subtask no longer declared leaves (said in the returned lines). `Err` says why the
+    /// stack cannot be carried over (the look-ahead watches a subtask that went, a removal's
+    /// constraint went).
+    pub fn rebase(
+        &self,
+        names: (Vec<String>, Vec<String>),
+        protected: Vec<bool>,
+        task: &[Option<usize>],
+        constraint: &[Option<usize>],
+    ) -> Result<(Stack, Vec<String>), String> {
+        let (tasks, constraints) = names;
+        let mut status = vec![Status::NeverPushed; tasks.len()];
+        let mut left = vec![];
+        for (i, s) in self.status.iter().enumerate() {
+            let name = &self.tasks[i];
+            match (task.get(i).copied().flatten(), *s) {
+                (None, Status::InStack) => left.push(format!("{name} is no longer declared: it left the stack")),
+                (None, Status::RemovedBy { .. }) => {
+                    left.push(format!("{name} is no longer declared: it left the out-list"));
+                }
+                (None, _) => {}
+                (Some(j), Status::RemovedBy { constraint: c, since }) => match constraint.get(c).copied().flatten() {
+                    Some(k) => status[j] = Status::RemovedBy { constraint: k, since },
+                    None => {
+                        return Err(format!(
+                            "{name} is out because of {}, which is no longer declared",
+                            self.constraints[c]
+                        ));
+                    }
+                },
+                (Some(j), s) => status[j] = s,
+            }
+        }
+        let lookahead = match &self.lookahead {
+            Some(l) => match task.get(l.watched).copied().flatten() {
+                Some(w) => Some(LookaheadTask { watched: w, ..l.clone() }),
+                None => {
+                    return Err(format!(
+                        "the look-ahead watches {}, which is no longer declared",
+                        self.tasks[l.watched]
+                    ));
+                }
+            },
+            None => None,
+        };
+        let map = |i: usize| task.get(i).copied().flatten();
+        let map_c = |c: usize| constraint.get(c).copied().flatten();
+        let out = self.out.iter().filter_map(|o| Some(Out { task: map(o.task)?, by: map_c(o.by)?, since: o.since }));
+        let removals = self
+            .removals
+            .iter()
+            .filter_map(|r| Some(RemovalRecord { task: map(r.task)?, by: map_c(r.by)?, ..r.clone() }))
+            .collect();
+        let stack = Stack {
+            tasks,
+            constraints,
+            protected,
+            order: self.order.iter().filter_map(|&i| map(i)).collect(),
+            status,
+            out: out.collect(),
+            removals,
+            lookahead,
+            blocked: self.blocked,
+            // A subtask that left changes the law: the transition starts again.
+            changed: self.changed || !left.is_empty(),
+        };
+        Ok((stack, left))
+    }
+
+    /// The protection of every subtask, by index.
+    pub fn protections(&self) -> &[bool] {
+        &self.protected
+    }
+
     /// The invariants of the module doc; `Err` names the first one broken.
     pub fn invariants(&self) -> Result<(), String> {
         for (i, name) in self.tasks.iter().enumerate() {
