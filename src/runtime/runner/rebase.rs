@@ -86,7 +86,8 @@ impl Maps {
 fn foundations(old: &Plan, new: &Plan, maps: &Maps) -> Result<(), String> {
     let robot = |p: &Plan| format!("{:?}", (&p.robot.model, &p.robot.q_min, &p.robot.q_max, &p.robot.prismatic));
     let world = |p: &Plan| format!("{:?}", p.world.as_ref().map(|w| (w.intrinsics, w.image, &w.target, w.desired)));
-    let stack: Vec<Option<usize>> = old.stack.iter().map(|&i| maps.task(i)).collect();
+    // A subtask no longer declared is not in the new initial stack either.
+    let stack: Vec<usize> = old.stack.iter().filter_map(|&i| maps.task(i)).collect();
     let checks = [
         (robot(old) == robot(new), "the robot changed"),
         (world(old) == world(new), "the camera, the target or the desired view changed"),
@@ -94,7 +95,7 @@ fn foundations(old: &Plan, new: &Plan, maps: &Maps) -> Result<(), String> {
         (old.run.dt == new.run.dt, "the period `dt` changed"),
         (old.run.seed == new.run.seed, "the seed changed"),
         (old.resolution == new.resolution, "the resolution method changed"),
-        (stack == new.stack.iter().map(|&i| Some(i)).collect::<Vec<_>>(), "the initial stack changed"),
+        (stack == new.stack, "the initial stack changed"),
     ];
     match checks.iter().find(|(same, _)| !same) {
         Some((_, why)) => Err(why.to_string()),
