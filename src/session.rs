@@ -109,6 +109,8 @@ pub struct Session {
     /// The resolved path of each source of the map up to its length, for
     /// [`Session::input_paths`] (`None`: not a file on disk).
     resolved: Vec<Option<std::path::PathBuf>>,
+    /// What the last plan's program declares, for typed constants that stand alone.
+    context: Option<check::alone::Context>,
 }
 
 impl Default for Session {
@@ -133,6 +135,7 @@ impl Session {
             load_diags: Diagnostics::default(),
             parsed: check::loader::Parsed::default(),
             resolved: vec![],
+            context: None,
         }
     }
 
@@ -247,6 +250,18 @@ impl Session {
         items::of_root(self)
     }
 
+    /// After a typed input was loaded as the root ([`Session::load_text`]): whether it only
+    /// declares constants that stand alone beside the program the last plan checked
+    /// ([`check::alone`]); then they join that program, whose plan and diagnostics they leave
+    /// as they were, and the whole script need not be checked again.
+    pub fn lets_alone(&mut self) -> bool {
+        let (Some(context), Some(file)) = (self.context.as_mut(), self.files.last()) else { return false };
+        if self.files.len() != 1 || Some(file.source) != self.root || !self.load_diags.0.is_empty() {
+            return false;
+        }
+        context.add_alone(file)
+    }
+
     /// The parsed root file, when it parsed.
     pub fn root_file(&self) -> Option<&File> {
         self.files.last().filter(|f| Some(f.source) == self.root)
@@ -353,6 +368,7 @@ impl Session {
     ) -> Result<Planned, Diagnostics> {
         let program = self.program_with(variant, overrides, vary)?;
         let plan = crate::compile::compile(&program.value)?;
+        self.context = Some(check::alone::Context::of(&self.files, program.value.values));
         Ok(Checked::new(Arc::new(plan), program.warnings))
     }
 

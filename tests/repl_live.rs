@@ -173,3 +173,35 @@ run { dt: 40 ms, max_steps: 400 }
     assert!(r.step().running());
     assert_eq!(r.state().it, 8);
 }
+
+/// Typed constants that stand alone are added without checking the whole script again, and
+/// what the whole check says of a constant that does not stand alone is still said: a
+/// duplicate, a name of the script, a division by zero are refused; a constant naming one
+/// typed before is added; the script with every one of them checks (a declaration typed
+/// after them, checked whole, brings no new diagnostic, and the saved script plans).
+#[test]
+fn typed_constants_are_refused_or_added_as_the_whole_check_says() {
+    let d = tempfile::tempdir().unwrap();
+    let script = std::fs::read_to_string("scripts/experiment_a.task").unwrap();
+    let mut r = session(d.path(), "a.task", &script);
+    exec(&mut r, ":step 3");
+    for i in 0..300 {
+        let reply = exec(&mut r, &format!("let x{i} = {i} * 2 mm"));
+        assert!(reply.starts_with(&format!("declared constant x{i}\n")), "{reply}");
+        assert!(reply.contains("applied to the live run at it 3 (nothing the run did so far depends on it)"), "{reply}");
+    }
+    for bad in ["let x7 = 1", "let eZ = 1", "let z = 1 / 0", "let a = 1\nlet a = 2"] {
+        let reply = r.exec(bad);
+        assert!(!reply.ok && reply.text.contains("not added"), "{bad}: {}", reply.text);
+    }
+    assert!(exec(&mut r, "let w = x3 + x4").starts_with("declared constant w"));
+    let reply = exec(&mut r, "expect converged");
+    assert!(!reply.contains("warning") && !reply.contains("error"), "{reply}");
+    let saved = d.path().join("saved.task");
+    exec(&mut r, &format!(":save {}", saved.display()));
+    let mut s = Session::new();
+    s.load_path(&saved.display().to_string()).unwrap();
+    let planned = s.plan(None, &[]).unwrap_or_else(|e| panic!("{e:?}"));
+    assert_eq!(planned.value.tasks.len(), r.runner().unwrap().plan().tasks.len());
+    assert_eq!(state(&r).1, 3);
+}

@@ -83,6 +83,7 @@ pub fn build_with(
         variants: variants.iter().map(|v| v.name.name.clone()).collect(),
         root_span,
         sweep: None,
+        values: 0,
     };
     let root_items = files.last().map(|f| f.items.as_slice()).unwrap_or_default();
     super::rules::stack_and_protect(&mut program, &layers, &task_names, root_items, &mut diags);
@@ -97,6 +98,7 @@ pub fn build_with(
         variants: &program.variants,
     };
     program.sweep = super::sweep::sweep(&layers, chosen.is_some(), vary, &scope, &mut env, &mut diags);
+    program.values = env.made();
     diags.0.append(&mut env.diags);
     diags.0.append(&mut cf.diags);
     super::sizes::iterations(&program, &mut diags);

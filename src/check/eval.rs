@@ -87,6 +87,11 @@ impl<'a> Env<'a> {
         }
     }
 
+    /// The values made so far (against [`MAX_VALUES`]).
+    pub fn made(&self) -> usize {
+        self.made
+    }
+
     /// Evaluates every constant (so each error is reported once, at its `let`).
     pub fn eval_all(&mut self) {
         let names: Vec<String> = self.lets.keys().cloned().collect();
@@ -385,7 +390,7 @@ fn num(v: f64, span: Span) -> Val {
 }
 
 /// Every bare name of an expression (not the names of calls), with its span.
-fn bare_names(e: &Expr, f: &mut impl FnMut(&str, Span)) {
+pub(super) fn bare_names(e: &Expr, f: &mut impl FnMut(&str, Span)) {
     match &e.kind {
         ExprKind::Name(n) => f(n, e.span),
         ExprKind::List(xs) => xs.iter().for_each(|x| bare_names(x, f)),

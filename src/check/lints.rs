@@ -177,7 +177,7 @@ fn variant_stack_names(files: &[File]) -> HashSet<String> {
     out
 }
 
-fn names_in_item(i: &Item, out: &mut HashSet<String>) {
+pub(super) fn names_in_item(i: &Item, out: &mut HashSet<String>) {
     match i {
         Item::Let(l) => names_in_expr(&l.value, out),
         Item::Decl(d) => {

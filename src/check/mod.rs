@@ -1,5 +1,6 @@
 //! Static checking: imports, names, units, arguments, the stack — all errors at once.
 
+pub mod alone;
 mod build;
 pub mod builtins;
 mod conform;

@@ -26,6 +26,8 @@ pub struct Program {
     pub root_span: Span,
     /// What `taskseq sweep` varies, when the script (or `--vary`) says.
     pub sweep: Option<super::sweep::SweepDecl>,
+    /// The values the check made, against [`super::sizes::MAX_VALUES`].
+    pub values: usize,
 }
 
 #[derive(Clone, Debug)]

@@ -312,6 +312,17 @@ impl Repl {
             return Ok(String::new());
         }
         let declared = crate::session::items::declared(&items).join(", ");
+        // Constants that stand alone leave the plan and every diagnostic as they are: the
+        // script is not checked again (see `check::alone`), and the live run goes on.
+        if self.state.planned.is_some() && self.state.errors.is_empty() && self.session.lets_alone() {
+            self.state.script.entries.push(Entry { name, text: text.to_string(), items });
+            (self.broken, self.refused) = (false, false);
+            let mut out = format!("declared {declared}\n");
+            if let (false, Some(r)) = (self.state.journal.is_empty(), &self.state.runner) {
+                out += &unchanged_run(r.state().it, &view::status(&self.session.map, r));
+            }
+            return Ok(out);
+        }
         let mut candidate = self.state.script.clone();
         candidate.entries.push(Entry { name, text: text.to_string(), items });
         let mut out = self.replan(candidate, Adopt::Input)?;
@@ -418,8 +429,7 @@ impl Repl {
                 "applied to the live run at it {it}: the run so far stands as it ran, the new plan holds from the next step: {status}\n"
             );
         } else {
-            out +=
-                &format!("applied to the live run at it {it} (nothing the run did so far depends on it): {status}\n");
+            out += &unchanged_run(it, &status);
         }
         Ok(out)
     }
@@ -525,6 +535,11 @@ impl Repl {
             }
         }
     }
+}
+
+/// What a declaration the run so far does not depend on says.
+fn unchanged_run(it: usize, status: &str) -> String {
+    format!("applied to the live run at it {it} (nothing the run did so far depends on it): {status}\n")
 }
 
 pub(super) fn cannot_start(f: crate::runtime::Fault) -> ReplError {
