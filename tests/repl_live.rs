@@ -188,7 +188,10 @@ fn typed_constants_are_refused_or_added_as_the_whole_check_says() {
     for i in 0..300 {
         let reply = exec(&mut r, &format!("let x{i} = {i} * 2 mm"));
         assert!(reply.starts_with(&format!("declared constant x{i}\n")), "{reply}");
-        assert!(reply.contains("applied to the live run at it 3 (nothing the run did so far depends on it)"), "{reply}");
+        assert!(
+            reply.contains("applied to the live run at it 3 (nothing the run did so far depends on it)"),
+            "{reply}"
+        );
     }
     for bad in ["let x7 = 1", "let eZ = 1", "let z = 1 / 0", "let a = 1\nlet a = 2"] {
         let reply = r.exec(bad);

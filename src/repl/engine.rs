@@ -315,7 +315,7 @@ impl Repl {
         // Constants that stand alone leave the plan and every diagnostic as they are: the
         // script is not checked again (see `check::alone`), and the live run goes on.
         if self.state.planned.is_some() && self.state.errors.is_empty() && self.session.lets_alone() {
-            self.state.script.entries.push(Entry { name, text: text.to_string(), items });
+            self.state.script.entries.push(Arc::new(Entry { name, text: text.to_string(), items }));
             (self.broken, self.refused) = (false, false);
             let mut out = format!("declared {declared}\n");
             if let (false, Some(r)) = (self.state.journal.is_empty(), &self.state.runner) {
@@ -324,7 +324,7 @@ impl Repl {
             return Ok(out);
         }
         let mut candidate = self.state.script.clone();
-        candidate.entries.push(Entry { name, text: text.to_string(), items });
+        candidate.entries.push(Arc::new(Entry { name, text: text.to_string(), items }));
         let mut out = self.replan(candidate, Adopt::Input)?;
         out.insert_str(0, &format!("declared {declared}\n"));
         Ok(out)

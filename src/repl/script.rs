@@ -80,7 +80,9 @@ pub struct Entry {
 #[derive(Clone, Debug, Default)]
 pub struct Script {
     pub base: Option<Base>,
-    pub entries: Vec<Entry>,
+    /// Shared: every command copies the script for `:undo`, and a session may hold
+    /// thousands of inputs.
+    pub entries: Vec<std::sync::Arc<Entry>>,
 }
 
 /// The result of checking a script: the plan when it compiles, and every diagnostic.
