@@ -83,11 +83,23 @@ struct Folder {
 pub struct Sandbox {
     folders: Vec<Folder>,
     pub limits: Limits,
+    /// The current folder when the sandbox was made: relative names are made absolute
+    /// against it, without asking the system again for every import of a load.
+    here: Option<PathBuf>,
 }
 
 impl Sandbox {
     pub fn new(limits: Limits) -> Sandbox {
-        Sandbox { folders: vec![], limits }
+        Sandbox { folders: vec![], limits, here: std::env::current_dir().ok() }
+    }
+
+    /// `p` made absolute against the current folder (lexically: `..` and `.` folded).
+    fn absolute(&self, p: &Path) -> PathBuf {
+        match &self.here {
+            Some(here) if p.is_relative() => normalise(&here.join(p)),
+            Some(_) => normalise(p),
+            None => absolute(p),
+        }
     }
 
     /// Allows the folder `dir` and everything below it, however it is written (relative or
@@ -96,12 +108,12 @@ impl Sandbox {
         let on_disk = if dir.as_os_str().is_empty() { Path::new(".") } else { dir };
         let canonical = std::fs::canonicalize(on_disk).ok();
         let dir = cap_std::fs::Dir::open_ambient_dir(on_disk, cap_std::ambient_authority()).ok().map(Arc::new);
-        self.folders.push(Folder { absolute: absolute(on_disk), canonical, dir });
+        self.folders.push(Folder { absolute: self.absolute(on_disk), canonical, dir });
     }
 
     /// Is the (normalised) path below an allowed folder, by its name alone?
     pub fn contains_lexically(&self, p: &Path) -> bool {
-        let p = absolute(p);
+        let p = self.absolute(p);
         self.folders.iter().any(|f| f.below(&p).is_some())
     }
 
@@ -114,7 +126,7 @@ impl Sandbox {
     /// through a symlink, beneath the allowed folder it leads into) in the same step as the
     /// open: refused when it leads out of them or is not a regular file.
     pub fn open(&self, p: &Path) -> Result<std::fs::File, Refusal> {
-        let abs = absolute(p);
+        let abs = self.absolute(p);
         let mut failed = None;
         for f in &self.folders {
             let (Some(rel), Some(dir)) = (f.below(&abs), &f.dir) else { continue };
