@@ -201,6 +201,7 @@ impl Session {
         for d in &self.allowed {
             sandbox.allow(d);
         }
+        self.parsed.restore(std::mem::take(&mut self.files));
         let (files, diags) =
             check::loader::load_cached(&mut self.map, self.loader.as_ref(), &sandbox, id, &mut self.parsed);
 
@@ -428,7 +429,7 @@ mod tests {
             let lines: String = paths.iter().map(|p| format!("import \"{p}\"\n")).collect();
             assert_eq!(text, lines);
             let parsed = syntax::parse_file(root, &text).unwrap();
-            assert_eq!(s.parsed.of(root, &text).as_ref().map(|(f, _)| f.clone()).ok(), Some(parsed));
+            assert_eq!(s.root_file(), Some(&parsed));
         }
     }
 }

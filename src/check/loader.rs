@@ -50,26 +50,52 @@ pub fn load(map: &mut SourceMap, loader: &dyn Loader, sandbox: &Sandbox, root: S
 
 /// The parse of each source already parsed (with the lints of its durations), by id: a
 /// source never changes once in the map, so a file imported again (the REPL re-checks the
-/// whole script at each input) is not parsed again.
+/// whole script at each input) is not parsed again. A load takes the files it returns out
+/// of the cache (no copy); [`Parsed::restore`] puts them back for the next load.
 #[derive(Clone, Default)]
 pub struct Parsed {
-    files: std::collections::HashMap<SourceId, Result<(File, Vec<Diagnostic>), Diagnostic>>,
+    files: std::collections::HashMap<SourceId, Parse>,
 }
+
+/// One source's parse: its file (`None` while a load holds it) and lints, or its error.
+type Parse = Result<(Option<File>, Vec<Diagnostic>), Diagnostic>;
 
 impl Parsed {
     /// Records the parse of `id`, built without the parser (a file of imports only).
     pub fn insert(&mut self, id: SourceId, file: File) {
-        self.files.insert(id, Ok((file, vec![])));
+        self.files.insert(id, Ok((Some(file), vec![])));
     }
 
-    /// The parse of `id` (its text is `text`), from the cache or parsed now.
-    pub fn of(&mut self, id: SourceId, text: &str) -> &Result<(File, Vec<Diagnostic>), Diagnostic> {
-        self.files.entry(id).or_insert_with(|| {
+    /// Gives back the files a load returned: they stay parsed for the next one.
+    pub fn restore(&mut self, files: Vec<File>) {
+        for f in files {
+            if let Some(Ok((slot, _))) = self.files.get_mut(&f.source) {
+                *slot = Some(f);
+            }
+        }
+    }
+
+    /// The parse of `id` (its text is `text`): taken from the cache, or parsed now.
+    pub fn take(&mut self, id: SourceId, text: &str) -> Result<(File, Vec<Diagnostic>), Diagnostic> {
+        let parse = |text: &str| {
             parse_file(id, text).map(|f| {
-                let lints = super::durations::lint(&f).into_iter().collect();
+                let lints: Vec<Diagnostic> = super::durations::lint(&f).into_iter().collect();
                 (f, lints)
             })
-        })
+        };
+        match self.files.get_mut(&id) {
+            Some(Ok((slot, lints))) => match slot.take() {
+                Some(f) => Ok((f, lints.clone())),
+                // Held by a load that did not give it back: parsed again.
+                None => parse(text),
+            },
+            Some(Err(d)) => Err(d.clone()),
+            None => {
+                let p = parse(text);
+                self.files.insert(id, p.clone().map(|(_, lints)| (None, lints)));
+                p
+            }
+        }
     }
 }
 
@@ -118,13 +144,13 @@ impl State<'_> {
     fn visit(&mut self, map: &mut SourceMap, id: SourceId) {
         self.stack.push(id);
         let text = map.get(id).map_or("", |f| f.text.as_str());
-        let file = match self.cache.of(id, text) {
+        let file = match self.cache.take(id, text) {
             Ok((f, lints)) => {
-                lints.iter().for_each(|d| self.diags.push(d.clone()));
-                f.clone()
+                self.diags.0.extend(lints);
+                f
             }
             Err(d) => {
-                self.diags.push(d.clone());
+                self.diags.push(d);
                 self.stack.pop();
                 self.done.insert(id);
                 return;
