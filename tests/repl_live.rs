@@ -126,6 +126,19 @@ fn a_change_of_the_start_replays_and_a_live_setting_is_noted_by_save() {
         reply.contains("note: the transition settings applied to the live run at it 10 hold from the start"),
         "{reply}"
     );
+    // A scenario action still ahead applies live; one before now is replayed.
+    let mut ahead = session(d.path(), "two.task", TWO);
+    exec(&mut ahead, ":step 10");
+    let reply = exec(&mut ahead, "scenario {\n  at 2 s: swap a b\n}");
+    assert!(reply.contains("applied to the live run at it 10 (nothing the run did so far depends on it)"), "{reply}");
+    let mut past = session(d.path(), "two.task", TWO);
+    exec(&mut past, ":step 10");
+    let reply = exec(&mut past, "scenario {\n  at 0.2 s: swap a b\n}");
+    assert!(
+        reply.contains("(the scenario has an action at 0.2 s, before now: the live run cannot follow it)"),
+        "{reply}"
+    );
+    assert_eq!(past.runner().unwrap().stack().names(), vec!["b", "a"], "the replay did not swap at 0.2 s");
     // `:undo` takes the setting back, and the note with it.
     exec(&mut r, ":undo");
     let reply = exec(&mut r, &format!(":save {}", d.path().join("saved.task").display()));

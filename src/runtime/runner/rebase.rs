@@ -121,15 +121,16 @@ fn scenario(old: &Plan, new: &Plan, maps: &Maps, done: usize, last: Option<f64>)
     }
 }
 
-/// Does the new plan change what the run does from now (beyond new tasks out of the stack,
-/// constants and `expect`s)?
+/// Does the new plan change what the run would have done so far (beyond new tasks out of
+/// the stack, constants, `expect`s and scenario actions still ahead)?
 fn changes_dynamics(old: &Plan, new: &Plan, maps: &Maps) -> bool {
     let settings = |p: &Plan| {
         format!(
             "{:?}",
             (
                 (p.transition, p.kappa, &p.remove, &p.pushback, &p.lookahead, p.solver, p.qp_check, p.run),
-                (&p.robot.v_max, &p.constraints, &p.objects, p.scenario.len()),
+                // New scenario actions are all ahead (`scenario` checks it): not counted.
+                (&p.robot.v_max, &p.constraints, &p.objects),
             )
         )
     };
@@ -149,8 +150,9 @@ impl Runner {
     /// taken-out subtasks, protections, the look-ahead task), the look-ahead's memory, the
     /// parameters a user set (unless the new plan changes them) and the scene's moves are
     /// kept; new tasks are declared out of the stack (the initial stack cannot change), new
-    /// constraints and objects count from the next step. `Err` says why the run cannot be
-    /// carried over exactly, and the runner is left as it was.
+    /// constraints and objects count from the next step (so do a new task's statistics:
+    /// its largest error is the largest since it was declared). `Err` says why the run
+    /// cannot be carried over, and the runner is left as it was.
     pub fn rebase(&mut self, plan: Arc<Plan>) -> Result<Rebased, String> {
         let plan = with_overrides(plan, &self.overrides);
         let old = self.plan.clone();
