@@ -221,3 +221,23 @@ fn typed_constants_are_refused_or_added_as_the_whole_check_says() {
     assert_eq!(planned.value.tasks.len(), r.runner().unwrap().plan().tasks.len());
     assert_eq!(state(&r).1, 3);
 }
+
+/// A trace goes on across a change that keeps its header (a setting) and ends, incomplete
+/// and saying why, at one that changes it (a new task is a new column).
+#[test]
+fn a_trace_follows_the_live_run_while_its_header_stays() {
+    let d = tempfile::tempdir().unwrap();
+    let mut r = session(d.path(), "two.task", TWO);
+    let path = d.path().join("t.jsonl");
+    exec(&mut r, &format!(":trace {}", path.display()));
+    exec(&mut r, ":step 3");
+    let reply = exec(&mut r, ":set remove.horizon 300 ms");
+    assert!(!reply.contains("closed"), "{reply}");
+    exec(&mut r, ":step 2");
+    let reply = exec(&mut r, "task c = joint(j: 3, target: 0.1) gain 0.8 tol 1e-4");
+    assert!(reply.contains("closed, incomplete") && reply.contains("its header changed"), "{reply}");
+    assert!(reply.contains("applied to the live run at it 5"), "{reply}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let rows = text.lines().filter(|l| l.starts_with("{\"it\"")).count();
+    assert_eq!(rows, 5, "{text}");
+}
