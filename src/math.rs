@@ -170,8 +170,34 @@ pub fn orthogonal_complement(b: DMatrix<f64>) -> DMatrix<f64> {
     qt.rows(rank, c - rank).transpose()
 }
 
-/// Singular values of `m` (unordered).
+/// Singular values of `m` (unordered). One or two rows (or columns) in closed form, as
+/// accurate as the Jacobi sweep: for two rows a, b, σ₁σ₂ = |a ∧ b| from the 2×2 minors
+/// (no cancellation) and σ₁² + σ₂² = |a|² + |b|², so σ_min = |a ∧ b| / σ_max keeps its
+/// digits even when it is 1e-12 of σ_max. The four moment features' singularity check
+/// calls this at every iteration.
 pub fn singular_values(m: &DMatrix<f64>) -> Vec<f64> {
+    let n = m.nrows().min(m.ncols());
+    if n == 1 {
+        return vec![m.norm()];
+    }
+    if n == 2 {
+        let (a, b) = if m.nrows() == 2 {
+            (m.row(0).transpose(), m.row(1).transpose())
+        } else {
+            (m.column(0).into(), m.column(1).into())
+        };
+        let len = a.len();
+        let mut wedge = 0.0;
+        for i in 0..len {
+            for j in i + 1..len {
+                let d = a[i] * b[j] - a[j] * b[i];
+                wedge += d * d;
+            }
+        }
+        let (p, s) = (wedge.sqrt(), a.norm_squared() + b.norm_squared());
+        let big = ((s + (s * s - 4.0 * p * p).max(0.0).sqrt()) / 2.0).sqrt();
+        return vec![big, if big > 0.0 { p / big } else { 0.0 }];
+    }
     let (w, _) = jacobi(if m.nrows() <= m.ncols() { m.transpose() } else { m.clone() });
     (0..w.ncols()).map(|j| w.column(j).norm()).collect()
 }
@@ -215,4 +241,41 @@ impl CostEval {
 /// The skew matrix `[t]×`: `[t]× v = t × v`.                                        (3, 3)
 pub fn skew(t: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
     nalgebra::Matrix3::new(0.0, -t.z, t.y, t.z, 0.0, -t.x, -t.y, t.x, 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed forms for one and two rows agree with the Jacobi sweep, nearly dependent
+    /// rows (σ_min ≈ 1e-11 σ_max) included.
+    #[test]
+    fn one_and_two_row_singular_values_agree_with_jacobi() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..300 {
+            let rows = 1 + case % 2;
+            let mut m = DMatrix::from_fn(rows, 6, |_, _| next());
+            if case % 5 == 1 && rows == 2 {
+                let r0 = m.row(0).into_owned();
+                let noise = DMatrix::from_fn(1, 6, |_, _| 1e-11 * next());
+                m.set_row(1, &(r0 * 3.0 + noise));
+            }
+            let mut fast = singular_values(&m);
+            let (w, _) = jacobi(m.transpose());
+            let mut slow: Vec<f64> = (0..w.ncols()).map(|j| w.column(j).norm()).collect();
+            fast.sort_by(f64::total_cmp);
+            slow.sort_by(f64::total_cmp);
+            let top = slow.last().copied().unwrap_or(0.0);
+            for (f, s) in fast.iter().zip(&slow) {
+                assert!((f - s).abs() <= 1e-13 * top + 1e-9 * s, "case {case}: {fast:?} vs {slow:?}");
+            }
+            let mut t = singular_values(&m.transpose());
+            t.sort_by(f64::total_cmp);
+            assert!(t.iter().zip(&fast).all(|(a, b)| (a - b).abs() <= 1e-15 * top), "transpose, case {case}");
+        }
+    }
 }
