@@ -239,6 +239,12 @@ fn the_robot_command_refuses_bad_input_with_a_reason() {
     let out = run(&["tests/golden/check/urdf/two_branches.urdf", "--color", "never"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("error[E1005]") && err.contains("`left`, `right`"), "{err}");
+    // Two roots: the command line's help names the option, not the script's field.
+    let roots = tempfile::tempdir().unwrap();
+    let two = roots.path().join("two.urdf");
+    std::fs::write(&two, "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/></robot>").unwrap();
+    let err = String::from_utf8_lossy(&run(&[two.to_str().unwrap(), "--color", "never"]).stderr).to_string();
+    assert!(err.contains("error[E1004]") && err.contains("`--base LINK`"), "{err}");
     // The gantry's URDF is built in.
     let j = robot_json(&["std/gantry.urdf", "--format", "json"]);
     assert_eq!(j["joints"].as_array().unwrap().len(), 6);

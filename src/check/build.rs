@@ -359,7 +359,15 @@ fn model_fields(s: &crate::syntax::ast::Section, args: &[Arg], diags: &mut Diagn
                 Ident { name: name.to_string(), span: a.value.span }
             }
         };
-        fields.push(Field { key, value: a.value.clone() });
+        // The loader reads the file a string written here names; anything else (a constant,
+        // an expression) stands as a string the loader did not read, and the robot pass says
+        // so once (`urdf_chain`), with no "missing field" after it.
+        let value = match &a.value.kind {
+            ExprKind::Str(_) => a.value.clone(),
+            _ if key.name == "file" => Expr { kind: ExprKind::Str(String::new()), span: a.value.span },
+            _ => a.value.clone(),
+        };
+        fields.push(Field { key, value });
     }
     fields
 }
@@ -412,7 +420,8 @@ fn urdf_chain(m: &Merged, models: &Models, diags: &mut Diagnostics) -> Option<Ar
     };
     let (base, tip) = (text("base"), text("tip"));
     // A default base or tip the model does not settle is reported at the robot's file.
-    let named = Named { base: Some(base.map_or(file_at, |b| b.1)), tip: Some(tip.map_or(file_at, |t| t.1)) };
+    let named =
+        Named { base: Some(base.map_or(file_at, |b| b.1)), tip: Some(tip.map_or(file_at, |t| t.1)), cli: false };
     match Chain::new(urdf, base.map(|b| b.0), tip.map(|t| t.0), named) {
         Ok(c) if c.dof() > super::sizes::MAX_DOF => {
             diags.push(

@@ -361,6 +361,9 @@ fn urdf_paths(items: &[Item]) -> Vec<(String, Span)> {
 
 fn refused(shown: &str, r: &Refusal, at: Span) -> Diagnostic {
     let (code, label, help) = match r {
+        Refusal::Io(e) if e.kind() == std::io::ErrorKind::InvalidData => {
+            (Code::ImportNotFound, "read here", "the file is there but is not UTF-8 text: save it as UTF-8")
+        }
         Refusal::Io(_) => {
             (Code::ImportNotFound, "imported here", "paths are relative to the folder of the importing file")
         }

@@ -56,7 +56,8 @@ pub(super) fn robot(ctx: &Ctx, a: &RobotArgs, out: &mut Out) -> ExitCode {
     };
     let mut map = SourceMap::new();
     let id = map.add(a.file, text.clone());
-    let chain = urdf::parse(id, &text).and_then(|u| Chain::new(&u, a.base, a.tip, Named::default()));
+    let chain =
+        urdf::parse(id, &text).and_then(|u| Chain::new(&u, a.base, a.tip, Named { cli: true, ..Named::default() }));
     let chain = match chain {
         Ok(c) => c,
         Err(d) => {

@@ -54,6 +54,14 @@ pub struct Chain {
 pub struct Named {
     pub base: Option<Span>,
     pub tip: Option<Span>,
+    /// Named on the command line (`--base`, `--tip`): the help says so.
+    pub cli: bool,
+}
+
+impl Named {
+    fn how(&self, which: &str) -> String {
+        if self.cli { format!("`--{which} LINK`") } else { format!("`{which}: \"…\"`") }
+    }
 }
 
 impl Chain {
@@ -77,11 +85,11 @@ impl Chain {
         };
         let base = match base {
             Some(b) => find(b, at.base, "base")?,
-            None => root(u)?,
+            None => root(u, &at)?,
         };
         let tip = match tip {
             Some(t) => find(t, at.tip, "tip")?,
-            None => only_leaf(u, base, span(at.tip))?,
+            None => only_leaf(u, base, span(at.tip), &at)?,
         };
         // From the tip up to the base.
         let mut path = vec![];
@@ -265,7 +273,7 @@ fn below(u: &Urdf, l: usize) -> Vec<usize> {
     out
 }
 
-fn root(u: &Urdf) -> Result<usize, Diagnostic> {
+fn root(u: &Urdf, at: &Named) -> Result<usize, Diagnostic> {
     let roots: Vec<usize> = (0..u.links.len()).filter(|&l| u.parent_joint(l).is_none()).collect();
     match roots.as_slice() {
         [r] => Ok(*r),
@@ -278,11 +286,11 @@ fn root(u: &Urdf) -> Result<usize, Diagnostic> {
             format!("`{}` has {} root links: {}", u.name, roots.len(), names(u, roots.iter().copied())),
         )
         .label("not one tree")
-        .help("join them with a joint, or name the base: `base: \"…\"`")),
+        .help(format!("join them with a joint, or name the base: {}", at.how("base")))),
     }
 }
 
-fn only_leaf(u: &Urdf, base: usize, at: Span) -> Result<usize, Diagnostic> {
+fn only_leaf(u: &Urdf, base: usize, at: Span, named: &Named) -> Result<usize, Diagnostic> {
     let leaves: Vec<usize> = below(u, base).into_iter().filter(|&l| u.children[l].is_empty()).collect();
     match leaves.as_slice() {
         [l] => Ok(*l),
@@ -301,6 +309,6 @@ fn only_leaf(u: &Urdf, base: usize, at: Span) -> Result<usize, Diagnostic> {
             ),
         )
         .label("which tip?")
-        .help("name the tip: `tip: \"…\"`")),
+        .help(format!("name the tip: {}", named.how("tip")))),
     }
 }
