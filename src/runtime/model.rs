@@ -131,6 +131,9 @@ impl Model {
         };
         let gap = p - p0;
         let n = gap.norm();
+        if n < 1e-9 {
+            return Err(Fault::new(Failure::Collision, format!("link `{}` touches `{}`", c.links[l].name, obj.name)));
+        }
         let n0 = gap / n;
         let (t0, z0) = crate::sim::world::obstacle_frame(&n0, &nalgebra::Vector3::zeros());
         let j = c.link_jacobian(qs, l); //                                                  (6, k)
