@@ -98,6 +98,7 @@ codes! {
     UrdfTree = "E1004", "taskseq::urdf::tree", "URDF links that do not form a tree (a link with two parents, a cycle, two roots)";
     UrdfChain = "E1005", "taskseq::urdf::chain", "no chain from the base to the tip (the tip not below the base, several leaves)";
     UrdfNumber = "E1006", "taskseq::urdf::number", "a URDF number that does not parse or is not finite (an origin, an axis, a limit)";
+    UrdfRepeated = "E1008", "taskseq::urdf::repeated", "a URDF element given twice where one is allowed (two `<origin>` in a joint, two shapes in a `<geometry>`)";
     UrdfUnsupported = "E1007", "taskseq::urdf::unsupported", "a URDF joint taskseq cannot drive (mimic, floating, planar) in the chain";
     Internal = "E9001", "taskseq::internal", "a fault of taskseq itself, not of the script (please report it): a value the checker should have filled in, a stage given what it cannot take";
 }

@@ -271,6 +271,25 @@ impl Reader<'_> {
         })
     }
 
+    /// Each of `tags` at most once inside `n`: a second one is refused, not silently ignored.
+    fn once(&self, n: Node, tags: &[&str]) -> Result<(), Diagnostic> {
+        for tag in tags {
+            let mut seen = n.children().filter(|c| c.has_tag_name(*tag));
+            if let (Some(first), Some(again)) = (seen.next(), seen.next()) {
+                let what = n.attribute("name").map(|s| format!(" `{}`", escape(s))).unwrap_or_default();
+                return Err(Diagnostic::new(
+                    Code::UrdfRepeated,
+                    self.at(again),
+                    format!("`<{}>`{what} has two `<{tag}>`", n.tag_name().name()),
+                )
+                .label("again here")
+                .note(self.at(first), "first here")
+                .help(format!("keep one `<{tag}>`: a second one would be ignored")));
+            }
+        }
+        Ok(())
+    }
+
     fn child<'a, 'i>(&self, n: Node<'a, 'i>, tag: &str) -> Result<Node<'a, 'i>, Diagnostic> {
         n.children().find(|c| c.has_tag_name(tag)).ok_or_else(|| {
             let what = n.attribute("name").map(|s| format!(" `{s}`")).unwrap_or_default();
@@ -327,8 +346,16 @@ impl Reader<'_> {
     }
 
     fn collision(&self, c: Node) -> Result<Collision, Diagnostic> {
+        self.once(c, &["origin", "geometry"])?;
         let origin = self.origin(c)?;
         let g = self.child(c, "geometry")?;
+        let mut shapes = g.children().filter(|s| s.is_element());
+        if let (Some(first), Some(again)) = (shapes.next(), shapes.next()) {
+            return Err(Diagnostic::new(Code::UrdfRepeated, self.at(again), "`<geometry>` has two shapes")
+                .label("again here")
+                .note(self.at(first), "first here")
+                .help("one shape per `<geometry>`: give the link a second `<collision>` for another"));
+        }
         let Some(shape) = g.children().find(|s| s.is_element()) else {
             return Err(Diagnostic::new(Code::UrdfMissing, self.at(g), "`<geometry>` without a shape")
                 .label("empty")
@@ -395,6 +422,7 @@ impl Reader<'_> {
     fn joint(&self, n: Node, links: &[Link], by_name: &HashMap<String, usize>) -> Result<Joint, Diagnostic> {
         let name = self.required(n, "name")?.to_string();
         let ty = self.required(n, "type")?;
+        self.once(n, &["origin", "parent", "child", "axis", "limit", "mimic"])?;
         let kind = match ty {
             "revolute" => JointKind::Revolute,
             "continuous" => JointKind::Continuous,
