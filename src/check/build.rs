@@ -451,10 +451,7 @@ fn camera_link(sections: &BTreeMap<Section, SectionDecl>, chain: Option<&Chain>,
     let (Some(chain), Some(camera)) = (chain, sections.get(&Section::Camera)) else { return };
     let Some(Val { kind: ValKind::Str(name), span }) = camera.fields.get("on") else { return };
     if chain.link(name).is_none() {
-        let links = chain.links.iter().map(|l| l.name.as_str());
-        let hint = did_you_mean(name, links.clone()).map(|c| format!("did you mean `{c}`?")).unwrap_or_else(|| {
-            format!("the chain's links: {}", links.map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "))
-        });
+        let hint = super::fits::link_hint(chain, name);
         diags.push(
             Diagnostic::new(
                 Code::UrdfUnknownLink,

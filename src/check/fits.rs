@@ -67,17 +67,21 @@ pub fn frame(t: &Declared, p: &Program, diags: &mut Diagnostics) {
     let Some(chain) = &p.robot.chain else { return };
     if let Some(super::value::Val { kind: super::value::ValKind::Str(name), span }) = t.args.get("link") {
         if chain.link(name).is_none() {
-            let links = chain.links.iter().map(|l| l.name.as_str());
-            let hint = crate::diag::did_you_mean(name, links.clone())
-                .map(|c| format!("did you mean `{c}`?"))
-                .unwrap_or_else(|| format!("the chain's links: {}", links.collect::<Vec<_>>().join(", ")));
             diags.push(
                 Diagnostic::new(Code::UrdfUnknownLink, *span, format!("`{name}` is not a link of the chain"))
                     .label("no such link")
-                    .help(hint),
+                    .help(link_hint(chain, name)),
             );
         }
     }
+}
+
+/// What to write instead of a name that is no link of the chain: the nearest link, or all.
+pub fn link_hint(chain: &crate::robot::Chain, name: &str) -> String {
+    let links = chain.links.iter().map(|l| l.name.as_str());
+    crate::diag::did_you_mean(name, links.clone()).map(|c| format!("did you mean `{c}`?")).unwrap_or_else(|| {
+        format!("the chain's links: {}", links.map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "))
+    })
 }
 
 /// `obstacle(link: …)`: a link of a URDF chain that has a collision shape.

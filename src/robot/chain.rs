@@ -211,6 +211,16 @@ impl Chain {
         t * link.offset
     }
 
+    /// Every chain link's frame in the base frame, in one pass over the joints (the same
+    /// products, in the same order, as [`Chain::frame`] for each).
+    pub fn frames(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let joints = self.joint_frames(q);
+        self.links
+            .iter()
+            .map(|l| if l.after == 0 { Isometry3::identity() * l.offset } else { joints[l.after - 1] * l.offset })
+            .collect()
+    }
+
     pub fn link(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
     }

@@ -361,14 +361,8 @@ impl Reader<'_> {
                 .label("empty")
                 .help("write `<box size=…/>`, `<cylinder …/>`, `<sphere …/>`, `<capsule …/>` or `<mesh …/>`"));
         };
-        let num = |a: &str| -> Result<f64, Diagnostic> {
-            self.number(shape, a)?.ok_or_else(|| {
-                let tag = shape.tag_name().name();
-                Diagnostic::new(Code::UrdfMissing, self.at(shape), format!("`<{tag}>` without its `{a}` attribute"))
-                    .label(format!("no `{a}=\"…\"`"))
-                    .help(format!("write `<{tag} {a}=\"…\" …/>`"))
-            })
-        };
+        let num =
+            |a: &str| -> Result<f64, Diagnostic> { self.number(shape, a)?.ok_or_else(|| self.missing_attr(shape, a)) };
         let geometry = match shape.tag_name().name() {
             "box" => Geometry::Box {
                 size: self.numbers(shape, "size", [f64::NAN; 3]).and_then(|s| {

@@ -150,11 +150,9 @@ impl Model {
         if self.solids.is_empty() || scene.objects.is_empty() {
             return Ok(());
         }
-        let qs = q.as_slice();
-        let mut frames: Vec<Option<Isometry3<f64>>> = vec![None; c.links.len()];
+        let frames = c.frames(q.as_slice());
         for (l, solid, origin) in &self.solids {
-            let frame = *frames[*l].get_or_insert_with(|| c.frame(qs, *l));
-            let at = frame * origin;
+            let at = frames[*l] * origin;
             for (i, o) in scene.objects.iter().enumerate() {
                 if solid_touches(solid, &at, &o.shape, &o.center) {
                     let msg = format!("link `{}` touches `{}`", c.links[*l].name, o.name);
