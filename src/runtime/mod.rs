@@ -40,6 +40,6 @@ pub mod trace;
 pub use events::{Event, EventKind};
 pub use fault::{Failure, Fault};
 pub use outcome::{Outcome, RunOptions, RunResult, Step, StepStatus};
-pub use runner::{Runner, run, run_with, with_overrides};
+pub use runner::{Command, MeasureError, Measured, Runner, run, run_with, with_overrides};
 pub use stack::{Origin, Stack, StackError};
 pub use trace::{TraceRow, TraceSink};

@@ -21,10 +21,12 @@ use super::trace::{ConstraintRow, HqpTrace, LookaheadRow, QpTrace, TaskRow, Trac
 use crate::compile::{ActionPlan, ConstraintKind, Plan, QpMode, Resolution};
 use crate::sim::scene::Scene;
 use crate::sim::world::Sensed;
-use nalgebra::DVector;
+use nalgebra::{DVector, Vector2};
 use std::sync::Arc;
 
+mod measured;
 mod rebase;
+pub use measured::{Command, MeasureError, Measured};
 pub use rebase::Rebased;
 
 /// Runs a plan to the end. A world that cannot be built is a failed run at iteration 0.
@@ -178,6 +180,11 @@ impl Runner {
         &self.events
     }
 
+    /// The trace rows kept so far (`RunOptions::trace`; empty otherwise).
+    pub fn trace(&self) -> &[TraceRow] {
+        self.kept.as_deref().unwrap_or_default()
+    }
+
     pub fn outcome(&self) -> Option<&Outcome> {
         self.done.as_ref()
     }
@@ -324,8 +331,15 @@ impl Runner {
         Ok(())
     }
 
-    /// One control period.
+    /// One control period of the built-in simulation: the command is integrated for `dt`
+    /// and the ground truth checked at the configuration reached.
     pub fn step(&mut self) -> Step {
+        self.period(true)
+    }
+
+    /// One control period; `simulate` false leaves the robot where it was measured (the
+    /// caller applies the command: [`Runner::step_measured`]).
+    fn period(&mut self, simulate: bool) -> Step {
         if let Some(o) = &self.done {
             return Step { status: StepStatus::Done(o.clone()), events: vec![] };
         }
@@ -423,7 +437,10 @@ impl Runner {
         self.record(&snap, &qd, &ev, qp_row, hqp_row);
         self.events.extend(ev.iter().cloned());
         self.state.it += 1;
-        match self.advance(q_next, &qd) {
+        if !simulate {
+            return Step { status: StepStatus::Running, events: ev };
+        }
+        match self.advance(q_next, &qd, None) {
             Ok(()) => Step { status: StepStatus::Running, events: ev },
             Err(f) => {
                 let o = Outcome::failed(f, self.state.it, self.state.t());
@@ -464,8 +481,9 @@ impl Runner {
         if self.state.stack.take_changed() { self.law(snap, t, true) } else { Ok(qd) }
     }
 
-    /// Moves to `q_next` and checks the ground truth there: limits, hidden dots, contact.
-    fn advance(&mut self, q_next: DVector<f64>, qd: &DVector<f64>) -> Result<(), Fault> {
+    /// Moves to `q_next` and checks the ground truth there: limits, hidden dots, contact;
+    /// the image is the model's, or the caller's measured `dots`.
+    fn advance(&mut self, q_next: DVector<f64>, qd: &DVector<f64>, dots: Option<&[Vector2<f64>]>) -> Result<(), Fault> {
         if let Some((j, lim, upper)) = self.model.crossed_limit(&q_next) {
             let mut q = q_next;
             q[j] = lim;
@@ -500,7 +518,11 @@ impl Runner {
         };
         // One projection at the new configuration serves the ground-truth checks, the
         // obstacle frame and the next iteration's sensing.
-        let checked = v.sense(&self.state.q).and_then(|s| v.hard_check(&s, &self.scene).map(|()| s));
+        let sensed = match dots {
+            Some(d) => v.sense_measured(&self.state.q, d),
+            None => v.sense(&self.state.q),
+        };
+        let checked = sensed.and_then(|s| v.hard_check(&s, &self.scene).map(|()| s));
         match checked {
             Err(e) => {
                 let at = match (e.object, &self.plan.world) {

@@ -136,13 +136,21 @@ impl Vision {
             return Err(err(SimFault::BehindCamera, format!("dot {} is behind the camera", k + 1)));
         }
         let points: Vec<Vector2<f64>> = cam_points.iter().map(project).collect();
-        let mut l_points = DMatrix::zeros(2 * points.len(), 6);
-        for (k, (p, c)) in points.iter().zip(&cam_points).enumerate() {
-            l_points.fixed_view_mut::<2, 6>(2 * k, 0).copy_from(&point_interaction(p, c.z));
-        }
         let jc = self.arm.camera_jacobian(qs, &f_m_c); //                            (6, k)
-        let moments = Moments::new(&points);
-        Ok(Sensed { f_m_c, cam_points, points, l_points, jc, moments, alpha_near: None })
+        Ok(image(f_m_c, cam_points, points, jc))
+    }
+
+    /// The image of dots measured by a camera of the caller's (normalised coordinates,
+    /// in the target's order) at `q`: the features and the costs follow the measured dots,
+    /// the depths of the interaction matrices and the camera pose the model's at `q`
+    /// (the paper's L with the current depth, here estimated from the model).
+    pub fn sense_measured(&self, q: &DVector<f64>, dots: &[Vector2<f64>]) -> Result<Sensed, SimError> {
+        let modelled = self.sense(q)?;
+        if dots.len() != self.target.len() {
+            let m = format!("{} measured dots for a target of {}", dots.len(), self.target.len());
+            return Err(err(SimFault::Degenerate, m));
+        }
+        Ok(image(modelled.f_m_c, modelled.cam_points, dots.to_vec(), modelled.jc))
     }
 
     /// The orientation α of this image (continuous from `s.alpha_near`), to track it from
@@ -322,6 +330,16 @@ impl Vision {
         }
         Ok(())
     }
+}
+
+/// The image of `points` seen from `f_m_c`, the dots at the depths of `cam_points`.
+fn image(f_m_c: Isometry3<f64>, cam_points: Vec<Point3<f64>>, points: Vec<Vector2<f64>>, jc: DMatrix<f64>) -> Sensed {
+    let mut l_points = DMatrix::zeros(2 * points.len(), 6); //                       (2N, 6)
+    for (k, (p, c)) in points.iter().zip(&cam_points).enumerate() {
+        l_points.fixed_view_mut::<2, 6>(2 * k, 0).copy_from(&point_interaction(p, c.z));
+    }
+    let moments = Moments::new(&points);
+    Sensed { f_m_c, cam_points, points, l_points, jc, moments, alpha_near: None }
 }
 
 /// Wraps an angle difference into (−π, π].
