@@ -438,6 +438,8 @@ impl Runner {
         self.events.extend(ev.iter().cloned());
         self.state.it += 1;
         if !simulate {
+            // The robot stays where it was measured: the image there is the measured one.
+            self.cache = snap.sensed;
             return Step { status: StepStatus::Running, events: ev };
         }
         match self.advance(q_next, &qd, None) {
