@@ -401,3 +401,32 @@ fn a_marked_folder_still_keeps_the_files_the_user_put_or_changed_there() {
     assert_eq!(std::fs::read_to_string(res.join("index.html")).unwrap(), "<h1>my notes</h1>");
     assert_eq!(taskseq(&sweep).0, 2, "a rerun of the sweep is refused too");
 }
+
+/// A script that is a FIFO (or a device) is refused before anything is read: `check` and
+/// `run` once waited for a writer for ever.
+#[test]
+fn a_script_that_is_not_a_regular_file_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.task");
+    mkfifo(&fifo);
+    for cmd in ["check", "run"] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_taskseq"))
+            .args([cmd, &s(&fifo)])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("taskseq starts");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        while child.try_wait().unwrap().is_none() {
+            if std::time::Instant::now() > deadline {
+                child.kill().unwrap();
+                panic!("`taskseq {cmd}` waited on a FIFO");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{cmd}: {err}");
+        assert!(err.contains("it is a FIFO, not a regular file"), "{cmd}: {err}");
+    }
+}

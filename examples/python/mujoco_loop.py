@@ -89,7 +89,7 @@ def run_in_mujoco(plan):
 
 
 def run_built_in(plan):
-    runner = plan.runner()
+    runner = plan.runner(trace=True)
     runner.run()
     qs = np.array([[row[f"q{j + 1}"] for j in range(plan.dof)] for row in runner.trace()])
     return runner, qs, runner.events

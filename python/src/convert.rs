@@ -1,6 +1,7 @@
 //! The crate's values as Python objects: diagnostics, events, NumPy arrays.
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use taskseq::diag::{self, Diagnostics, RenderOptions};
@@ -23,6 +24,28 @@ pub struct Diagnostic {
 
 #[pymethods]
 impl Diagnostic {
+    /// Pickling (an error raised in a worker process reaches its caller whole).
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    fn py_new(
+        code: String,
+        name: String,
+        severity: String,
+        message: String,
+        file: String,
+        line: usize,
+        column: usize,
+        help: Option<String>,
+    ) -> Diagnostic {
+        Diagnostic { code, name, severity, message, file, line, column, help }
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn __getnewargs__(&self) -> (String, String, String, String, String, usize, usize, Option<String>) {
+        let s = self.clone();
+        (s.code, s.name, s.severity, s.message, s.file, s.line, s.column, s.help)
+    }
+
     fn __repr__(&self) -> String {
         format!("<{} {} at {}:{}:{}: {}>", self.severity, self.code, self.file, self.line, self.column, self.message)
     }
@@ -121,27 +144,53 @@ pub fn array<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 
 /// A NumPy array of `rows` (all of one length).
 pub fn matrix<'py>(py: Python<'py>, rows: &[Vec<f64>]) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    PyArray2::from_vec2(py, rows).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    PyArray2::from_vec2(py, rows).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
-/// A vector from a NumPy array of floats (read in place) or any sequence of numbers.
-pub fn vector(v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    match v.cast::<PyArray1<f64>>() {
-        Ok(a) => Ok(a.readonly().as_slice()?.to_vec()),
-        Err(_) => v.extract(),
+/// `v` as a float64 NumPy array (read in place when it already is one): a refusal names
+/// the argument `what`.
+fn floats<'py>(what: &str, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyUntypedArray>> {
+    let np = v.py().import("numpy")?;
+    if v.hasattr("mask")? && np.getattr("ma")?.call_method1("is_masked", (v,))?.extract::<bool>()? {
+        return Err(PyValueError::new_err(format!("{what}: a masked array with masked values; give every value")));
+    }
+    let a = np.call_method1("asarray", (v,)).map_err(|e| PyTypeError::new_err(format!("{what}: {e}")))?;
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") {
+        let m = format!("{what}: numbers expected, found an array of dtype {}", a.getattr("dtype")?.str()?);
+        return Err(PyTypeError::new_err(m));
+    }
+    let a = np.call_method1("ascontiguousarray", (a, "float64"))?;
+    Ok(a.cast_into::<PyUntypedArray>()?)
+}
+
+fn shape(a: &Bound<'_, PyUntypedArray>) -> String {
+    let s: Vec<String> = a.shape().iter().map(usize::to_string).collect();
+    if s.len() == 1 { format!("({},)", s[0]) } else { format!("({})", s.join(", ")) }
+}
+
+/// A vector from a 1-D array or sequence of numbers (`what` names it in a refusal).
+pub fn vector(what: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    // A plain float64 array is read in place; a masked one goes through the check.
+    if let Some(a) = v.cast::<PyArray1<f64>>().ok().filter(|_| !v.hasattr("mask").unwrap_or(true)) {
+        return Ok(a.readonly().as_array().to_vec());
+    }
+    let a = floats(what, v)?;
+    match a.cast::<PyArray1<f64>>() {
+        Ok(a) => Ok(a.readonly().as_array().to_vec()),
+        Err(_) => Err(PyValueError::new_err(format!("{what}: a 1-D array expected, found shape {}", shape(&a)))),
     }
 }
 
-/// N × 2 points from a NumPy array of floats or any sequence of pairs.
-pub fn points(v: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
-    if let Ok(a) = v.cast::<PyArray2<f64>>() {
-        let a = a.readonly();
-        let a = a.as_array();
-        if a.ncols() != 2 {
-            let m = format!("dots of shape ({}, {}): one (x, y) row per dot", a.nrows(), a.ncols());
-            return Err(pyo3::exceptions::PyValueError::new_err(m));
-        }
-        return Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect());
+/// N × 2 points from an array or sequence of (x, y) pairs (`what` names it in a refusal).
+pub fn points(what: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
+    let a = floats(what, v)?;
+    let bad = || PyValueError::new_err(format!("{what}: one (x, y) row per dot expected, found shape {}", shape(&a)));
+    let a2 = a.cast::<PyArray2<f64>>().map_err(|_| bad())?;
+    let r = a2.readonly();
+    let m = r.as_array();
+    if m.ncols() != 2 {
+        return Err(bad());
     }
-    v.extract()
+    Ok(m.rows().into_iter().map(|r| [r[0], r[1]]).collect())
 }

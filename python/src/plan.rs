@@ -4,9 +4,9 @@
 use crate::convert::{self, Diagnostic};
 use crate::runner::Runner;
 use numpy::{PyArray1, PyArray2};
-use pyo3::exceptions::{PyOSError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict};
+use pyo3::types::{PyBool, PyDict, PyString};
 use std::sync::Arc;
 use taskseq::compile::{QpMode, Resolution, RobotModel};
 use taskseq::runtime::RunOptions;
@@ -21,17 +21,28 @@ pub struct Plan {
 }
 
 /// `sets={"name": value}` as the command line's `--set name=value`: a value is the
-/// script's own text (`"2 cm"`), a number or a bool.
+/// script's own text (`"2 cm"`) or a finite number (int, float, a NumPy scalar).
 fn sets(d: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, String)>> {
     let Some(d) = d else { return Ok(vec![]) };
     d.iter()
         .map(|(k, v)| {
-            let text = if v.is_instance_of::<PyBool>() {
-                if v.extract::<bool>()? { "true" } else { "false" }.to_string()
+            let name: String =
+                k.extract().map_err(|_| PyTypeError::new_err(format!("sets: the name {k} is not a string")))?;
+            let text = if v.is_instance_of::<PyString>() {
+                v.extract::<String>()?
             } else {
+                let boolean = v.is_instance_of::<PyBool>() || v.get_type().name()?.to_string().contains("bool");
+                let Some(x) = v.extract::<f64>().ok().filter(|_| !boolean) else {
+                    let m =
+                        format!("sets[{name:?}] = {}: a value is the script's text (\"2 cm\") or a number", v.repr()?);
+                    return Err(PyTypeError::new_err(m));
+                };
+                if !x.is_finite() {
+                    return Err(PyValueError::new_err(format!("sets[{name:?}] = {x}: a value must be finite")));
+                }
                 v.str()?.to_string()
             };
-            Ok((k.str()?.to_string(), text))
+            Ok((name, text))
         })
         .collect()
 }
@@ -88,8 +99,9 @@ pub fn load(
     planned(py, s, sets, variant, steps, qp_check, resolution)
 }
 
-/// [`load`] of a script's text (`name` is how diagnostics call it; imports other than the
-/// standard library are refused).
+/// [`load`] of a script's text. `name` is how diagnostics call it, and where it would be
+/// as a file: its imports are read as that file's would be (relative to its folder — the
+/// working directory for a bare name — and inside that folder's tree).
 #[pyfunction]
 #[pyo3(signature = (text, name="<python>", sets=None, variant=None, steps=None, qp_check=None, resolution=None))]
 #[allow(clippy::too_many_arguments)]
@@ -110,13 +122,15 @@ pub fn loads(
 
 #[pymethods]
 impl Plan {
-    /// A runner at the script's start (or `start`, joint positions). `trace` keeps every
-    /// iteration's row for `runner.trace()`.
-    #[pyo3(signature = (start=None, trace=true))]
-    fn runner(&self, start: Option<Vec<f64>>, trace: bool) -> PyResult<Runner> {
+    /// A runner at the script's start (or `start`, joint positions). `trace=True` keeps
+    /// every iteration's row in memory for `runner.trace()` (about 1 KB a row: off by
+    /// default, for a control loop that runs for hours).
+    #[pyo3(signature = (start=None, trace=false))]
+    fn runner(&self, start: Option<&Bound<'_, PyAny>>, trace: bool) -> PyResult<Runner> {
+        let start = start.map(|s| convert::vector("start", s)).transpose()?;
         let opts = RunOptions { trace, start, ..RunOptions::default() };
         taskseq::runtime::Runner::new(self.plan.clone(), &opts)
-            .map(Runner::new)
+            .map(|r| Runner::new(r, trace))
             .map_err(|f| PyValueError::new_err(f.message))
     }
 

@@ -2,6 +2,9 @@
 stack edits through the one Stack, the runner driven by the caller's measurements."""
 
 import pathlib
+import pickle
+import signal
+import threading
 
 import numpy as np
 import pytest
@@ -34,7 +37,7 @@ def test_a_script_runs_to_convergence_and_tells_its_story():
 
 def test_the_trace_is_a_record_list_pandas_reads():
     pd = pytest.importorskip("pandas")
-    runner = taskseq.load(SCRIPTS / "servo.task").runner()
+    runner = taskseq.load(SCRIPTS / "servo.task").runner(trace=True)
     runner.run()
     df = pd.DataFrame(runner.trace())
     assert len(df) == runner.it + 1
@@ -142,3 +145,97 @@ def test_the_readme_snippet_runs_experiment_c_to_convergence(capsys, monkeypatch
     out = capsys.readouterr().out
     assert "remove eR" in out and "pushback eAlpha" in out
     assert out.strip().endswith("{'outcome': 'converged'} at it 1295")
+
+
+LONG = """robot generic { dof: 2, q_min: [-10, -10], q_max: [10, 10] }
+task a = joint(j: 1, target: 0.5) gain 0.001 tol 1e-300
+stack [a]
+run { max_steps: 10000000 }
+"""
+
+
+def test_ctrl_c_stops_a_long_run_between_two_iterations():
+    runner = taskseq.loads(LONG).runner()
+    threading.Timer(0.3, signal.raise_signal, (signal.SIGINT,)).start()
+    with pytest.raises(KeyboardInterrupt):
+        runner.run()
+    assert runner.running and 0 < runner.it < 10_000_000
+    runner.step()  # the run goes on from where it stopped
+
+
+def test_a_runner_serves_any_thread_one_call_at_a_time():
+    runner = taskseq.load(SCRIPTS / "servo.task").runner()
+    done = []
+    t = threading.Thread(target=lambda: done.append(runner.run()))
+    t.start()
+    t.join()
+    assert done == ["converged"] and runner.outcome == {"outcome": "converged"}
+
+
+def test_a_finished_run_refuses_edits_and_a_traceless_runner_its_trace():
+    runner = taskseq.load(SCRIPTS / "servo.task").runner()
+    runner.run()
+    with pytest.raises(RuntimeError, match="the run has ended \\(converged at it"):
+        runner.remove("eZ")
+    assert runner.stack == ["eG", "eAlpha", "eR", "eZ"]
+    with pytest.raises(RuntimeError, match="trace=True"):
+        runner.trace()
+
+
+def test_arrays_of_any_layout_and_clear_refusals_of_wrong_shapes():
+    plan = taskseq.load(SCRIPTS / "experiment_c.task")
+    trajectory = np.tile(plan.start[:, None], (1, 3))  # a column is a strided view
+    a, b = plan.runner(), plan.runner()
+    a.step(q=trajectory[:, 0])
+    b.step(q=[float(x) for x in plan.start])  # a list
+    assert np.array_equal(a.qd, b.qd)
+    for q, message in [
+        (plan.start[None, :], r"q: a 1-D array expected, found shape \(1, 6\)"),
+        ("abc", "q: numbers expected"),
+        (plan.start + 0j, "q: numbers expected, found an array of dtype complex128"),
+        (np.ma.masked_array(plan.start, mask=[1, 0, 0, 0, 0, 0]), "q: a masked array"),
+    ]:
+        with pytest.raises((ValueError, TypeError), match=message):
+            a.step(q=q)
+    with pytest.raises(ValueError, match=r"dots: one \(x, y\) row per dot expected, found shape \(8,\)"):
+        a.step(q=plan.start, dots=np.zeros(8))
+    with pytest.raises(ValueError, match="the start puts joint 2 at NaN"):
+        plan.runner(start=[0, np.nan, 0, 0, 0, 0])
+
+
+def test_a_measured_state_past_a_limit_stays_as_measured():
+    plan = taskseq.load(SCRIPTS / "experiment_c.task")
+    q = plan.start.copy()
+    q[3] = 7.0
+    runner = plan.runner()
+    runner.step(q=q)
+    assert runner.outcome["reason"] == "joint_limit"
+    assert runner.q[3] == 7.0
+
+
+def test_sets_take_text_or_numbers_only():
+    path = SCRIPTS / "generic_stack_change.task"
+    for value in [np.float64(0.5), np.int64(2), 3, "0.5 + 0.25"]:
+        assert taskseq.load(path, sets={"lambda": value}).dof > 0
+    for value in [True, np.bool_(False), None, [1, 2]]:
+        with pytest.raises(TypeError, match="a value is the script's text"):
+            taskseq.load(path, sets={"lambda": value})
+    with pytest.raises(ValueError, match="must be finite"):
+        taskseq.load(path, sets={"lambda": float("nan")})
+
+
+def test_diagnostics_survive_pickling():
+    with pytest.raises(taskseq.TaskseqError) as info:
+        taskseq.loads("robot x", name="bad.task")
+    again = pickle.loads(pickle.dumps(info.value))
+    assert str(again) == str(info.value)
+    assert [d.code for d in again.diagnostics] == [d.code for d in info.value.diagnostics]
+
+
+def test_a_fifo_is_refused_not_waited_on(tmp_path):
+    import os
+
+    fifo = tmp_path / "fifo.task"
+    os.mkfifo(fifo)
+    with pytest.raises(OSError, match="it is a FIFO, not a regular file"):
+        taskseq.load(fifo)

@@ -46,15 +46,27 @@ pub trait Loader {
 pub struct FsLoader;
 
 impl Loader for FsLoader {
+    /// Opened without blocking (a FIFO named as the script is refused, never waited on), then
+    /// checked from the open handle like an import: a regular file, within the limits.
     fn read_root(&self, path: &Path, limits: &Limits) -> std::io::Result<String> {
-        let file = std::fs::File::open(path)?;
-        if file.metadata()?.is_dir() {
+        let mut open = std::fs::OpenOptions::new();
+        open.read(true);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::OpenOptionsExt;
+            open.custom_flags(libc::O_NONBLOCK);
+        }
+        let file = open.open(path)?;
+        let meta = file.metadata()?;
+        if meta.is_dir() {
             return Err(std::io::Error::other("it is a folder"));
         }
-        super::sandbox::read_to_limit(file, limits.file_bytes, limits.total_bytes).map_err(|r| match r {
+        let refused = |r: Refusal| match r {
             Refusal::Io(e) => e,
             r => std::io::Error::other(r.to_string()),
-        })
+        };
+        super::sandbox::check_meta(&meta, limits.file_bytes, limits.total_bytes).map_err(refused)?;
+        super::sandbox::read_to_limit(file, limits.file_bytes, limits.total_bytes).map_err(refused)
     }
 
     /// Resolved and opened in one step beneath its allowed folder ([`Sandbox::open`]), then

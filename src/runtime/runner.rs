@@ -115,12 +115,13 @@ impl Runner {
         let plan = with_overrides(plan.into(), opts);
         let k = plan.robot.dof();
         let start = opts.start.clone().unwrap_or_else(|| plan.start.clone());
-        if start.len() != k || start.iter().any(|x| !x.is_finite()) {
-            return Err(Fault::new(
-                Failure::Numeric,
-                format!("the start has {} finite joint values; the robot has {k} joints", start.len()),
-            )
-            .at(plan.robot.span));
+        let bad = if start.len() != k {
+            Some(format!("the start has {} joint values; the robot has {k} joints", start.len()))
+        } else {
+            start.iter().position(|x| !x.is_finite()).map(|j| format!("the start puts joint {} at {}", j + 1, start[j]))
+        };
+        if let Some(m) = bad {
+            return Err(Fault::new(Failure::Numeric, m).at(plan.robot.span));
         }
         let model = Model::new(&plan)?;
         if let Some(f) = outside_limits(&model, &start) {

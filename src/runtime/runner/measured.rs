@@ -56,6 +56,8 @@ impl Runner {
             self.cache = None;
             let last = self.state.last_qd.clone();
             if let Err(f) = self.advance(q, &last, dots.as_deref()) {
+                // The robot is where it was measured, not at the limit the check clamps to.
+                self.state.q = DVector::from_column_slice(&m.q);
                 let ev = std::mem::take(&mut self.pending);
                 let step = self.fail(f, ev);
                 return Ok(Command { step, qd: vec![0.0; k] });
