@@ -84,6 +84,8 @@ def test_edits_go_through_the_stack():
     assert runner.stack == ["eAlpha", "eR", "eG", "eZ"]
     with pytest.raises(ValueError, match="eZ"):
         runner.push("eZ")  # already in the stack: the Stack refuses, nothing changes
+    with pytest.raises(ValueError, match="a swap of eG with itself changes nothing"):
+        runner.swap("eG", "eG")
     with pytest.raises(ValueError, match="no subtask `eQ`; the script declares eG"):
         runner.up("eQ")
     events = runner.step()

@@ -126,6 +126,8 @@ pub enum StackError {
     NotRemovedByConstraint(String),
     #[error("{0} already has the highest priority")]
     AtTop(String),
+    #[error("a swap of {0} with itself changes nothing")]
+    SwapItself(String),
     #[error("{0} already has the lowest priority")]
     AtBottom(String),
     #[error("a look-ahead ({0}) is already running")]
@@ -284,6 +286,9 @@ impl Stack {
     /// Swaps the priorities of two subtasks in the stack.
     pub fn swap(&mut self, a: usize, b: usize, origin: Origin, c: Clock) -> Result<Event, StackError> {
         let (pa, pb) = (self.position(a)?, self.position(b)?);
+        if pa == pb {
+            return Err(StackError::SwapItself(self.tasks[a].clone()));
+        }
         self.order.swap(pa, pb);
         self.edited();
         Ok(self.event(c, EventKind::Swap, Some(a), format!("{}: swapped with {}", origin.prefix(), self.tasks[b])))
