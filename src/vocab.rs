@@ -82,7 +82,15 @@ vocabulary! {
         QpInfeasible,
         /// The HQP: a level its solvers did not solve (once per episode and level).
         QpUnsolved,
+        /// Safe first: the command would break the ground truth within one period (a limit
+        /// crossed, a dot hidden or out of the image, contact) and the robot holds still
+        /// instead (`remove { hold: still }`, the default; once per episode).
+        Hold,
     }
+
+    /// What layer 2 does with a command that would break the ground truth within one
+    /// period (`remove { hold: … }`): hold the robot still, or never (the paper).
+    HoldRule { Still, Never }
 
     /// Why a run failed (`expect failed(reason: …)`).
     Failure { JointLimit, Occlusion, Collision, BehindCamera, Degenerate, Singular, Numeric }
@@ -153,7 +161,12 @@ impl EventKind {
     pub fn changes_stack(self) -> bool {
         !matches!(
             self,
-            EventKind::Set | EventKind::Move | EventKind::QpCorrect | EventKind::QpInfeasible | EventKind::QpUnsolved
+            EventKind::Set
+                | EventKind::Move
+                | EventKind::QpCorrect
+                | EventKind::QpInfeasible
+                | EventKind::QpUnsolved
+                | EventKind::Hold
         )
     }
 }

@@ -32,6 +32,10 @@ fn every_script_and_the_stdlib_check_clean() {
     assert!(files.len() >= 5, "expected the experiments and the stdlib, found {files:?}");
     for f in files {
         let mut s = Session::new();
+        // A scene family imports its experiment from the folder above (README, "Scene families").
+        if f.starts_with("scripts/families/") {
+            s.allow_import("scripts");
+        }
         s.load_path(&f).unwrap();
         // A library of tasks for any robot (`std.features`) is checked as the gantry imports it.
         let text = std::fs::read_to_string(&f).unwrap();

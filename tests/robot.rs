@@ -262,7 +262,8 @@ fn a_link_that_touches_an_object_ends_the_run() {
              scene {{ start: joints(0 rad, -0.785 rad, 0 rad, -2.356 rad, 0 rad, 1.571 rad, 0.785 rad) }}\n\
              object ball = ball(radius: 3 cm, center: {ball})\n\
              task reach = link_position(link: \"panda_link8\", target: [0.45 m, 0.2 m, 0.4 m]) gain 0.8\n\
-             stack [reach]\n"
+             stack [reach]\n\
+             remove {{ hold: never }}\n"
         )
     };
     let run = |ball: &str| {
@@ -282,6 +283,17 @@ fn a_link_that_touches_an_object_ends_the_run() {
         o => panic!("expected a collision, got {o:?}"),
     }
     assert_eq!(run("[0.0 m, -0.5 m, 0.2 m]").result.outcome, Outcome::Converged);
+    // Safe first (the default `hold: still`): one period before the contact the model sees
+    // it, and the arm holds still; nothing is touched.
+    let mut s = Session::new();
+    let held = script("[0.38 m, 0.1 m, 0.5 m]").replace("remove { hold: never }\n", "run { max_steps: 300 }\n");
+    s.load_text("scripts/link_contact.task", &held);
+    let planned = s.plan(None, &[]).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let r = Session::run_plan(planned, &RunOptions::default(), None).result;
+    assert_eq!(r.outcome, Outcome::BudgetExhausted);
+    let hold: Vec<_> = r.events.iter().filter(|e| e.kind == taskseq::runtime::EventKind::Hold).collect();
+    assert_eq!(hold.len(), 1, "{:?}", r.events);
+    assert!(hold[0].why.contains("touches `ball`"), "{}", hold[0].why);
 }
 
 /// `std/gantry.urdf` runs by the same path as any arm: the servo scene of `servo.task`, the

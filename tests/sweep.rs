@@ -45,12 +45,14 @@ fn results_do_not_depend_on_the_number_of_threads() {
     let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| sweep_in(d.path(), &opts));
     assert_eq!(one, two);
     assert_eq!(one.rows.len(), 48, "24 samples × (base + classical)");
-    // With no constraint declared, a goal past the limit (1.2) drives joint 1 across it;
-    // every other goal is reached, whatever the start.
+    // With no constraint declared, a goal past the limit (1.2) drives joint 1 towards it:
+    // the full scheme holds still one period before (safe first: the budget runs out with
+    // nothing crossed), the classical law crosses it; every other goal is reached.
     for r in &one.rows {
         let goal = r.values[2];
-        match goal {
-            g if g > 1.0 => {
+        match (goal, r.variant.as_str()) {
+            (g, "base") if g > 1.0 => assert_eq!(r.outcome, "budget_exhausted", "{r:?}"),
+            (g, _) if g > 1.0 => {
                 assert_eq!((r.outcome.as_str(), r.reason.as_deref()), ("failed", Some("joint_limit")), "{r:?}")
             }
             _ => assert!(r.ok, "{r:?}"),
@@ -193,4 +195,19 @@ fn a_swept_let_with_a_rate_unit_runs_every_sample() {
         (Some(3), Some(0), Some(3)),
         "{v}"
     );
+}
+
+/// A scene family (`scripts/families/`) imports its experiment and sweeps it its own way:
+/// its `sweep` replaces the imported one (two in one file are still an error).
+#[test]
+fn a_family_sweep_replaces_the_sweep_of_the_experiment_it_imports() {
+    let args = ["sweep", "scripts/families/a_gains_double.task", "--allow-import", "scripts", "--samples", "3"];
+    let (code, out, err) = common::taskseq(&[&args[..], &["--variant", "base", "--format", "json"]].concat());
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["axes"], serde_json::json!(["stop_x", "height", "moments_gain"]));
+    assert_eq!(v["samples"], 3);
+    let (code, _, err) = common::taskseq(&["check", "scripts/families/a_gains_double.task"]);
+    assert_eq!(code, 1, "without --allow-import the experiment is outside the family's folder: {err}");
+    assert!(err.contains("E0404"), "{err}");
 }

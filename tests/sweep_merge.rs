@@ -7,7 +7,7 @@ use common::taskseq;
 use std::path::{Path, PathBuf};
 
 /// The generic robot of tests/sweep.rs, with its gain in a `let` and its goal's tolerance
-/// in an import.
+/// in an import; `hold: never`, so that the goal past the limit fails (a row to contradict).
 const SCRIPT: &str = "import \"lib.task\"
 robot generic { dof: 2, q_min: [-1, -1], q_max: [1, 1], start: [0, 0] }
 let goal = 0.5
@@ -15,6 +15,7 @@ let k = 1
 task hold = joint(j: 2, target: 0) gain k tol tolerance
 task reach = joint(j: 1, target: goal) gain k tol tolerance
 stack [hold, reach]
+remove { hold: never }
 run { dt: 40 ms, max_steps: 300 }
 sweep {
   samples: 12

@@ -237,7 +237,9 @@ use Dflt as D;
 
 const POSINF: f64 = f64::INFINITY;
 use super::sizes::{MAX_DOF, MAX_DT, MAX_SEED, MAX_STEPS};
-use crate::vocab::{C1Form, Criterion, Detector, EventKind, Failure, Predictor, QpMode, Resolution, StopRule, Word};
+use crate::vocab::{
+    C1Form, Criterion, Detector, EventKind, Failure, HoldRule, Predictor, QpMode, Resolution, StopRule, Word,
+};
 use crate::vocab::{RobotKind, Section};
 
 const TASK_FILTER: &[Param] = &[p("task", Ty::Task, D::Optional)];
@@ -538,6 +540,12 @@ pub static BUILTINS: &[Builtin] = &[
         TASK_FILTER,
         "the HQP did not solve a level (its task and the solver's status)",
     ),
+    event(
+        EventKind::Hold,
+        "hold",
+        &[],
+        "the command would break the ground truth within a period: the robot held still",
+    ),
     outcome("converged", &[], |_| ExpectPred::Converged, "every subtask in the stack and under its tolerance"),
     outcome("budget_exhausted", &[], |_| ExpectPred::BudgetExhausted, "the iteration budget ran out"),
     outcome(
@@ -716,6 +724,7 @@ pub static SETTINGS: &[Setting] = &[
     s(Section::Remove, pr("horizon", T, D::Num(0.08), 0.0, POSINF, true)),
     s(Section::Remove, p("criterion", Ty::Word(Criterion::WORDS), D::Word("both"))),
     s(Section::Remove, p("c1", Ty::Word(C1Form::WORDS), D::Word("printed"))),
+    s(Section::Remove, p("hold", Ty::Word(HoldRule::WORDS), D::Word("still"))),
     s(Section::Pushback, pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false)),
     s(Section::Pushback, p("predict", Ty::Word(Predictor::WORDS), D::Word("linear"))),
     s(Section::Pushback, pr("delay", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),

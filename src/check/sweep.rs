@@ -85,7 +85,11 @@ pub fn sweep(
     env: &mut Env,
     diags: &mut Diagnostics,
 ) -> Option<SweepDecl> {
+    // A file's sweep replaces the one of a file it imports (a scene family sweeps an
+    // experiment its own way, as a later settings block overrides an earlier one); two in
+    // one file are an error.
     let mut found: Option<(Vec<SweepField>, Span)> = None;
+    let mut found_in = 0;
     for (li, layer) in layers.iter().enumerate() {
         for item in *layer {
             let Item::Sweep(s) = item else { continue };
@@ -95,7 +99,7 @@ pub fn sweep(
                         .label("not allowed in a variant")
                         .help("declare the sweep once in the script; `taskseq sweep --variant V` runs it on a variant"),
                 );
-            } else if let Some((_, prev)) = &found {
+            } else if let Some((_, prev)) = found.as_ref().filter(|_| found_in == li) {
                 diags.push(
                     Diagnostic::new(Code::DuplicateSection, s.span, "`sweep` given twice")
                         .note(*prev, "first given here")
@@ -103,6 +107,7 @@ pub fn sweep(
                 );
             } else {
                 found = Some((s.fields.clone(), s.span));
+                found_in = li;
             }
         }
     }

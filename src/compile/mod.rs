@@ -126,6 +126,7 @@ fn remove(r: &Read) -> RemovePlan {
         horizon: r.num("horizon"),
         c1: r.choice("c1").unwrap_or(C1Form::Printed),
         criterion: r.choice("criterion").unwrap_or(Criterion::Both),
+        hold: r.choice("hold").unwrap_or(HoldRule::Still) == HoldRule::Still,
     }
 }
 

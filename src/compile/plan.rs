@@ -2,7 +2,7 @@
 
 pub use crate::check::typed::{ConstraintKind, ExpectPred, FrameGoal, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use crate::source::Span;
-pub use crate::vocab::{C1Form, CmpOp, Criterion, Detector, Predictor, QpMode, Resolution, StopRule};
+pub use crate::vocab::{C1Form, CmpOp, Criterion, Detector, HoldRule, Predictor, QpMode, Resolution, StopRule};
 
 /// Everything the runtime needs to run one script (or one variant of it).
 #[derive(Clone, Debug)]
@@ -124,6 +124,9 @@ pub struct RemovePlan {
     /// C1′ as printed (26), or the cosine between J⁺e and f (`c1: cosine`).
     pub c1: C1Form,
     pub criterion: Criterion,
+    /// Safe first: a command that would break the ground truth within one period is
+    /// replaced by holding still (`hold: still`, the default; a rule of ours).
+    pub hold: bool,
 }
 
 #[derive(Clone, Debug)]

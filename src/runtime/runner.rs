@@ -106,6 +106,8 @@ pub struct Runner {
     /// What the options overrode (`--qp-check`, `--resolution`, `--steps`), for a new plan
     /// ([`Runner::rebase`]).
     overrides: RunOptions,
+    /// The robot holds still (`remove { hold: still }`): the `hold` event is said once.
+    holding: bool,
 }
 
 impl Runner {
@@ -160,6 +162,7 @@ impl Runner {
                 resolution: opts.resolution,
                 ..RunOptions::default()
             },
+            holding: false,
             plan,
         })
     }
@@ -263,6 +266,7 @@ impl Runner {
             done: self.done.clone(),
             cache: self.cache.clone(),
             overrides: self.overrides.clone(),
+            holding: self.holding,
         }
     }
 
@@ -432,6 +436,9 @@ impl Runner {
             let f = layer1::numeric_culprit(&self.view(&snap));
             return self.fail(f, ev);
         }
+        if self.plan.remove.as_ref().is_some_and(|r| r.hold) {
+            qd = self.hold(qd, t, &mut ev);
+        }
         self.state.last_qd = qd.clone();
         // 6. apply qd for dt, log, check the hard limits at the new configuration
         let q_next = &self.state.q + &qd * self.plan.run.dt;
@@ -451,6 +458,48 @@ impl Runner {
                 Step { status: StepStatus::Done(o), events: ev }
             }
         }
+    }
+
+    /// Safe first (a rule of ours): the model's own ground truth one period ahead. A command
+    /// that would cross a joint limit, hide a dot, lose one out of the image or touch an
+    /// object there is replaced by holding still, when holding still keeps everything safe
+    /// (a moving object may hide a dot whatever the robot does: then the command stands and
+    /// the ground truth decides). A run that holds until its budget ends `budget_exhausted`,
+    /// every constraint respected.
+    fn hold(&mut self, qd: DVector<f64>, t: f64, ev: &mut Vec<Event>) -> DVector<f64> {
+        let Some(f) = self.unsafe_ahead(&qd, t) else {
+            self.holding = false;
+            return qd;
+        };
+        let still = DVector::zeros(qd.len());
+        if self.unsafe_ahead(&still, t).is_some() {
+            return qd;
+        }
+        if !self.holding {
+            let why =
+                format!("the command would break the ground truth within one period ({}): holding still", f.message);
+            ev.push(Event::new(self.state.it, t, super::events::EventKind::Hold, None, why));
+        }
+        self.holding = true;
+        still
+    }
+
+    /// The fault the ground truth would find after `qd` for one period, with the scene
+    /// where it will be then.
+    fn unsafe_ahead(&self, qd: &DVector<f64>, t: f64) -> Option<Fault> {
+        let dt = self.plan.run.dt;
+        let q = &self.state.q + qd * dt;
+        if let Some((j, lim, upper)) = self.model.crossed_limit(&q) {
+            let side = if upper { "upper" } else { "lower" };
+            return Some(Fault::new(Failure::JointLimit, format!("joint {} past its {side} limit {lim:.4}", j + 1)));
+        }
+        let mut scene = self.scene.clone();
+        scene.advance(t + dt);
+        if let Err((_, f)) = self.model.links_clear(&q, &scene) {
+            return Some(f);
+        }
+        let v = self.model.vision.as_ref()?;
+        v.sense(&q).and_then(|s| v.hard_check(&s, &scene)).err().map(Fault::from)
     }
 
     /// Every subtask in the stack under its tolerance, nothing out, no look-ahead, no
