@@ -5,7 +5,7 @@ use super::value::Val;
 use crate::diag::{Code, Diagnostic, Diagnostics};
 use crate::syntax::ast::*;
 use crate::vocab::{RobotKind, Section};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) {
     super::limits::limits(p, diags);
@@ -16,7 +16,12 @@ pub fn lints(p: &Program, files: &[File], clean: bool, diags: &mut Diagnostics) 
         scene_complete(p, diags);
     }
     // Warnings.
-    let stack: Vec<&Declared> = p.stack.iter().filter_map(|(n, _)| p.task(n)).collect();
+    // The first task of each name, as `Program::task` finds it: one pass, not one per entry.
+    let mut by_name: HashMap<&str, &Declared> = HashMap::with_capacity(p.tasks.len());
+    for t in &p.tasks {
+        by_name.entry(t.name.as_str()).or_insert(t);
+    }
+    let stack: Vec<&Declared> = p.stack.iter().filter_map(|(n, _)| by_name.get(n.as_str()).copied()).collect();
     transition_slow(p, &stack, diags);
     gains_too_high(p, diags);
     stack_over_dof(p, &stack, diags);

@@ -117,7 +117,12 @@ impl Parsed {
             Some(Err(d)) => Err(d.clone()),
             None => {
                 let p = parse(text);
-                self.files.insert(id, p.clone().map(|(_, lints)| (None, lints)));
+                // The cache keeps the lints and the error, not a copy of the tree.
+                let kept = match &p {
+                    Ok((_, lints)) => Ok((None, lints.clone())),
+                    Err(d) => Err(d.clone()),
+                };
+                self.files.insert(id, kept);
                 p
             }
         }

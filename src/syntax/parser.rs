@@ -237,9 +237,12 @@ impl Cx {
         // A rule that ends in a repetition may end in the whitespace or comment skipped
         // before it: the span ends at its last token. Text that ends in a token and holds no
         // comment (no `/`) cannot, and most pairs are such.
+        // Text that holds no comment (no `/`) ends at its last token once the blanks the
+        // grammar skips (WHITESPACE) are trimmed: no walk down its last children.
         let text = p.as_str();
-        if text.as_bytes().last().is_some_and(|b| !b.is_ascii_whitespace()) && !text.contains('/') {
-            return Span::new(self.source, start, end);
+        if !text.contains('/') {
+            let token_end = text.trim_end_matches([' ', '\t', '\r', '\n']).len();
+            return Span::new(self.source, start, start + token_end);
         }
         let mut inner = p.clone().into_inner();
         while let Some(child) = inner.next_back() {
@@ -441,8 +444,15 @@ impl Cx {
     /// An expression's flat list — `-`s, operands, operators — with `*` and `/` binding
     /// tighter than `+` and `-`, each level left to right.
     fn operation(&self, p: Pair<Rule>, span: Span) -> Expr {
+        let mut inner = p.into_inner().filter(not_punct);
+        let (first, second) = (inner.next(), inner.next());
+        // Most expressions are one operand with no `-`: that operand, without the lists.
+        let first = match (first, &second) {
+            (Some(atom), None) if atom.as_rule() != Rule::neg => return self.expr(atom),
+            (first, _) => first,
+        };
         let (mut operands, mut ops, mut negs) = (vec![], vec![], vec![]);
-        for x in p.into_inner().filter(not_punct) {
+        for x in first.into_iter().chain(second).chain(inner) {
             match x.as_rule() {
                 Rule::neg => negs.push(x),
                 Rule::add_op | Rule::mul_op => ops.push(x),
@@ -516,10 +526,16 @@ impl Cx {
         let mut deepest = 0;
         let args = it
             .map(|a| {
-                let mut ai: Vec<Pair<Rule>> = a.into_inner().filter(not_punct).collect();
-                let value = self.expr(ai.pop().expect("grammar: arg value"));
+                // `name: value` or `value`: the name, when there is one, comes first.
+                let mut ai = a.into_inner().filter(not_punct);
+                let first = ai.next().expect("grammar: arg value");
+                let (name, value) = match ai.next() {
+                    Some(value) => (Some(first), value),
+                    None => (None, first),
+                };
+                let value = self.expr(value);
                 deepest = deepest.max(self.depth.get());
-                let name = ai.pop().map(|n| self.ident(n));
+                let name = name.map(|n| self.ident(n));
                 Arg { name, value }
             })
             .collect();
