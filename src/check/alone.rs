@@ -71,7 +71,7 @@ impl Context {
             if meets {
                 return false;
             }
-            lets.insert(name.clone(), (l.value.clone(), l.span));
+            lets.insert(name.clone(), (&l.value, l.span));
         }
         if lets.is_empty() {
             return false;

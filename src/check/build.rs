@@ -172,15 +172,16 @@ fn choose<'f>(
     Some(Some(v))
 }
 
-type Lets = BTreeMap<String, (Expr, Span)>;
+/// Each constant's expression, borrowed from the files or the overrides (no copy).
+type Lets<'f> = BTreeMap<String, (&'f Expr, Span)>;
 
 /// Pass 3: the `let` constants (a variant's replace the script's), then `--set`.
-fn constants(
-    layers: &[&[Item]],
+fn constants<'f>(
+    layers: &[&'f [Item]],
     has_variant: bool,
-    overrides: &[(String, Expr)],
+    overrides: &'f [(String, Expr)],
     diags: &mut Diagnostics,
-) -> (Lets, BTreeMap<String, Span>) {
+) -> (Lets<'f>, BTreeMap<String, Span>) {
     let mut lets: Lets = BTreeMap::new();
     let mut spans: BTreeMap<String, Span> = BTreeMap::new();
     for (li, layer) in layers.iter().enumerate() {
@@ -191,14 +192,14 @@ fn constants(
                 Some(prev) if !is_variant => diags.push(dup(&l.name, *prev, "constant")),
                 _ => {
                     spans.insert(l.name.name.clone(), l.name.span);
-                    lets.insert(l.name.name.clone(), (l.value.clone(), l.span));
+                    lets.insert(l.name.name.clone(), (&l.value, l.span));
                 }
             }
         }
     }
     for (name, expr) in overrides {
         match lets.get_mut(name) {
-            Some(slot) => slot.0 = expr.clone(),
+            Some(slot) => slot.0 = expr,
             None => {
                 let hint = did_you_mean(name, lets.keys().map(String::as_str))
                     .map(|c| format!("did you mean `{c}`?"))

@@ -9,7 +9,8 @@ use std::collections::{BTreeMap, HashMap};
 
 /// The constants of one program, evaluated on demand.
 pub struct Env<'a> {
-    lets: &'a BTreeMap<String, (Expr, Span)>,
+    /// Each constant's expression, borrowed from the parsed files (or `--set`).
+    lets: &'a BTreeMap<String, (&'a Expr, Span)>,
     /// Each constant's value and its size (values in it, see [`size`]).
     done: HashMap<String, Option<(Val, usize)>>,
     visiting: Vec<String>,
@@ -25,7 +26,7 @@ pub struct Env<'a> {
 }
 
 impl<'a> Env<'a> {
-    pub fn new(lets: &'a BTreeMap<String, (Expr, Span)>) -> Env<'a> {
+    pub fn new(lets: &'a BTreeMap<String, (&'a Expr, Span)>) -> Env<'a> {
         Env {
             lets,
             done: HashMap::new(),

@@ -336,60 +336,125 @@ fn action(a: &Action) -> String {
 }
 
 pub fn predicate(p: &Predicate) -> String {
+    let mut out = String::new();
     match p {
-        Predicate::Bare(c) => call(c),
-        Predicate::Event(c, None) => format!("event {}", call(c)),
-        Predicate::Event(c, Some((op, e))) => {
-            format!("event {} {} {}", call(c), op.symbol(), expr(e))
+        Predicate::Bare(c) => push_call(&mut out, c),
+        Predicate::Event(c, cmp) => {
+            out.push_str("event ");
+            push_call(&mut out, c);
+            if let Some((op, e)) = cmp {
+                push_cmp(&mut out, *op, e);
+            }
         }
-        Predicate::Never(i) => format!("never violated {}", i.name),
+        Predicate::Never(i) => {
+            out.push_str("never violated ");
+            out.push_str(&i.name);
+        }
         Predicate::FinalStack(names) => {
-            let n: Vec<&str> = names.iter().map(|t| t.name.as_str()).collect();
-            format!("final_stack [{}]", n.join(", "))
+            out.push_str("final_stack [");
+            for (k, t) in names.iter().enumerate() {
+                if k > 0 {
+                    out.push_str(", ");
+                }
+                out.push_str(&t.name);
+            }
+            out.push(']');
         }
-        Predicate::Compare(c, op, e) => format!("{} {} {}", call(c), op.symbol(), expr(e)),
+        Predicate::Compare(c, op, e) => {
+            push_call(&mut out, c);
+            push_cmp(&mut out, *op, e);
+        }
     }
+    out
+}
+
+/// ` OP EXPR` after a call.
+fn push_cmp(out: &mut String, op: CmpOp, e: &Expr) {
+    out.push(' ');
+    out.push_str(op.symbol());
+    out.push(' ');
+    push_expr(out, e);
 }
 
 pub fn call(c: &Call) -> String {
-    if !c.parens {
-        return c.name.name.clone();
-    }
-    let args: Vec<String> = c
-        .args
-        .iter()
-        .map(|a| match &a.name {
-            Some(n) => format!("{}: {}", n.name, expr(&a.value)),
-            None => expr(&a.value),
-        })
-        .collect();
-    format!("{}({})", c.name.name, args.join(", "))
+    let mut out = String::new();
+    push_call(&mut out, c);
+    out
 }
 
 /// An expression as canonical text.
 pub fn expr(e: &Expr) -> String {
-    match &e.kind {
-        ExprKind::Number { text, unit, .. } => match unit {
-            Some(u) => format!("{text} {}", u.as_str()),
-            None => text.clone(),
-        },
-        ExprKind::Name(n) => n.clone(),
-        ExprKind::Str(s) => format!("\"{s}\""),
-        ExprKind::List(items) => {
-            let parts: Vec<String> = items.iter().map(expr).collect();
-            format!("[{}]", parts.join(", "))
+    let mut out = String::new();
+    push_expr(&mut out, e);
+    out
+}
+
+// The canonical text is written into one buffer: a string per node made the expectations'
+// texts (one per `expect`) a good part of a check.
+fn push_call(out: &mut String, c: &Call) {
+    out.push_str(&c.name.name);
+    if !c.parens {
+        return;
+    }
+    out.push('(');
+    for (k, a) in c.args.iter().enumerate() {
+        if k > 0 {
+            out.push_str(", ");
         }
-        ExprKind::Call(c) => call(c),
-        ExprKind::Neg(x) => format!("-{}", expr(x)),
+        if let Some(n) = &a.name {
+            out.push_str(&n.name);
+            out.push_str(": ");
+        }
+        push_expr(out, &a.value);
+    }
+    out.push(')');
+}
+
+fn push_expr(out: &mut String, e: &Expr) {
+    match &e.kind {
+        ExprKind::Number { text, unit, .. } => {
+            out.push_str(text);
+            if let Some(u) = unit {
+                out.push(' ');
+                out.push_str(u.as_str());
+            }
+        }
+        ExprKind::Name(n) => out.push_str(n),
+        ExprKind::Str(s) => {
+            out.push('"');
+            out.push_str(s);
+            out.push('"');
+        }
+        ExprKind::List(items) => {
+            out.push('[');
+            for (k, x) in items.iter().enumerate() {
+                if k > 0 {
+                    out.push_str(", ");
+                }
+                push_expr(out, x);
+            }
+            out.push(']');
+        }
+        ExprKind::Call(c) => push_call(out, c),
+        ExprKind::Neg(x) => {
+            out.push('-');
+            push_expr(out, x);
+        }
         ExprKind::Binary(op, a, b) => {
             let sym = match op {
-                BinOp::Add => "+",
-                BinOp::Sub => "-",
-                BinOp::Mul => "*",
-                BinOp::Div => "/",
+                BinOp::Add => " + ",
+                BinOp::Sub => " - ",
+                BinOp::Mul => " * ",
+                BinOp::Div => " / ",
             };
-            format!("{} {sym} {}", expr(a), expr(b))
+            push_expr(out, a);
+            out.push_str(sym);
+            push_expr(out, b);
         }
-        ExprKind::Paren(x) => format!("({})", expr(x)),
+        ExprKind::Paren(x) => {
+            out.push('(');
+            push_expr(out, x);
+            out.push(')');
+        }
     }
 }
