@@ -16,17 +16,39 @@ pub const MAX_DEPTH: usize = 64;
 /// The longest input accepted, in bytes.
 pub const MAX_LEN: usize = 1 << 20;
 
+/// The grammar's `keyword`: words that are not names.
+const KEYWORDS: [&str; 12] =
+    ["let", "task", "constraint", "object", "stack", "protect", "scenario", "expect", "variant", "import", "at", "off"];
+
 /// Parses one file. On failure the single syntax diagnostic says where and what was expected.
+///
+/// First without the keyword check of names (`file_unchecked`); a tree with a keyword for a
+/// name, or a syntax error, is parsed again by the whole grammar (`file`), whose tree or error
+/// is the one returned.
 pub fn parse_file(source: SourceId, text: &str) -> Result<File, Diagnostic> {
     bounds(source, text)?;
+    if let Ok(mut pairs) = Grammar::parse(Rule::file_unchecked, text) {
+        let top = pairs.next().ok_or_else(|| internal(source))?;
+        let (file, keyword_named) = build_file(source, top);
+        if !keyword_named {
+            return file;
+        }
+    }
     let mut pairs = Grammar::parse(Rule::file, text).map_err(|e| syntax_error(source, text, e))?;
-    let file = pairs.next().ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
-    let items = file.into_inner().filter(not_punct).filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
-    match cx.too_long.into_inner() {
+    let top = pairs.next().ok_or_else(|| internal(source))?;
+    build_file(source, top).0
+}
+
+/// The file of a `file` or `file_unchecked` pair, and whether a name in it is a keyword.
+fn build_file(source: SourceId, top: Pair<Rule>) -> (Result<File, Diagnostic>, bool) {
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default(), keyword_named: Default::default() };
+    let items = top.into_inner().filter(not_punct).filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
+    let keyword_named = cx.keyword_named.get();
+    let file = match cx.too_long.into_inner() {
         Some(d) => Err(d),
         None => Ok(File { source, items }),
-    }
+    };
+    (file, keyword_named)
 }
 
 /// Parses a lone expression (`--set NAME=VALUE`, the REPL).
@@ -35,7 +57,7 @@ pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
     let mut pairs = Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
     let expr = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default(), keyword_named: Default::default() };
     let e = cx.expr(expr);
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -49,7 +71,7 @@ pub fn parse_sweep_field(source: SourceId, text: &str) -> Result<SweepField, Dia
     let mut pairs = Grammar::parse(Rule::sweep_field_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
     let field = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default(), keyword_named: Default::default() };
     let f = cx.sweep_field(field);
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -226,6 +248,8 @@ struct Cx {
     too_long: std::cell::RefCell<Option<Diagnostic>>,
     /// The depth of the tree [`Cx::expr`] returned last.
     depth: std::cell::Cell<usize>,
+    /// Whether a name (`ident`) is a keyword: `file_unchecked` lets one through.
+    keyword_named: std::cell::Cell<bool>,
 }
 
 impl Cx {
@@ -261,7 +285,16 @@ impl Cx {
     }
 
     fn ident(&self, p: Pair<Rule>) -> Ident {
-        Ident { name: p.as_str().to_string(), span: self.span(&p) }
+        Ident { name: self.name(&p), span: self.span(&p) }
+    }
+
+    /// The text of a pair, noting a keyword where the grammar wants a name.
+    fn name(&self, p: &Pair<Rule>) -> String {
+        let text = p.as_str();
+        if p.as_rule() == Rule::ident && KEYWORDS.contains(&text) {
+            self.keyword_named.set(true);
+        }
+        text.to_string()
     }
 
     fn item(&self, p: Pair<Rule>) -> Item {
@@ -590,7 +623,7 @@ impl Cx {
             }
             Rule::call => Expr { kind: ExprKind::Call(self.call(p)), span },
             Rule::string => Expr { kind: ExprKind::Str(p.as_str().trim_matches('"').to_string()), span },
-            Rule::ident => Expr { kind: ExprKind::Name(p.as_str().to_string()), span },
+            Rule::ident => Expr { kind: ExprKind::Name(self.name(&p)), span },
             r => unreachable!("grammar: unexpected expression rule {r:?}"),
         }
     }
@@ -633,4 +666,32 @@ fn not_punct(p: &Pair<Rule>) -> bool {
 fn cmp_op(s: &str) -> CmpOp {
     // The grammar's `cmp_op` matches exactly the vocabulary's symbols.
     CmpOp::from_word(s).unwrap_or(CmpOp::Approx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_keyword_list_is_the_grammars() {
+        let grammar = include_str!("../../grammar/taskseq.pest");
+        let rule = grammar.split("\nkeyword").nth(1).and_then(|r| r.split('}').next()).unwrap_or_default();
+        let mut words: Vec<&str> = rule.split('"').skip(1).step_by(2).collect();
+        let mut listed = KEYWORDS.to_vec();
+        words.sort_unstable();
+        listed.sort_unstable();
+        assert_eq!(words, listed);
+    }
+
+    #[test]
+    fn a_keyword_for_a_name_gets_the_whole_grammars_error() {
+        for kw in KEYWORDS {
+            let text = format!("let {kw} = 1\n");
+            let e = parse_file(SourceId(0), &text).expect_err(kw);
+            let strict = Grammar::parse(Rule::file, &text).map(|_| ()).map_err(|e| syntax_error(SourceId(0), &text, e));
+            assert_eq!(Err(e), strict, "{kw}");
+        }
+        // Keywords may still begin a name, and name an argument.
+        assert!(parse_file(SourceId(0), "let letter = f(at: 1, off: 2)\n").is_ok());
+    }
 }
