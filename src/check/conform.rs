@@ -314,10 +314,14 @@ impl Conform<'_> {
 
     /// Checks that a value is a call (or a bare name) of a built-in of `cat`; returns it bound.
     pub fn call(&mut self, v: &Val, cat: Category) -> Option<(&'static Builtin, Val)> {
+        let bare;
         let call = match &v.kind {
             ValKind::Bound(b) if b.builtin.category() == cat => return Some((b.builtin, v.clone())),
-            ValKind::Call(c) => c.clone(),
-            ValKind::Name(n) => CallVal { name: n.clone(), name_span: v.span, args: vec![] },
+            ValKind::Call(c) => c,
+            ValKind::Name(n) => {
+                bare = CallVal { name: n.clone(), name_span: v.span, args: vec![] };
+                &bare
+            }
             _ => {
                 self.wrong_type(v, &format!("a {}", cat.word()));
                 return None;
@@ -358,7 +362,7 @@ impl Conform<'_> {
             );
             return None;
         }
-        let mut args = self.bind_call(b, &call, v.span)?;
+        let mut args = self.bind_call(b, call, v.span)?;
         if let Some(o) = b.one_of.filter(|o| args.contains_key(o.args.0) == args.contains_key(o.args.1)) {
             let (name, (a, c)) = (b.name, o.args);
             let (code, msg) = if args.contains_key(a) {

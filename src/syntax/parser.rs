@@ -93,17 +93,23 @@ fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
         )
         .help("split the script into files joined with `import`"));
     }
-    let (mut depth, mut in_string, mut in_comment) = (0usize, false, false);
+    let (mut depth, mut in_string) = (0usize, false);
     let bytes = text.as_bytes();
-    for (i, &b) in bytes.iter().enumerate() {
-        if in_comment {
-            in_comment = b != b'\n' && b != b'\r';
-            continue;
-        }
-        match b {
+    // From one byte that matters here to the next (a table lookup per byte in between).
+    let mut from = 0;
+    while let Some(k) = bytes[from..].iter().position(|&b| MATTERS[usize::from(b)]) {
+        let i = from + k;
+        from = i + 1;
+        match bytes[i] {
             b'"' => in_string = !in_string,
             b'\n' | b'\r' => in_string = false,
-            b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => in_comment = true,
+            // A `//` comment: on past its line's end (that `\n` or `\r` is not looked at).
+            b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => {
+                match bytes[i..].iter().position(|&b| b == b'\n' || b == b'\r') {
+                    Some(end) => from = i + end + 1,
+                    None => break,
+                }
+            }
             b'(' | b'[' | b'{' if !in_string => {
                 depth += 1;
                 if depth > MAX_DEPTH {
@@ -122,6 +128,18 @@ fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
     }
     Ok(())
 }
+
+/// The bytes [`bounds`] looks at: quotes, line ends, `/`, brackets.
+const MATTERS: [bool; 256] = {
+    let mut table = [false; 256];
+    let bytes = b"\"\n\r/([{)]}";
+    let mut k = 0;
+    while k < bytes.len() {
+        table[bytes[k] as usize] = true;
+        k += 1;
+    }
+    table
+};
 
 fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Diagnostic {
     let (start, end) = match e.location {
@@ -256,8 +274,11 @@ impl Cx {
     /// The span of a rule, ending at its last token (pest's span would also cover the
     /// whitespace and comments consumed after it).
     fn span(&self, p: &Pair<Rule>) -> Span {
-        let start = p.as_span().start();
-        let mut end = p.as_span().end();
+        let (start, mut end) = (p.as_span().start(), p.as_span().end());
+        // An atomic rule skips nothing: its span ends at its last character.
+        if matches!(p.as_rule(), Rule::ident | Rule::quantity | Rule::arg_name | Rule::modifier_kw | Rule::section_kw) {
+            return Span::new(self.source, start, end);
+        }
         // A rule that ends in a repetition may end in the whitespace or comment skipped
         // before it: the span ends at its last token. Text that ends in a token and holds no
         // comment (no `/`) cannot, and most pairs are such.
