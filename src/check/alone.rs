@@ -49,7 +49,11 @@ impl Context {
                 if let Item::Variant(v) = i {
                     add(&v.items, &mut names);
                 }
-                super::lints::names_in_item(i, &mut names);
+                super::lints::names_in_item(i, &mut |n| {
+                    if !names.contains(n) {
+                        names.insert(n.to_string());
+                    }
+                });
             }
         }
         Context { names, values }

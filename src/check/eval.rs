@@ -4,7 +4,7 @@ use super::sizes::{MAX_EVAL_DEPTH, MAX_VALUES};
 use super::value::{CallVal, Dim, Val, ValKind};
 use crate::diag::{Code, Diagnostic, did_you_mean};
 use crate::source::Span;
-use crate::syntax::ast::{BinOp, Expr, ExprKind, Unit};
+use crate::syntax::ast::{BinOp, Call, Expr, ExprKind, Unit};
 use std::collections::{BTreeMap, HashMap};
 
 /// The constants of one program, evaluated on demand.
@@ -156,6 +156,18 @@ impl<'a> Env<'a> {
         v
     }
 
+    /// [`Env::eval`] of a call written at `span`, without making an expression of it.
+    pub fn eval_call(&mut self, c: &Call, span: Span) -> Option<Val> {
+        if self.depth >= MAX_EVAL_DEPTH {
+            self.too_deep(span);
+            return None;
+        }
+        self.depth += 1;
+        let v = self.call(c, span);
+        self.depth -= 1;
+        v
+    }
+
     #[cold]
     fn too_deep(&mut self, at: Span) {
         if !std::mem::replace(&mut self.told.1, true) {
@@ -181,7 +193,9 @@ impl<'a> Env<'a> {
     }
 
     fn constant(&mut self, name: &str, span: Span) -> Option<Val> {
-        self.used.insert(name.to_string());
+        if !self.used.contains(name) {
+            self.used.insert(name.to_string());
+        }
         let v = self.lookup(name, Some(span))?;
         Some(Val { span, ..v })
     }

@@ -151,13 +151,15 @@ fn constraints_inert(p: &Program, diags: &mut Diagnostics) {
 /// Unused constants of the root file (the stdlib's are there to be used or not).
 fn lets_unused(files: &[File], diags: &mut Diagnostics) {
     let Some(root) = files.last() else { return };
-    let mut used = HashSet::new();
+    let mut used: HashSet<&str> = HashSet::new();
     for i in files.iter().flat_map(|f| f.items.iter()) {
-        names_in_item(i, &mut used);
+        names_in_item(i, &mut |n| {
+            used.insert(n);
+        });
     }
     for i in &root.items {
         let Item::Let(l) = i else { continue };
-        if !used.contains(&l.name.name) {
+        if !used.contains(l.name.name.as_str()) {
             diags.push(
                 Diagnostic::new(Code::UnusedLet, l.name.span, format!("constant `{}` is never used", l.name.name))
                     .label("unused")
@@ -183,7 +185,8 @@ fn variant_stack_names(files: &[File]) -> HashSet<String> {
     out
 }
 
-pub(super) fn names_in_item(i: &Item, out: &mut HashSet<String>) {
+/// Every bare name in an item's expressions, handed to `out` (a name as often as it occurs).
+pub(super) fn names_in_item<'a>(i: &'a Item, out: &mut impl FnMut(&'a str)) {
     match i {
         Item::Let(l) => names_in_expr(&l.value, out),
         Item::Decl(d) => {
@@ -229,15 +232,13 @@ pub(super) fn names_in_item(i: &Item, out: &mut HashSet<String>) {
     }
 }
 
-fn names_in_call(c: &Call, out: &mut HashSet<String>) {
+fn names_in_call<'a>(c: &'a Call, out: &mut impl FnMut(&'a str)) {
     c.args.iter().for_each(|a| names_in_expr(&a.value, out));
 }
 
-fn names_in_expr(e: &Expr, out: &mut HashSet<String>) {
+fn names_in_expr<'a>(e: &'a Expr, out: &mut impl FnMut(&'a str)) {
     match &e.kind {
-        ExprKind::Name(n) => {
-            out.insert(n.clone());
-        }
+        ExprKind::Name(n) => out(n),
         ExprKind::List(xs) => xs.iter().for_each(|x| names_in_expr(x, out)),
         ExprKind::Call(c) => names_in_call(c, out),
         ExprKind::Neg(x) | ExprKind::Paren(x) => names_in_expr(x, out),

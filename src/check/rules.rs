@@ -391,7 +391,7 @@ fn expectation(c: &Call, cat: Category, diags: &mut Diagnostics) -> Option<&'sta
 }
 
 fn bind_expectation(cf: &mut Conform, env: &mut Env, b: &builtins::Builtin, c: &Call) -> Option<Args> {
-    let v = env.eval(&Expr { kind: ExprKind::Call(c.clone()), span: c.span })?;
+    let v = env.eval_call(c, c.span)?;
     match &v.kind {
         super::value::ValKind::Call(cv) => cf.bind_call(b, cv, c.span),
         _ => Some(Args::new()),
