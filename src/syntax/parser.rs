@@ -16,17 +16,39 @@ pub const MAX_DEPTH: usize = 64;
 /// The longest input accepted, in bytes.
 pub const MAX_LEN: usize = 1 << 20;
 
+/// The grammar's `keyword`: words that are not names.
+const KEYWORDS: [&str; 12] =
+    ["let", "task", "constraint", "object", "stack", "protect", "scenario", "expect", "variant", "import", "at", "off"];
+
 /// Parses one file. On failure the single syntax diagnostic says where and what was expected.
+///
+/// First without the keyword check of names (`file_unchecked`); a tree with a keyword for a
+/// name, or a syntax error, is parsed again by the whole grammar (`file`), whose tree or error
+/// is the one returned.
 pub fn parse_file(source: SourceId, text: &str) -> Result<File, Diagnostic> {
     bounds(source, text)?;
+    if let Ok(mut pairs) = Grammar::parse(Rule::file_unchecked, text) {
+        let top = pairs.next().ok_or_else(|| internal(source))?;
+        let (file, keyword_named) = build_file(source, top);
+        if !keyword_named {
+            return file;
+        }
+    }
     let mut pairs = Grammar::parse(Rule::file, text).map_err(|e| syntax_error(source, text, e))?;
-    let file = pairs.next().ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
-    let items = file.into_inner().filter(not_punct).filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
-    match cx.too_long.into_inner() {
+    let top = pairs.next().ok_or_else(|| internal(source))?;
+    build_file(source, top).0
+}
+
+/// The file of a `file` or `file_unchecked` pair, and whether a name in it is a keyword.
+fn build_file(source: SourceId, top: Pair<Rule>) -> (Result<File, Diagnostic>, bool) {
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default(), keyword_named: Default::default() };
+    let items = top.into_inner().filter(not_punct).filter(|p| p.as_rule() != Rule::EOI).map(|p| cx.item(p)).collect();
+    let keyword_named = cx.keyword_named.get();
+    let file = match cx.too_long.into_inner() {
         Some(d) => Err(d),
         None => Ok(File { source, items }),
-    }
+    };
+    (file, keyword_named)
 }
 
 /// Parses a lone expression (`--set NAME=VALUE`, the REPL).
@@ -35,7 +57,7 @@ pub fn parse_expr(source: SourceId, text: &str) -> Result<Expr, Diagnostic> {
     let mut pairs = Grammar::parse(Rule::expr_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
     let expr = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default(), keyword_named: Default::default() };
     let e = cx.expr(expr);
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -49,7 +71,7 @@ pub fn parse_sweep_field(source: SourceId, text: &str) -> Result<SweepField, Dia
     let mut pairs = Grammar::parse(Rule::sweep_field_only, text).map_err(|e| syntax_error(source, text, e))?;
     let top = pairs.next().ok_or_else(|| internal(source))?;
     let field = top.into_inner().find(not_punct).ok_or_else(|| internal(source))?;
-    let cx = Cx { source, too_long: Default::default(), depth: Default::default() };
+    let cx = Cx { source, too_long: Default::default(), depth: Default::default(), keyword_named: Default::default() };
     let f = cx.sweep_field(field);
     match cx.too_long.into_inner() {
         Some(d) => Err(d),
@@ -71,17 +93,23 @@ fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
         )
         .help("split the script into files joined with `import`"));
     }
-    let (mut depth, mut in_string, mut in_comment) = (0usize, false, false);
+    let (mut depth, mut in_string) = (0usize, false);
     let bytes = text.as_bytes();
-    for (i, &b) in bytes.iter().enumerate() {
-        if in_comment {
-            in_comment = b != b'\n' && b != b'\r';
-            continue;
-        }
-        match b {
+    // From one byte that matters here to the next (a table lookup per byte in between).
+    let mut from = 0;
+    while let Some(k) = bytes[from..].iter().position(|&b| MATTERS[usize::from(b)]) {
+        let i = from + k;
+        from = i + 1;
+        match bytes[i] {
             b'"' => in_string = !in_string,
             b'\n' | b'\r' => in_string = false,
-            b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => in_comment = true,
+            // A `//` comment: on past its line's end (that `\n` or `\r` is not looked at).
+            b'/' if !in_string && bytes.get(i + 1) == Some(&b'/') => {
+                match bytes[i..].iter().position(|&b| b == b'\n' || b == b'\r') {
+                    Some(end) => from = i + end + 1,
+                    None => break,
+                }
+            }
             b'(' | b'[' | b'{' if !in_string => {
                 depth += 1;
                 if depth > MAX_DEPTH {
@@ -100,6 +128,18 @@ fn bounds(source: SourceId, text: &str) -> Result<(), Diagnostic> {
     }
     Ok(())
 }
+
+/// The bytes [`bounds`] looks at: quotes, line ends, `/`, brackets.
+const MATTERS: [bool; 256] = {
+    let mut table = [false; 256];
+    let bytes = b"\"\n\r/([{)]}";
+    let mut k = 0;
+    while k < bytes.len() {
+        table[bytes[k] as usize] = true;
+        k += 1;
+    }
+    table
+};
 
 fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Diagnostic {
     let (start, end) = match e.location {
@@ -226,20 +266,28 @@ struct Cx {
     too_long: std::cell::RefCell<Option<Diagnostic>>,
     /// The depth of the tree [`Cx::expr`] returned last.
     depth: std::cell::Cell<usize>,
+    /// Whether a name (`ident`) is a keyword: `file_unchecked` lets one through.
+    keyword_named: std::cell::Cell<bool>,
 }
 
 impl Cx {
     /// The span of a rule, ending at its last token (pest's span would also cover the
     /// whitespace and comments consumed after it).
     fn span(&self, p: &Pair<Rule>) -> Span {
-        let start = p.as_span().start();
-        let mut end = p.as_span().end();
+        let (start, mut end) = (p.as_span().start(), p.as_span().end());
+        // An atomic rule skips nothing: its span ends at its last character.
+        if matches!(p.as_rule(), Rule::ident | Rule::quantity | Rule::arg_name | Rule::modifier_kw | Rule::section_kw) {
+            return Span::new(self.source, start, end);
+        }
         // A rule that ends in a repetition may end in the whitespace or comment skipped
         // before it: the span ends at its last token. Text that ends in a token and holds no
         // comment (no `/`) cannot, and most pairs are such.
+        // Text that holds no comment (no `/`) ends at its last token once the blanks the
+        // grammar skips (WHITESPACE) are trimmed: no walk down its last children.
         let text = p.as_str();
-        if text.as_bytes().last().is_some_and(|b| !b.is_ascii_whitespace()) && !text.contains('/') {
-            return Span::new(self.source, start, end);
+        if !text.contains('/') {
+            let token_end = text.trim_end_matches([' ', '\t', '\r', '\n']).len();
+            return Span::new(self.source, start, start + token_end);
         }
         let mut inner = p.clone().into_inner();
         while let Some(child) = inner.next_back() {
@@ -258,7 +306,16 @@ impl Cx {
     }
 
     fn ident(&self, p: Pair<Rule>) -> Ident {
-        Ident { name: p.as_str().to_string(), span: self.span(&p) }
+        Ident { name: self.name(&p), span: self.span(&p) }
+    }
+
+    /// The text of a pair, noting a keyword where the grammar wants a name.
+    fn name(&self, p: &Pair<Rule>) -> String {
+        let text = p.as_str();
+        if p.as_rule() == Rule::ident && KEYWORDS.contains(&text) {
+            self.keyword_named.set(true);
+        }
+        text.to_string()
     }
 
     fn item(&self, p: Pair<Rule>) -> Item {
@@ -441,8 +498,15 @@ impl Cx {
     /// An expression's flat list — `-`s, operands, operators — with `*` and `/` binding
     /// tighter than `+` and `-`, each level left to right.
     fn operation(&self, p: Pair<Rule>, span: Span) -> Expr {
+        let mut inner = p.into_inner().filter(not_punct);
+        let (first, second) = (inner.next(), inner.next());
+        // Most expressions are one operand with no `-`: that operand, without the lists.
+        let first = match (first, &second) {
+            (Some(atom), None) if atom.as_rule() != Rule::neg => return self.expr(atom),
+            (first, _) => first,
+        };
         let (mut operands, mut ops, mut negs) = (vec![], vec![], vec![]);
-        for x in p.into_inner().filter(not_punct) {
+        for x in first.into_iter().chain(second).chain(inner) {
             match x.as_rule() {
                 Rule::neg => negs.push(x),
                 Rule::add_op | Rule::mul_op => ops.push(x),
@@ -516,10 +580,16 @@ impl Cx {
         let mut deepest = 0;
         let args = it
             .map(|a| {
-                let mut ai: Vec<Pair<Rule>> = a.into_inner().filter(not_punct).collect();
-                let value = self.expr(ai.pop().expect("grammar: arg value"));
+                // `name: value` or `value`: the name, when there is one, comes first.
+                let mut ai = a.into_inner().filter(not_punct);
+                let first = ai.next().expect("grammar: arg value");
+                let (name, value) = match ai.next() {
+                    Some(value) => (Some(first), value),
+                    None => (None, first),
+                };
+                let value = self.expr(value);
                 deepest = deepest.max(self.depth.get());
-                let name = ai.pop().map(|n| self.ident(n));
+                let name = name.map(|n| self.ident(n));
                 Arg { name, value }
             })
             .collect();
@@ -574,7 +644,7 @@ impl Cx {
             }
             Rule::call => Expr { kind: ExprKind::Call(self.call(p)), span },
             Rule::string => Expr { kind: ExprKind::Str(p.as_str().trim_matches('"').to_string()), span },
-            Rule::ident => Expr { kind: ExprKind::Name(p.as_str().to_string()), span },
+            Rule::ident => Expr { kind: ExprKind::Name(self.name(&p)), span },
             r => unreachable!("grammar: unexpected expression rule {r:?}"),
         }
     }
@@ -617,4 +687,32 @@ fn not_punct(p: &Pair<Rule>) -> bool {
 fn cmp_op(s: &str) -> CmpOp {
     // The grammar's `cmp_op` matches exactly the vocabulary's symbols.
     CmpOp::from_word(s).unwrap_or(CmpOp::Approx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_keyword_list_is_the_grammars() {
+        let grammar = include_str!("../../grammar/taskseq.pest");
+        let rule = grammar.split("\nkeyword").nth(1).and_then(|r| r.split('}').next()).unwrap_or_default();
+        let mut words: Vec<&str> = rule.split('"').skip(1).step_by(2).collect();
+        let mut listed = KEYWORDS.to_vec();
+        words.sort_unstable();
+        listed.sort_unstable();
+        assert_eq!(words, listed);
+    }
+
+    #[test]
+    fn a_keyword_for_a_name_gets_the_whole_grammars_error() {
+        for kw in KEYWORDS {
+            let text = format!("let {kw} = 1\n");
+            let e = parse_file(SourceId(0), &text).expect_err(kw);
+            let strict = Grammar::parse(Rule::file, &text).map(|_| ()).map_err(|e| syntax_error(SourceId(0), &text, e));
+            assert_eq!(Err(e), strict, "{kw}");
+        }
+        // Keywords may still begin a name, and name an argument.
+        assert!(parse_file(SourceId(0), "let letter = f(at: 1, off: 2)\n").is_ok());
+    }
 }
