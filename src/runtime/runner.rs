@@ -97,6 +97,9 @@ pub struct Runner {
     done: Option<Outcome>,
     /// The image at the current `q`, computed by the last step's checks.
     cache: Option<Sensed>,
+    /// The image the hold rule sensed one period ahead, with the `q` it was sensed at: the
+    /// next `advance` takes it when it goes to that same `q` (the sensing needs no scene).
+    ahead: Option<(DVector<f64>, Sensed)>,
     /// The QP check (`qp_check`), when on.
     qp: Option<qp::Slot>,
     /// The hierarchy of QPs in place of the law (`resolution { method: hqp }`).
@@ -153,6 +156,7 @@ impl Runner {
             trace_error: None,
             done: None,
             cache: None,
+            ahead: None,
             qp: (plan.qp_check.mode != QpMode::Off).then(|| qp::Slot::new(plan.qp_check, k)),
             hqp: (plan.resolution != Resolution::Paper).then(|| hqp::Slot::new(plan.qp_check, k)),
             stop: opts.stop.clone(),
@@ -265,6 +269,7 @@ impl Runner {
             trace_error: self.trace_error.clone(),
             done: self.done.clone(),
             cache: self.cache.clone(),
+            ahead: self.ahead.clone(),
             overrides: self.overrides.clone(),
             holding: self.holding,
         }
@@ -362,6 +367,7 @@ impl Runner {
 
         // 1. sensors → features, errors, Jacobians for every subtask (in or out)
         let cached = self.cache.take();
+        self.ahead = None;
         let snap = match Snapshot::sense(&self.plan, &self.model, &self.scene, &self.state.q, cached, self.state.alpha)
         {
             Ok(x) => x,
@@ -486,7 +492,7 @@ impl Runner {
 
     /// The fault the ground truth would find after `qd` for one period, with the scene
     /// where it will be then.
-    fn unsafe_ahead(&self, qd: &DVector<f64>, t: f64) -> Option<Fault> {
+    fn unsafe_ahead(&mut self, qd: &DVector<f64>, t: f64) -> Option<Fault> {
         let dt = self.plan.run.dt;
         let q = &self.state.q + qd * dt;
         if let Some((j, lim, upper)) = self.model.crossed_limit(&q) {
@@ -499,7 +505,13 @@ impl Runner {
             return Some(f);
         }
         let v = self.model.vision.as_ref()?;
-        v.sense(&q).and_then(|s| v.hard_check(&s, &scene)).err().map(Fault::from)
+        let s = match v.sense(&q) {
+            Ok(s) => s,
+            Err(e) => return Some(Fault::from(e)),
+        };
+        let fault = v.hard_check(&s, &scene).err().map(Fault::from);
+        self.ahead = Some((q, s));
+        fault
     }
 
     /// Every subtask in the stack under its tolerance, nothing out, no look-ahead, no
@@ -570,9 +582,11 @@ impl Runner {
         };
         // One projection at the new configuration serves the ground-truth checks, the
         // obstacle frame and the next iteration's sensing.
-        let sensed = match dots {
-            Some(d) => v.sense_measured(&self.state.q, d),
-            None => v.sense(&self.state.q),
+        let ahead = self.ahead.take().filter(|(q, _)| same_bits(q, &self.state.q)).map(|(_, s)| s);
+        let sensed = match (dots, ahead) {
+            (Some(d), _) => v.sense_measured(&self.state.q, d),
+            (None, Some(s)) => Ok(s),
+            (None, None) => v.sense(&self.state.q),
         };
         let checked = sensed.and_then(|s| v.hard_check(&s, &self.scene).map(|()| s));
         match checked {
@@ -725,6 +739,11 @@ pub fn with_overrides(plan: Arc<Plan>, opts: &RunOptions) -> Arc<Plan> {
 }
 
 /// A start outside the joint limits: no cost, prediction or criterion is defined there.
+/// Whether `a` and `b` hold the same numbers, bit for bit.
+fn same_bits(a: &DVector<f64>, b: &DVector<f64>) -> bool {
+    a.len() == b.len() && a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 fn outside_limits(model: &Model, start: &[f64]) -> Option<Fault> {
     let (j, lim, upper) = model.crossed_limit(&DVector::from_column_slice(start))?;
     let side = if upper { "above its upper" } else { "below its lower" };
