@@ -199,6 +199,17 @@ pub fn area(m: &Moments, a_star: f64, z_star: f64) -> Result<FeatureValue, Degen
 /// nearer to `near`: α then stays continuous along a run, and the skewness only decides
 /// the first image.
 pub fn orientation(m: &Moments, oriented: bool, near: Option<f64>) -> Result<FeatureValue, Degenerate> {
+    Ok(from_mu(m, &[orientation_dual(m, oriented, near)?]))
+}
+
+/// α alone, the value [`orientation`] gives, without its derivative `∂α/∂p`: to track α
+/// from one image to the next.
+pub fn orientation_angle(m: &Moments, oriented: bool, near: Option<f64>) -> Result<f64, Degenerate> {
+    Ok(orientation_dual(m, oriented, near)?.v)
+}
+
+/// α and `∂α/∂μ` (see [`orientation`]).
+fn orientation_dual(m: &Moments, oriented: bool, near: Option<f64>) -> Result<D, Degenerate> {
     let [m20, m02, m11, ..] = mu_vars(m);
     let (c1, s1) = (m20 - m02, m11.scale(2.0));
     let i1 = c1.v * c1.v + s1.v * s1.v;
@@ -223,7 +234,7 @@ pub fn orientation(m: &Moments, oriented: bool, near: Option<f64>) -> Result<Fea
         _ if oriented && axis_skewness(m, alpha) < 0.0 => alpha += pi,
         _ => {}
     }
-    Ok(from_mu(m, &[D { v: alpha, d }]))
+    Ok(D { v: alpha, d })
 }
 
 /// The third-order moment along the direction `alpha`.

@@ -156,7 +156,7 @@ impl Vision {
     /// The orientation α of this image (continuous from `s.alpha_near`), to track it from
     /// one image to the next; `None` when it is undefined.
     pub fn alpha(&self, s: &Sensed) -> Option<f64> {
-        moments::orientation(&s.moments, self.desired.oriented, s.alpha_near).ok().map(|v| v.s[0])
+        moments::orientation_angle(&s.moments, self.desired.oriented, s.alpha_near).ok()
     }
 
     /// `e = s − s*` and `J = L · cVe · eJe` of a feature.                        e: (m), J: (m, k)
