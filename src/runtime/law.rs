@@ -43,9 +43,15 @@ pub fn resolve_with(
     let mut p = DMatrix::identity(k, k); //                             (k, k)
     for (i, level) in levels.iter().enumerate() {
         // P_0 = I: the first level needs no projection.
-        let jt = if i == 0 { level.j.clone() } else { level.j * &p }; //  (m_i, k)
+        let projected;
+        let jt = if i == 0 {
+            level.j
+        } else {
+            projected = level.j * &p;
+            &projected
+        }; //                                                            (m_i, k)
         // Thresholds relative to the task's own size (its Frobenius norm ≥ σ_max(J_i)).
-        let jt_pinv = crate::math::pinv_scaled(&jt, tolerance(tol), Some(level.j.norm())); //  (k, m_i)
+        let jt_pinv = crate::math::pinv_scaled(jt, tolerance(tol), Some(level.j.norm())); //  (k, m_i)
         let mut residual = level.ed.clone(); //                          (m_i)
         residual.gemv(-1.0, level.j, &qd, 1.0);
         // P Jt⁺ = Jt⁺ in exact arithmetic; applying P keeps the step out of the higher
@@ -56,7 +62,7 @@ pub fn resolve_with(
         } else {
             qd.gemv(1.0, &p, &step, 1.0); //                             (6)
         }
-        p.gemm(-1.0, &jt_pinv, &jt, 1.0); //                             (7)
+        p.gemm(-1.0, &jt_pinv, jt, 1.0); //                             (7)
         each(i, &qd);
     }
     Resolution { qd, p }
