@@ -3,6 +3,7 @@
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::type_object::PyTypeInfo;
 use pyo3::types::PyDict;
 use taskseq::diag::{self, Diagnostics, RenderOptions};
 use taskseq::source::SourceMap;
@@ -171,8 +172,10 @@ fn shape(a: &Bound<'_, PyUntypedArray>) -> String {
 
 /// A vector from a 1-D array or sequence of numbers (`what` names it in a refusal).
 pub fn vector(what: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    // A plain float64 array is read in place; a masked one goes through the check.
-    if let Some(a) = v.cast::<PyArray1<f64>>().ok().filter(|_| !v.hasattr("mask").unwrap_or(true)) {
+    // A plain float64 ndarray (exactly: not a masked array) is read in place; anything
+    // else goes through the checks.
+    let plain = v.get_type().is(PyUntypedArray::type_object(v.py()));
+    if let Some(a) = v.cast::<PyArray1<f64>>().ok().filter(|_| plain) {
         return Ok(a.readonly().as_array().to_vec());
     }
     let a = floats(what, v)?;
