@@ -499,8 +499,14 @@ impl Runner {
             let side = if upper { "upper" } else { "lower" };
             return Some(Fault::new(Failure::JointLimit, format!("joint {} past its {side} limit {lim:.4}", j + 1)));
         }
-        let mut scene = self.scene.clone();
-        scene.advance(t + dt);
+        // The scene one period on: a copy only while an object moves (the hot path).
+        let scene = if self.scene.moving() {
+            let mut s = self.scene.clone();
+            s.advance(t + dt);
+            std::borrow::Cow::Owned(s)
+        } else {
+            std::borrow::Cow::Borrowed(&self.scene)
+        };
         if let Err((_, f)) = self.model.links_clear(&q, &scene) {
             return Some(f);
         }

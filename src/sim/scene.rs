@@ -51,6 +51,11 @@ impl Scene {
     }
 
     /// Moves every object to where it is at time `t`.
+    /// Whether an object is on a scripted move (the scene at a later time differs).
+    pub fn moving(&self) -> bool {
+        self.objects.iter().any(|o| o.motion.is_some())
+    }
+
     pub fn advance(&mut self, t: f64) {
         for o in &mut self.objects {
             if let Some(m) = &o.motion {
