@@ -110,6 +110,23 @@ vocabulary! {
     /// When a look-ahead stops (`lookahead { stop: … }`).
     StopRule { Safe, Decreasing }
 
+    /// What follows a look-ahead stopped by (35) (`lookahead { then: … }`): the subtask it
+    /// served goes back at once (the paper), or waits for layer 3.
+    AfterLookahead { Wait, Pushback }
+
+    /// What layer 3 checks before a subtask goes back (`pushback { check: … }`): the segment
+    /// (32) alone, (33) as printed, or also layer 2's prediction with the subtask back.
+    PushbackCheck { Segment, Prediction }
+
+    /// Which removals a push-back waits for (`pushback { order: … }`): last out, first in
+    /// over every removal (the paper), or per constraint.
+    PushbackOrder { Global, PerConstraint }
+
+    /// What layer 2 does while a look-ahead runs and another constraint is predicted
+    /// violated (`remove { during_lookahead: … }`): stop the look-ahead first, or remove a
+    /// subtask (the paper).
+    DuringLookahead { StopLookahead, RemoveSubtask }
+
     /// What the QP check does with its verdict (`qp_check { mode: … }`, `--qp-check`).
     #[derive(Default)]
     QpMode {

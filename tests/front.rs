@@ -32,8 +32,9 @@ fn every_script_and_the_stdlib_check_clean() {
     assert!(files.len() >= 5, "expected the experiments and the stdlib, found {files:?}");
     for f in files {
         let mut s = Session::new();
-        // A scene family imports its experiment from the folder above (README, "Scene families").
-        if f.starts_with("scripts/families/") {
+        // A scene family or an ablation imports its experiment from the folder above
+        // (README, "Scene families", "The paper's choices side by side").
+        if f.starts_with("scripts/families/") || f.starts_with("scripts/ablation/") {
             s.allow_import("scripts");
         }
         s.load_path(&f).unwrap();

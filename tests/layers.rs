@@ -213,3 +213,90 @@ fn experiment_b_stops_a_look_ahead_that_drives_into_another_constraint() {
     }
     assert!(r.passed(), "{:?}", r.expects);
 }
+
+/// Experiment C with the paper's look-ahead (`lookahead { then: pushback }`, the variant
+/// `paper_story`): eα goes back in the same iteration as (35) stops the look-ahead, so the
+/// wrist needs one look-ahead, not ten, and still turns ≈ 300° the long way.
+#[test]
+fn experiment_c_puts_the_watched_subtask_back_as_the_look_ahead_stops() {
+    let mut s = Session::new();
+    s.load_path(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).expect("the script");
+    let r = s.run(Some("paper_story"), &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let ev = &r.result.events;
+    let count = |k: EventKind| ev.iter().filter(|e| e.kind == k).count();
+    assert_eq!(count(EventKind::LookaheadStart), 1, "one look-ahead");
+    let stop = ev.iter().position(|e| e.kind == EventKind::LookaheadStop).expect("the look-ahead stops");
+    let back = &ev[stop + 1];
+    assert_eq!((back.kind, back.task.as_deref(), back.it), (EventKind::Pushback, Some("eAlpha"), ev[stop].it));
+    assert!(back.why.contains("stopped by (35)"), "{}", back.why);
+    assert!(r.passed(), "{:?}", r.expects);
+    // The default (`then: wait`) leaves eα out at the stop: layer 3 decides, and later.
+    let base = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let ev = &base.result.events;
+    let stop = ev.iter().position(|e| e.kind == EventKind::LookaheadStop).expect("the look-ahead stops");
+    assert!(!(ev[stop + 1].kind == EventKind::Pushback && ev[stop + 1].it == ev[stop].it));
+}
+
+/// Experiment A, where the occlusion and the joint limits both remove subtasks: with
+/// `order: per_constraint` (the default) a subtask goes back while one removed later by the
+/// other constraint is still out; with `order: global` (the paper's last out, first in)
+/// every push-back is of the subtask removed last of those still out.
+#[test]
+fn last_out_first_in_is_per_constraint_unless_global() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_a.task")).unwrap();
+    // (whether each push-back was of the last one out overall, and of its constraint)
+    let pushbacks = |order: &str| {
+        let script = text.replace("pushback { samples: 20 }", &format!("pushback {{ samples: 20, order: {order} }}"));
+        assert!(script.contains(order), "experiment A's pushback block changed");
+        let r = run(&script);
+        let mut out: Vec<(String, String)> = vec![];
+        let mut seen = vec![];
+        for e in &r.result.events {
+            let (Some(task), Some(by)) = (&e.task, &e.by) else { continue };
+            match e.kind {
+                EventKind::Remove => out.push((task.clone(), by.clone())),
+                EventKind::Pushback => {
+                    let k = out.iter().position(|(t, _)| t == task).expect("a push-back of a removed subtask");
+                    let last_overall = k + 1 == out.len();
+                    let last_of_its_constraint = out[k + 1..].iter().all(|(_, b)| b != by);
+                    seen.push((last_overall, last_of_its_constraint));
+                    out.remove(k);
+                }
+                _ => {}
+            }
+        }
+        seen
+    };
+    let per = pushbacks("per_constraint");
+    assert!(per.iter().all(|&(_, mine)| mine), "per constraint: last out, first in within each constraint");
+    assert!(per.iter().any(|&(all, _)| !all), "a subtask goes back before a later removal by the other constraint");
+    let global = pushbacks("global");
+    assert!(!global.is_empty() && global.iter().all(|&(all, _)| all), "global: last out, first in over all");
+}
+
+/// Experiment B with `remove { during_lookahead: remove_subtask }` (the paper): layer 2
+/// never stops a look-ahead; it removes subtasks while one runs.
+#[test]
+fn layer_two_removes_subtasks_during_a_look_ahead_when_told_to() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_b.task")).unwrap();
+    let script =
+        text.replace("remove { horizon: 550 ms }", "remove { horizon: 550 ms, during_lookahead: remove_subtask }");
+    assert!(script.contains("remove_subtask"), "experiment B's remove block changed");
+    let r = run(&script);
+    let ev = &r.result.events;
+    assert!(
+        !ev.iter().any(|e| e.kind == EventKind::LookaheadStop && e.why.contains("stops first")),
+        "no stop by layer 2"
+    );
+    let mut running = false;
+    let mut removed_while_running = 0;
+    for e in ev {
+        match e.kind {
+            EventKind::LookaheadStart => running = true,
+            EventKind::LookaheadStop => running = false,
+            EventKind::Remove if running && e.by.is_some() => removed_while_running += 1,
+            _ => {}
+        }
+    }
+    assert!(removed_while_running > 0, "a subtask is removed while a look-ahead runs");
+}

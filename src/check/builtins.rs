@@ -238,7 +238,8 @@ use Dflt as D;
 const POSINF: f64 = f64::INFINITY;
 use super::sizes::{MAX_DOF, MAX_DT, MAX_SEED, MAX_STEPS};
 use crate::vocab::{
-    C1Form, Criterion, Detector, EventKind, Failure, HoldRule, Predictor, QpMode, Resolution, StopRule, Word,
+    AfterLookahead, C1Form, Criterion, Detector, DuringLookahead, EventKind, Failure, HoldRule, Predictor,
+    PushbackCheck, PushbackOrder, QpMode, Resolution, StopRule, Word,
 };
 use crate::vocab::{RobotKind, Section};
 
@@ -636,6 +637,11 @@ pub fn is_word(name: &str) -> bool {
             Detector::WORDS,
             Predictor::WORDS,
             StopRule::WORDS,
+            HoldRule::WORDS,
+            AfterLookahead::WORDS,
+            PushbackCheck::WORDS,
+            PushbackOrder::WORDS,
+            DuringLookahead::WORDS,
             QpMode::WORDS,
             Resolution::WORDS,
             crate::vocab::Sampling::WORDS,
@@ -725,13 +731,17 @@ pub static SETTINGS: &[Setting] = &[
     s(Section::Remove, p("criterion", Ty::Word(Criterion::WORDS), D::Word("both"))),
     s(Section::Remove, p("c1", Ty::Word(C1Form::WORDS), D::Word("printed"))),
     s(Section::Remove, p("hold", Ty::Word(HoldRule::WORDS), D::Word("still"))),
+    s(Section::Remove, p("during_lookahead", Ty::Word(DuringLookahead::WORDS), D::Word("stop_lookahead"))),
     s(Section::Pushback, pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false)),
     s(Section::Pushback, p("predict", Ty::Word(Predictor::WORDS), D::Word("linear"))),
     s(Section::Pushback, pr("delay", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),
     s(Section::Pushback, pr("hysteresis", N, D::Num(0.25), 0.0, 1.0, false)),
+    s(Section::Pushback, p("check", Ty::Word(PushbackCheck::WORDS), D::Word("prediction"))),
+    s(Section::Pushback, p("order", Ty::Word(PushbackOrder::WORDS), D::Word("per_constraint"))),
     s(Section::Lookahead, p("when", Ty::Words(Detector::WORDS), D::Word("local_minimum"))),
     s(Section::Lookahead, p("strategy", Ty::Call(Category::Strategy), D::Word("opposite_joint_limit"))),
     s(Section::Lookahead, p("stop", Ty::Word(StopRule::WORDS), D::Word("decreasing"))),
+    s(Section::Lookahead, p("then", Ty::Word(AfterLookahead::WORDS), D::Word("wait"))),
     s(Section::Lookahead, pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false)),
     s(Section::Lookahead, pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false)),
     s(Section::Lookahead, pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),

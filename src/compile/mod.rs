@@ -127,6 +127,7 @@ fn remove(r: &Read) -> RemovePlan {
         c1: r.choice("c1").unwrap_or(C1Form::Printed),
         criterion: r.choice("criterion").unwrap_or(Criterion::Both),
         hold: r.choice("hold").unwrap_or(HoldRule::Still) == HoldRule::Still,
+        during_lookahead: r.choice("during_lookahead").unwrap_or(DuringLookahead::StopLookahead),
     }
 }
 
@@ -136,6 +137,8 @@ fn pushback(r: &Read) -> PushbackPlan {
         predict: r.choice("predict").unwrap_or(Predictor::Linear),
         delay: r.count("delay"),
         hysteresis: r.num("hysteresis"),
+        check: r.choice("check").unwrap_or(PushbackCheck::Prediction),
+        order: r.choice("order").unwrap_or(PushbackOrder::PerConstraint),
     }
 }
 
@@ -148,6 +151,7 @@ fn lookahead(l: &Read) -> LookaheadPlan {
         when: l.choices("when"),
         strategy,
         stop: l.choice("stop").unwrap_or(StopRule::Decreasing),
+        then: l.choice("then").unwrap_or(AfterLookahead::Wait),
         window: l.count("window"),
         settle: l.count("settle"),
         cycles: l.count("cycles"),

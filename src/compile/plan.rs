@@ -2,7 +2,10 @@
 
 pub use crate::check::typed::{ConstraintKind, ExpectPred, FrameGoal, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use crate::source::Span;
-pub use crate::vocab::{C1Form, CmpOp, Criterion, Detector, HoldRule, Predictor, QpMode, Resolution, StopRule};
+pub use crate::vocab::{
+    AfterLookahead, C1Form, CmpOp, Criterion, Detector, DuringLookahead, HoldRule, Predictor, PushbackCheck,
+    PushbackOrder, QpMode, Resolution, StopRule,
+};
 
 /// Everything the runtime needs to run one script (or one variant of it).
 #[derive(Clone, Debug)]
@@ -127,6 +130,9 @@ pub struct RemovePlan {
     /// Safe first: a command that would break the ground truth within one period is
     /// replaced by holding still (`hold: still`, the default; a rule of ours).
     pub hold: bool,
+    /// While a look-ahead runs, a violation predicted of another constraint stops the
+    /// look-ahead first (`stop_lookahead`, a rule of ours) or removes a subtask (the paper).
+    pub during_lookahead: DuringLookahead,
 }
 
 #[derive(Clone, Debug)]
@@ -139,6 +145,11 @@ pub struct PushbackPlan {
     /// A subtask goes back only while its segment stays under `(1 − h)·V_max`: the band
     /// between that and the removal threshold keeps removal and push-back from alternating.
     pub hysteresis: f64,
+    /// The segment (32) alone, or also layer 2's prediction with the subtask back (a rule
+    /// of ours: without it a subtask can go back and be removed again at once).
+    pub check: PushbackCheck,
+    /// Last out, first in over every removal (the paper) or per constraint (ours).
+    pub order: PushbackOrder,
 }
 
 #[derive(Clone, Debug)]
@@ -149,6 +160,9 @@ pub struct LookaheadPlan {
     /// Stop only once layer 3 would put the watched subtask back (`stop: safe`), or on the
     /// decrease of its error alone (`stop: decreasing`, (35) as printed).
     pub stop: StopRule,
+    /// A stop by (35) puts the watched subtask back at once (`pushback`, the paper), or
+    /// leaves it to layer 3 (`wait`).
+    pub then: AfterLookahead,
     pub window: usize,
     pub settle: usize,
     pub cycles: usize,

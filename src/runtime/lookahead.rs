@@ -5,7 +5,7 @@
 use super::pushback::segment_cost;
 use super::snapshot::View;
 use super::stack::{Decision, LookaheadTask};
-use crate::compile::{Detector, LookaheadPlan, StopRule, Strategy};
+use crate::compile::{AfterLookahead, Detector, LookaheadPlan, StopRule, Strategy};
 use nalgebra::{DMatrix, DVector};
 
 /// What layer 4 remembers between iterations.
@@ -85,8 +85,25 @@ fn running(v: &View, la: &LookaheadPlan, task: &LookaheadTask, m: &mut Memory) -
         };
         m.stopped(v.state.it);
         decisions.push(Decision::StopLookahead { why });
+        // `then: pushback` (the paper): the subtask the look-ahead served goes back with
+        // the stop; `wait` leaves it to layer 3's test (33).
+        if progressed && la.then == AfterLookahead::Pushback {
+            decisions.extend(back_after(v, task.watched));
+        }
     }
     decisions
+}
+
+/// The watched subtask back after a stop by (35), with its segment's cost for the record.
+fn back_after(v: &View, watched: usize) -> Option<Decision> {
+    let out = v.state.stack.out().iter().find(|o| o.task == watched)?;
+    let worst = segment_cost(v, out.task, out.by);
+    let threshold = v.state.thresholds[out.by];
+    let why = format!(
+        "the look-ahead stopped by (35): {} goes back (max V {worst:.4} along [q, q − J⁺e])",
+        v.task_name(watched)
+    );
+    Some(Decision::PushBack { task: watched, worst, threshold, why })
 }
 
 /// No look-ahead runs: start one at a local minimum or a dead-lock.

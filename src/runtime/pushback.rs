@@ -4,6 +4,7 @@
 use super::law::pinv;
 use super::snapshot::View;
 use super::stack::{Decision, Out};
+use crate::compile::{PushbackCheck, PushbackOrder};
 
 /// Every removed subtask whose segment `[q, q − J⁺e]` keeps its constraint under threshold
 /// (32), (33) goes back at the top of the stack, the most recently removed first.
@@ -13,7 +14,9 @@ use super::stack::{Decision, Out};
 ///
 /// `predicted(order, c)` is constraint `c`'s cost predicted by (24) with the stack `order`:
 /// a subtask goes back only if layer 2 would not remove it again at once — the stack with
-/// it back keeps the prediction under the band too.
+/// it back keeps the prediction under the band too (`check: prediction`, the default;
+/// `check: segment` is (33) alone). `order: global` is last out, first in over every
+/// removal, as the paper has it.
 pub fn decide(v: &View, predicted: &dyn Fn(&[usize], usize) -> f64) -> Vec<Decision> {
     let Some(plan) = v.plan.pushback.as_ref() else {
         return vec![];
@@ -28,7 +31,9 @@ pub fn decide(v: &View, predicted: &dyn Fn(&[usize], usize) -> f64) -> Vec<Decis
         let out = remaining[k].clone();
         // Last out, first in — per constraint: a subtask waits for those the same
         // constraint removed after it and that are still out.
-        let waits = remaining[k + 1..].iter().any(|o| o.by == out.by);
+        // (`order: global`, the paper: it waits for every later removal still out.)
+        let global = plan.order == PushbackOrder::Global;
+        let waits = remaining[k + 1..].iter().any(|o| global || o.by == out.by);
         if waits || v.state.it < out.since + plan.delay || Some(out.task) == watched {
             continue;
         }
@@ -44,7 +49,7 @@ pub fn decide(v: &View, predicted: &dyn Fn(&[usize], usize) -> f64) -> Vec<Decis
             _ => None,
         }));
         order.push(out.task);
-        if predicted(&order, out.by) >= threshold {
+        if plan.check == PushbackCheck::Prediction && predicted(&order, out.by) >= threshold {
             continue;
         }
         remaining.remove(k);

@@ -33,7 +33,8 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     // **Choice**: while a look-ahead runs, a violation predicted of another constraint than
     // the one it goes round stops it first: the special task is what drives the robot where
     // no subtask would, and removing subtasks would only free DOF for it.
-    if let Some(l) = stack.lookahead() {
+    let stop_first = plan.during_lookahead == crate::compile::DuringLookahead::StopLookahead;
+    if let Some(l) = stack.lookahead().filter(|_| stop_first) {
         let goes_round = stack.out().iter().find(|o| o.task == l.watched).map(|o| o.by);
         if goes_round != Some(c) {
             let why = format!(
