@@ -206,3 +206,89 @@ fn a_refused_folder_output_leaves_no_folder_it_made() {
     drop(f);
     assert_eq!(names(dir.path()), ["x.task"], "nm/, nm/a/ and nm/a/b/ are removed again");
 }
+
+// ---- the background commit of the REPL's writes (`write_soon`)
+
+/// The temporary files beside the targets.
+fn partials(dir: &Path) -> Vec<String> {
+    names(dir).into_iter().filter(|n| n.ends_with(".partial")).collect()
+}
+
+#[test]
+fn a_write_soon_is_in_place_after_settle_and_a_later_one_of_the_target_wins() {
+    let dir = tempfile::tempdir().unwrap();
+    let saved = dir.path().join("s.task");
+    let out = Output::default();
+    let hold = out.hold();
+    out.write_soon(&saved, Kind::SavedScript, false, FLAG, b"first\n").unwrap();
+    assert!(!saved.exists(), "nothing is at the path before the commit");
+    assert_eq!(partials(dir.path()).len(), 1, "the bytes are in the temporary file already");
+    out.write_soon(&saved, Kind::SavedScript, false, FLAG, b"second\n").unwrap();
+    assert_eq!(partials(dir.path()).len(), 1, "the queued write was dropped for the later one");
+    drop(hold);
+    out.settle();
+    assert!(out.failures().is_empty());
+    assert_eq!(std::fs::read_to_string(&saved).unwrap(), "second\n");
+    // The session made it: the next write replaces it without asking.
+    out.write_soon(&saved, Kind::SavedScript, false, FLAG, b"third\n").unwrap();
+    drop(out);
+    assert_eq!(std::fs::read_to_string(&saved).unwrap(), "third\n", "a dropped writer commits first");
+    assert_eq!(names(dir.path()), ["s.task"]);
+}
+
+#[test]
+fn a_target_with_a_commit_in_flight_is_replaced_without_asking_but_the_rules_still_hold() {
+    let dir = tempfile::tempdir().unwrap();
+    let notes = dir.path().join("notes.task");
+    let other = dir.path().join("other.task");
+    std::fs::write(&notes, "my notes\n").unwrap();
+    std::fs::write(&other, "my other notes\n").unwrap();
+    let script = dir.path().join("x.task");
+    std::fs::write(&script, "stack []\n").unwrap();
+    let link = dir.path().join("link.task");
+    std::os::unix::fs::symlink(&other, &link).unwrap();
+    let fifo = dir.path().join("f.task");
+    mkfifo(&fifo);
+    let out = Output::new(std::slice::from_ref(&script));
+    let hold = out.hold();
+    let bang = ForceHint::Bang("save");
+    out.write_soon(&notes, Kind::SavedScript, true, bang, b"forced\n").unwrap();
+    // `:save! notes` then `:save notes`: the first replaces the user's file, so may the second.
+    out.write_soon(&notes, Kind::SavedScript, false, bang, b"saved again\n").unwrap();
+    let refused =
+        |target: &Path, force: bool| out.write_soon(target, Kind::SavedScript, force, bang, b"x").unwrap_err();
+    assert!(refused(&other, false).to_string().contains("taskseq did not write it"));
+    assert!(refused(&link, true).to_string().contains("a symlink"));
+    assert!(refused(&fifo, true).to_string().contains("a FIFO"));
+    assert!(refused(&script, true).to_string().contains("an input of this session"));
+    drop(hold);
+    out.settle();
+    assert!(out.failures().is_empty());
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "saved again\n");
+    assert_eq!(std::fs::read_to_string(&other).unwrap(), "my other notes\n");
+    assert_eq!(std::fs::read_to_string(&script).unwrap(), "stack []\n");
+    assert!(partials(dir.path()).is_empty());
+}
+
+#[test]
+fn a_commit_that_fails_in_the_background_is_kept_for_the_next_caller_and_the_old_file_stays() {
+    let dir = tempfile::tempdir().unwrap();
+    let saved = dir.path().join("s.task");
+    let out = Output::default();
+    out.write(&saved, Kind::SavedScript, false, FLAG, b"old\n").unwrap();
+    let hold = out.hold();
+    out.write_soon(&saved, Kind::SavedScript, false, FLAG, b"new\n").unwrap();
+    // Between queue and commit, the temporary file goes (as a cleaner of `.partial` files
+    // would take it): the rename fails.
+    for name in partials(dir.path()) {
+        std::fs::remove_file(dir.path().join(name)).unwrap();
+    }
+    drop(hold);
+    out.settle();
+    let failed = out.failures();
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert!(failed[0].to_string().contains("s.task"), "{}", failed[0]);
+    assert!(out.failures().is_empty(), "a failure is said once");
+    assert_eq!(std::fs::read_to_string(&saved).unwrap(), "old\n", "the old file is whole");
+    assert_eq!(names(dir.path()), ["s.task"]);
+}
