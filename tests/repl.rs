@@ -70,7 +70,6 @@ fn typed_declarations_and_settings_are_saved() {
     assert!(!end.ok, "a second :run after the end must be refused");
     let reply = r.exec(&format!(":save {}", saved.display()));
     assert!(reply.ok, "{}", reply.text);
-    settled(&mut r);
     let text = std::fs::read_to_string(&saved).unwrap();
     assert!(text.contains("task j2 = joint(j: 2, target: 0.1)"), "{text}");
     assert!(text.contains("transition {\n  mu: 30\n}"), "the two settings are not folded into one:\n{text}");
@@ -307,13 +306,6 @@ fn read(dir: &Path, name: &str) -> String {
     std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-/// Waits for every file the session wrote to be in place (`:save` and a closed trace are
-/// committed in the background), and none failed.
-fn settled(r: &mut Repl) {
-    let late = r.settle();
-    assert!(late.is_empty(), "{late}");
-}
-
 /// No temporary file is left beside the targets.
 fn no_partial_files(dir: &Path) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -407,64 +399,11 @@ fn a_trace_appears_whole_when_it_is_closed() {
     assert!(!path.exists(), "the trace is at its path before it is closed");
     let reply = r.exec(":trace off");
     assert!(reply.ok && reply.text.contains("closed"), "{}", reply.text);
-    settled(&mut r);
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.starts_with("{\"schema\":"), "{text}");
     assert_eq!(text.lines().count(), 1 + 7 + 1, "the header, seven rows and why it ends there:\n{text}");
     assert!(text.lines().last().unwrap_or("").starts_with("{\"incomplete\":true"), "{text}");
     no_partial_files(d.path());
-}
-
-/// `:save` answers before its file is on disk (the output module's background writer
-/// commits it); what reads the file waits for it: a `:load` at once reads the new text. The
-/// second of two quick saves to one path is not refused as a file taskseq did not write, and
-/// its text is what stays. (Was: each `:save` waited for two `fsync`s, up to 16 ms.)
-#[test]
-fn a_file_saved_is_loaded_at_once_with_its_new_text_and_the_last_save_stays() {
-    let d = project();
-    let p = d.path();
-    let mut r = Repl::new(RenderOptions::default());
-    assert!(r.exec(&format!(":load {}", p.join("x.task").display())).ok);
-    let saved = p.join("s.task");
-    let save = format!(":save {}", saved.display());
-    for line in [":step 1", save.as_str(), "let marker = 42", ":step 2", save.as_str()] {
-        let reply = r.exec(line);
-        assert!(reply.ok, "{line}: {}", reply.text);
-    }
-    let reply = r.exec(&format!(":load {}", saved.display()));
-    assert!(reply.ok, "the file saved just before: {}", reply.text);
-    let reply = r.exec("let y = marker + 1");
-    assert!(reply.ok, "the loaded script is the second save's: {}", reply.text);
-    drop(r);
-    let text = read(p, "s.task");
-    assert!(text.contains("at it 3 ") && text.contains("let marker = 42"), "{text}");
-    no_partial_files(p);
-}
-
-/// A session that ends — `:quit`, or the `Repl` dropped — leaves every file it wrote in
-/// place: the saved script and the trace are whole on disk when it returns.
-#[test]
-fn every_file_is_in_place_when_the_session_ends() {
-    let d = project();
-    let p = d.path();
-    for end in ["quit", "drop"] {
-        let mut r = Repl::new(RenderOptions::default());
-        assert!(r.exec(&format!(":load {}", p.join("x.task").display())).ok);
-        let (saved, trace) = (p.join(format!("{end}.task")), p.join(format!("{end}.jsonl")));
-        for line in [format!(":trace {}", trace.display()), ":step 4".into(), format!(":save {}", saved.display())] {
-            let reply = r.exec(&line);
-            assert!(reply.ok, "{line}: {}", reply.text);
-        }
-        if end == "quit" {
-            let reply = r.exec(":quit");
-            assert!(reply.ok && reply.quit, "{}", reply.text);
-        }
-        drop(r);
-        assert!(read(p, &format!("{end}.task")).contains("at it 4 "), "{end}");
-        let text = read(p, &format!("{end}.jsonl"));
-        assert_eq!(text.lines().count(), 1 + 4 + 1, "{end}: the header, four rows and why it ends:\n{text}");
-    }
-    no_partial_files(p);
 }
 
 // ---- one sandbox, as for `taskseq run`
@@ -540,7 +479,6 @@ fn a_typed_import_is_read_beside_the_script() {
     assert!(r.exec(":push j3").ok);
     let reply = r.exec(&format!(":save {}", p.join("saved.task").display()));
     assert!(reply.ok, "{}", reply.text);
-    settled(&mut r);
     let text = read(p, "saved.task");
     assert!(text.contains("import \"a/extra.task\""), "{text}");
     let (code, out, err) = bin_in(p, &["run", "saved.task"], "").unwrap();
@@ -575,7 +513,6 @@ fn save_rewrites_the_scripts_imports_for_its_folder() {
     {
         let reply = r.exec(&format!(":save {}", saved.display()));
         assert!(reply.ok, "{}", reply.text);
-        settled(&mut r);
         let text = std::fs::read_to_string(&saved).unwrap();
         assert!(text.contains(&format!("{import}\n")), "{text}");
         let (_, out, err) = bin_in(anywhere.path(), &["run", &saved.to_string_lossy()], "").unwrap();
@@ -846,7 +783,6 @@ fn a_trace_ends_when_reset_or_undo_takes_the_run_back() {
     }
     let reply = r.exec(":trace off");
     assert!(reply.text.contains("no trace was being written"), "{}", reply.text);
-    settled(&mut r);
     let lines = trace_lines(&t3);
     assert!(lines[0].get("schema").is_some(), "no header: {}", lines[0]);
     assert_eq!(rows_it(&lines), vec![0, 1, 2]);
@@ -908,7 +844,6 @@ fn a_trace_closed_mid_run_says_it_is_incomplete() {
     assert!(r.exec(":run").ok);
     let reply = r.exec(":trace off");
     assert!(reply.text.contains("closed") && !reply.text.contains("incomplete"), "{}", reply.text);
-    settled(&mut r);
     let lines = trace_lines(&path);
     let last = lines.last().unwrap();
     assert_eq!(last["end"]["outcome"], "converged", "{last}");
@@ -919,7 +854,6 @@ fn a_trace_closed_mid_run_says_it_is_incomplete() {
     assert!(r.exec(&format!(":trace {}", csv.display())).ok);
     assert!(r.exec(":step 2").ok);
     assert!(r.exec(":trace off").ok);
-    settled(&mut r);
     let text = read(p, "t.csv");
     assert!(text.lines().last().unwrap_or("").starts_with("# incomplete (interrupted): "), "{text}");
     no_partial_files(p);
@@ -1052,7 +986,6 @@ expect final_stack [a]
     let ran = r.exec(":run");
     assert!(ran.ok && ran.text.contains("2 passed, 0 failed"), "the expects do not count it:\n{}", ran.text);
     assert!(r.exec(":trace off").ok);
-    settled(&mut r);
     let kinds: Vec<String> = trace_lines(&trace)
         .iter()
         .filter_map(|l| l.get("events"))
@@ -1062,7 +995,6 @@ expect final_stack [a]
     assert_eq!(kinds, vec!["\"remove\" \"b\" by=false"], "the trace's events");
     let saved = d.path().join("saved.task");
     assert!(r.exec(&format!(":save {}", saved.display())).ok);
-    settled(&mut r);
     let text = std::fs::read_to_string(&saved).unwrap();
     assert!(text.contains("at 0.12 s: remove b"), "{text}");
     let (code, out, err) = bin_in(d.path(), &["run", "saved.task"], "").unwrap();

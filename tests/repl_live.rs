@@ -32,7 +32,6 @@ fn traced(r: &mut Repl, dir: &Path, name: &str, lines: &[&str]) -> String {
         exec(r, &line);
     }
     exec(r, ":trace off");
-    assert_eq!(r.settle(), "", "the trace is written");
     std::fs::read_to_string(&path).unwrap()
 }
 
@@ -216,7 +215,6 @@ fn typed_constants_are_refused_or_added_as_the_whole_check_says() {
     assert!(!reply.contains("warning") && !reply.contains("error"), "{reply}");
     let saved = d.path().join("saved.task");
     exec(&mut r, &format!(":save {}", saved.display()));
-    assert_eq!(r.settle(), "", "the saved script is written");
     let mut s = Session::new();
     s.load_path(&saved.display().to_string()).unwrap();
     let planned = s.plan(None, &[]).unwrap_or_else(|e| panic!("{e:?}"));
@@ -239,7 +237,6 @@ fn a_trace_follows_the_live_run_while_its_header_stays() {
     let reply = exec(&mut r, "task c = joint(j: 3, target: 0.1) gain 0.8 tol 1e-4");
     assert!(reply.contains("closed, incomplete") && reply.contains("its header changed"), "{reply}");
     assert!(reply.contains("applied to the live run at it 5"), "{reply}");
-    assert_eq!(r.settle(), "", "the trace is written");
     let text = std::fs::read_to_string(&path).unwrap();
     let rows = text.lines().filter(|l| l.starts_with("{\"it\"")).count();
     assert_eq!(rows, 5, "{text}");

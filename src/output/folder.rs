@@ -187,7 +187,7 @@ impl<'a> Folder<'a> {
         if dir.symlink_metadata(name).is_ok_and(|m| m.file_type().is_symlink()) {
             dir.remove_file(name).map_err(|e| OutputError::io(&path, e))?;
         }
-        Pending::in_dir(self.out, dir, name.into(), &path, None, true, ForceHint::Flag, false)
+        Pending::in_dir(self.out, dir, name.into(), &path, None, true, ForceHint::Flag)
     }
 
     /// Renames a streamed file into place and enters it in the ledger.

@@ -1,7 +1,6 @@
 //! One file being written: an exclusive temporary file opened through a handle on the
 //! target's folder, renamed over the target on commit, removed if the write is abandoned.
 
-use super::later::Target;
 use super::{FileId, ForceHint, Kind, Output, OutputError, Stamp, kind_of, split};
 use cap_std::fs::{Dir, OpenOptions, OpenOptionsExt};
 use std::ffi::{OsStr, OsString};
@@ -19,8 +18,6 @@ pub struct Pending {
     name: OsString,
     tmp: OsString,
     file: std::fs::File,
-    /// The target by identity, for the background writer ([`super::Output::commit_soon`]).
-    pub(super) target: Target,
     /// The replaced file's mode and owner.
     keep: Option<Keep>,
     made: Arc<Mutex<Vec<Stamp>>>,
@@ -95,9 +92,6 @@ fn head(dir: &Dir, name: &OsStr) -> std::io::Result<Vec<u8>> {
 }
 
 /// Why an existing entry of `dir` may not be replaced by an output of `kind`, if it may not.
-/// `inflight`: a commit of this target is queued or running, and its own check approved
-/// what is there (see `later.rs`).
-#[allow(clippy::too_many_arguments)]
 pub(super) fn may_replace(
     out: &Output,
     dir: &Dir,
@@ -105,7 +99,6 @@ pub(super) fn may_replace(
     path: &Path,
     kind: Option<Kind>,
     force: bool,
-    inflight: bool,
     hint: ForceHint,
 ) -> Result<Option<cap_std::fs::Metadata>, OutputError> {
     let meta = match dir.symlink_metadata(name) {
@@ -125,7 +118,7 @@ pub(super) fn may_replace(
         return Err(OutputError::refused(path, "it is an input of this session (the script or one of its imports)")
             .help("write to another path"));
     }
-    if force || inflight || out.made_here(&meta) || meta.len() == 0 {
+    if force || out.made_here(&meta) || meta.len() == 0 {
         return Ok(Some(meta));
     }
     let ours = kind.is_some_and(|k| head(dir, name).is_ok_and(|h| k.recognises(&h)));
@@ -136,23 +129,19 @@ pub(super) fn may_replace(
 }
 
 impl Pending {
-    /// `supersede`: this write is committed at once ([`Output::write_soon`]), so a queued
-    /// commit of the same target that has not started is dropped (latest wins).
     pub(super) fn start(
         out: &Output,
         path: &Path,
         kind: Kind,
         force: bool,
         hint: ForceHint,
-        supersede: bool,
     ) -> Result<Pending, OutputError> {
         let (dir, name) = split(path)?;
         let dir = open_dir(&dir)?;
-        Pending::in_dir(out, dir, name, path, Some(kind), force, hint, supersede)
+        Pending::in_dir(out, dir, name, path, Some(kind), force, hint)
     }
 
     /// A file `name` of the open folder `dir` (a folder output's files).
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn in_dir(
         out: &Output,
         dir: Dir,
@@ -161,12 +150,8 @@ impl Pending {
         kind: Option<Kind>,
         force: bool,
         hint: ForceHint,
-        supersede: bool,
     ) -> Result<Pending, OutputError> {
-        let folder = dir.dir_metadata().map_err(|e| OutputError::io(path, e))?;
-        let target = Target { dir: FileId::of_cap(&folder), name: name.clone() };
-        let inflight = out.later.claim(&target, supersede);
-        let existing = may_replace(out, &dir, &name, path, kind, force, inflight, hint)?;
+        let existing = may_replace(out, &dir, &name, path, kind, force, hint)?;
         let (tmp, file) = create_temp(&dir, &name, path)?;
         Ok(Pending {
             path: path.to_path_buf(),
@@ -174,7 +159,6 @@ impl Pending {
             name,
             tmp,
             file,
-            target,
             keep: existing.as_ref().map(Keep::of),
             made: out.made.clone(),
             committed: false,

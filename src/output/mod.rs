@@ -13,16 +13,10 @@
 //!   whose output it recognises) is replaced only when asked explicitly (`--force`,
 //!   `:save!`); the replaced file's mode, and its owner where the system allows, are kept;
 //! * the name of a file inside an output folder is a plain name chosen by the program,
-//!   never a path taken from data;
-//! * the REPL's writes answer at once ([`Output::write_soon`], [`Output::commit_soon`]):
-//!   the bytes are in the temporary file when the command answers, and one background
-//!   writer makes the commit (to disk, renamed, the folder synced), in order; a reader
-//!   waits for it ([`Output::settle`]), and a failure is kept for the next command to say
-//!   ([`Output::failures`]). The CLI's one-shot writes commit before they answer.
+//!   never a path taken from data.
 
 mod folder;
 mod handle;
-mod later;
 mod trace;
 
 pub use folder::{Folder, MARKER};
@@ -178,9 +172,6 @@ impl ForceHint {
 pub struct Output {
     inputs: Vec<FileId>,
     made: Arc<Mutex<Vec<Stamp>>>,
-    /// The background writer of [`Output::commit_soon`]; dropped, it makes every commit
-    /// still queued.
-    later: later::Later,
 }
 
 impl Output {
@@ -214,7 +205,7 @@ impl Output {
     /// Starts writing the file `path` (see the module's rules); nothing is at `path` until
     /// [`Pending::commit`]. `force` replaces a file taskseq did not write.
     pub fn file(&self, path: &Path, kind: Kind, force: bool, hint: ForceHint) -> Result<Pending, OutputError> {
-        Pending::start(self, path, kind, force, hint, false)
+        Pending::start(self, path, kind, force, hint)
     }
 
     /// Writes `bytes` to `path` whole, or not at all.
@@ -229,47 +220,6 @@ impl Output {
         let mut p = self.file(path, kind, force, hint)?;
         p.write_all(bytes)?;
         p.commit()
-    }
-
-    /// Writes `bytes` into a temporary file beside `path` now (every refusal and write error
-    /// is returned here) and commits it in the background ([`Output::commit_soon`]); a
-    /// queued write of the same target that has not started is dropped for this one.
-    pub fn write_soon(
-        &self,
-        path: &Path,
-        kind: Kind,
-        force: bool,
-        hint: ForceHint,
-        bytes: &[u8],
-    ) -> Result<(), OutputError> {
-        let mut p = Pending::start(self, path, kind, force, hint, true)?;
-        p.write_all(bytes)?;
-        self.commit_soon(p)
-    }
-
-    /// Hands `p` to the background writer, which makes [`Pending::commit`] after every
-    /// commit queued before it. Its failure comes back from [`Output::failures`].
-    pub fn commit_soon(&self, p: Pending) -> Result<(), OutputError> {
-        self.later.push(p.target.clone(), p)
-    }
-
-    /// Waits until every commit handed to the background writer is made (or has failed):
-    /// what reads a file waits here first.
-    pub fn settle(&self) {
-        self.later.settle();
-    }
-
-    /// The background commits that failed since the last call, oldest first: the target is
-    /// as it was before (the temporary file is removed).
-    pub fn failures(&self) -> Vec<OutputError> {
-        self.later.failures()
-    }
-
-    /// Keeps the background writer from starting a commit until the guard is dropped, so a
-    /// test can change the target between queue and commit.
-    #[cfg(test)]
-    pub(crate) fn hold(&self) -> later::Hold {
-        self.later.hold()
     }
 
     /// Opens the folder `path` for an output of the files `names` (created when missing);

@@ -44,25 +44,13 @@ impl TraceFile {
     /// room is made for the line by dropping whole rows if the disk is full), flushed and
     /// renamed over the target. The rows are kept even when the last line cannot be written.
     pub fn close(self, incomplete: Option<&Incomplete>) -> Result<(), OutputError> {
-        let (pending, ended) = self.end(incomplete);
-        ended.and(pending.commit())
-    }
-
-    /// [`TraceFile::close`] with the commit made by `out`'s background writer
-    /// ([`Output::commit_soon`]): the last line is written here, the rest in order later.
-    pub fn close_soon(self, out: &Output, incomplete: Option<&Incomplete>) -> Result<(), OutputError> {
-        let (pending, ended) = self.end(incomplete);
-        ended.and(out.commit_soon(pending))
-    }
-
-    /// The last line, when the trace is `incomplete`.
-    fn end(self, incomplete: Option<&Incomplete>) -> (Pending, Result<(), OutputError>) {
         let mut result = Ok(());
         if let Some(why) = incomplete {
             result =
                 append_end(self.pending.file(), self.csv, why).map_err(|e| OutputError::io(self.pending.path(), e));
         }
-        (self.pending, result)
+        let committed = self.pending.commit();
+        result.and(committed)
     }
 }
 

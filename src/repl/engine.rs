@@ -205,12 +205,8 @@ impl Repl {
         self.interrupted = false;
         let mut reply = if let Some(cmd) = text.strip_prefix(':') {
             if matches!(cmd.trim(), "quit" | "q") {
-                let mut text = self.close_trace("`:quit`").unwrap_or_default();
-                // Every file is on disk, in place, when the session ends.
-                self.output.settle();
-                let late = self.written_late();
-                text += late.as_deref().unwrap_or_default();
-                return Reply { text, ok: late.is_none(), quit: true, interrupted: false };
+                let text = self.close_trace("`:quit`").unwrap_or_default();
+                return Reply { text, ok: true, quit: true, interrupted: false };
             }
             Reply::of(self.command(cmd))
         } else {
@@ -219,11 +215,6 @@ impl Repl {
         // A typed import or a `:load` may have made the trace's path an input.
         self.guard_inputs();
         reply.text += &std::mem::take(&mut self.notes);
-        // A file an earlier command wrote that the background writer could not put in place.
-        if let Some(late) = self.written_late() {
-            reply.text += &late;
-            reply.ok = false;
-        }
         reply.interrupted = std::mem::take(&mut self.interrupted);
         reply
     }
@@ -304,8 +295,6 @@ impl Repl {
     pub(super) fn declare(&mut self, text: &str) -> Out {
         let name = self.state.script.name_of(&format!("<input {}>", self.next_input));
         self.next_input += 1;
-        // What it imports may be a file a command just wrote: it is read in place.
-        self.output.settle();
         // The session parses the input (and reads what it imports) as a file of the
         // script's folder; the root imports it by that name.
         self.session.load_text(&name, text);
@@ -499,8 +488,6 @@ impl Repl {
     /// with the sandbox rooted at the script's folder and the `--allow-import` folders. The
     /// session starts over: no typed declarations, no journal.
     pub(super) fn load(&mut self, path: &str, adopt: Adopt) -> Out {
-        // The script may be a file a command just wrote (`:save` then `:load`): read in place.
-        self.output.settle();
         let cannot = |e: std::io::Error| {
             ReplError::new(Kind::Io, format!("cannot read `{}`: {e}", escape(path)))
                 .help("paths are relative to the folder the REPL was started in")

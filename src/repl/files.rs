@@ -2,12 +2,6 @@
 //! [`crate::output`]: never over a script the session loaded or one of its imports, never
 //! through a symlink, never to a FIFO or anything but a regular file, atomically, and over
 //! an existing file taskseq did not write only when asked (`:save!`, `:trace!`).
-//!
-//! `:save` and a closed trace answer at once: the bytes are in a temporary file beside
-//! the target when the command answers, and the output module's background writer puts
-//! them on disk and in place ([`crate::output::Output::commit_soon`]). What reads a file
-//! (`:load`, a typed import) waits for it first, so does `:quit` (and a dropped session);
-//! a commit that failed is said at the next command, which then fails.
 
 use super::engine::{Out, Repl};
 use super::error::{Kind, ReplError};
@@ -67,7 +61,7 @@ impl Repl {
         let (text, notes) = super::save::script(&self.session, &self.state.script, &self.state.journal, runner, path)?;
         self.protect_inputs();
         self.output
-            .write_soon(Path::new(path), Written::SavedScript, force, ForceHint::Bang("save"), text.as_bytes())
+            .write(Path::new(path), Written::SavedScript, force, ForceHint::Bang("save"), text.as_bytes())
             .map_err(io)?;
         let mut out = format!("saved to {}\n", shown(Path::new(path)));
         for n in notes {
@@ -117,7 +111,7 @@ impl Repl {
             None => Some(interrupted(format!("the run stopped before its end: {cut}"))),
         };
         let shown_path = shown(Path::new(&trace.path));
-        Some(match (trace.file.close_soon(&self.output, incomplete.as_ref()), &incomplete) {
+        Some(match (trace.file.close(incomplete.as_ref()), &incomplete) {
             (Ok(()), None) => format!("trace to {shown_path} closed\n"),
             (Ok(()), Some(why)) => {
                 format!("trace to {shown_path} closed, incomplete ({}): {}\n", why.reason, escape(&why.message))
@@ -186,36 +180,9 @@ impl Repl {
         );
     }
 
-    /// Waits until every file a command wrote is on disk, in place: the commits that failed,
-    /// said as the next command would say them (empty when every file is written).
-    pub fn settle(&mut self) -> String {
-        self.output.settle();
-        self.written_late().unwrap_or_default()
-    }
-
-    /// The background commits that failed since the last command, as error lines: each
-    /// names its file, which is as it was before.
-    pub(super) fn written_late(&mut self) -> Option<String> {
-        let failed = self.output.failures();
-        if failed.is_empty() {
-            return None;
-        }
-        let mut out = String::new();
-        for e in failed {
-            let e = crate::diag::escape(&e.to_string()).into_owned();
-            out += &format!(
-                "error: an earlier command's file was not written: {e}
-  note: the file at that path is as it was before (whole, or still absent)
-"
-            );
-        }
-        Some(out)
-    }
-
     /// Keeps the history (`entries`, oldest first) in `path`, in rustyline's format, through
     /// the output module: refused when `path` is an input, a symlink, not a regular file, or
-    /// a file that is not a history taskseq wrote. Written at exit, it commits before it
-    /// answers.
+    /// a file that is not a history taskseq wrote.
     pub fn keep_history(&mut self, path: &Path, entries: &[String]) -> Result<(), String> {
         let mut bytes = b"#V2\n".to_vec();
         for e in entries {
@@ -259,67 +226,8 @@ fn finish_sink(r: &mut Runner, cut: &str) -> Option<Incomplete> {
 }
 
 impl Drop for Repl {
-    /// A session dropped without `:quit` still puts its trace in place, and waits for every
-    /// file it wrote; a commit that failed is said on stderr, the one place left to say it.
+    /// A session dropped without `:quit` still puts its trace in place.
     fn drop(&mut self) {
         self.close_trace("the REPL session ended");
-        let late = self.settle();
-        if !late.is_empty() {
-            eprint!("{late}");
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Repl;
-    use crate::diag::RenderOptions;
-    use std::path::Path;
-
-    /// A session over a copy of a small script in `dir`, two periods in.
-    fn session(dir: &Path) -> Repl {
-        let script = dir.join("x.task");
-        std::fs::copy("scripts/generic_stack_change.task", &script).unwrap();
-        let (mut r, opened) = Repl::open(&script.display().to_string(), RenderOptions::default());
-        assert!(opened.ok, "{}", opened.text);
-        assert!(r.exec(":step 2").ok);
-        r
-    }
-
-    /// Takes the temporary files away between queue and commit: the commit's rename fails.
-    fn remove_partials(dir: &Path) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.to_string_lossy().ends_with(".partial") {
-                std::fs::remove_file(p).unwrap();
-            }
-        }
-    }
-
-    #[test]
-    fn a_save_that_fails_in_the_background_is_said_by_the_next_command_and_at_quit() {
-        let d = tempfile::tempdir().unwrap();
-        let mut r = session(d.path());
-        let saved = d.path().join("s.task");
-        let save = format!(":save {}", saved.display());
-        let hold = r.output.hold();
-        let reply = r.exec(&save);
-        assert!(reply.ok, "{}", reply.text);
-        remove_partials(d.path());
-        drop(hold);
-        r.output.settle();
-        let reply = r.exec(":stack");
-        assert!(!reply.ok, "{}", reply.text);
-        assert!(reply.text.contains("s.task") && reply.text.contains("as it was before"), "{}", reply.text);
-        assert!(!saved.exists());
-        assert!(r.exec(":stack").ok, "a failure is said once");
-        // At the end of the session: `:quit` waits for the commit and says it failed.
-        let hold = r.output.hold();
-        assert!(r.exec(&save).ok);
-        remove_partials(d.path());
-        drop(hold);
-        let quit = r.exec(":quit");
-        assert!(quit.quit && !quit.ok, "{}", quit.text);
-        assert!(quit.text.contains("s.task") && quit.text.contains("was not written"), "{}", quit.text);
     }
 }

@@ -110,10 +110,8 @@ pub fn piped(repl: &mut Repl, input: impl BufRead, out: &mut dyn Write, echo: bo
             break;
         }
     }
-    // `:quit` waits for every file written: one that could not be is a failure too.
-    let quit = repl.exec(":quit");
-    out.write_all(quit.text.as_bytes())?;
-    Ok(all_ok && quit.ok)
+    out.write_all(repl.exec(":quit").text.as_bytes())?;
+    Ok(all_ok)
 }
 
 /// The rustyline helper: completion, hints, and "unfinished while a bracket is open".
