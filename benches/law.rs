@@ -4,13 +4,13 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, DVector};
 use std::hint::black_box;
-use taskseq::compile::SolverPlan;
+use taskseq::compile::{Saturation, SolverPlan};
 use taskseq::math::{CostEval, Tolerance};
 use taskseq::runtime::law::{Level, resolve};
 use taskseq::runtime::{RunOptions, Runner};
 use taskseq::session::Session;
 
-const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0 };
+const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0, saturation: Saturation::Scale };
 
 #[path = "../tests/common/rng.rs"]
 #[allow(dead_code)]

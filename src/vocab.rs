@@ -107,11 +107,15 @@ vocabulary! {
     /// How layer 3 predicts a segment (`pushback { predict: … }`).
     Predictor { Linear, Full }
 
+    /// What layer 1 does with a command over a joint's speed limit (`solver { saturation:
+    /// … }`): damp the levels until it fits (ours), or scale it down (the law as printed).
+    Saturation { Damp, Scale }
+
     /// When a look-ahead stops (`lookahead { stop: … }`).
     StopRule { Safe, Decreasing }
 
     /// What follows a look-ahead stopped by (35) (`lookahead { then: … }`): the subtask it
-    /// served goes back at once (the paper), or waits for layer 3.
+    /// served goes back at once (the paper, the default), or waits for layer 3.
     AfterLookahead { Wait, Pushback }
 
     /// What layer 3 checks before a subtask goes back (`pushback { check: … }`): the segment

@@ -1,7 +1,7 @@
 //! Layer 1 shown on numbers: priorities, exponential decrease, the transition, avoidance.
 
 use nalgebra::{DMatrix, DVector};
-use taskseq::compile::SolverPlan;
+use taskseq::compile::{Saturation, SolverPlan};
 use taskseq::runtime::law::{Level, Transition, resolve, resolve_with};
 use taskseq::runtime::{RunOptions, TraceRow};
 use taskseq::session::Session;
@@ -10,7 +10,7 @@ mod common;
 
 use common::rng::Rng;
 
-const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0 };
+const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0, saturation: Saturation::Scale };
 
 /// A random stack: full-rank, rank-deficient (a product of thin factors) and conflicting
 /// (rows copied from a higher task) Jacobians.

@@ -74,6 +74,8 @@ fn push_back_waits_while_the_segment_crosses_the_constraint_and_reinserts_when_i
     assert_eq!(ev.iter().filter(|e| e.kind == EventKind::Pushback).count(), 1);
 }
 
+/// (`then: wait`: the subtask stays out after the stop, so a new local minimum starts the
+/// look-ahead again.)
 #[test]
 fn look_ahead_starts_at_a_local_minimum_stops_on_the_window_rule_and_starts_again() {
     let r = run(&format!(
@@ -82,6 +84,7 @@ fn look_ahead_starts_at_a_local_minimum_stops_on_the_window_rule_and_starts_agai
            when: [local_minimum]
            strategy: path(waypoints: [[0.2, 0], [0.6, 0]])
            stop: decreasing
+           then: wait
            window: 5
            settle: 10
            min_duration: 10
@@ -145,10 +148,16 @@ fn a_remove_push_back_cycle_without_progress_is_a_dead_lock() {
 /// (the upper one), even once the wrist is past the middle of its range — the side of (49)
 /// comes from the crossed limit, not from where the joint is now — and the orientation α
 /// the runner tracks never jumps by π on the way (it turns by ≈ 300° in all).
+///
+/// (With `lookahead { then: wait }`: eα waits for layer 3 after each stop by (35), so the
+/// look-ahead restarts; by default it goes back at the stop, and there is one look-ahead.)
 #[test]
 fn experiment_c_restarts_the_look_ahead_towards_the_same_limit_and_alpha_stays_continuous() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).unwrap();
+    let text = text.replace("  window: 5", "  then: wait\n  window: 5");
+    assert!(text.contains("then: wait"), "experiment C's lookahead block changed");
     let mut s = Session::new();
-    s.load_path(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).expect("the script");
+    s.load_text("experiment_c_wait.task", &text);
     let r = s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap_or_else(|d| panic!("{:?}", d.0));
     let starts: Vec<_> = r.result.events.iter().filter(|e| e.kind == EventKind::LookaheadStart).collect();
     assert!(starts.len() >= 2, "(35) stops early and the look-ahead restarts: {} starts", starts.len());
@@ -165,7 +174,7 @@ fn experiment_c_restarts_the_look_ahead_towards_the_same_limit_and_alpha_stays_c
     let jumps = r.result.trace.windows(2).map(|w| step(w[0].tasks[alpha].e[0], w[1].tasks[alpha].e[0]));
     let largest = jumps.fold(0.0, f64::max);
     assert!(largest < 0.5, "eα's error moves at most {largest} rad in one period: no jump of π");
-    assert!(r.passed(), "{:?}", r.expects);
+    assert_eq!(r.result.outcome, taskseq::runtime::Outcome::Converged);
 }
 
 /// Experiment B: while eG is out for the occlusion, a look-ahead e_art(q5) tilts the camera
@@ -214,14 +223,14 @@ fn experiment_b_stops_a_look_ahead_that_drives_into_another_constraint() {
     assert!(r.passed(), "{:?}", r.expects);
 }
 
-/// Experiment C with the paper's look-ahead (`lookahead { then: pushback }`, the variant
-/// `paper_story`): eα goes back in the same iteration as (35) stops the look-ahead, so the
-/// wrist needs one look-ahead, not ten, and still turns ≈ 300° the long way.
+/// Experiment C with the paper's look-ahead (`lookahead { then: pushback }`, the default):
+/// eα goes back in the same iteration as (35) stops the look-ahead, so the wrist needs one
+/// look-ahead, not ten, and still turns ≈ 300° the long way.
 #[test]
 fn experiment_c_puts_the_watched_subtask_back_as_the_look_ahead_stops() {
     let mut s = Session::new();
     s.load_path(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).expect("the script");
-    let r = s.run(Some("paper_story"), &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let r = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
     let ev = &r.result.events;
     let count = |k: EventKind| ev.iter().filter(|e| e.kind == k).count();
     assert_eq!(count(EventKind::LookaheadStart), 1, "one look-ahead");
@@ -230,9 +239,12 @@ fn experiment_c_puts_the_watched_subtask_back_as_the_look_ahead_stops() {
     assert_eq!((back.kind, back.task.as_deref(), back.it), (EventKind::Pushback, Some("eAlpha"), ev[stop].it));
     assert!(back.why.contains("stopped by (35)"), "{}", back.why);
     assert!(r.passed(), "{:?}", r.expects);
-    // The default (`then: wait`) leaves eα out at the stop: layer 3 decides, and later.
-    let base = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
-    let ev = &base.result.events;
+    // `then: wait` leaves eα out at the stop: layer 3 decides, and later.
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).unwrap();
+    let mut s = Session::new();
+    s.load_text("experiment_c_wait.task", &text.replace("  window: 5", "  then: wait\n  window: 5"));
+    let wait = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let ev = &wait.result.events;
     let stop = ev.iter().position(|e| e.kind == EventKind::LookaheadStop).expect("the look-ahead stops");
     assert!(!(ev[stop + 1].kind == EventKind::Pushback && ev[stop + 1].it == ev[stop].it));
 }

@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
-use taskseq::compile::SolverPlan;
+use taskseq::compile::{Saturation, SolverPlan};
 use taskseq::math::Tolerance;
 use taskseq::qp::hqp::Step;
 use taskseq::qp::{Checker, HqpSolver, Level, Problem, RowName, Settings, Verdict, Window};
@@ -26,7 +26,7 @@ impl Rng {
     }
 }
 
-const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0 };
+const TOL: SolverPlan = SolverPlan { rel_tol: 1e-6, abs_tol: 1e-10, damping: 0.0, saturation: Saturation::Scale };
 
 /// A random problem with a known interior point `x0`: joint rows (one side or two) and
 /// dense rows, each bound a random distance from `a·x0`.

@@ -239,7 +239,7 @@ const POSINF: f64 = f64::INFINITY;
 use super::sizes::{MAX_DOF, MAX_DT, MAX_SEED, MAX_STEPS};
 use crate::vocab::{
     AfterLookahead, C1Form, Criterion, Detector, DuringLookahead, EventKind, Failure, HoldRule, Predictor,
-    PushbackCheck, PushbackOrder, QpMode, Resolution, StopRule, Word,
+    PushbackCheck, PushbackOrder, QpMode, Resolution, Saturation, StopRule, Word,
 };
 use crate::vocab::{RobotKind, Section};
 
@@ -639,6 +639,7 @@ pub fn is_word(name: &str) -> bool {
             StopRule::WORDS,
             HoldRule::WORDS,
             AfterLookahead::WORDS,
+            Saturation::WORDS,
             PushbackCheck::WORDS,
             PushbackOrder::WORDS,
             DuringLookahead::WORDS,
@@ -725,6 +726,7 @@ pub static SETTINGS: &[Setting] = &[
     s(Section::Solver, pr("rel_tol", N, D::Num(1e-6), 0.0, 1.0, true)),
     s(Section::Solver, pr("abs_tol", N, D::Num(1e-10), 0.0, POSINF, true)),
     s(Section::Solver, pr("damping", N, D::Num(0.0), 0.0, 1.0, false)),
+    s(Section::Solver, p("saturation", Ty::Word(Saturation::WORDS), D::Word("damp"))),
     s(Section::Transition, pr("mu", RATE, D::Optional, 0.0, POSINF, true)),
     s(Section::Avoidance, pr("kappa", N, D::Num(0.5), 0.0, POSINF, true)),
     s(Section::Remove, pr("horizon", T, D::Num(0.08), 0.0, POSINF, true)),
@@ -741,7 +743,7 @@ pub static SETTINGS: &[Setting] = &[
     s(Section::Lookahead, p("when", Ty::Words(Detector::WORDS), D::Word("local_minimum"))),
     s(Section::Lookahead, p("strategy", Ty::Call(Category::Strategy), D::Word("opposite_joint_limit"))),
     s(Section::Lookahead, p("stop", Ty::Word(StopRule::WORDS), D::Word("decreasing"))),
-    s(Section::Lookahead, p("then", Ty::Word(AfterLookahead::WORDS), D::Word("wait"))),
+    s(Section::Lookahead, p("then", Ty::Word(AfterLookahead::WORDS), D::Word("pushback"))),
     s(Section::Lookahead, pr("window", Ty::Count, D::Num(5.0), 1.0, 1e6, false)),
     s(Section::Lookahead, pr("settle", Ty::Count, D::Num(10.0), 1.0, 1e6, false)),
     s(Section::Lookahead, pr("cycles", Ty::Count, D::Num(3.0), 1.0, 1e6, false)),

@@ -118,7 +118,12 @@ fn run(p: &Program, m: &Missing) -> RunPlan {
 fn solver(p: &Program, m: &Missing) -> SolverPlan {
     let s = p.section(Section::Solver);
     let r = m.of("solver", &s.fields, s.span, p);
-    SolverPlan { rel_tol: r.num("rel_tol"), abs_tol: r.num("abs_tol"), damping: r.num("damping") }
+    SolverPlan {
+        rel_tol: r.num("rel_tol"),
+        abs_tol: r.num("abs_tol"),
+        damping: r.num("damping"),
+        saturation: r.choice("saturation").unwrap_or(Saturation::Damp),
+    }
 }
 
 fn remove(r: &Read) -> RemovePlan {
@@ -151,7 +156,7 @@ fn lookahead(l: &Read) -> LookaheadPlan {
         when: l.choices("when"),
         strategy,
         stop: l.choice("stop").unwrap_or(StopRule::Decreasing),
-        then: l.choice("then").unwrap_or(AfterLookahead::Wait),
+        then: l.choice("then").unwrap_or(AfterLookahead::Pushback),
         window: l.count("window"),
         settle: l.count("settle"),
         cycles: l.count("cycles"),

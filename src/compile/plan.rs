@@ -4,7 +4,7 @@ pub use crate::check::typed::{ConstraintKind, ExpectPred, FrameGoal, Measure, Sh
 use crate::source::Span;
 pub use crate::vocab::{
     AfterLookahead, C1Form, CmpOp, Criterion, Detector, DuringLookahead, HoldRule, Predictor, PushbackCheck,
-    PushbackOrder, QpMode, Resolution, StopRule,
+    PushbackOrder, QpMode, Resolution, Saturation, StopRule,
 };
 
 /// Everything the runtime needs to run one script (or one variant of it).
@@ -160,8 +160,8 @@ pub struct LookaheadPlan {
     /// Stop only once layer 3 would put the watched subtask back (`stop: safe`), or on the
     /// decrease of its error alone (`stop: decreasing`, (35) as printed).
     pub stop: StopRule,
-    /// A stop by (35) puts the watched subtask back at once (`pushback`, the paper), or
-    /// leaves it to layer 3 (`wait`).
+    /// A stop by (35) puts the watched subtask back at once (`pushback`, the paper, the
+    /// default), or leaves it to layer 3 (`wait`).
     pub then: AfterLookahead,
     pub window: usize,
     pub settle: usize,
@@ -176,6 +176,9 @@ pub struct SolverPlan {
     pub abs_tol: f64,
     /// Damped least squares near singularities, relative to each task's size (0: off).
     pub damping: f64,
+    /// A command over a joint's speed limit: the least damping that brings it within the
+    /// limits (`damp`, a rule of ours), or the command scaled down (`scale`, as printed).
+    pub saturation: Saturation,
 }
 
 /// The `qp_check { mode, tol_feas, tol_gap, max_iter, margin }` block.

@@ -4,8 +4,9 @@
 //! transition (17), the state it keeps; layers 2 and 3 predict with the same target.
 
 use super::fault::{Failure, Fault};
-use super::law::{Level, resolve, resolve_with, saturate, tolerance};
+use super::law::{Level, Resolution, resolve, resolve_with, saturate, tolerance};
 use super::snapshot::View;
+use crate::compile::{Saturation, SolverPlan};
 use nalgebra::DVector;
 
 /// The levels of (6) for `order`, then the look-ahead task (unless it runs open loop).
@@ -32,7 +33,7 @@ pub fn force(v: &View) -> DVector<f64> {
 /// The law's target velocity for `order`, without the transition's transient: (6)/(7),
 /// the open-loop look-ahead in the null space, and the avoidance term (23).          (k)
 pub fn target(v: &View, order: &[usize]) -> DVector<f64> {
-    let res = resolve(&levels(v, order), v.state.q.len(), v.plan.solver);
+    let res = fit_speed_limits(v, &levels(v, order));
     let mut qd = res.qd;
     if let Some(open) = v.state.stack.lookahead().and_then(|l| l.open_loop.as_ref()) {
         qd += &res.p * open;
@@ -41,6 +42,43 @@ pub fn target(v: &View, order: &[usize]) -> DVector<f64> {
         qd += &res.p * force(v) * kappa; //                                             (23)
     }
     qd
+}
+
+/// (6)/(7) for `levels`, within the joints' speed limits. **Choice** (`solver { saturation:
+/// damp }`, the default): a command over a limit is not scaled down but damped — the levels
+/// are resolved as damped least squares with the least damping (relative to each level's
+/// size, as `solver { damping }`; bisection to 1e-3) that brings it within the limits.
+/// Scaling keeps the command's direction, and near a singular configuration of the features
+/// that is the singular direction: the step overshoots and the command flips every period
+/// (experiment A, gains ×2: q2 saturated, a period-2 oscillation). A look-ahead's command
+/// (a joint servo, large by design) is scaled, as is every command under `saturation:
+/// scale` (the law as printed); the runner's saturation does that afterwards.
+fn fit_speed_limits(v: &View, levels: &[Level]) -> Resolution {
+    let k = v.state.q.len();
+    let solver = v.plan.solver;
+    let res = resolve(levels, k, solver);
+    let over =
+        |qd: &DVector<f64>| qd.iter().zip(&v.plan.robot.v_max).any(|(x, m)| m.is_finite() && *m > 0.0 && x.abs() > *m);
+    let damps = solver.saturation == Saturation::Damp && v.state.stack.lookahead().is_none();
+    if !damps || !over(&res.qd) {
+        return res;
+    }
+    let at = |d: f64| resolve(levels, k, SolverPlan { damping: d, ..solver });
+    let most = at(1.0);
+    if over(&most.qd) {
+        return most; // still over: the runner scales what is left
+    }
+    let (mut lo, mut hi, mut fit) = (solver.damping, 1.0, most);
+    while hi - lo > 1e-3 {
+        let mid = 0.5 * (lo + hi);
+        let r = at(mid);
+        if over(&r.qd) {
+            lo = mid;
+        } else {
+            (hi, fit) = (mid, r);
+        }
+    }
+    fit
 }
 
 /// Constraint `c`'s cost predicted by (24) if the stack were `order`: the law's target
