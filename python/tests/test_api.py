@@ -146,7 +146,7 @@ def test_the_readme_snippet_runs_experiment_c_to_convergence(capsys, monkeypatch
     exec(compile(snippet, "README.md", "exec"), {})
     out = capsys.readouterr().out
     assert "remove eR" in out and "pushback eAlpha" in out
-    assert out.strip().endswith("{'outcome': 'converged'} at it 1295")
+    assert out.strip().endswith("{'outcome': 'converged'} at it 644")
 
 
 LONG = """robot generic { dof: 2, q_min: [-10, -10], q_max: [10, 10] }
