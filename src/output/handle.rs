@@ -20,6 +20,9 @@ pub struct Pending {
     file: std::fs::File,
     /// The replaced file's mode and owner.
     keep: Option<Keep>,
+    /// What was at the path when it was checked (`None`: nothing): the commit replaces
+    /// only that, never a file that appeared or changed since.
+    seen: Option<Stamp>,
     made: Arc<Mutex<Vec<Stamp>>>,
     committed: bool,
 }
@@ -160,6 +163,7 @@ impl Pending {
             tmp,
             file,
             keep: existing.as_ref().map(Keep::of),
+            seen: existing.as_ref().map(Stamp::of_cap),
             made: out.made.clone(),
             committed: false,
         })
@@ -179,17 +183,97 @@ impl Pending {
         self.file.write_all(bytes).map_err(|e| OutputError::io(&self.path, e))
     }
 
-    /// Flushes to disk and renames over the target, with the replaced file's mode and owner.
+    /// Flushes to disk and renames over the target, with the replaced file's mode and owner
+    /// — only when the target is still what was checked when the output started (nothing,
+    /// or the same file unchanged). A file that appeared or changed at the path since is left
+    /// as it is: the new bytes go to a visible sibling `NAME.taskseq-N`, and the error
+    /// ([`OutputError::Kept`]) names both, so nothing is lost.
     pub fn commit(mut self) -> Result<(), OutputError> {
         let io = |e| OutputError::io(&self.path, e);
         finish(&self.file, self.keep).map_err(io)?;
-        self.dir.rename(&self.tmp, &self.dir, &self.name).map_err(io)?;
+        let placed = rename_checked(&self.dir, &self.tmp, &self.name, self.seen);
+        let result = match placed {
+            Ok(None) => Ok(()),
+            Ok(Some(why)) => Err(self.keep_beside(why)),
+            Err(e) => Err(OutputError::io(&self.path, e)),
+        };
+        if let Err(e) = &result {
+            // Only a failed rename of the temporary file leaves it to be removed.
+            self.committed = matches!(e, OutputError::Kept { .. });
+            return result;
+        }
         self.committed = true;
-        sync_dir(&self.dir);
         if let (Ok(m), Ok(mut made)) = (self.file.metadata(), self.made.lock()) {
             made.push(Stamp::of(&m));
         }
-        Ok(())
+        sync_dir(&self.dir).map_err(|e| {
+            OutputError::io(
+                &self.path,
+                std::io::Error::new(
+                    e.kind(),
+                    format!("the file is in place, but its folder could not be flushed to disk: {e}"),
+                ),
+            )
+        })
+    }
+
+    /// The target changed since it was checked (`why`): the temporary file is renamed to a
+    /// free sibling `NAME.taskseq-N` (or, if none can be had, left where it is).
+    fn keep_beside(&self, why: &'static str) -> OutputError {
+        let mut kept = self.tmp.clone();
+        for n in 1..=999u32 {
+            let mut sibling = self.name.clone();
+            sibling.push(format!(".taskseq-{n}"));
+            match rename_noreplace(&self.dir, &self.tmp, &sibling) {
+                Ok(()) => {
+                    kept = sibling;
+                    break;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(_) => break,
+            }
+        }
+        let kept = self.path.with_file_name(kept);
+        OutputError::Kept { path: super::shown(&self.path), kept: super::shown(&kept), why }
+    }
+}
+
+/// Renames `tmp` to `name` when what is at `name` is still `seen` (`None`: nothing, and then
+/// the rename never replaces). `Some(why)` when it is not: the target `appeared` or `changed`.
+fn rename_checked(dir: &Dir, tmp: &OsStr, name: &OsStr, seen: Option<Stamp>) -> std::io::Result<Option<&'static str>> {
+    let Some(stamp) = seen else {
+        return match rename_noreplace(dir, tmp, name) {
+            Ok(()) => Ok(None),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(Some("appeared")),
+            Err(e) => Err(e),
+        };
+    };
+    match dir.symlink_metadata(name) {
+        Ok(m) if Stamp::of_cap(&m) == stamp => dir.rename(tmp, dir, name).map(|()| None),
+        Ok(_) => Ok(Some("changed")),
+        // Removed since: nothing is replaced, as for a new file.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => rename_checked(dir, tmp, name, None),
+        Err(e) => Err(e),
+    }
+}
+
+/// Renames `from` to `to` in `dir`, never over an existing entry (`AlreadyExists` then):
+/// `renameat2(RENAME_NOREPLACE)` on Linux; where the system or the filesystem lacks it, a
+/// check right before the rename.
+fn rename_noreplace(dir: &Dir, from: &OsStr, to: &OsStr) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::fs::{RenameFlags, renameat_with};
+        match renameat_with(dir, from, dir, to, RenameFlags::NOREPLACE) {
+            Ok(()) => return Ok(()),
+            Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    match dir.symlink_metadata(to) {
+        Ok(_) => Err(std::io::Error::new(std::io::ErrorKind::AlreadyExists, "the target exists")),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => dir.rename(from, dir, to),
+        Err(e) => Err(e),
     }
 }
 
@@ -217,10 +301,18 @@ fn finish(file: &std::fs::File, keep: Option<Keep>) -> std::io::Result<()> {
     file.sync_all()
 }
 
-/// Makes a rename durable (best effort: not every system can sync a folder).
-pub(super) fn sync_dir(dir: &Dir) {
-    if let Ok(d) = dir.try_clone() {
-        let _ = d.into_std_file().sync_all();
+/// Makes a rename durable: fsync of the folder, through a read-only handle opened on it
+/// (the [`Dir`] itself is an `O_PATH` handle, which cannot be synced). A filesystem that
+/// cannot sync a folder (`EINVAL`) is best effort; any other failure is returned.
+pub(super) fn sync_dir(dir: &Dir) -> std::io::Result<()> {
+    let mut o = OpenOptions::new();
+    o.read(true);
+    #[cfg(unix)]
+    o.custom_flags(libc::O_DIRECTORY);
+    let d = dir.open_with(".", &o)?.into_std();
+    match d.sync_all() {
+        Err(e) if e.raw_os_error() == Some(libc::EINVAL) => Ok(()),
+        r => r,
     }
 }
 
@@ -260,7 +352,7 @@ pub(super) fn rewrite(path: &Path, text: &[u8]) -> Result<bool, OutputError> {
             let _ = dir.remove_file(&tmp);
             return Err(OutputError::io(path, e));
         }
-        sync_dir(&dir);
+        sync_dir(&dir).map_err(|e| OutputError::io(path, e))?;
     }
     Ok(true)
 }

@@ -9,6 +9,9 @@
 //! * atomic: the bytes go into an exclusive temporary file beside the target, opened
 //!   through a handle on the target's folder (no symlink followed), flushed to disk, then
 //!   renamed over the target — a failed write leaves the old file whole and no new one;
+//!   the rename replaces only what was checked when the output started (nothing, or the
+//!   same file unchanged): a file that appeared or changed there since (during a long
+//!   trace) is left whole, and the output lands beside it as `NAME.taskseq-N`;
 //! * an existing file that taskseq did not write (by this session, or by an earlier run
 //!   whose output it recognises) is replaced only when asked explicitly (`--force`,
 //!   `:save!`); the replaced file's mode, and its owner where the system allows, are kept;
@@ -35,6 +38,10 @@ pub enum OutputError {
     /// The system refused.
     #[error("cannot write `{path}`: {err}")]
     Io { path: String, err: std::io::Error },
+    /// A file appeared at the path, or the file there changed, while the output was being
+    /// written: it is left as it is, and the output is kept beside it in `kept`.
+    #[error("`{path}` {why} since taskseq started writing it: left as it is; the new file is `{kept}`")]
+    Kept { path: String, kept: String, why: &'static str },
 }
 
 impl OutputError {
@@ -58,6 +65,7 @@ impl OutputError {
         match self {
             OutputError::Refused { help, .. } => help.as_deref(),
             OutputError::Io { .. } => None,
+            OutputError::Kept { .. } => Some("compare the two files and keep the one you want"),
         }
     }
 

@@ -206,3 +206,59 @@ fn a_refused_folder_output_leaves_no_folder_it_made() {
     drop(f);
     assert_eq!(names(dir.path()), ["x.task"], "nm/, nm/a/ and nm/a/b/ are removed again");
 }
+
+#[test]
+fn the_folder_sync_succeeds_on_a_normal_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = handle::open_dir(dir.path()).unwrap();
+    handle::sync_dir(&d).expect("a folder that can be synced is synced");
+}
+
+#[test]
+fn a_file_that_appears_at_the_path_before_the_commit_is_left_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.jsonl");
+    let out = Output::default();
+    let mut p = out.file(&path, Kind::Trace, false, FLAG).unwrap();
+    p.write_all(b"{\"schema\":1}\n").unwrap();
+    std::fs::write(&path, "the user's file").unwrap();
+    let e = p.commit().unwrap_err();
+    let kept = dir.path().join("run.jsonl.taskseq-1");
+    assert!(matches!(&e, OutputError::Kept { why: "appeared", .. }), "{e}");
+    let shown_both = e.to_string();
+    assert!(shown_both.contains(&shown(&path)) && shown_both.contains(&shown(&kept)), "{shown_both}");
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "the user's file");
+    assert_eq!(std::fs::read_to_string(&kept).unwrap(), "{\"schema\":1}\n");
+    // A second one goes to the next free name.
+    let p = out.file(&dir.path().join("other.jsonl"), Kind::Trace, false, FLAG).unwrap();
+    std::fs::write(dir.path().join("other.jsonl.taskseq-1"), "taken").unwrap();
+    std::fs::write(dir.path().join("other.jsonl"), "mine").unwrap();
+    let e = p.commit().unwrap_err();
+    assert!(e.to_string().contains("other.jsonl.taskseq-2"), "{e}");
+    assert_eq!(
+        names(dir.path()),
+        ["other.jsonl", "other.jsonl.taskseq-1", "other.jsonl.taskseq-2", "run.jsonl", "run.jsonl.taskseq-1"]
+    );
+}
+
+#[test]
+fn a_replaceable_file_that_changes_before_the_commit_is_left_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.jsonl");
+    let out = Output::default();
+    out.write(&path, Kind::Trace, false, FLAG, b"{\"schema\":1}\nold\n").unwrap();
+    // A file of this session: the next trace may replace it, as it was.
+    let mut p = out.file(&path, Kind::Trace, false, FLAG).unwrap();
+    p.write_all(b"{\"schema\":1}\nnew\n").unwrap();
+    std::fs::write(&path, "edited by the user since").unwrap();
+    let e = p.commit().unwrap_err();
+    assert!(matches!(&e, OutputError::Kept { why: "changed", .. }), "{e}");
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "edited by the user since");
+    assert_eq!(std::fs::read_to_string(dir.path().join("run.jsonl.taskseq-1")).unwrap(), "{\"schema\":1}\nnew\n");
+    // Unchanged, it is replaced.
+    out.write(&path, Kind::Trace, true, FLAG, b"{\"schema\":1}\nfirst\n").unwrap();
+    let mut p = out.file(&path, Kind::Trace, false, FLAG).unwrap();
+    p.write_all(b"{\"schema\":1}\nsecond\n").unwrap();
+    p.commit().unwrap();
+    assert_eq!(std::fs::read_to_string(&path).unwrap(), "{\"schema\":1}\nsecond\n");
+}
