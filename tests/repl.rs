@@ -1002,3 +1002,84 @@ expect final_stack [a]
     let line = out.lines().find(|l| l.contains("scenario: removed")).unwrap_or_else(|| panic!("{out}"));
     assert_eq!(line.split_whitespace().nth(5), Some("remove"), "{line}");
 }
+
+// ---- the commit replaces only what was checked; `:save` never at the open trace's path
+
+/// A file the user makes at the trace's path while the trace is open is left whole: the
+/// trace lands beside it as `t.jsonl.taskseq-1`, and `:trace off` is an error naming both.
+/// (Was: the close renamed the trace over the user's file without a word.)
+#[test]
+fn a_file_made_at_the_trace_path_mid_run_is_left_whole() {
+    let d = project();
+    let path = d.path().join("t.jsonl");
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", d.path().join("x.task").display())).ok);
+    assert!(r.exec(&format!(":trace {}", path.display())).ok);
+    assert!(r.exec(":step 3").ok);
+    std::fs::write(&path, "the user's own notes\n").unwrap();
+    let reply = r.exec(":trace off");
+    assert!(!reply.ok, "{}", reply.text);
+    let kept = d.path().join("t.jsonl.taskseq-1");
+    assert!(reply.text.contains("t.jsonl` appeared since taskseq started writing it: left as it is"), "{}", reply.text);
+    assert!(reply.text.contains(&kept.display().to_string()), "{}", reply.text);
+    assert_eq!(read(d.path(), "t.jsonl"), "the user's own notes\n");
+    let lines = trace_lines(&kept);
+    assert_eq!(rows_it(&lines), [0, 1, 2], "the trace is kept whole beside it");
+    no_partial_files(d.path());
+}
+
+/// `:save P` and another `:trace P` while a trace to P is open are refused, saying how:
+/// the trace's close would replace what they wrote. (Was: "saved to P", then the close of
+/// the trace replaced the saved script.)
+#[test]
+fn save_at_the_open_trace_path_is_refused() {
+    let d = project();
+    let mut r = Repl::new(RenderOptions::default());
+    assert!(r.exec(&format!(":load {}", d.path().join("x.task").display())).ok);
+    let path = d.path().join("t.jsonl");
+    assert!(r.exec(&format!(":trace {}", path.display())).ok);
+    assert!(r.exec(":step 2").ok);
+    let other = d.path().join(".").join("t.jsonl");
+    for cmd in [
+        format!(":save {}", path.display()),
+        format!(":save! {}", other.display()),
+        format!(":trace {}", path.display()),
+    ] {
+        let reply = r.exec(&cmd);
+        assert!(!reply.ok, "{cmd}: {}", reply.text);
+        assert!(reply.text.contains("the trace being written goes there"), "{}", reply.text);
+        assert!(reply.text.contains("`:trace off` first"), "{}", reply.text);
+    }
+    assert!(!path.exists(), "nothing was written at the trace's path");
+    let reply = r.exec(":trace off");
+    assert!(reply.ok, "{}", reply.text);
+    assert_eq!(rows_it(&trace_lines(&path)), [0, 1], "the trace is whole, not a script");
+    // Closed, the path is free for `:save` again.
+    let reply = r.exec(&format!(":save {}", path.display()));
+    assert!(reply.ok, "{}", reply.text);
+    assert!(read(d.path(), "t.jsonl").starts_with(taskseq::output::SAVED_MARK));
+    no_partial_files(d.path());
+}
+
+/// `taskseq --force repl`: `:save` and `:trace` replace a file taskseq did not write, as
+/// `:save!` and `:trace!` do, as `--help` says. (Was: `--force` did nothing in the REPL.)
+#[test]
+fn repl_force_makes_save_and_trace_replace_user_files() {
+    let d = project();
+    let p = d.path();
+    std::fs::write(p.join("notes.task"), "my notes").unwrap();
+    std::fs::write(p.join("data.csv"), "my,data").unwrap();
+    let input = ":step 1\n:save notes.task\n:trace data.csv\n:step 2\n:quit\n";
+    let (code, out, _) = bin_in(p, &["repl", "x.task"], input).unwrap();
+    assert_eq!(code, 1, "refused without --force:\n{out}");
+    assert_eq!(read(p, "notes.task"), "my notes");
+    let (code, out, _) = bin_in(p, &["--force", "repl", "x.task"], input).unwrap();
+    assert_eq!(code, 0, "{out}");
+    assert!(read(p, "notes.task").starts_with(taskseq::output::SAVED_MARK), "{out}");
+    assert!(read(p, "data.csv").starts_with("it,t,"), "{out}");
+    // Never over an input, even forced.
+    let (code, out, _) = bin_in(p, &["--force", "repl", "x.task"], ":save lib.task\n:quit\n").unwrap();
+    assert_eq!(code, 1, "{out}");
+    assert_eq!(read(p, "lib.task"), LIB);
+    no_partial_files(p);
+}

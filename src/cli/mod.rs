@@ -82,7 +82,9 @@ pub fn main_with(cli: Cli) -> ExitCode {
                 robot::RobotArgs { file: &file, base: base.as_deref(), tip: tip.as_deref(), q: q.as_deref(), format };
             robot::robot(&ctx, &args, &mut out)
         }
-        Command::Repl { file, echo } => repl::repl(file.as_deref(), echo, cli.color, &cli.allow_import, &mut out),
+        Command::Repl { file, echo } => {
+            repl::repl(file.as_deref(), echo, cli.color, &cli.allow_import, cli.force, &mut out)
+        }
         Command::Plot { input, variant, sets, steps, out: dir } => {
             let steps = steps.map(|n| usize::try_from(n).unwrap_or(usize::MAX));
             plot::plot(&ctx, &input, variant.as_deref(), &sets, steps, dir.as_deref(), &mut out)

@@ -7,12 +7,14 @@ use std::process::ExitCode;
 
 /// `taskseq repl [FILE]`: rustyline on a terminal; piped input line by line, plain output.
 /// Piped, the exit code is 1 when an input failed. Imports read the script's folder and
-/// the `--allow-import` folders, as for `run`.
+/// the `--allow-import` folders, as for `run`. `--force` makes every `:save` / `:trace` a
+/// `:save!` / `:trace!`.
 pub(super) fn repl(
     file: Option<&str>,
     echo: bool,
     color: Color,
     allow: &[std::path::PathBuf],
+    force: bool,
     out: &mut Out,
 ) -> ExitCode {
     use std::io::IsTerminal;
@@ -24,6 +26,7 @@ pub(super) fn repl(
     };
     let opts = RenderOptions { color, width: 100 };
     let mut r = crate::repl::Repl::new(opts);
+    r.force(force);
     for d in allow {
         r.allow_import(d.clone());
     }

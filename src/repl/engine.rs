@@ -87,6 +87,9 @@ pub struct Repl {
     /// The writer of every file the REPL writes (`:save`, `:trace`, the history): it never
     /// writes over a script this session loaded, nor over one of their imports.
     pub(super) output: Output,
+    /// `taskseq repl --force`: `:save` and `:trace` replace a file taskseq did not write,
+    /// as `:save!` and `:trace!` do (the history never).
+    pub(super) force: bool,
     /// Set by Ctrl-C (on a terminal) to stop the command that runs, between two steps.
     pub(super) stop: Arc<AtomicBool>,
     /// The command being run was stopped by [`Repl::stop`].
@@ -131,12 +134,19 @@ impl Repl {
             opts,
             allowed: vec![],
             output: Output::default(),
+            force: false,
             stop: Arc::new(AtomicBool::new(false)),
             interrupted: false,
             broken: false,
             refused: false,
             notes: String::new(),
         }
+    }
+
+    /// `taskseq repl --force`: every `:save` and `:trace` of the session is a `:save!` /
+    /// `:trace!` (the history is never replaced unless it is one taskseq wrote).
+    pub fn force(&mut self, on: bool) {
+        self.force = on;
     }
 
     /// A session over a script. Its diagnostics are printed; a script that does not check
@@ -205,8 +215,13 @@ impl Repl {
         self.interrupted = false;
         let mut reply = if let Some(cmd) = text.strip_prefix(':') {
             if matches!(cmd.trim(), "quit" | "q") {
-                let text = self.close_trace("`:quit`").unwrap_or_default();
-                return Reply { text, ok: true, quit: true, interrupted: false };
+                // A trace that could not be put in place is an error of the session's last input.
+                let (text, ok) = match self.end_trace("`:quit`") {
+                    Some(Err(e)) => (e.render(), false),
+                    Some(Ok(text)) => (text, true),
+                    None => (String::new(), true),
+                };
+                return Reply { text, ok, quit: true, interrupted: false };
             }
             Reply::of(self.command(cmd))
         } else {

@@ -40,7 +40,7 @@ fn io(e: OutputError) -> ReplError {
     let help = match (&e, e.help_text()) {
         (_, Some(h)) => Some(h.to_string()),
         (OutputError::Io { .. }, None) => Some("the folder must exist and be writable".to_string()),
-        (OutputError::Refused { .. }, None) => None,
+        (OutputError::Refused { .. } | OutputError::Kept { .. }, None) => None,
     };
     let err = ReplError::new(Kind::Io, e.to_string());
     match help {
@@ -55,8 +55,12 @@ impl Repl {
         self.output.protect(&self.session.input_paths());
     }
 
-    /// `:save PATH` (`force`: `:save!`): the state as a self-contained script.
+    /// `:save PATH` (`force`: `:save!`, or the session's `--force`): the state as a
+    /// self-contained script. Refused at the path of the trace being written, which its
+    /// close would replace.
     pub(super) fn save(&mut self, path: &str, force: bool) -> Out {
+        self.not_the_trace(path, "`:save`")?;
+        let force = force || self.force;
         let runner = self.need_runner()?;
         let (text, notes) = super::save::script(&self.session, &self.state.script, &self.state.journal, runner, path)?;
         self.protect_inputs();
@@ -73,11 +77,10 @@ impl Repl {
     /// `:trace PATH` (`force`: `:trace!`) or `:trace off`.
     pub(super) fn set_trace(&mut self, path: &str, force: bool) -> Out {
         if path == "off" && !force {
-            return Ok(match self.close_trace("`:trace off`") {
-                Some(text) => text,
-                None => "no trace was being written\n".into(),
-            });
+            return self.end_trace("`:trace off`").unwrap_or_else(|| Ok("no trace was being written\n".into()));
         }
+        self.not_the_trace(path, "another `:trace`")?;
+        let force = force || self.force;
         let runner = self.need_runner()?;
         let plan = runner.plan().clone();
         self.protect_inputs();
@@ -101,10 +104,32 @@ impl Repl {
         Ok(out)
     }
 
+    /// Refuses `what` at `path` when the trace being written goes there: the trace's close
+    /// would replace it (another spelling of the path is caught by its folder and name).
+    fn not_the_trace(&self, path: &str, what: &str) -> Result<(), ReplError> {
+        let Some(trace) = &self.trace else { return Ok(()) };
+        if !same_target(Path::new(path), Path::new(&trace.path)) {
+            return Ok(());
+        }
+        let shown_path = shown(Path::new(path));
+        Err(ReplError::new(
+            Kind::Io,
+            format!("cannot write `{shown_path}`: the trace being written goes there, and its close would replace it"),
+        )
+        .help(format!("`:trace off` first (the trace is then in `{shown_path}`), or choose another path for {what}")))
+    }
+
     /// Ends the trace being written, if one is: its end (the outcome, when the run is over;
     /// otherwise a last `incomplete` line saying it was cut by `cut`), flushed and renamed
     /// into place. What it printed, or `None` when there was no trace.
     pub(super) fn close_trace(&mut self, cut: &str) -> Option<String> {
+        self.end_trace(cut).map(|r| r.unwrap_or_else(|e| e.render()))
+    }
+
+    /// [`Repl::close_trace`], its failure as an error (`:trace off` replies with it): a
+    /// trace that could not be put in place (lost, or kept beside a file that appeared at
+    /// its path, [`OutputError::Kept`]).
+    pub(super) fn end_trace(&mut self, cut: &str) -> Option<Out> {
         let trace = self.trace.take()?;
         let incomplete = match self.state.runner.as_mut() {
             Some(r) => finish_sink(r, cut),
@@ -112,11 +137,13 @@ impl Repl {
         };
         let shown_path = shown(Path::new(&trace.path));
         Some(match (trace.file.close(incomplete.as_ref()), &incomplete) {
-            (Ok(()), None) => format!("trace to {shown_path} closed\n"),
+            (Ok(()), None) => Ok(format!("trace to {shown_path} closed\n")),
             (Ok(()), Some(why)) => {
-                format!("trace to {shown_path} closed, incomplete ({}): {}\n", why.reason, escape(&why.message))
+                Ok(format!("trace to {shown_path} closed, incomplete ({}): {}\n", why.reason, escape(&why.message)))
             }
-            (Err(e), _) => format!("warning: the trace to {shown_path} is lost: {}\n", e.render()),
+            (Err(e @ OutputError::Kept { .. }), _) => Err(io(e)),
+            (Err(e), _) => Err(ReplError::new(Kind::Io, format!("the trace to {shown_path} is lost: {e}"))
+                .help(e.help_text().unwrap_or("the folder must exist and be writable").to_string())),
         })
     }
 
@@ -196,6 +223,21 @@ impl Repl {
             }
             e => e.to_string(),
         })
+    }
+}
+
+/// Do `a` and `b` name the same file: the same name in the same folder (by the folder's
+/// identity, so `./t.jsonl` and `t.jsonl` match), or, when a folder cannot be read, the
+/// same text.
+fn same_target(a: &Path, b: &Path) -> bool {
+    let parts = |p: &Path| {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let id = std::fs::metadata(dir).ok().map(|m| (m.dev(), m.ino()));
+        (id, p.file_name().map(std::ffi::OsStr::to_os_string))
+    };
+    match (parts(a), parts(b)) {
+        ((Some(da), Some(na)), (Some(db), Some(nb))) => da == db && na == nb,
+        _ => a == b,
     }
 }
 
