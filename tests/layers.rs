@@ -9,6 +9,15 @@ fn run(script: &str) -> Run {
     s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap_or_else(|d| panic!("{:?}", d.0))
 }
 
+/// A shipped script's text with `from` replaced by `to` (the replacement must happen: the
+/// script changed otherwise).
+fn script_with(name: &str, from: &str, to: &str) -> String {
+    let path = format!("{}/scripts/{name}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "{name} no longer contains `{from}`");
+    text.replace(from, to)
+}
+
 /// Figure 2 of the paper, by hand: three subtasks, one per joint; only joint 2 nears its
 /// limit. Its task is the one whose velocity fights the avoidance force (C1' > 0, the
 /// others 0) and whose null space kills that force (C2 = 0, the others |f|).
@@ -153,9 +162,7 @@ fn a_remove_push_back_cycle_without_progress_is_a_dead_lock() {
 /// look-ahead restarts; by default it goes back at the stop, and there is one look-ahead.)
 #[test]
 fn experiment_c_restarts_the_look_ahead_towards_the_same_limit_and_alpha_stays_continuous() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).unwrap();
-    let text = text.replace("  window: 5", "  then: wait\n  window: 5");
-    assert!(text.contains("then: wait"), "experiment C's lookahead block changed");
+    let text = script_with("experiment_c.task", "  window: 5", "  then: wait\n  window: 5");
     let mut s = Session::new();
     s.load_text("experiment_c_wait.task", &text);
     let r = s.run(None, &[], &RunOptions { trace: true, ..Default::default() }).unwrap_or_else(|d| panic!("{:?}", d.0));
@@ -240,9 +247,11 @@ fn experiment_c_puts_the_watched_subtask_back_as_the_look_ahead_stops() {
     assert!(back.why.contains("stopped by (35)"), "{}", back.why);
     assert!(r.passed(), "{:?}", r.expects);
     // `then: wait` leaves eα out at the stop: layer 3 decides, and later.
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_c.task")).unwrap();
     let mut s = Session::new();
-    s.load_text("experiment_c_wait.task", &text.replace("  window: 5", "  then: wait\n  window: 5"));
+    s.load_text(
+        "experiment_c_wait.task",
+        &script_with("experiment_c.task", "  window: 5", "  then: wait\n  window: 5"),
+    );
     let wait = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
     let ev = &wait.result.events;
     let stop = ev.iter().position(|e| e.kind == EventKind::LookaheadStop).expect("the look-ahead stops");
@@ -255,12 +264,10 @@ fn experiment_c_puts_the_watched_subtask_back_as_the_look_ahead_stops() {
 /// every push-back is of the subtask removed last of those still out.
 #[test]
 fn last_out_first_in_is_per_constraint_unless_global() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_a.task")).unwrap();
     // (whether each push-back was of the last one out overall, and of its constraint)
     let pushbacks = |order: &str| {
-        let script = text.replace("pushback { samples: 20 }", &format!("pushback {{ samples: 20, order: {order} }}"));
-        assert!(script.contains(order), "experiment A's pushback block changed");
-        let r = run(&script);
+        let to = format!("pushback {{ samples: 20, order: {order} }}");
+        let r = run(&script_with("experiment_a.task", "pushback { samples: 20 }", &to));
         let mut out: Vec<(String, String)> = vec![];
         let mut seen = vec![];
         for e in &r.result.events {
@@ -290,11 +297,8 @@ fn last_out_first_in_is_per_constraint_unless_global() {
 /// never stops a look-ahead; it removes subtasks while one runs.
 #[test]
 fn layer_two_removes_subtasks_during_a_look_ahead_when_told_to() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_b.task")).unwrap();
-    let script =
-        text.replace("remove { horizon: 550 ms }", "remove { horizon: 550 ms, during_lookahead: remove_subtask }");
-    assert!(script.contains("remove_subtask"), "experiment B's remove block changed");
-    let r = run(&script);
+    let to = "remove { horizon: 550 ms, during_lookahead: remove_subtask }";
+    let r = run(&script_with("experiment_b.task", "remove { horizon: 550 ms }", to));
     let ev = &r.result.events;
     assert!(
         !ev.iter().any(|e| e.kind == EventKind::LookaheadStop && e.why.contains("stops first")),

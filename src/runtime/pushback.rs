@@ -23,6 +23,7 @@ pub fn decide(v: &View, predicted: &dyn Fn(&[usize], usize) -> f64) -> Vec<Decis
     };
     let stack = &v.state.stack;
     let watched = stack.lookahead().map(|l| l.watched);
+    let global = plan.order == PushbackOrder::Global;
     let mut remaining: Vec<Out> = stack.out().to_vec();
     let mut decisions = vec![];
     let mut k = remaining.len();
@@ -32,7 +33,6 @@ pub fn decide(v: &View, predicted: &dyn Fn(&[usize], usize) -> f64) -> Vec<Decis
         // Last out, first in — per constraint: a subtask waits for those the same
         // constraint removed after it and that are still out.
         // (`order: global`, the paper: it waits for every later removal still out.)
-        let global = plan.order == PushbackOrder::Global;
         let waits = remaining[k + 1..].iter().any(|o| global || o.by == out.by);
         if waits || v.state.it < out.since + plan.delay || Some(out.task) == watched {
             continue;
