@@ -131,6 +131,11 @@ vocabulary! {
     /// subtask (the paper).
     DuringLookahead { StopLookahead, RemoveSubtask }
 
+    /// Where layer 2's prediction (24) puts the objects (`remove { scene: … }`): where the
+    /// scenario's moves in progress take them by the end of the horizon, the worse of that
+    /// and now (a rule of ours), or where they are now (the paper).
+    PredictedScene { Ahead, Now }
+
     /// What the QP check does with its verdict (`qp_check { mode: … }`, `--qp-check`).
     #[derive(Default)]
     QpMode {

@@ -1,6 +1,6 @@
 //! Layers 2–4 alone, on small scenes of a generic robot where the right answer is known.
 
-use taskseq::runtime::{EventKind, RunOptions};
+use taskseq::runtime::{EventKind, Failure, Outcome, RunOptions};
 use taskseq::session::{Run, Session};
 
 fn run(script: &str) -> Run {
@@ -297,8 +297,8 @@ fn last_out_first_in_is_per_constraint_unless_global() {
 /// never stops a look-ahead; it removes subtasks while one runs.
 #[test]
 fn layer_two_removes_subtasks_during_a_look_ahead_when_told_to() {
-    let to = "remove { horizon: 550 ms, during_lookahead: remove_subtask }";
-    let r = run(&script_with("experiment_b.task", "remove { horizon: 550 ms }", to));
+    let to = "remove { horizon: 500 ms, during_lookahead: remove_subtask }";
+    let r = run(&script_with("experiment_b.task", "remove { horizon: 500 ms }", to));
     let ev = &r.result.events;
     assert!(
         !ev.iter().any(|e| e.kind == EventKind::LookaheadStop && e.why.contains("stops first")),
@@ -315,4 +315,28 @@ fn layer_two_removes_subtasks_during_a_look_ahead_when_told_to() {
         }
     }
     assert!(removed_while_running > 0, "a subtask is removed while a look-ahead runs");
+}
+
+/// Experiment A with the plate nearer the camera (its image larger and faster): layer 2
+/// predicts with the plate where its move takes it by the horizon (`remove { scene: ahead }`,
+/// the default), removes in time and converges with no dot hidden; with the plate where it
+/// is now (the paper's (24)) the warning comes too late and a dot is hidden.
+#[test]
+fn layer_two_predicts_with_the_objects_where_their_moves_take_them() {
+    let near = |remove: &str| {
+        let text = script_with("experiment_a.task", "let plate_z = 0.3 m", "let plate_z = 0.2 m");
+        let text = text.replace("let stop_x = -0.04 m", "let stop_x = -0.06 m");
+        assert!(text.contains("remove { horizon: 250 ms, criterion: both }"), "experiment A's remove block changed");
+        run(&text.replace("remove { horizon: 250 ms, criterion: both }", remove))
+    };
+    let ahead = near("remove { horizon: 250 ms, criterion: both }");
+    assert_eq!(ahead.result.outcome, Outcome::Converged, "{:?}", ahead.result.outcome);
+    let first = ahead.result.events.iter().find(|e| e.kind == EventKind::Remove).expect("a removal");
+    assert!(first.why.contains("objects moved on"), "the plate's move decides: {}", first.why);
+    let now = near("remove { horizon: 250 ms, criterion: both, scene: now }");
+    assert!(
+        matches!(&now.result.outcome, Outcome::Failed { reason: Failure::Occlusion, .. }),
+        "{:?}",
+        now.result.outcome
+    );
 }

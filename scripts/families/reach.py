@@ -18,6 +18,7 @@ The sweeps' folders go under --out (default: a temporary folder, removed at the 
 import argparse
 import collections
 import json
+import re
 import pathlib
 import subprocess
 import sys
@@ -39,10 +40,20 @@ def sweep(exe, family, args, out):
     return runs
 
 
+def paper_variant(family):
+    """`paper_law` (the paper's printed choices on the script's own scene) where the
+    experiment has one: its `paper` variant arranges the scene for the paper's story."""
+    text = pathlib.Path(family).read_text()
+    imported = re.search(r'^import "([^"]+)"', text, re.M)
+    source = pathlib.Path(family).parent / imported.group(1) if imported else pathlib.Path(family)
+    return "paper_law" if "variant paper_law" in source.read_text() else "paper"
+
+
 def family_row(exe, family, out):
-    first = sweep(exe, family, ["--variant", "paper"], out / "full")
+    paper = paper_variant(family)
+    first = sweep(exe, family, ["--variant", paper], out / "full")
     full = first["base"]
-    others = {"paper": first["paper"]}
+    others = {"paper": first[paper]}
     for name, args in CONTROLLERS[1:]:
         others[name] = sweep(exe, family, ["--variant", "base", *args], out / name)["base"]
     failing = [s for s, r in full.items() if not r["ok"]]

@@ -238,8 +238,8 @@ use Dflt as D;
 const POSINF: f64 = f64::INFINITY;
 use super::sizes::{MAX_DOF, MAX_DT, MAX_SEED, MAX_STEPS};
 use crate::vocab::{
-    AfterLookahead, C1Form, Criterion, Detector, DuringLookahead, EventKind, Failure, HoldRule, Predictor,
-    PushbackCheck, PushbackOrder, QpMode, Resolution, Saturation, StopRule, Word,
+    AfterLookahead, C1Form, Criterion, Detector, DuringLookahead, EventKind, Failure, HoldRule, PredictedScene,
+    Predictor, PushbackCheck, PushbackOrder, QpMode, Resolution, Saturation, StopRule, Word,
 };
 use crate::vocab::{RobotKind, Section};
 
@@ -643,6 +643,7 @@ pub fn is_word(name: &str) -> bool {
             PushbackCheck::WORDS,
             PushbackOrder::WORDS,
             DuringLookahead::WORDS,
+            PredictedScene::WORDS,
             QpMode::WORDS,
             Resolution::WORDS,
             crate::vocab::Sampling::WORDS,
@@ -734,6 +735,7 @@ pub static SETTINGS: &[Setting] = &[
     s(Section::Remove, p("c1", Ty::Word(C1Form::WORDS), D::Word("printed"))),
     s(Section::Remove, p("hold", Ty::Word(HoldRule::WORDS), D::Word("still"))),
     s(Section::Remove, p("during_lookahead", Ty::Word(DuringLookahead::WORDS), D::Word("stop_lookahead"))),
+    s(Section::Remove, p("scene", Ty::Word(PredictedScene::WORDS), D::Word("ahead"))),
     s(Section::Pushback, pr("samples", Ty::Count, D::Num(20.0), 1.0, 1e5, false)),
     s(Section::Pushback, p("predict", Ty::Word(Predictor::WORDS), D::Word("linear"))),
     s(Section::Pushback, pr("delay", Ty::Count, D::Num(0.0), 0.0, 1e6, false)),

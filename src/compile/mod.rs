@@ -133,6 +133,7 @@ fn remove(r: &Read) -> RemovePlan {
         criterion: r.choice("criterion").unwrap_or(Criterion::Both),
         hold: r.choice("hold").unwrap_or(HoldRule::Still) == HoldRule::Still,
         during_lookahead: r.choice("during_lookahead").unwrap_or(DuringLookahead::StopLookahead),
+        scene_ahead: r.choice("scene").unwrap_or(PredictedScene::Ahead) == PredictedScene::Ahead,
     }
 }
 

@@ -3,8 +3,8 @@
 pub use crate::check::typed::{ConstraintKind, ExpectPred, FrameGoal, Measure, Shape, ShapePlan, Strategy, TaskKind};
 use crate::source::Span;
 pub use crate::vocab::{
-    AfterLookahead, C1Form, CmpOp, Criterion, Detector, DuringLookahead, HoldRule, Predictor, PushbackCheck,
-    PushbackOrder, QpMode, Resolution, Saturation, StopRule,
+    AfterLookahead, C1Form, CmpOp, Criterion, Detector, DuringLookahead, HoldRule, PredictedScene, Predictor,
+    PushbackCheck, PushbackOrder, QpMode, Resolution, Saturation, StopRule,
 };
 
 /// Everything the runtime needs to run one script (or one variant of it).
@@ -133,6 +133,9 @@ pub struct RemovePlan {
     /// While a look-ahead runs, a violation predicted of another constraint stops the
     /// look-ahead first (`stop_lookahead`, a rule of ours) or removes a subtask (the paper).
     pub during_lookahead: DuringLookahead,
+    /// While an object moves, (24) predicts with the worse of the scene now and the scene
+    /// at the end of the horizon (`scene: ahead`, a rule of ours), not only now.
+    pub scene_ahead: bool,
 }
 
 #[derive(Clone, Debug)]

@@ -88,7 +88,7 @@ pub fn predicted(v: &View, order: &[usize], c: usize) -> f64 {
     let mut qd = target(v, order);
     saturate(&mut qd, &v.plan.robot.v_max);
     let q_hat = &v.state.q + qd * remove.horizon; //                                    (24)
-    v.model.cost(&v.plan.constraints[c], &q_hat, v.scene).unwrap_or(f64::INFINITY)
+    v.predicted_cost(c, &q_hat)
 }
 
 /// The part of the law that gave a non-finite command: a level's pseudo-inverse, the

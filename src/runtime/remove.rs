@@ -6,6 +6,7 @@ use super::law::{pinv, tolerance};
 use super::snapshot::View;
 use super::stack::Decision;
 use crate::compile::{ConstraintKind, Criterion};
+use crate::sim::scene::Scene;
 use nalgebra::{DMatrix, DVector};
 
 /// Predicts `q̂ = q + Δt_p qd` (24); if a constraint would exceed its threshold, decides
@@ -14,18 +15,25 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     let plan = v.plan.remove.as_ref()?;
     let thresholds = &v.state.thresholds;
     let q_hat = v.q() + qd * plan.horizon;
-    let mut worst: Option<(usize, f64, f64)> = None;
-    let predicted = v.model.costs(&v.plan.constraints, &q_hat, v.scene);
-    for (i, p) in predicted.into_iter().enumerate() {
-        // A prediction the model cannot make (the point would pass behind the camera) is
-        // taken as a violation: the current motion must not continue.
-        let p = p.unwrap_or(f64::INFINITY);
-        let ratio = p / thresholds[i];
-        if p > thresholds[i] && worst.is_none_or(|(_, _, w)| ratio > w) {
-            worst = Some((i, p, ratio));
+    // (constraint, predicted V, V / threshold, the scene it is predicted in). While an object
+    // moves, (24) also puts it where the scenario's move takes it by the end of the horizon
+    // (`remove { scene: ahead }`, a rule of ours): the robot is moved over the horizon, and
+    // an object the scenario moves is as known (A with the plate nearer the camera: 97 of
+    // 200 runs lose a dot with the scene now, 19 with it; README, "Scene families").
+    let mut worst: Option<(usize, f64, f64, &Scene)> = None;
+    for scene in v.predicted_scenes() {
+        let predicted = v.model.costs(&v.plan.constraints, &q_hat, scene);
+        for (i, p) in predicted.into_iter().enumerate() {
+            // A prediction the model cannot make (the point would pass behind the camera) is
+            // taken as a violation: the current motion must not continue.
+            let p = p.unwrap_or(f64::INFINITY);
+            let ratio = p / thresholds[i];
+            if p > thresholds[i] && worst.is_none_or(|(_, _, w, _)| ratio > w) {
+                worst = Some((i, p, ratio, scene));
+            }
         }
     }
-    let (c, predicted, _) = worst?;
+    let (c, predicted, _, scene) = worst?;
     let threshold = thresholds[c];
     let cname = &v.plan.constraints[c].name;
     let shown = if predicted.is_finite() { format!("{predicted:.4}") } else { "unbounded".to_string() };
@@ -54,7 +62,7 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
     };
     // The violated constraint's force where the violation is predicted, q̂ (revised: at
     // the current q a joint-limit force is still zero, and every candidate would score 0).
-    let at_hat = v.model.constraint_at(&v.plan.constraints[c], &q_hat, v.scene);
+    let at_hat = v.model.constraint_at(&v.plan.constraints[c], &q_hat, scene);
     let eval = at_hat.as_ref().unwrap_or(&v.snap.constraints[c]);
     let f = eval.force(tolerance(v.plan.solver)) * v.state.weights[c]; //                 (k)
     let joint = matches!(v.plan.constraints[c].kind, ConstraintKind::JointLimits { .. })
@@ -67,7 +75,9 @@ pub fn decide(v: &View, qd: &DVector<f64>) -> Option<Decision> {
         .filter(|(_, x)| !x.protected)
         .min_by(|(_, a), (_, b)| rank(a).total_cmp(&rank(b)).then(b.c1.total_cmp(&a.c1)))
         .map_or(first, |(i, _)| *i);
-    let why = format!("{cname} predicted V {shown} > {threshold:.4} in {:.0} ms", plan.horizon * 1000.0);
+    // Said when the violation is predicted with the objects where their moves take them.
+    let ahead = if std::ptr::eq(scene, v.scene) { "" } else { ", objects moved on" };
+    let why = format!("{cname} predicted V {shown} > {threshold:.4} in {:.0} ms{ahead}", plan.horizon * 1000.0);
     Some(Decision::Remove {
         task,
         by: c,

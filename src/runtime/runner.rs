@@ -111,6 +111,10 @@ pub struct Runner {
     overrides: RunOptions,
     /// The robot holds still (`remove { hold: still }`): the `hold` event is said once.
     holding: bool,
+    /// The scene at the end of layer 2's horizon, while an object moves (`remove { scene:
+    /// ahead }`): layer 2's prediction (24), and layer 3's check of it with a subtask back,
+    /// take the worse of it and the scene now; the segment (33) stays in the scene now.
+    horizon_scene: Option<Scene>,
 }
 
 impl Runner {
@@ -157,6 +161,7 @@ impl Runner {
             done: None,
             cache: None,
             ahead: None,
+            horizon_scene: None,
             qp: (plan.qp_check.mode != QpMode::Off).then(|| qp::Slot::new(plan.qp_check, k)),
             hqp: (plan.resolution != Resolution::Paper).then(|| hqp::Slot::new(plan.qp_check, k)),
             stop: opts.stop.clone(),
@@ -270,6 +275,7 @@ impl Runner {
             done: self.done.clone(),
             cache: self.cache.clone(),
             ahead: self.ahead.clone(),
+            horizon_scene: self.horizon_scene.clone(),
             overrides: self.overrides.clone(),
             holding: self.holding,
         }
@@ -325,7 +331,8 @@ impl Runner {
     }
 
     fn view<'a>(&'a self, snap: &'a Snapshot) -> View<'a> {
-        View { plan: &self.plan, model: &self.model, scene: &self.scene, state: &self.state, snap }
+        let (plan, model, scene, state) = (&self.plan, &self.model, &self.scene, &self.state);
+        View { plan, model, scene, horizon_scene: self.horizon_scene.as_ref(), state, snap }
     }
 
     /// Applies the decisions of a layer; returns whether the stack changed.
@@ -364,6 +371,11 @@ impl Runner {
         let mut ev = std::mem::take(&mut self.pending);
         let mut changed = std::mem::take(&mut self.pending_change) | (!last && self.scenario(t, &mut ev));
         self.scene.advance(t);
+        self.horizon_scene = self.plan.remove.as_ref().filter(|r| r.scene_ahead && self.scene.moving()).map(|r| {
+            let mut s = self.scene.clone();
+            s.advance(t + r.horizon);
+            s
+        });
 
         // 1. sensors → features, errors, Jacobians for every subtask (in or out)
         let cached = self.cache.take();

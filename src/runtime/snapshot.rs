@@ -77,6 +77,10 @@ pub struct View<'a> {
     pub plan: &'a Plan,
     pub model: &'a Model,
     pub scene: &'a Scene,
+    /// The scene at the end of layer 2's horizon while an object moves (`remove { scene:
+    /// ahead }`): the scenario's moves in progress are known, and (24) takes the worse of
+    /// the two scenes.
+    pub horizon_scene: Option<&'a Scene>,
     pub state: &'a State,
     pub snap: &'a Snapshot,
 }
@@ -88,6 +92,18 @@ impl View<'_> {
 
     pub fn task(&self, i: usize) -> &TaskEval {
         &self.snap.tasks[i]
+    }
+
+    /// The scenes a prediction looks at: now, and at the end of the horizon while an
+    /// object moves.
+    pub fn predicted_scenes(&self) -> impl Iterator<Item = &Scene> {
+        std::iter::once(self.scene).chain(self.horizon_scene)
+    }
+
+    /// Constraint `c`'s cost at `q`, the worse over [`View::predicted_scenes`].
+    pub fn predicted_cost(&self, c: usize, q: &DVector<f64>) -> f64 {
+        let c = &self.plan.constraints[c];
+        self.predicted_scenes().map(|s| self.model.cost(c, q, s).unwrap_or(f64::INFINITY)).fold(0.0, f64::max)
     }
 
     pub fn task_name(&self, i: usize) -> &str {
