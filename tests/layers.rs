@@ -191,9 +191,8 @@ fn experiment_c_restarts_the_look_ahead_towards_the_same_limit_and_alpha_stays_c
 /// run converges.
 #[test]
 fn experiment_b_stops_a_look_ahead_that_drives_into_another_constraint() {
-    let mut s = Session::new();
-    s.load_path(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/experiment_b.task")).expect("the script");
-    let r = s.run(None, &[], &RunOptions::default()).unwrap_or_else(|d| panic!("{:?}", d.0));
+    // (the scene where it shows: layer 2's horizon 550 ms, the script's before issue 22's sweeps)
+    let r = run(&script_with("experiment_b.task", "remove { horizon: 500 ms }", "remove { horizon: 550 ms }"));
     let ev = &r.result.events;
     let stops: Vec<_> =
         ev.iter().filter(|e| e.kind == EventKind::LookaheadStop && e.why.contains("stops first")).collect();
@@ -267,7 +266,11 @@ fn last_out_first_in_is_per_constraint_unless_global() {
     // (whether each push-back was of the last one out overall, and of its constraint)
     let pushbacks = |order: &str| {
         let to = format!("pushback {{ samples: 20, order: {order} }}");
-        let r = run(&script_with("experiment_a.task", "pushback { samples: 20 }", &to));
+        // (a run where both constraints remove in turn: horizon 400 ms, the plate where it is)
+        let text = script_with("experiment_a.task", "pushback { samples: 20 }", &to);
+        let from = "remove { horizon: 250 ms, criterion: both }";
+        assert!(text.contains(from), "experiment A's remove block changed");
+        let r = run(&text.replace(from, "remove { horizon: 400 ms, criterion: both, scene: now }"));
         let mut out: Vec<(String, String)> = vec![];
         let mut seen = vec![];
         for e in &r.result.events {

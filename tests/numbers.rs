@@ -103,10 +103,10 @@ fn a_start_outside_the_limits_fails_at_once_without_null_numbers() {
 #[test]
 fn a_horizon_without_a_unit_warns_and_predicts_no_null() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("scripts/experiment_a.task").unwrap().replace("horizon: 400 ms", "horizon: 400");
+    let text = std::fs::read_to_string("scripts/experiment_a.task").unwrap().replace("horizon: 250 ms", "horizon: 250");
     let p = script(&dir, "a.task", &text);
     let (_, _, err) = taskseq(&["check", "--color", "never", &p]);
-    assert!(err.contains("warning[W0007]: remove.horizon `400` has no unit: it is 400 s"), "{err}");
+    assert!(err.contains("warning[W0007]: remove.horizon `250` has no unit: it is 250 s"), "{err}");
     let t = dir.path().join("t.jsonl").to_string_lossy().to_string();
     let (_, json, _) = taskseq(&["run", &p, "--format", "json", "--trace", &t]);
     assert_no_nulls(&json, "summary");

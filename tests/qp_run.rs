@@ -235,8 +235,11 @@ fn rows_in_conflict_are_qp_infeasible_in_the_check_and_in_the_hqp() {
 fn a_joint_held_on_its_limit_by_the_exact_hqp_does_not_round_past_it() {
     // The exact optimum holds joint 6 on its row; what the transition's tail adds after it
     // put q6 an ulp past 1.5901 rad at it 601 before the rows kept a nanoradian inside.
+    // (B as it was when the defect showed: layer 2's horizon 550 ms)
+    let text = std::fs::read_to_string("scripts/experiment_b.task").expect("experiment_b.task");
+    assert!(text.contains("remove { horizon: 500 ms }"), "experiment B's remove block changed");
     let mut s = Session::new();
-    s.load_path("scripts/experiment_b.task").expect("experiment_b.task");
+    s.load_text("experiment_b.task", &text.replace("remove { horizon: 500 ms }", "remove { horizon: 550 ms }"));
     let opts = RunOptions { resolution: Some(Resolution::HqpLayers), ..Default::default() };
     let r = s.run(None, &[], &opts).unwrap_or_else(|d| panic!("{:?}", d.0));
     assert_eq!(r.result.outcome, Outcome::Converged, "{:?}", r.result.outcome);

@@ -24,7 +24,9 @@ fn save_into_another_folder_replays_with_run_from_anywhere() {
     std::fs::create_dir(&elsewhere).unwrap();
     let saved = elsewhere.join("edited.task");
     let input = format!(
-        ":step 20\n:swap eZ eR\n:set eZ.gain 0.5\n:step 50\n:set transition.mu 5\n:set occ.threshold 0.45\n:down eAlpha\n:run\n:save {}\n",
+        // The transition's μ is typed before the first step: a setting holds from the start of
+        // the saved script, so typed later the replay may differ before it (the file says so).
+        ":set transition.mu 5\n:step 20\n:swap eZ eR\n:set eZ.gain 0.5\n:step 50\n:set occ.threshold 0.45\n:down eAlpha\n:run\n:save {}\n",
         saved.display()
     );
     let args = vec!["repl".to_string(), "scripts/experiment_a.task".to_string()];
