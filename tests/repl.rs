@@ -1085,3 +1085,18 @@ fn repl_force_makes_save_and_trace_replace_user_files() {
     assert_eq!(read(p, "lib.task"), LIB);
     no_partial_files(p);
 }
+
+/// `:set` of a gain to the value it has changes nothing: no transition starts, the run goes
+/// on as if untouched, and the event says so.
+#[test]
+fn setting_a_gain_to_its_own_value_leaves_the_run_as_it_was() {
+    let args = vec!["repl".to_string(), "scripts/experiment_a.task".to_string()];
+    let (code, untouched, _) = common::taskseq_stdin(&args, ":run\n");
+    assert_eq!(code, 0, "{untouched}");
+    let (code, same, _) = common::taskseq_stdin(&args, ":step 20\n:set eZ.gain 0.4\n:run\n");
+    assert_eq!(code, 0, "{same}");
+    assert!(same.contains("user: gain = 0.4 (unchanged)"), "{same}");
+    assert_eq!(lines_with(&untouched, "outcome:"), lines_with(&same, "outcome:"));
+    let (_, changed, _) = common::taskseq_stdin(&args, ":step 20\n:set eZ.gain 0.5\n:run\n");
+    assert_ne!(lines_with(&untouched, "outcome:"), lines_with(&changed, "outcome:"), "a new gain changes the run");
+}

@@ -37,11 +37,14 @@ pub fn apply(
                 TaskField::Tol => (&mut state.tols, "tol"),
             };
             let old = slot.get_mut(*task).ok_or(StackError::NoSuchTask(*task))?;
+            let same = *old == *value;
             *old = *value;
             let name = plan.tasks[*task].name.clone();
-            let event = Event::new(c.it, c.t, EventKind::Set, Some(name), format!("{prefix}: {what} = {value}"));
-            // Not a stack change, but a new gain makes the law jump: smooth it too.
-            Ok(Applied { event, changed: true })
+            let note = if same { " (unchanged)" } else { "" };
+            let event = Event::new(c.it, c.t, EventKind::Set, Some(name), format!("{prefix}: {what} = {value}{note}"));
+            // Not a stack change, but a new gain makes the law jump: smooth it too. The same
+            // gain, or a tolerance (it only decides convergence), leaves the law as it was.
+            Ok(Applied { event, changed: *field == TaskField::Gain && !same })
         }
         ActionPlan::SetConstraint { constraint, field, value } => {
             let (slot, what) = match field {
