@@ -12,10 +12,18 @@ fn run(script: &str) -> Run {
 /// A shipped script's text with `from` replaced by `to` (the replacement must happen: the
 /// script changed otherwise).
 fn script_with(name: &str, from: &str, to: &str) -> String {
+    script_with_all(name, &[(from, to)])
+}
+
+/// The same with several replacements, each of which must happen.
+fn script_with_all(name: &str, edits: &[(&str, &str)]) -> String {
     let path = format!("{}/scripts/{name}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap();
-    assert!(text.contains(from), "{name} no longer contains `{from}`");
-    text.replace(from, to)
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name} no longer contains `{from}`");
+        text = text.replace(from, to);
+    }
+    text
 }
 
 /// Figure 2 of the paper, by hand: three subtasks, one per joint; only joint 2 nears its
@@ -267,10 +275,16 @@ fn last_out_first_in_is_per_constraint_unless_global() {
     let pushbacks = |order: &str| {
         let to = format!("pushback {{ samples: 20, order: {order} }}");
         // (a run where both constraints remove in turn: horizon 400 ms, the plate where it is)
-        let text = script_with("experiment_a.task", "pushback { samples: 20 }", &to);
-        let from = "remove { horizon: 250 ms, criterion: both }";
-        assert!(text.contains(from), "experiment A's remove block changed");
-        let r = run(&text.replace(from, "remove { horizon: 400 ms, criterion: both, scene: now }"));
+        let r = run(&script_with_all(
+            "experiment_a.task",
+            &[
+                ("pushback { samples: 20 }", &to),
+                (
+                    "remove { horizon: 250 ms, criterion: both }",
+                    "remove { horizon: 400 ms, criterion: both, scene: now }",
+                ),
+            ],
+        ));
         let mut out: Vec<(String, String)> = vec![];
         let mut seen = vec![];
         for e in &r.result.events {
@@ -327,10 +341,14 @@ fn layer_two_removes_subtasks_during_a_look_ahead_when_told_to() {
 #[test]
 fn layer_two_predicts_with_the_objects_where_their_moves_take_them() {
     let near = |remove: &str| {
-        let text = script_with("experiment_a.task", "let plate_z = 0.3 m", "let plate_z = 0.2 m");
-        let text = text.replace("let stop_x = -0.04 m", "let stop_x = -0.06 m");
-        assert!(text.contains("remove { horizon: 250 ms, criterion: both }"), "experiment A's remove block changed");
-        run(&text.replace("remove { horizon: 250 ms, criterion: both }", remove))
+        run(&script_with_all(
+            "experiment_a.task",
+            &[
+                ("let plate_z = 0.3 m", "let plate_z = 0.2 m"),
+                ("let stop_x = -0.04 m", "let stop_x = -0.06 m"),
+                ("remove { horizon: 250 ms, criterion: both }", remove),
+            ],
+        ))
     };
     let ahead = near("remove { horizon: 250 ms, criterion: both }");
     assert_eq!(ahead.result.outcome, Outcome::Converged, "{:?}", ahead.result.outcome);
