@@ -86,6 +86,10 @@ vocabulary! {
         /// crossed, a dot hidden or out of the image, contact) and the robot holds still
         /// instead (`remove { hold: still }`, the default; once per episode).
         Hold,
+        /// The last net: the stack's error made no progress for the `fallback` block's share
+        /// of the budget, and the next method of the ladder (the HQP under layers 2–4, then
+        /// the HQP alone) takes over with every subtask back in the stack.
+        Fallback,
     }
 
     /// What layer 2 does with a command that would break the ground truth within one
@@ -175,7 +179,7 @@ vocabulary! {
     RobotKind { Gantry, Generic, Urdf }
 
     /// A settings block.
-    Section { Robot, Camera, Scene, Run, Solver, Transition, Avoidance, Remove, Pushback, Lookahead, QpCheck, Resolution }
+    Section { Robot, Camera, Scene, Run, Solver, Transition, Avoidance, Remove, Pushback, Lookahead, QpCheck, Resolution, Fallback }
 }
 
 impl EventKind {
@@ -260,6 +264,7 @@ impl Section {
                 | Section::Pushback
                 | Section::Lookahead
                 | Section::QpCheck
+                | Section::Fallback
         )
     }
 

@@ -106,6 +106,7 @@ fn look_ahead_starts_at_a_local_minimum_stops_on_the_window_rule_and_starts_agai
            settle: 10
            min_duration: 10
          }}
+         fallback off  // layer 4 alone: no ladder after 30 % of the budget
          run {{ dt: 40 ms, max_steps: 300 }}"
     ));
     let kinds: Vec<EventKind> = r
@@ -145,6 +146,7 @@ fn a_remove_push_back_cycle_without_progress_is_a_dead_lock() {
          pushback {{ delay: 5 }}
          lookahead {{ when: [deadlock], strategy: random(seed: 7, amplitude: 0.3, duration: 1 s), cycles: 3 }}
          scenario {{ {toggles} }}
+         fallback off  // layer 4 alone: no ladder after 30 % of the budget
          run {{ dt: 40 ms, max_steps: 500 }}"
     );
     let r = run(&script);
@@ -360,4 +362,61 @@ fn layer_two_predicts_with_the_objects_where_their_moves_take_them() {
         "{:?}",
         now.result.outcome
     );
+}
+
+/// B's pillar where `scripts/families/b_ball_x_plus4.task` draws its sample 27.
+const PILLAR_PLUS_X: [(&str, &str); 3] = [
+    ("let pillar_x = -0.117 m", "let pillar_x = -0.0656 m"),
+    ("let pillar_y = 0.204 m", "let pillar_y = 0.1877 m"),
+    ("let pillar_z = 0.13 m", "let pillar_z = 0.1332 m"),
+];
+
+/// The last net: with the ball 4 cm further in +x, B's layers cycle (removals and
+/// push-backs, look-aheads) without any subtask getting nearer its goal. After 30 % of the
+/// budget (24 s of 80) the hierarchy of QPs under layers 2–4 takes over with every subtask
+/// back in the stack and converges, nothing violated; with `fallback off` the same run ends
+/// out of budget.
+#[test]
+fn the_ladder_takes_over_a_stalled_run_and_it_converges() {
+    let text = script_with_all("experiment_b.task", &PILLAR_PLUS_X);
+    let on = run(&text);
+    assert_eq!(on.result.outcome, Outcome::Converged, "{:?}", on.result.outcome);
+    let climbs: Vec<_> = on.result.events.iter().filter(|e| e.kind == EventKind::Fallback).collect();
+    assert_eq!(climbs.len(), 1, "one rung: {climbs:?}");
+    assert!(climbs[0].why.contains("under layers 2–4"), "{}", climbs[0].why);
+    let since = climbs[0].why.split("since ").nth(1).and_then(|s| s.split(' ').next()).unwrap();
+    let since: f64 = since.parse().unwrap();
+    assert!((climbs[0].t - since - 24.0).abs() < 0.05, "after 30 % of 80 s: {}", climbs[0].why);
+    assert!(on.result.violated.iter().all(|v| !v), "nothing violated");
+    // every subtask back at the climb: the stack restarts as the script wrote it
+    let row = on.result.trace.iter().find(|r| r.it == climbs[0].it + 1).unwrap();
+    assert_eq!(row.stack, ["eG", "eAlpha", "eR", "eZ"]);
+
+    let off = run(&format!("{text}\nfallback off\n"));
+    assert_eq!(off.result.outcome, Outcome::BudgetExhausted, "{:?}", off.result.outcome);
+    assert!(off.result.events.iter().all(|e| e.kind != EventKind::Fallback));
+    assert!(off.result.violated.iter().all(|v| !v));
+}
+
+/// C without its look-ahead stays in the local minimum of the wrist's limit whatever
+/// resolves the stack: the ladder climbs both rungs in order (the HQP under layers 2–4
+/// after 30 % of the budget, the HQP alone 20 % later), then stops climbing, and the run
+/// ends out of budget with the wrist's limit respected. The paper's printed choices
+/// (`variant paper`) have no ladder.
+#[test]
+fn the_ladder_climbs_each_rung_once_and_stays_safe() {
+    let path = format!("{}/scripts/experiment_c.task", env!("CARGO_MANIFEST_DIR"));
+    let mut s = Session::new();
+    s.load_text("c.task", &std::fs::read_to_string(&path).unwrap());
+    let opts = RunOptions::default();
+    let r = s.run(Some("no_lookahead"), &[], &opts).unwrap_or_else(|d| panic!("{:?}", d.0));
+    assert_eq!(r.result.outcome, Outcome::BudgetExhausted);
+    let climbs: Vec<_> = r.result.events.iter().filter(|e| e.kind == EventKind::Fallback).collect();
+    assert_eq!(climbs.len(), 2, "{climbs:?}");
+    assert!(climbs[0].why.contains("under layers 2–4") && climbs[1].why.contains("alone"));
+    let budget = 4000.0 * 0.04;
+    assert!((climbs[1].t - climbs[0].t - 0.2 * budget).abs() < 0.05, "{} → {}", climbs[0].t, climbs[1].t);
+    assert!(r.result.violated.iter().all(|v| !v));
+    let paper = s.run(Some("paper"), &[], &opts).unwrap_or_else(|d| panic!("{:?}", d.0));
+    assert!(paper.result.events.iter().all(|e| e.kind != EventKind::Fallback));
 }

@@ -292,8 +292,12 @@ fn a_link_that_touches_an_object_ends_the_run() {
     let r = Session::run_plan(planned, &RunOptions::default(), None).result;
     assert_eq!(r.outcome, Outcome::BudgetExhausted);
     let hold: Vec<_> = r.events.iter().filter(|e| e.kind == taskseq::runtime::EventKind::Hold).collect();
-    assert_eq!(hold.len(), 1, "{:?}", r.events);
-    assert!(hold[0].why.contains("touches `ball`"), "{}", hold[0].why);
+    // Said once per episode: the first, then once after each rung of the ladder (README,
+    // "When the layers stall"), whose restarted stack drives into the ball again.
+    let climbs = r.events.iter().filter(|e| e.kind == taskseq::runtime::EventKind::Fallback).count();
+    assert_eq!(hold.len(), 1 + climbs, "{:?}", r.events);
+    assert!(hold.iter().all(|h| h.why.contains("touches `ball`")), "{hold:?}");
+    assert!(r.violated.iter().all(|v| !v), "nothing touched");
 }
 
 /// `std/gantry.urdf` runs by the same path as any arm: the servo scene of `servo.task`, the

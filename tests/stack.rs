@@ -211,7 +211,8 @@ impl TraceSink for Count {
 #[test]
 fn step_returns_its_events_and_the_trace_streams_through_the_sink() {
     let mut s = Session::new();
-    s.load_text("long.task", &format!("{BAND} scenario {{ at 80 ms: set hold.gain = 2 }}"));
+    // No ladder: the long run below stays on the script's law to its budget's end.
+    s.load_text("long.task", &format!("{BAND} scenario {{ at 80 ms: set hold.gain = 2 }} fallback off"));
     let planned = s.plan(None, &[]).unwrap_or_else(|d| panic!("{:?}", d.0));
     let opts = RunOptions { max_steps: Some(200), start: Some(vec![0.1, 0.0]), ..Default::default() };
     let mut runner = Session::runner(&planned, &opts).expect("world");

@@ -547,6 +547,12 @@ pub static BUILTINS: &[Builtin] = &[
         &[],
         "the command would break the ground truth within a period: the robot held still",
     ),
+    event(
+        EventKind::Fallback,
+        "fallback",
+        &[],
+        "no progress for the `fallback` share of the budget: the next method of the ladder took over",
+    ),
     outcome("converged", &[], |_| ExpectPred::Converged, "every subtask in the stack and under its tolerance"),
     outcome("budget_exhausted", &[], |_| ExpectPred::BudgetExhausted, "the iteration budget ran out"),
     outcome(
@@ -757,6 +763,10 @@ pub static SETTINGS: &[Setting] = &[
     s(Section::QpCheck, pr("max_iter", Ty::Count, D::Optional, 1.0, 1e5, false)),
     s(Section::QpCheck, pr("margin", L, D::Optional, 0.0, POSINF, false)),
     s(Section::Resolution, p("method", Ty::Word(Resolution::WORDS), D::Optional)),
+    // Shares of the run's budget (dt × max_steps): a default that follows the script.
+    s(Section::Fallback, pr("after", N, D::Num(0.3), 0.0, 1.0, true)),
+    s(Section::Fallback, pr("then", N, D::Num(0.2), 0.0, 1.0, true)),
+    s(Section::Fallback, pr("progress", N, D::Num(0.1), 0.0, 1.0, true)),
 ];
 
 pub fn settings(section: Section, model: Option<RobotKind>) -> impl Iterator<Item = &'static Setting> {

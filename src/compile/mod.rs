@@ -50,6 +50,11 @@ pub fn compile(p: &Program) -> Result<Plan, Diagnostics> {
             .of("resolution", &p.section(Section::Resolution).fields, p.root_span, p)
             .opt_choice("method")
             .unwrap_or_default(),
+        fallback: section(Section::Fallback).map(|f| FallbackPlan {
+            after: f.num("after"),
+            then: f.num("then"),
+            progress: f.num("progress"),
+        }),
         run,
         scenario: p.scenario.iter().filter_map(|t| timed(p, t)).collect(),
         expects: p.expects.iter().map(|e| expect(p, e, &m)).collect(),

@@ -29,6 +29,8 @@ pub struct Plan {
     pub qp_check: QpCheckPlan,
     /// How layer 1 resolves the stack (`resolution { method: … }`, `--resolution`).
     pub resolution: Resolution,
+    /// The last net (`fallback { … }`): the ladder of methods after layers 2–4 stall.
+    pub fallback: Option<FallbackPlan>,
     pub run: RunPlan,
     pub scenario: Vec<TimedAction>,
     pub expects: Vec<ExpectPlan>,
@@ -36,6 +38,18 @@ pub struct Plan {
     /// What `taskseq sweep` varies, if the script (or `--vary`) says.
     pub sweep: Option<super::sweep::SweepPlan>,
     pub span: Span,
+}
+
+/// `fallback { after, then, progress }`: shares of the run's budget and the fall of the
+/// stack's error that counts as progress (README, "The last net").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FallbackPlan {
+    /// Share of the budget without progress before the first step of the ladder.
+    pub after: f64,
+    /// Share of the budget without progress before each next step.
+    pub then: f64,
+    /// Progress: the stack's error falls this share below its best so far.
+    pub progress: f64,
 }
 
 #[derive(Clone, Debug)]

@@ -96,7 +96,17 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
                 Measure::Iterations => r.iterations as f64,
                 Measure::Events(k) => r.events.iter().filter(|e| e.kind == *k).count() as f64,
             };
-            (op.holds(x, *value), measured(x))
+            let got = match measure {
+                // A joint's angle in radians, as the comparison reads it, and in degrees, as
+                // a script most often writes it (`travel(joint: 4) ~= -300 deg`).
+                Measure::Travel(j) | Measure::FinalJoint(j)
+                    if !plan.robot.prismatic.get(*j).copied().unwrap_or(true) =>
+                {
+                    format!("{} rad, {:.2}°", measured(x), x.to_degrees())
+                }
+                _ => measured(x),
+            };
+            (op.holds(x, *value), got)
         }
     };
     let pass = holds != e.negated;

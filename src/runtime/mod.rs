@@ -20,6 +20,7 @@ pub mod actions;
 pub mod constraints;
 pub mod events;
 pub mod expect;
+pub mod fallback;
 pub mod fault;
 pub mod finite;
 pub mod hqp;

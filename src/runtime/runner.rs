@@ -4,6 +4,7 @@
 
 use super::actions;
 use super::events::Event;
+use super::fallback;
 use super::fault::{Failure, Fault};
 use super::hqp;
 use super::law::saturate;
@@ -115,6 +116,8 @@ pub struct Runner {
     /// ahead }`): layer 2's prediction (24), and layer 3's check of it with a subtask back,
     /// take the worse of it and the scene now; the segment (33) stays in the scene now.
     horizon_scene: Option<Scene>,
+    /// The last net (`fallback`): the stack's best error so far and the rung of the ladder.
+    watch: fallback::Watch,
 }
 
 impl Runner {
@@ -172,6 +175,7 @@ impl Runner {
                 ..RunOptions::default()
             },
             holding: false,
+            watch: fallback::Watch::default(),
             plan,
         })
     }
@@ -278,6 +282,7 @@ impl Runner {
             horizon_scene: self.horizon_scene.clone(),
             overrides: self.overrides.clone(),
             holding: self.holding,
+            watch: self.watch.clone(),
         }
     }
 
@@ -389,6 +394,10 @@ impl Runner {
             self.state.alpha = v.alpha(s);
         }
         self.observe(&snap);
+        if let Some(e) = self.fall_back(&snap, t) {
+            ev.push(e);
+            changed = true;
+        }
         self.converged_for = if self.converged(&snap) { self.converged_for + 1 } else { 0 };
         if self.converged_for >= self.plan.run.settle.max(1) {
             self.record(&snap, &DVector::zeros(self.state.q.len()), &ev, None, None);
@@ -399,16 +408,19 @@ impl Runner {
         }
 
         // 2. layer 4 (start or stop a look-ahead), then layer 3 (push back what is safe)
-        let mut memory = std::mem::take(&mut self.lookahead);
-        let decided = lookahead::decide(&self.view(&snap), &mut memory);
-        self.lookahead = memory;
-        let decided = self.apply(decided, &mut ev).and_then(|()| {
-            let predicted = |order: &[usize], c: usize| layer1::predicted(&self.view(&snap), order, c);
-            let back = pushback::decide(&self.view(&snap), &predicted);
-            self.apply(back, &mut ev)
-        });
-        if let Err(f) = decided {
-            return self.fail(f, ev);
+        let layers = self.watch.rung.layers();
+        if layers {
+            let mut memory = std::mem::take(&mut self.lookahead);
+            let decided = lookahead::decide(&self.view(&snap), &mut memory);
+            self.lookahead = memory;
+            let decided = self.apply(decided, &mut ev).and_then(|()| {
+                let predicted = |order: &[usize], c: usize| layer1::predicted(&self.view(&snap), order, c);
+                let back = pushback::decide(&self.view(&snap), &predicted);
+                self.apply(back, &mut ev)
+            });
+            if let Err(f) = decided {
+                return self.fail(f, ev);
+            }
         }
         changed |= self.state.stack.take_changed();
         // 3. layer 1 → qd
@@ -420,7 +432,7 @@ impl Runner {
         // **Choice**: the prediction uses the stack's own law, without the transition's
         // transient: a removal changes where the law heads at once, while the transient
         // (continuity) would make every removal look useless for 1/μ seconds.
-        if self.plan.remove.is_some() {
+        if self.plan.remove.is_some() && layers {
             qd = match self.layer2(&snap, t, qd, &mut ev) {
                 Ok(qd) => qd,
                 Err(f) => return self.fail(f, ev),
@@ -631,6 +643,24 @@ impl Runner {
                 Ok(())
             }
         }
+    }
+
+    /// The last net: the next rung of the ladder when the stack's error has made no
+    /// progress for the `fallback` block's share of the budget. Only under layers 2–4 (a
+    /// script with `remove` on): the classical law and the HQP alone have no layer that
+    /// stalls.
+    fn fall_back(&mut self, snap: &Snapshot, t: f64) -> Option<Event> {
+        let plan = self.plan.fallback.filter(|_| self.plan.remove.is_some())?;
+        let errors: Vec<(f64, f64)> =
+            snap.tasks.iter().zip(&self.state.tols).map(|(e, &tol)| (e.e.norm(), tol)).collect();
+        let budget = self.max_steps as f64 * self.plan.run.dt;
+        let climb = self.watch.observe(&plan, self.plan.resolution, &errors, t, budget)?;
+        if self.hqp.is_none() {
+            self.hqp = Some(hqp::Slot::new(self.plan.qp_check, self.plan.robot.dof()));
+        }
+        self.state.stack = self.state.stack.restarted(&self.plan.stack);
+        self.lookahead = lookahead::Memory::default();
+        Some(Event::new(self.state.it, t, super::events::EventKind::Fallback, None, climb.why))
     }
 
     fn observe(&mut self, snap: &Snapshot) {

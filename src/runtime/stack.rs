@@ -177,6 +177,14 @@ impl Stack {
         }
     }
 
+    /// The same tasks, constraints and protections with the stack `initial` and nothing
+    /// out: the last net's restart (every subtask back, no look-ahead, no removal records).
+    pub fn restarted(&self, initial: &[usize]) -> Stack {
+        let mut s = Stack::new(self.tasks.clone(), self.constraints.clone(), self.protected.clone(), initial);
+        s.changed = true;
+        s
+    }
+
     /// The subtasks in the stack, highest priority first (the look-ahead task apart).
     pub fn order(&self) -> &[usize] {
         &self.order

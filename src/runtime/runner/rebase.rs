@@ -178,6 +178,11 @@ impl Runner {
         let changed = changes_dynamics(&old, &plan, &maps);
         self.carry_state(&old, &plan, &maps, stack);
         self.carry_slots(&old, &plan);
+        // An edit gives the script's method back: the last net watches afresh.
+        if self.watch.rung != super::fallback::Rung::Script && plan.resolution == crate::compile::Resolution::Paper {
+            self.hqp = None;
+        }
+        self.watch = super::fallback::Watch::default();
         self.max_steps = budget;
         self.pending_change |= !notes.is_empty();
         self.plan = plan;
