@@ -5,7 +5,8 @@ other controllers here (README, "Scene families").
 For each family it runs three sweeps on the same samples:
   * the full scheme (the script) and its `paper` variant (the paper's printed choices);
   * `--resolution hqp` (the hierarchy of QPs, layers 2-4 off);
-  * `--resolution hqp_layers` (the hierarchy of QPs under layers 2-4);
+  * `--resolution hqp_layers` (the hierarchy of QPs under layers 2-4, and the HQP alone when
+    they stall: the ladder's last rung, README "When the layers stall");
 and counts, among the samples where the full scheme fails, those where some other controller
 converges (out of tune) and those where none does (out of reach of every controller here).
 
