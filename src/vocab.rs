@@ -88,7 +88,7 @@ vocabulary! {
         Hold,
         /// The last net: the stack's error made no progress for the `fallback` block's share
         /// of the budget, and the next method of the ladder (the HQP under layers 2–4, then
-        /// the HQP alone) takes over with every subtask back in the stack.
+        /// the HQP alone) takes over with what layer 2 removed back in the stack.
         Fallback,
     }
 

@@ -238,3 +238,21 @@ fn step_returns_its_events_and_the_trace_streams_through_the_sink() {
     assert_eq!(result.iterations, 20_000);
     assert_eq!(rows.load(Ordering::Relaxed), 20_000);
 }
+
+/// The ladder's restart (README, "When the layers stall"): what layer 2 removed comes back
+/// in the script's order, a task the scenario pushed stays (at the end), one a user took out
+/// stays out, and nothing is left out for layer 3.
+#[test]
+fn the_ladders_restart_puts_back_what_layer_two_removed_and_only_that() {
+    let mut s = stack(); // [a, b, c], d never pushed
+    s.apply(remove(0, 1), C).unwrap(); // layer 2 removes a
+    s.push(3, Origin::Scenario, C).unwrap(); // the scenario pushes d
+    s.remove(2, Origin::User, C).unwrap(); // a user takes c out
+    assert_eq!(s.order(), &[1, 3]);
+    let r = s.restarted(&[0, 1, 2]);
+    assert_eq!(r.order(), &[0, 1, 3], "a back in the script's place, d kept, c still out");
+    assert!(r.out().is_empty() && r.removals().is_empty());
+    assert!(matches!(r.status(2), Status::TakenOut { .. }));
+    assert!(r.is_protected(1), "protections carry over");
+    r.invariants().unwrap();
+}

@@ -41,7 +41,7 @@ pub struct Plan {
 }
 
 /// `fallback { after, then, progress }`: shares of the run's budget and the fall of the
-/// stack's error that counts as progress (README, "The last net").
+/// stack's error that counts as progress (README, "When the layers stall").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FallbackPlan {
     /// Share of the budget without progress before the first step of the ladder.

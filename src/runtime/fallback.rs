@@ -1,6 +1,6 @@
-//! The last net (README, "The last net"): when the stack's error has made no progress for a
+//! The last net (README, "When the layers stall"): when the stack's error has made no progress for a
 //! share of the budget, the next method of the ladder takes over — the HQP under layers 2–4,
-//! then the HQP alone — with every subtask back in the stack.
+//! then the HQP alone — with what layer 2 removed back in the stack.
 
 use crate::compile::{FallbackPlan, Resolution};
 
@@ -97,7 +97,7 @@ impl Watch {
         }
         let why = format!(
             "no subtask {:.0} % nearer its goal since {:.2} s ({:.1} s, {:.0} % of the budget): \
-             {} takes over, every subtask back in the stack",
+             {} takes over, what layer 2 removed back in the stack",
             100.0 * plan.progress,
             self.since,
             t - self.since,

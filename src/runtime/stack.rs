@@ -177,10 +177,25 @@ impl Stack {
         }
     }
 
-    /// The same tasks, constraints and protections with the stack `initial` and nothing
-    /// out: the last net's restart (every subtask back, no look-ahead, no removal records).
+    /// The last net's restart: every subtask layer 2 removed back in the stack, in the
+    /// order of `initial` (the script's stack), then the tasks the script's scenario or a
+    /// user pushed since, in their order; no look-ahead, no removal records. A task the
+    /// scenario or a user took out stays out.
     pub fn restarted(&self, initial: &[usize]) -> Stack {
-        let mut s = Stack::new(self.tasks.clone(), self.constraints.clone(), self.protected.clone(), initial);
+        let live = |t: &usize| self.order.contains(t) || self.out.iter().any(|o| o.task == *t);
+        let mut order: Vec<usize> = initial.iter().copied().filter(live).collect();
+        let pushed = self.order.iter().chain(self.out.iter().map(|o| &o.task));
+        for &t in pushed {
+            if !order.contains(&t) {
+                order.push(t);
+            }
+        }
+        let mut s = Stack::new(self.tasks.clone(), self.constraints.clone(), self.protected.clone(), &order);
+        for (t, status) in self.status.iter().enumerate() {
+            if matches!(status, Status::TakenOut { .. }) {
+                s.status[t] = *status;
+            }
+        }
         s.changed = true;
         s
     }
