@@ -419,4 +419,11 @@ fn the_ladder_climbs_each_rung_once_and_stays_safe() {
     assert!(r.result.violated.iter().all(|v| !v));
     let paper = s.run(Some("paper"), &[], &opts).unwrap_or_else(|d| panic!("{:?}", d.0));
     assert!(paper.result.events.iter().all(|e| e.kind != EventKind::Fallback));
+    // The windows are shares of the script's budget, not of `--steps`: a shorter run is the
+    // start of the full one, its first climb included (at 48 s, it 1211 of 1500).
+    let short = RunOptions { max_steps: Some(1500), ..Default::default() };
+    let part = s.run(Some("no_lookahead"), &[], &short).unwrap_or_else(|d| panic!("{:?}", d.0));
+    let head: Vec<_> = r.result.events.iter().filter(|e| e.it < 1500).collect();
+    assert_eq!(part.result.events.iter().collect::<Vec<_>>(), head);
+    assert_eq!(part.result.events.iter().filter(|e| e.kind == EventKind::Fallback).count(), 1);
 }

@@ -766,7 +766,8 @@ pub static SETTINGS: &[Setting] = &[
     // Shares of the run's budget (dt × max_steps): a default that follows the script.
     s(Section::Fallback, pr("after", N, D::Num(0.3), 0.0, 1.0, true)),
     s(Section::Fallback, pr("then", N, D::Num(0.2), 0.0, 1.0, true)),
-    s(Section::Fallback, pr("progress", N, D::Num(0.1), 0.0, 1.0, true)),
+    // A fall of the whole error (1) could never happen: at most half.
+    s(Section::Fallback, pr("progress", N, D::Num(0.1), 0.0, 0.5, true)),
 ];
 
 pub fn settings(section: Section, model: Option<RobotKind>) -> impl Iterator<Item = &'static Setting> {

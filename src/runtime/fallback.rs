@@ -96,7 +96,7 @@ impl Watch {
             return None;
         }
         let why = format!(
-            "no subtask {:.0} % nearer its goal since {:.2} s ({:.1} s, {:.0} % of the budget): \
+            "no subtask {:.0} % nearer its goal since {:.2} s ({:.2} s, {:.0} % of the budget): \
              {} takes over, what layer 2 removed back in the stack",
             100.0 * plan.progress,
             self.since,

@@ -653,7 +653,8 @@ impl Runner {
         let plan = self.plan.fallback.filter(|_| self.plan.remove.is_some())?;
         let errors: Vec<(f64, f64)> =
             snap.tasks.iter().zip(&self.state.tols).map(|(e, &tol)| (e.e.norm(), tol)).collect();
-        let budget = self.max_steps as f64 * self.plan.run.dt;
+        // The script's budget, not `--steps`: a shorter run is the start of the full one.
+        let budget = self.plan.run.max_steps as f64 * self.plan.run.dt;
         let climb = self.watch.observe(&plan, self.plan.resolution, &errors, t, budget)?;
         if self.hqp.is_none() {
             self.hqp = Some(hqp::Slot::new(self.plan.qp_check, self.plan.robot.dof()));
@@ -676,13 +677,19 @@ impl Runner {
 
     /// Layer 1: (6)/(7) over the stack (and the look-ahead task), avoidance (23), transition (17).
     fn law(&mut self, snap: &Snapshot, t: f64, changed: bool) -> Result<DVector<f64>, Fault> {
+        // The HQP resolves when the script says so or the ladder climbed; a slot the ladder
+        // made and a REPL edit left keeps its counts for the summary.
+        let hqp = self.plan.resolution != Resolution::Paper || self.watch.rung != fallback::Rung::Script;
         let qd_n = match self.hqp.take() {
-            Some(mut slot) => {
+            Some(mut slot) if hqp => {
                 let qd = slot.law(&self.view(snap), self.state.stack.order());
                 self.hqp = Some(slot);
                 qd?
             }
-            None => layer1::target(&self.view(snap), self.state.stack.order()),
+            idle => {
+                self.hqp = idle;
+                layer1::target(&self.view(snap), self.state.stack.order())
+            }
         };
         if changed {
             let last = self.state.last_qd.clone();

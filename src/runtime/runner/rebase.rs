@@ -128,7 +128,7 @@ fn changes_dynamics(old: &Plan, new: &Plan, maps: &Maps) -> bool {
         format!(
             "{:?}",
             (
-                (p.transition, p.kappa, &p.remove, &p.pushback, &p.lookahead, p.solver, p.qp_check, p.run),
+                (p.transition, p.kappa, &p.remove, &p.pushback, &p.lookahead, p.solver, p.qp_check, p.run, p.fallback),
                 // New scenario actions are all ahead (`scenario` checks it): not counted.
                 (&p.robot.v_max, &p.constraints, &p.objects),
             )
@@ -178,10 +178,7 @@ impl Runner {
         let changed = changes_dynamics(&old, &plan, &maps);
         self.carry_state(&old, &plan, &maps, stack);
         self.carry_slots(&old, &plan);
-        // An edit gives the script's method back: the last net watches afresh.
-        if self.watch.rung != super::fallback::Rung::Script && plan.resolution == crate::compile::Resolution::Paper {
-            self.hqp = None;
-        }
+        // A new plan gives the script's method back: the ladder watches afresh.
         self.watch = super::fallback::Watch::default();
         self.max_steps = budget;
         self.pending_change |= !notes.is_empty();
