@@ -45,28 +45,21 @@ fn ladder(resolution: Resolution) -> &'static [Rung] {
 pub struct Watch {
     best: Vec<f64>,
     since: f64,
-    climbed: usize,
     pub rung: Rung,
 }
 
 impl Default for Watch {
     fn default() -> Watch {
-        Watch { best: vec![], since: 0.0, climbed: 0, rung: Rung::Script }
+        Watch { best: vec![], since: 0.0, rung: Rung::Script }
     }
-}
-
-/// A step up the ladder: the rung taken, and why, in words.
-pub struct Climb {
-    pub rung: Rung,
-    pub why: String,
 }
 
 impl Watch {
     /// Observes every subtask's error norm and tolerance (in the stack or out) at time `t`
     /// of a run whose budget lasts `budget` seconds. Progress: a subtask not yet within its
     /// tolerance gets `progress` closer than its best so far (each in its own units: a
-    /// posture task that cannot reach its goal does not hide the others). Returns the rung
-    /// to take now, if no progress came for the window.
+    /// posture task that cannot reach its goal does not hide the others). Takes the next
+    /// rung (`rung`) if no progress came for the window, and says why.
     pub fn observe(
         &mut self,
         plan: &FallbackPlan,
@@ -74,7 +67,7 @@ impl Watch {
         errors: &[(f64, f64)],
         t: f64,
         budget: f64,
-    ) -> Option<Climb> {
+    ) -> Option<String> {
         if self.best.len() != errors.len() {
             self.best = vec![f64::INFINITY; errors.len()];
         }
@@ -89,9 +82,12 @@ impl Watch {
             self.since = t;
             return None;
         }
-        let share = if self.climbed == 0 { plan.after } else { plan.then };
+        let rungs = ladder(resolution);
+        // How far up the ladder the run is: 0 on the script's method.
+        let climbed = rungs.iter().position(|&r| r == self.rung).map_or(0, |i| i + 1);
+        let share = if climbed == 0 { plan.after } else { plan.then };
         let window = share * budget;
-        let rung = *ladder(resolution).get(self.climbed)?;
+        let rung = *rungs.get(climbed)?;
         if t - self.since < window - 1e-9 {
             return None;
         }
@@ -104,11 +100,10 @@ impl Watch {
             100.0 * share,
             rung.describe()
         );
-        self.climbed += 1;
         self.rung = rung;
         self.since = t;
         self.best.iter_mut().zip(errors).for_each(|(b, &(e, _))| *b = e);
-        Some(Climb { rung, why })
+        Some(why)
     }
 }
 
@@ -130,8 +125,8 @@ mod tests {
             let t = k as f64 * 0.1;
             // the error halves every second for 10 s, then stays
             let e = if t < 10.0 { 0.5f64.powf(t) } else { 0.5f64.powi(10) };
-            if let Some(c) = w.observe(&PLAN, Resolution::Paper, &[(e, 1e-6), (2.0, 1e-3)], t, budget) {
-                climbs.push((t, c.rung));
+            if w.observe(&PLAN, Resolution::Paper, &[(e, 1e-6), (2.0, 1e-3)], t, budget).is_some() {
+                climbs.push((t, w.rung));
             }
         }
         let times: Vec<(f64, Rung)> = climbs.iter().map(|&(t, r)| ((t * 10.0).round() / 10.0, r)).collect();

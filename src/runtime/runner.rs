@@ -394,7 +394,7 @@ impl Runner {
             self.state.alpha = v.alpha(s);
         }
         self.observe(&snap);
-        if let Some(e) = self.fall_back(&snap, t) {
+        if let Some(e) = self.fall_back(t) {
             ev.push(e);
             changed = true;
         }
@@ -649,19 +649,20 @@ impl Runner {
     /// progress for the `fallback` block's share of the budget. Only under layers 2–4 (a
     /// script with `remove` on): the classical law and the HQP alone have no layer that
     /// stalls.
-    fn fall_back(&mut self, snap: &Snapshot, t: f64) -> Option<Event> {
+    fn fall_back(&mut self, t: f64) -> Option<Event> {
         let plan = self.plan.fallback.filter(|_| self.plan.remove.is_some())?;
+        // The error norms `observe` just measured, with their tolerances.
         let errors: Vec<(f64, f64)> =
-            snap.tasks.iter().zip(&self.state.tols).map(|(e, &tol)| (e.e.norm(), tol)).collect();
+            self.stats.final_error.iter().copied().zip(self.state.tols.iter().copied()).collect();
         // The script's budget, not `--steps`: a shorter run is the start of the full one.
         let budget = self.plan.run.max_steps as f64 * self.plan.run.dt;
-        let climb = self.watch.observe(&plan, self.plan.resolution, &errors, t, budget)?;
+        let why = self.watch.observe(&plan, self.plan.resolution, &errors, t, budget)?;
         if self.hqp.is_none() {
             self.hqp = Some(hqp::Slot::new(self.plan.qp_check, self.plan.robot.dof()));
         }
         self.state.stack = self.state.stack.restarted(&self.plan.stack);
         self.lookahead = lookahead::Memory::default();
-        Some(Event::new(self.state.it, t, super::events::EventKind::Fallback, None, climb.why))
+        Some(Event::new(self.state.it, t, super::events::EventKind::Fallback, None, why))
     }
 
     fn observe(&mut self, snap: &Snapshot) {
