@@ -25,6 +25,30 @@ fn exit_codes_follow_the_expects() {
 }
 
 #[test]
+fn before_counts_only_the_events_ahead_of_the_first_of_a_kind() {
+    // Experiment C's own run: eR out at it 4, eα at 5, the look-ahead at 54, eα back at 138.
+    let script = std::fs::read_to_string("scripts/experiment_c.task").unwrap();
+    let base = &script[..script.find("// The convergence domain").unwrap()];
+    let path = tmp("before.task");
+    let expects = [
+        ("expect event remove(eR, before: lookahead_start) == 1", true),
+        ("expect event pushback(eAlpha, before: lookahead_start) == 0", true),
+        ("expect event pushback(eAlpha, before: fallback) == 1", true), // no climb: all count
+        ("expect no event remove(eR, before: lookahead_start)", false),
+        ("expect event pushback(eAlpha, before: lookahead_start)", false),
+    ];
+    let lines: Vec<&str> = expects.iter().map(|(e, _)| *e).collect();
+    std::fs::write(&path, format!("{base}\n{}\n", lines.join("\n"))).unwrap();
+    let (_, out, err) = taskseq(&["run", &path, "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}{err}"));
+    for (text, pass) in expects {
+        let got = v["expects"].as_array().unwrap().iter().find(|x| x["text"] == text.trim_start_matches("expect "));
+        let got = got.unwrap_or_else(|| panic!("{text} not reported: {out}"));
+        assert_eq!(got["pass"], pass, "{text}: {got}");
+    }
+}
+
+#[test]
 fn set_overrides_a_constant() {
     let (code, out, _) = taskseq(&["run", "scripts/generic_stack_change.task", "--format", "json"]);
     assert_eq!(code, 0);

@@ -243,7 +243,9 @@ use crate::vocab::{
 };
 use crate::vocab::{RobotKind, Section};
 
-const TASK_FILTER: &[Param] = &[p("task", Ty::Task, D::Optional)];
+const TASK_FILTER: &[Param] = &[p("task", Ty::Task, D::Optional), BEFORE];
+/// `before: KIND`: count only the events logged before the first event of that kind.
+const BEFORE: Param = p("before", Ty::Word(EventKind::WORDS), D::Optional);
 const GAIN: Param = pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true);
 
 pub static BUILTINS: &[Builtin] = &[
@@ -518,7 +520,7 @@ pub static BUILTINS: &[Builtin] = &[
     event(
         EventKind::Remove,
         "remove",
-        &[p("task", Ty::Task, D::Optional), p("by", Ty::Constraint, D::Optional)],
+        &[p("task", Ty::Task, D::Optional), p("by", Ty::Constraint, D::Optional), BEFORE],
         "a subtask left the stack: removed by layer 2 (`by`: the constraint), or by the scenario or a user",
     ),
     event(EventKind::Pushback, "pushback", TASK_FILTER, "layer 3 put a subtask back"),

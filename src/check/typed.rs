@@ -122,10 +122,22 @@ pub enum ExpectPred {
     BudgetExhausted,
     Failed(Option<Failure>),
     AllInStack,
-    Event { kind: EventKind, task: Option<usize>, by: Option<usize>, count: Option<(CmpOp, f64)> },
+    /// Events of a kind (for one task, by one constraint, before the first event of another
+    /// kind: `remove(eR, before: lookahead_start)`), at least one or `count` of them.
+    Event {
+        kind: EventKind,
+        task: Option<usize>,
+        by: Option<usize>,
+        before: Option<EventKind>,
+        count: Option<(CmpOp, f64)>,
+    },
     Never(usize),
     FinalStack(Vec<usize>),
-    Measure { measure: Measure, op: CmpOp, value: f64 },
+    Measure {
+        measure: Measure,
+        op: CmpOp,
+        value: f64,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]

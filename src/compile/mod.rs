@@ -222,9 +222,13 @@ fn expect(p: &Program, e: &ExpectDecl, m: &Missing) -> ExpectPlan {
             let r = m.of(builtin.name, args, e.span, p);
             match (builtin.lower, cmp) {
                 (Lower::Outcome(lower), _) => lower(&r),
-                (Lower::Event(kind), count) => {
-                    ExpectPred::Event { kind, task: r.opt_task("task"), by: r.opt_constraint("by"), count: *count }
-                }
+                (Lower::Event(kind), count) => ExpectPred::Event {
+                    kind,
+                    task: r.opt_task("task"),
+                    by: r.opt_constraint("by"),
+                    before: r.opt_choice("before"),
+                    count: *count,
+                },
                 (Lower::Measure(lower), Some((op, value))) => {
                     ExpectPred::Measure { measure: lower(&r), op: *op, value: *value }
                 }

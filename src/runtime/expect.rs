@@ -60,9 +60,11 @@ fn one(plan: &Plan, r: &RunResult, e: &ExpectPlan) -> ExpectResult {
                 if missing.is_empty() { "all in the stack".into() } else { format!("out: {}", missing.join(", ")) },
             )
         }
-        ExpectPred::Event { kind, task: t, by, count } => {
-            let n = r
-                .events
+        ExpectPred::Event { kind, task: t, by, before, count } => {
+            // `before: K`: only the events logged before the first event of kind K (all of
+            // them if none of kind K happened).
+            let end = before.and_then(|k| r.events.iter().position(|ev| ev.kind == k)).unwrap_or(r.events.len());
+            let n = r.events[..end]
                 .iter()
                 .filter(|ev| {
                     ev.kind == *kind
