@@ -34,6 +34,7 @@ fn before_counts_only_the_events_ahead_of_the_first_of_a_kind() {
         ("expect event remove(eR, before: lookahead_start) == 1", true),
         ("expect event pushback(eAlpha, before: lookahead_start) == 0", true),
         ("expect event pushback(eAlpha, before: fallback) == 1", true), // no climb: all count
+        ("expect event lookahead_start(before: pushback) == 1", true),
         ("expect no event remove(eR, before: lookahead_start)", false),
         ("expect event pushback(eAlpha, before: lookahead_start)", false),
     ];

@@ -246,6 +246,7 @@ use crate::vocab::{RobotKind, Section};
 const TASK_FILTER: &[Param] = &[p("task", Ty::Task, D::Optional), BEFORE];
 /// `before: KIND`: count only the events logged before the first event of that kind.
 const BEFORE: Param = p("before", Ty::Word(EventKind::WORDS), D::Optional);
+const ONLY_BEFORE: &[Param] = &[BEFORE];
 const GAIN: Param = pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true);
 
 pub static BUILTINS: &[Builtin] = &[
@@ -524,17 +525,17 @@ pub static BUILTINS: &[Builtin] = &[
         "a subtask left the stack: removed by layer 2 (`by`: the constraint), or by the scenario or a user",
     ),
     event(EventKind::Pushback, "pushback", TASK_FILTER, "layer 3 put a subtask back"),
-    event(EventKind::LookaheadStart, "lookahead_start", &[], "layer 4 started a look-ahead"),
-    event(EventKind::LookaheadStop, "lookahead_stop", &[], "layer 4 stopped a look-ahead"),
+    event(EventKind::LookaheadStart, "lookahead_start", ONLY_BEFORE, "layer 4 started a look-ahead"),
+    event(EventKind::LookaheadStop, "lookahead_stop", ONLY_BEFORE, "layer 4 stopped a look-ahead"),
     event(EventKind::Push, "push", TASK_FILTER, "the scenario pushed a task"),
-    event(EventKind::Swap, "swap", &[], "the scenario swapped two tasks"),
-    event(EventKind::Set, "set", &[], "the scenario set a gain, a tolerance, a weight or a threshold"),
-    event(EventKind::Move, "move", &[], "the scenario moved an object"),
-    event(EventKind::QpCorrect, "qp_correct", &[], "the QP check found a command breaking a hard limit"),
+    event(EventKind::Swap, "swap", ONLY_BEFORE, "the scenario swapped two tasks"),
+    event(EventKind::Set, "set", ONLY_BEFORE, "the scenario set a gain, a tolerance, a weight or a threshold"),
+    event(EventKind::Move, "move", ONLY_BEFORE, "the scenario moved an object"),
+    event(EventKind::QpCorrect, "qp_correct", ONLY_BEFORE, "the QP check found a command breaking a hard limit"),
     event(
         EventKind::QpInfeasible,
         "qp_infeasible",
-        &[],
+        ONLY_BEFORE,
         "the QP check or the HQP found no command meeting every hard limit",
     ),
     event(
@@ -546,13 +547,13 @@ pub static BUILTINS: &[Builtin] = &[
     event(
         EventKind::Hold,
         "hold",
-        &[],
+        ONLY_BEFORE,
         "the command would break the ground truth within a period: the robot held still",
     ),
     event(
         EventKind::Fallback,
         "fallback",
-        &[],
+        ONLY_BEFORE,
         "no progress for the `fallback` share of the budget: the next method of the ladder took over",
     ),
     outcome("converged", &[], |_| ExpectPred::Converged, "every subtask in the stack and under its tolerance"),
