@@ -97,14 +97,16 @@ pub struct Param {
     pub default: Dflt,
     /// Lower bound (inclusive unless `strict`), upper bound (inclusive).
     pub range: Option<(f64, f64, bool)>,
+    /// Given by name only (`before: lookahead_start`), never by position.
+    pub named_only: bool,
 }
 
 const fn p(name: &'static str, ty: Ty, default: Dflt) -> Param {
-    Param { name, ty, default, range: None }
+    Param { name, ty, default, range: None, named_only: false }
 }
 
 const fn pr(name: &'static str, ty: Ty, default: Dflt, lo: f64, hi: f64, strict: bool) -> Param {
-    Param { name, ty, default, range: Some((lo, hi, strict)) }
+    Param { name, ty, default, range: Some((lo, hi, strict)), named_only: false }
 }
 
 /// Which robots a built-in works on.
@@ -245,7 +247,7 @@ use crate::vocab::{RobotKind, Section};
 
 const TASK_FILTER: &[Param] = &[p("task", Ty::Task, D::Optional), BEFORE];
 /// `before: KIND`: count only the events logged before the first event of that kind.
-const BEFORE: Param = p("before", Ty::Word(EventKind::WORDS), D::Optional);
+const BEFORE: Param = Param { named_only: true, ..p("before", Ty::Word(EventKind::WORDS), D::Optional) };
 const ONLY_BEFORE: &[Param] = &[BEFORE];
 const GAIN: Param = pr("gain", Ty::Quantity(Dim::RATE), D::Optional, 0.0, POSINF, true);
 

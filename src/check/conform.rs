@@ -88,19 +88,20 @@ impl Conform<'_> {
         let mut seen: BTreeMap<&str, Span> = BTreeMap::new();
         let mut ok = true;
         let mut positional = 0;
+        let by_position: Vec<&Param> = params.iter().filter(|p| !p.named_only).collect();
         for (name, val) in pairs {
             let (param, at) = match name {
                 None => {
-                    let Some(p) = params.get(positional) else {
+                    let Some(p) = by_position.get(positional).copied() else {
+                        let n = by_position.len();
                         self.err(
                             Diagnostic::new(
                                 Code::TooManyArguments,
                                 val.span,
-                                format!(
-                                    "`{owner}` takes {} {what}{}",
-                                    params.len(),
-                                    if params.len() == 1 { "" } else { "s" }
-                                ),
+                                match n {
+                                    0 if !params.is_empty() => format!("`{owner}` takes no {what} by position"),
+                                    _ => format!("`{owner}` takes {n} {what}{}", if n == 1 { "" } else { "s" }),
+                                },
                             )
                             .label("extra value")
                             .help(signature(owner, params)),
@@ -527,6 +528,7 @@ pub fn signature(owner: &str, params: &[Param]) -> String {
     let ps: Vec<String> = params
         .iter()
         .map(|p| match p.default {
+            _ if p.named_only => format!("{}: …?", p.name),
             Dflt::Required => p.name.to_string(),
             _ => format!("{}?", p.name),
         })

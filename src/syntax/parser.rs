@@ -171,11 +171,70 @@ fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Di
     } else {
         format!("expected {}", join_or(&expected))
     };
+    if let Some(d) = section_without_block(source, text, start) {
+        return d;
+    }
     let d = Diagnostic::new(Code::Syntax, Span::new(source, start, end), msg).label(label);
     match hint(found) {
         Some(h) => d.help(h),
         None => d,
     }
+}
+
+/// A section written without its block — `fallback`, `qp_check on` — is reported where it
+/// is, not at the next declaration, where the parser notices it.
+fn section_without_block(source: SourceId, text: &str, at: usize) -> Option<Diagnostic> {
+    let words = last_words(&text[..at], 2);
+    let is_section = |w: &str| Grammar::parse(Rule::section_kw, w).is_ok_and(|p| p.as_str() == w);
+    let fix = |kw: &str| match crate::vocab::Section::from_word(kw) {
+        Some(s) if s.switchable() => format!("write `{kw} {{ }}` for its defaults, or `{kw} off`"),
+        _ => format!("write `{kw} {{ ... }}` with the fields to set"),
+    };
+    match words.as_slice() {
+        [.., (kw, k), (word, w)] if is_section(kw) && matches!(*word, "on" | "true" | "yes" | "enabled") => {
+            let span = Span::new(source, *k, *w + word.len());
+            Some(
+                Diagnostic::new(Code::Syntax, span, format!("`{kw} {word}` is not a form"))
+                    .label(match crate::vocab::Section::from_word(kw) {
+                        Some(s) if s.switchable() => "a section is on when it is written",
+                        _ => "a section takes a block",
+                    })
+                    .help(fix(kw)),
+            )
+        }
+        [.., (kw, k)] if is_section(kw) => {
+            // Only when nothing follows the keyword on its line: `fallback` then the next
+            // declaration, or the end of the file.
+            let rest = &text[*k + kw.len()..at];
+            (at == text.len() || rest.contains(['\n', '\r'])).then(|| {
+                Diagnostic::new(Code::Syntax, Span::new(source, *k, *k + kw.len()), format!("`{kw}` needs a block"))
+                    .label("no block")
+                    .help(fix(kw))
+            })
+        }
+        _ => None,
+    }
+}
+
+/// The last `n` words before the end of `text`, with their offsets, skipping `//` comments.
+fn last_words(text: &str, n: usize) -> Vec<(&str, usize)> {
+    let mut words = Vec::new();
+    let mut offset = text.len();
+    for line in text.split_inclusive(['\n', '\r']).rev() {
+        offset -= line.len();
+        let code = line.find("//").map_or(line, |c| &line[..c]);
+        let mut here: Vec<(&str, usize)> =
+            code.split_whitespace().map(|w| (w, offset + w.as_ptr() as usize - line.as_ptr() as usize)).collect();
+        while let Some(w) = here.pop() {
+            words.push(w);
+            if words.len() == n {
+                words.reverse();
+                return words;
+            }
+        }
+    }
+    words.reverse();
+    words
 }
 
 fn hint(found: &str) -> Option<String> {
