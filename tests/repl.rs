@@ -51,6 +51,22 @@ fn save_into_another_folder_replays_with_run_from_anywhere() {
 
 /// Declarations typed at the prompt and a settings change are saved too, and `run` of the
 /// saved file, from another folder, ends on the same stack.
+/// `:stack` says which rung of the ladder the run is on once it has climbed (C without its
+/// look-ahead stalls; at 30 % of its budget the HQP under layers 2–4 takes over), and
+/// nothing before.
+#[test]
+fn the_stack_shows_the_rung_of_the_ladder_after_a_climb() {
+    let args = vec!["repl".to_string(), "scripts/experiment_c.task".to_string()];
+    let (code, out, err) = common::taskseq_stdin(&args, "lookahead off\n:step 1000\n:stack\n:step 250\n:stack\n");
+    assert_eq!(code, 0, "{out}{err}");
+    let ladder = lines_with(&out, "  ladder:");
+    assert_eq!(ladder.len(), 1, "one `:stack` after the climb shows the ladder:\n{out}");
+    assert!(ladder[0].contains("the hierarchy of QPs under layers 2–4 since it 1211"), "{}", ladder[0]);
+    let climb = out.lines().position(|l| l.contains("fallback")).expect("the climb is in the timeline");
+    let shown = out.lines().position(|l| l.starts_with("  ladder:")).unwrap();
+    assert!(shown > climb, "the ladder line comes after the climb");
+}
+
 #[test]
 fn typed_declarations_and_settings_are_saved() {
     let dir = tempfile::tempdir().unwrap();

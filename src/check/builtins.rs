@@ -640,8 +640,13 @@ pub fn camera_pose(r: &Read) -> [f64; 6] {
 
 /// Whether a bare name is a word of the language: a built-in or one of the choices.
 pub fn is_word(name: &str) -> bool {
-    BUILTINS.iter().any(|b| b.name == name)
-        || [
+    words().any(|w| w == name)
+}
+
+/// Every word of the language: the built-ins' names and every choice's words.
+pub fn words() -> impl Iterator<Item = &'static str> {
+    BUILTINS.iter().map(|b| b.name).chain(
+        [
             Failure::WORDS,
             Criterion::WORDS,
             C1Form::WORDS,
@@ -661,8 +666,10 @@ pub fn is_word(name: &str) -> bool {
             crate::vocab::RobotKind::WORDS,
             EventKind::WORDS,
         ]
-        .iter()
-        .any(|words| words.contains(&name))
+        .into_iter()
+        .flatten()
+        .copied(),
+    )
 }
 
 pub fn find(category: Category, name: &str) -> Option<&'static Builtin> {

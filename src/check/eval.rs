@@ -73,7 +73,12 @@ impl<'a> Env<'a> {
                 }
             });
             for (n, span) in &bad {
-                let hint = did_you_mean(n, lets.keys().map(String::as_str))
+                // A constant's name, or a word of the language (`let k = lookahed_start`).
+                let mut words: Vec<&str> = lets.keys().map(String::as_str).collect();
+                for w in super::builtins::words() {
+                    words.push(w);
+                }
+                let hint = did_you_mean(n, words.iter().copied())
                     .map(|c| format!("did you mean `{c}`?"))
                     .unwrap_or_else(|| format!("declare it with `let {n} = ...`"));
                 self.diags.push(

@@ -56,6 +56,15 @@ pub fn stack(runner: &Runner) -> String {
     if st.order().is_empty() {
         out.push_str("  (the stack is empty)\n");
     }
+    if runner.rung() != crate::runtime::fallback::Rung::Script {
+        let since = runner.events().iter().rev().find(|e| e.kind == crate::vocab::EventKind::Fallback).map(|e| e.it);
+        let _ = writeln!(
+            out,
+            "  ladder: {} since it {} (no progress; a new plan gives the script's method back)",
+            runner.rung().describe(),
+            since.unwrap_or(0)
+        );
+    }
     if let Some(l) = st.lookahead() {
         let _ = writeln!(out, "  look-ahead: {} since it {} (watching {})", l.name, l.started, st.task_name(l.watched));
     }

@@ -21,7 +21,8 @@ impl Rung {
         self != Rung::Hqp
     }
 
-    fn describe(self) -> &'static str {
+    /// The method this rung resolves the stack by, in words.
+    pub fn describe(self) -> &'static str {
         match self {
             Rung::Script => "the script's method",
             Rung::HqpLayers => "the hierarchy of QPs under layers 2–4",

@@ -193,6 +193,12 @@ impl Runner {
     }
 
     /// Every event so far.
+    /// The rung of the ladder the run is on (`fallback`): the script's method until it
+    /// climbs.
+    pub fn rung(&self) -> super::fallback::Rung {
+        self.watch.rung
+    }
+
     pub fn events(&self) -> &[Event] {
         &self.events
     }
