@@ -211,3 +211,35 @@ fn a_family_sweep_replaces_the_sweep_of_the_experiment_it_imports() {
     assert_eq!(code, 1, "without --allow-import the experiment is outside the family's folder: {err}");
     assert!(err.contains("E0404"), "{err}");
 }
+
+/// The ladder's climbs are counted per run and per variant: C without its look-ahead stalls
+/// in its local minimum and climbs; the script converges without climbing.
+#[test]
+fn climbs_of_the_ladder_are_counted_per_run_and_per_variant() {
+    let d = dir();
+    let out = d.path().join("c");
+    let c = "scripts/experiment_c.task";
+    let args = ["sweep", c, "--samples", "6", "--variant", "no_lookahead", "--out", out.to_str().unwrap()];
+    let (code, _, err) = taskseq(&args);
+    assert_eq!(code, 0, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let rows: Vec<serde_json::Value> = std::fs::read_to_string(out.join("samples.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    for v in summary["variants"].as_array().unwrap() {
+        let name = v["variant"].as_str().unwrap();
+        let climbed =
+            rows.iter().filter(|r| r["variant"] == name && r["climbs"].as_u64().unwrap_or(0) > 0).count() as u64;
+        assert_eq!(v["climbed"].as_u64(), Some(climbed), "{name}: the summary counts the rows that climbed");
+        match name {
+            "base" => assert_eq!(climbed, 0, "the script converges without the ladder"),
+            _ => assert!(climbed > 0, "{name}: a run stalled in the local minimum climbs"),
+        }
+    }
+    // The CSV's last column is the same count.
+    let csv = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",ok,climbs"), "{csv}");
+}

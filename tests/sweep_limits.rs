@@ -93,7 +93,7 @@ fn a_reason_with_a_comma_stays_one_field_of_samples_csv() {
     let width = read.headers().unwrap().len();
     let row = read.records().next().expect("one row").unwrap();
     assert_eq!(row.len(), width, "{text}");
-    let reason = &row[width - 4];
+    let reason = &row[width - 5];
     assert!(reason.starts_with("at the start: dot 1 left the image at (") && reason.contains(", "), "{text}");
 }
 

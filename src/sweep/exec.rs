@@ -87,6 +87,7 @@ impl Prepared {
             iterations: 0,
             ok: false,
             qp_corrected: None,
+            climbs: 0,
         };
         let plan = match self.apply(own, v, &row.values) {
             Ok(p) => p,
@@ -99,6 +100,7 @@ impl Prepared {
         let result = crate::runtime::run_with(plan.clone(), &run, None);
         row.iterations = result.iterations;
         row.qp_corrected = result.qp.as_ref().map(|q| q.corrected);
+        row.climbs = result.events.iter().filter(|e| e.kind == crate::vocab::EventKind::Fallback).count();
         row.outcome = result.outcome.name().to_string();
         if let Outcome::Failed { reason, .. } = &result.outcome {
             row.reason = Some(reason.name().to_string());

@@ -80,6 +80,13 @@ pub struct Row {
     /// With `--qp-check`: iterations whose command broke a hard limit the QP could meet.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub qp_corrected: Option<usize>,
+    /// How many rungs of the ladder the run climbed (`fallback` events): 0, 1 or 2.
+    #[serde(skip_serializing_if = "is_zero", default)]
+    pub climbs: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// A finished sweep (or shard of one), held in memory: small sweeps and tests.

@@ -112,11 +112,11 @@ fn json<T: serde::Serialize>(v: &T) -> Result<String, serde_json::Error> {
     serde_json::to_string_pretty(v)
 }
 
-/// `variant,sample,AXIS…,outcome,reason,violated,iterations,ok`, values in SI units.
+/// `variant,sample,AXIS…,outcome,reason,violated,iterations,ok,climbs`, values in SI units.
 fn header(m: &Manifest) -> Vec<String> {
     let mut h = vec!["variant".to_string(), "sample".to_string()];
     h.extend(m.axes.iter().map(|(name, unit)| if unit.is_empty() { name.clone() } else { format!("{name} [{unit}]") }));
-    h.extend(["outcome", "reason", "violated", "iterations", "ok"].map(String::from));
+    h.extend(["outcome", "reason", "violated", "iterations", "ok", "climbs"].map(String::from));
     h
 }
 
@@ -129,6 +129,7 @@ fn record(r: &Row) -> Vec<String> {
     f.push(r.violated.join("|"));
     f.push(r.iterations.to_string());
     f.push(r.ok.to_string());
+    f.push(r.climbs.to_string());
     f
 }
 

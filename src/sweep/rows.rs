@@ -178,6 +178,9 @@ pub fn check(r: &Row, m: &Manifest) -> Result<(), String> {
     if r.values.iter().any(|v| !v.is_finite()) {
         return bad("a value is not a finite number".into());
     }
+    if r.climbs > 2 || (r.outcome == "invalid" && r.climbs > 0) {
+        return bad(format!("{} climbs of the ladder (it has two rungs, and a sample not run climbs none)", r.climbs));
+    }
     let clean = r.violated.is_empty();
     match r.outcome.as_str() {
         "converged" | "budget_exhausted" if r.reason.is_some() => bad(format!("`{}` with a reason", r.outcome)),

@@ -17,6 +17,8 @@ pub struct VariantSummary {
     /// The 95 % Wilson score interval of the share.
     pub ci95: [f64; 2],
     pub budget_exhausted: usize,
+    /// Runs on which the ladder took over (`fallback`), whatever their outcome.
+    pub climbed: usize,
     /// Converged, but a constraint's hard condition was violated on the way.
     pub converged_violated: usize,
     pub failed: BTreeMap<String, usize>,
@@ -64,6 +66,7 @@ struct Counts {
     runs: usize,
     ok: usize,
     budget_exhausted: usize,
+    climbed: usize,
     converged_violated: usize,
     failed: BTreeMap<String, usize>,
     /// Iterations of the samples that converged with nothing violated, summed in row order.
@@ -96,6 +99,7 @@ impl Tally {
             return;
         }
         c.runs += 1;
+        c.climbed += usize::from(r.climbs > 0);
         if r.ok {
             c.ok += 1;
             c.ok_iterations += r.iterations as f64;
@@ -136,6 +140,7 @@ fn variant(name: &str, c: &Counts) -> VariantSummary {
         share: if n == 0 { 0.0 } else { c.ok as f64 / n as f64 },
         ci95: wilson(c.ok, n),
         budget_exhausted: c.budget_exhausted,
+        climbed: c.climbed,
         converged_violated: c.converged_violated,
         failed: c.failed.clone(),
         invalid: c.rows - n,
@@ -184,7 +189,8 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
     if let Some(i) = &s.incomplete {
         let _ = writeln!(out, "INCOMPLETE: {} of {} runs finished ({})", i.runs, i.of, i.reason);
     }
-    let head = ["variant", "runs", "ok", "share", "95% CI", "budget", "violated", "failed (reason)", "mean it"];
+    let head =
+        ["variant", "runs", "ok", "share", "95% CI", "budget", "violated", "failed (reason)", "climbed", "mean it"];
     let mut rows: Vec<(Vec<String>, usize, Option<&str>)> = vec![];
     for v in &s.variants {
         let failed: Vec<String> = v.failed.iter().map(|(r, n)| format!("{r} {n}")).collect();
@@ -200,6 +206,7 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
             v.budget_exhausted.to_string(),
             v.converged_violated.to_string(),
             failed,
+            v.climbed.to_string(),
             mean,
         ];
         rows.push((cells, v.invalid, v.not_run.as_deref()));
@@ -218,7 +225,7 @@ pub fn text(s: &Summary, shard: Option<(usize, usize)>) -> String {
 }
 
 /// How each column of the table is aligned, and the spaces before it.
-const COLUMNS: [(Align, &str); 9] = [
+const COLUMNS: [(Align, &str); 10] = [
     (Align::Left, ""),
     (Align::Right, " "),
     (Align::Right, " "),
@@ -227,6 +234,7 @@ const COLUMNS: [(Align, &str); 9] = [
     (Align::Right, " "),
     (Align::Right, " "),
     (Align::Left, "  "),
+    (Align::Right, "  "),
     (Align::Right, "  "),
 ];
 

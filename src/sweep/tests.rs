@@ -40,6 +40,7 @@ fn row(outcome: &str, ok: bool) -> Row {
         iterations: 40,
         ok,
         qp_corrected: None,
+        climbs: 0,
     }
 }
 
@@ -90,12 +91,12 @@ fn a_reason_with_a_comma_stays_one_csv_field() {
     let header = read.headers().unwrap().clone();
     assert_eq!(
         header.iter().collect::<Vec<_>>(),
-        ["variant", "sample", "q1 [rad]", "outcome", "reason", "violated", "iterations", "ok"]
+        ["variant", "sample", "q1 [rad]", "outcome", "reason", "violated", "iterations", "ok", "climbs"]
     );
     let rec = read.records().next().unwrap().unwrap();
     assert_eq!(rec.len(), header.len());
     assert_eq!(&rec[4], reason);
-    assert!(text.ends_with("false\n") && !text.contains('\r'), "{text:?}");
+    assert!(text.ends_with("false,0\n") && !text.contains('\r'), "{text:?}");
 }
 
 #[test]
