@@ -185,13 +185,17 @@ fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Di
 /// is, not at the next declaration, where the parser notices it.
 fn section_without_block(source: SourceId, text: &str, at: usize) -> Option<Diagnostic> {
     let words = last_words(&text[..at], 2);
-    let is_section = |w: &str| Grammar::parse(Rule::section_kw, w).is_ok_and(|p| p.as_str() == w);
+    // A section keyword that begins its line: a declaration (not `at 2 s: remove` in a
+    // scenario, where `remove` is an action).
+    let begins_line = |k: usize| text[..k].rsplit(['\n', '\r']).next().is_some_and(|l| l.trim().is_empty());
+    let is_section =
+        |w: &str, k: usize| Grammar::parse(Rule::section_kw, w).is_ok_and(|p| p.as_str() == w) && begins_line(k);
     let fix = |kw: &str| match crate::vocab::Section::from_word(kw) {
         Some(s) if s.switchable() => format!("write `{kw} {{ }}` for its defaults, or `{kw} off`"),
         _ => format!("write `{kw} {{ ... }}` with the fields to set"),
     };
     match words.as_slice() {
-        [.., (kw, k), (word, w)] if is_section(kw) && matches!(*word, "on" | "true" | "yes" | "enabled") => {
+        [.., (kw, k), (word, w)] if is_section(kw, *k) && matches!(*word, "on" | "true" | "yes" | "enabled") => {
             let span = Span::new(source, *k, *w + word.len());
             Some(
                 Diagnostic::new(Code::Syntax, span, format!("`{kw} {word}` is not a form"))
@@ -202,7 +206,7 @@ fn section_without_block(source: SourceId, text: &str, at: usize) -> Option<Diag
                     .help(fix(kw)),
             )
         }
-        [.., (kw, k)] if is_section(kw) => {
+        [.., (kw, k)] if is_section(kw, *k) => {
             // Only when nothing follows the keyword on its line: `fallback` then the next
             // declaration, or the end of the file.
             let rest = &text[*k + kw.len()..at];
@@ -773,5 +777,17 @@ mod tests {
         }
         // Keywords may still begin a name, and name an argument.
         assert!(parse_file(SourceId(0), "let letter = f(at: 1, off: 2)\n").is_ok());
+    }
+
+    #[test]
+    fn a_section_without_its_block_is_reported_at_the_section_and_only_a_declaration_is() {
+        let message = |text: &str| parse_file(SourceId(0), text).expect_err(text).message;
+        assert_eq!(message("fallback on\nrun { dt: 40 ms }\n"), "`fallback on` is not a form");
+        assert_eq!(message("stack [a]\n  lookahead\n"), "`lookahead` needs a block");
+        assert_eq!(message("lookahead // off, later\nrun { dt: 40 ms }\n"), "`lookahead` needs a block");
+        // `remove` is an action in a scenario: its missing task is the grammar's error.
+        assert_eq!(message("scenario {\n  at 2 s: remove\n}\n"), "unexpected `}`");
+        // A block on the next line is still the section's block.
+        assert!(parse_file(SourceId(0), "lookahead\n{ window: 5 }\n").is_ok());
     }
 }
