@@ -179,7 +179,11 @@ pub fn check(r: &Row, m: &Manifest) -> Result<(), String> {
         return bad("a value is not a finite number".into());
     }
     if r.climbs > 2 || (r.outcome == "invalid" && r.climbs > 0) {
-        return bad(format!("{} climbs of the ladder (it has two rungs, and a sample not run climbs none)", r.climbs));
+        let n = r.climbs;
+        return bad(format!(
+            "{n} climb{} of the ladder (it has two rungs, and a sample not run climbs none)",
+            if n == 1 { "" } else { "s" }
+        ));
     }
     let clean = r.violated.is_empty();
     match r.outcome.as_str() {

@@ -194,8 +194,15 @@ fn section_without_block(source: SourceId, text: &str, at: usize) -> Option<Diag
         Some(s) if s.switchable() => format!("write `{kw} {{ }}` for its defaults, or `{kw} off`"),
         _ => format!("write `{kw} {{ ... }}` with the fields to set"),
     };
+    // Nothing follows on the line of the word at `end`: the next declaration, or the end.
+    let line_ends = |end: usize| at == text.len() || text[end..at].contains(['\n', '\r']);
+    let missing = |span: Span, what: String| {
+        Diagnostic::new(Code::Syntax, span, format!("`{what}` needs a block")).label("no block")
+    };
     match words.as_slice() {
-        [.., (kw, k), (word, w)] if is_section(kw, *k) && matches!(*word, "on" | "true" | "yes" | "enabled") => {
+        [.., (kw, k), (word, w)]
+            if is_section(kw, *k) && ["on", "true", "yes", "enabled"].contains(&word.to_lowercase().as_str()) =>
+        {
             let span = Span::new(source, *k, *w + word.len());
             Some(
                 Diagnostic::new(Code::Syntax, span, format!("`{kw} {word}` is not a form"))
@@ -206,15 +213,21 @@ fn section_without_block(source: SourceId, text: &str, at: usize) -> Option<Diag
                     .help(fix(kw)),
             )
         }
-        [.., (kw, k)] if is_section(kw, *k) => {
-            // Only when nothing follows the keyword on its line: `fallback` then the next
-            // declaration, or the end of the file.
-            let rest = &text[*k + kw.len()..at];
-            (at == text.len() || rest.contains(['\n', '\r'])).then(|| {
-                Diagnostic::new(Code::Syntax, Span::new(source, *k, *k + kw.len()), format!("`{kw}` needs a block"))
-                    .label("no block")
-                    .help(fix(kw))
-            })
+        // `robot gantry` with no block: the model's name, then nothing.
+        [.., (kw, k), (name, w)]
+            if is_section(kw, *k)
+                && line_ends(*w + name.len())
+                && *name != "off"
+                && name.chars().all(|c| c.is_alphanumeric() || c == '_') =>
+        {
+            let span = Span::new(source, *k, *w + name.len());
+            Some(
+                missing(span, format!("{kw} {name}"))
+                    .help(format!("write `{kw} {name} {{ ... }}` with the fields to set")),
+            )
+        }
+        [.., (kw, k)] if is_section(kw, *k) && line_ends(*k + kw.len()) => {
+            Some(missing(Span::new(source, *k, *k + kw.len()), kw.to_string()).help(fix(kw)))
         }
         _ => None,
     }
@@ -789,5 +802,10 @@ mod tests {
         assert_eq!(message("scenario {\n  at 2 s: remove\n}\n"), "unexpected `}`");
         // A block on the next line is still the section's block.
         assert!(parse_file(SourceId(0), "lookahead\n{ window: 5 }\n").is_ok());
+        assert_eq!(message("fallback On\n"), "`fallback On` is not a form");
+        assert_eq!(message("robot gantry\nrun { dt: 40 ms }\n"), "`robot gantry` needs a block");
+        // A word of the language used as a value is not a section.
+        assert_eq!(message("expect event fallback\nexpct converged\n"), "unexpected `expct`");
+        assert_eq!(message("lookahead off\nexpct converged\n"), "unexpected `expct`");
     }
 }
