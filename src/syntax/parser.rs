@@ -147,6 +147,9 @@ fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Di
         pest::error::InputLocation::Span((s, e)) => (s, e),
     };
     let start = start.min(text.len());
+    if let Some(d) = section_without_block(source, text, start) {
+        return d;
+    }
     // Point at the offending token (up to the next space), or at the end.
     let tok_end = text[start..]
         .char_indices()
@@ -171,9 +174,6 @@ fn syntax_error(source: SourceId, text: &str, e: pest::error::Error<Rule>) -> Di
     } else {
         format!("expected {}", join_or(&expected))
     };
-    if let Some(d) = section_without_block(source, text, start) {
-        return d;
-    }
     let d = Diagnostic::new(Code::Syntax, Span::new(source, start, end), msg).label(label);
     match hint(found) {
         Some(h) => d.help(h),
@@ -190,9 +190,10 @@ fn section_without_block(source: SourceId, text: &str, at: usize) -> Option<Diag
     let begins_line = |k: usize| text[..k].rsplit(['\n', '\r']).next().is_some_and(|l| l.trim().is_empty());
     let is_section =
         |w: &str, k: usize| Grammar::parse(Rule::section_kw, w).is_ok_and(|p| p.as_str() == w) && begins_line(k);
-    let fix = |kw: &str| match crate::vocab::Section::from_word(kw) {
-        Some(s) if s.switchable() => format!("write `{kw} {{ }}` for its defaults, or `{kw} off`"),
-        _ => format!("write `{kw} {{ ... }}` with the fields to set"),
+    let switchable = |kw: &str| crate::vocab::Section::from_word(kw).is_some_and(|s| s.switchable());
+    let fix = |kw: &str| match switchable(kw) {
+        true => format!("write `{kw} {{ }}` for its defaults, or `{kw} off`"),
+        false => format!("write `{kw} {{ ... }}` with the fields to set"),
     };
     // Nothing follows on the line of the word at `end`: the next declaration, or the end.
     let line_ends = |end: usize| at == text.len() || text[end..at].contains(['\n', '\r']);
@@ -206,9 +207,10 @@ fn section_without_block(source: SourceId, text: &str, at: usize) -> Option<Diag
             let span = Span::new(source, *k, *w + word.len());
             Some(
                 Diagnostic::new(Code::Syntax, span, format!("`{kw} {word}` is not a form"))
-                    .label(match crate::vocab::Section::from_word(kw) {
-                        Some(s) if s.switchable() => "a section is on when it is written",
-                        _ => "a section takes a block",
+                    .label(if switchable(kw) {
+                        "a section is on when it is written"
+                    } else {
+                        "a section takes a block"
                     })
                     .help(fix(kw)),
             )
